@@ -1,0 +1,46 @@
+"""The error tree of traj4d.
+
+The command line maps these to exit codes: ``ScenarioError`` and ``InputError``
+(bad input) give 2, ``PlanningError`` gives 1. Nothing here imports the rest of
+the package, so every module may raise them.
+"""
+
+from __future__ import annotations
+
+
+class Traj4dError(Exception):
+    """Base of every error traj4d raises on purpose."""
+
+
+class InputError(Traj4dError):
+    """Bad input: a file, a field and the rule it breaks, in one line.
+
+    ``str(error)`` is the line the command line prints, e.g.
+    ``scen.yaml: obstacles[3].semi_axes[1]: must be > 0 (got -5)``.
+    """
+
+    def __init__(self, file: str, field: str, rule: str) -> None:
+        self.file = file
+        self.field = field
+        self.rule = rule
+        where = f"{file}: {field}" if field else file
+        super().__init__(f"{where}: {rule}")
+
+
+class ScenarioError(InputError):
+    """A scenario file breaks a rule of SCENARIO-FORMAT.md."""
+
+
+class ResultFormatError(InputError):
+    """A result file breaks a rule of RESULT-FORMAT.md."""
+
+
+class ExpressionError(Traj4dError):
+    """An expression string is not in the whitelist grammar.
+
+    Carries only the rule; the scenario loader adds the file and field path.
+    """
+
+
+class PlanningError(Traj4dError):
+    """The planner could not produce a trajectory for a valid input."""

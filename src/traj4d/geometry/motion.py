@@ -1,0 +1,145 @@
+"""How an obstacle's pose and size change with time.
+
+Every numeric obstacle parameter is a *time function*: a :class:`Constant`, a
+:class:`TimeExpression` (an expression string in ``t``), or, for the anchor
+point only, a piecewise-linear :class:`Track`. Each gives its value at many
+times at once and a guaranteed enclosure of its values over time intervals,
+which the conservative moving-obstacle checks in ``world.py`` are built on.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from ..expressions import Expression
+
+
+class TimeFunction(Protocol):
+    """A scalar function of time (seconds from the start of the flight)."""
+
+    @property
+    def is_constant(self) -> bool: ...
+
+    def value(self, t: np.ndarray) -> np.ndarray:
+        """Values at the times ``t`` (any shape), same shape."""
+        ...
+
+    def bounds(self, t0: np.ndarray, t1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Guaranteed (lo, hi) of the value over each [t0, t1] (elementwise)."""
+        ...
+
+
+@dataclass(frozen=True, slots=True)
+class Constant:
+    """A parameter that does not change."""
+
+    c: float
+
+    @property
+    def is_constant(self) -> bool:
+        return True
+
+    def value(self, t: np.ndarray) -> np.ndarray:
+        return np.full(np.shape(t), self.c, dtype=float)
+
+    def bounds(self, t0: np.ndarray, t1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        shape = np.broadcast_shapes(np.shape(t0), np.shape(t1))
+        v = np.full(shape, self.c, dtype=float)
+        return v, v.copy()
+
+
+@dataclass(frozen=True, slots=True)
+class TimeExpression:
+    """A parameter given as an expression in ``t`` (SCENARIO-FORMAT.md)."""
+
+    expression: Expression
+
+    @property
+    def is_constant(self) -> bool:
+        return self.expression.is_constant
+
+    def value(self, t: np.ndarray) -> np.ndarray:
+        return self.expression.evaluate(t=np.asarray(t, float))
+
+    def bounds(self, t0: np.ndarray, t1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        t0, t1 = np.broadcast_arrays(np.asarray(t0, float), np.asarray(t1, float))
+        return self.expression.bounds(t=(np.minimum(t0, t1), np.maximum(t0, t1)))
+
+
+@dataclass(frozen=True, slots=True)
+class Track:
+    """A piecewise-linear track of timed points ``[t, x, y, h]``.
+
+    Held at its first and last point outside their times. ``times`` strictly
+    increase (the scenario loader checks that).
+    """
+
+    times: np.ndarray  # (k,)
+    points: np.ndarray  # (k, 3)
+
+    def coordinate(self, axis: int) -> TrackCoordinate:
+        return TrackCoordinate(self, axis)
+
+
+@dataclass(frozen=True, slots=True)
+class TrackCoordinate:
+    """One coordinate (x, y or h) of a :class:`Track` as a time function."""
+
+    track: Track
+    axis: int
+
+    @property
+    def is_constant(self) -> bool:
+        col = self.track.points[:, self.axis]
+        return bool(np.all(col == col[0]))
+
+    def value(self, t: np.ndarray) -> np.ndarray:
+        t = np.asarray(t, float)
+        return np.interp(t, self.track.times, self.track.points[:, self.axis])
+
+    def bounds(self, t0: np.ndarray, t1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        t0, t1 = np.broadcast_arrays(np.asarray(t0, float), np.asarray(t1, float))
+        a, b = np.minimum(t0, t1), np.maximum(t0, t1)
+        va, vb = self.value(a), self.value(b)
+        lo, hi = np.minimum(va, vb), np.maximum(va, vb)
+        # knots strictly inside an interval are the only other extremes
+        times = self.track.times
+        col = self.track.points[:, self.axis]
+        inside = (times[None, :] > a.reshape(-1, 1)) & (times[None, :] < b.reshape(-1, 1))
+        if inside.any():
+            k_lo = np.where(inside, col[None, :], np.inf).min(axis=1).reshape(a.shape)
+            k_hi = np.where(inside, col[None, :], -np.inf).max(axis=1).reshape(a.shape)
+            lo, hi = np.minimum(lo, k_lo), np.maximum(hi, k_hi)
+        return lo, hi
+
+
+OBSTACLE_KINDS = ("ellipsoid", "cuboid", "cylinder", "pyramid", "mesh")
+
+
+@dataclass(frozen=True, slots=True)
+class ObstacleSpec:
+    """One obstacle as the scenario gives it, every parameter a time function.
+
+    ``anchor``: the centre (ellipsoid, cuboid), the centre of the bottom face
+    (cylinder), the centre of the base (pyramid) or the translation (mesh).
+    ``dims`` by kind: ellipsoid ``(a, b, c)`` semi-axes; cuboid ``(a, b, c)``
+    full edges; cylinder ``(radius_bottom, radius_top, height)``; pyramid
+    ``(a, b, height)`` with full base edges; mesh ``(scale,)``.
+    ``angles``: ``(phi, theta, psi)`` in **radians** (eq. 2-5; a cylinder's psi
+    is always 0). ``mesh`` holds a mesh obstacle's triangles in file
+    coordinates (before scale, rotation, translation).
+    """
+
+    kind: str
+    name: str
+    anchor: tuple[Any, Any, Any]  # three TimeFunctions
+    dims: tuple[Any, ...]  # TimeFunctions
+    angles: tuple[Any, Any, Any]  # TimeFunctions, radians
+    mesh: Any = field(default=None, compare=False, repr=False)  # trimesh.Trimesh | None
+
+    @property
+    def is_static(self) -> bool:
+        return all(f.is_constant for f in (*self.anchor, *self.dims, *self.angles))

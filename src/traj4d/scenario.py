@@ -1,0 +1,95 @@
+"""The scenario file format (SCENARIO-FORMAT.md): parse, validate, build frozen objects.
+
+Owned by the scenario-loading work: the dataclasses below are the agreed shape of
+a loaded scenario; ``load_scenario`` fills them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+from .geometry.motion import ObstacleSpec
+from .vehicle import VehicleLimits
+
+
+@dataclass(frozen=True, slots=True)
+class Point:
+    x: float
+    y: float
+    h: float
+
+
+@dataclass(frozen=True, slots=True)
+class Start:
+    x: float
+    y: float
+    h: float
+    v: float
+
+
+@dataclass(frozen=True, slots=True)
+class Goal:
+    x: float
+    y: float
+    h: float
+    v: float | None = None  # required arrival speed; None = free
+
+
+@dataclass(frozen=True, slots=True)
+class Space:
+    length: float
+    width: float
+    height: float
+
+
+@dataclass(frozen=True, slots=True)
+class Grid:
+    nx: int
+    ny: int
+    nh: int
+    nt: int
+    horizon: float
+    depth: int
+
+
+@dataclass(frozen=True, slots=True)
+class Cost:
+    kd: float
+    kt: float
+
+
+@dataclass(frozen=True, slots=True)
+class DynamicWeight:
+    far: float
+    near: float
+    radius: float
+
+
+@dataclass(frozen=True, slots=True)
+class SearchOptions:
+    weight: float = 1.0
+    dynamic_weight: DynamicWeight | None = None
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    source: str  # the file it came from (or "<builtin:NAME>", "<dict>")
+    units: str  # "ft" | "m"
+    g: float
+    vehicle: VehicleLimits
+    start: Start
+    goal: Goal
+    space: Space
+    grid: Grid
+    cost: Cost
+    search: SearchOptions
+    obstacles: tuple[ObstacleSpec, ...] = field(default=())
+
+    @cached_property
+    def world(self):
+        """The obstacles as a :class:`traj4d.geometry.world.World` (built once)."""
+        from .geometry.world import World
+
+        return World(self.obstacles)
