@@ -1,0 +1,59 @@
+"""traj4d: four-dimensional trajectory planning amid known obstacles and moving conflicts.
+
+The public API::
+
+    import traj4d
+    scenario = traj4d.load_scenario("paper-fig10")
+    result = traj4d.plan(scenario)          # Result, truthy only when status == "ok"
+    traj4d.verify(scenario, result.coarse)  # Verification with .ok and .violations
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+__all__ = [
+    "Result",
+    "Scenario",
+    "Trajectory",
+    "builtin_scenarios",
+    "load_scenario",
+    "plan",
+    "read_result",
+    "verify",
+    "write_result",
+]
+
+__version__ = "0.1.0"
+
+_LAZY = {
+    "plan": ("api", "plan"),
+    "load_scenario": ("scenario", "load_scenario"),
+    "builtin_scenarios": ("scenario", "builtin_scenarios"),
+    "Scenario": ("scenario", "Scenario"),
+    "Result": ("result", "Result"),
+    "Trajectory": ("trajectory", "Trajectory"),
+    "verify": ("verify", "verify"),
+    "read_result": ("io", "read_result"),
+    "write_result": ("io", "write_result"),
+}
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .api import plan
+    from .io import read_result, write_result
+    from .result import Result
+    from .scenario import Scenario, builtin_scenarios, load_scenario
+    from .trajectory import Trajectory
+    from .verify import verify
+
+
+def __getattr__(name: str) -> Any:
+    """Import on first use, so ``traj4d --help`` starts fast (PEP 562)."""
+    if name in _LAZY:
+        import importlib
+
+        module, attr = _LAZY[name]
+        value = getattr(importlib.import_module(f".{module}", __name__), attr)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'traj4d' has no attribute {name!r}")

@@ -1,0 +1,206 @@
+"""The command line: ``traj4d plan | verify | plot | scenarios | info``.
+
+Exit codes: 0 ok, 1 no trajectory or an invalid result, 2 bad input. Errors are
+one line on stderr, never a traceback. Heavy modules are imported inside the
+commands so that ``traj4d --help`` and bad-input answers stay fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+
+from .errors import InputError, Traj4dError
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: {message} (see --help)\n")
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="traj4d", description="4-D trajectory planning amid obstacles and conflicts")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    s = sub.add_parser("plan", help="plan, verify and write a trajectory")
+    s.add_argument("scenario", help="scenario file (YAML/JSON) or built-in name")
+    s.add_argument("--out", help="result JSON path (default: NAME.result.json; '-' for stdout)")
+    s.add_argument("--weight", type=float, help="A* weight W (overrides the scenario)")
+    s.add_argument("--time-limit", type=float, default=60.0, help="search time limit, s")
+    s.add_argument("--max-expansions", type=int, help="search expansion limit")
+    s.add_argument("--no-refine", action="store_true", help="skip the smoothing stage")
+    s.add_argument("--quiet", action="store_true", help="no summary")
+
+    s = sub.add_parser("verify", help="check a result file against a scenario")
+    s.add_argument("scenario")
+    s.add_argument("result")
+
+    s = sub.add_parser("plot", help="draw a result (3-D, top view, altitude and speed)")
+    s.add_argument("result")
+    s.add_argument("--scenario", help="scenario file or built-in name, for the obstacles")
+    s.add_argument("--out", required=True, help="figure path (.png, .pdf, .svg)")
+
+    sub.add_parser("scenarios", help="list the built-in scenarios")
+
+    s = sub.add_parser("info", help="validate a scenario and summarize it")
+    s.add_argument("scenario")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return _COMMANDS[args.command](args)
+    except InputError as exc:
+        print(f"traj4d: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except Traj4dError as exc:
+        print(f"traj4d: {exc}", file=sys.stderr)
+        return EXIT_FAILED
+    except KeyboardInterrupt:
+        print("traj4d: interrupted", file=sys.stderr)
+        return 130
+    except OSError as exc:
+        print(f"traj4d: {exc.strerror or exc}: {exc.filename or ''}".rstrip(), file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+def _cmd_plan(args) -> int:
+    from .api import plan
+    from .io import result_to_json, write_result
+    from .scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    progress = _progress_printer() if sys.stderr.isatty() else None
+    result = plan(
+        scenario,
+        refine=not args.no_refine,
+        weight=args.weight,
+        time_limit=args.time_limit,
+        max_expansions=args.max_expansions,
+        progress=progress,
+    )
+    if progress is not None:
+        progress(None)
+    out = args.out or f"{scenario.name}.result.json"
+    if out == "-":
+        import json
+
+        json.dump(result_to_json(result), sys.stdout, indent=1)
+        sys.stdout.write("\n")
+    else:
+        write_result(result, out)
+    if not args.quiet:
+        print(summarize(result, out), file=sys.stderr if out == "-" else sys.stdout)
+    return EXIT_OK if result.status in ("ok", "refine_failed") else EXIT_FAILED
+
+
+def summarize(result, out: str | None = None) -> str:
+    """One paragraph: status, flight time, distance, cost, expansions, seconds."""
+    m = result.metrics
+    parts = [f"{result.scenario}: {result.status}."]
+    if result.message:
+        parts.append(result.message.rstrip(".") + ".")
+    if not result.coarse.is_empty:
+        c = m["coarse"]
+        parts.append(
+            f"Coarse path: {len(result.coarse)} points, flight {c['time']:.1f} s over"
+            f" {c['distance']:.1f}, cost {c['cost']:.1f}."
+        )
+    if not result.refined.is_empty:
+        r = m["refined"]
+        parts.append(
+            f"Refined: flight {r['time']:.1f} s over {r['distance']:.1f}, cost {r['cost']:.1f}"
+            f" ({m.get('refine_seconds', 0.0):.2f} s)."
+        )
+    parts.append(
+        f"Search: {m.get('expansions', 0)} expansions, {m.get('search_seconds', 0.0):.3f} s."
+    )
+    if out and out != "-":
+        parts.append(f"Written to {out}.")
+    return " ".join(parts)
+
+
+def _progress_printer():
+    state = {"shown": False}
+
+    def show(p) -> None:
+        if p is None:
+            if state["shown"]:
+                sys.stderr.write("\n")
+            return
+        state["shown"] = True
+        sys.stderr.write(
+            f"\r  expansions {p['expansions']:>9,}   elapsed {p['elapsed']:6.1f} s"
+            f"   best f {p['f']:.1f}   "
+        )
+        sys.stderr.flush()
+
+    return show
+
+
+def _cmd_verify(args) -> int:
+    from .io import read_result
+    from .scenario import load_scenario
+    from .verify import check_metrics, verify
+
+    scenario = load_scenario(args.scenario)
+    result = read_result(args.result)
+    lines: list[str] = []
+    if result.coarse.is_empty and result.refined.is_empty:
+        print(f"{args.result}: no trajectory to verify (status {result.status})")
+        return EXIT_FAILED
+    for kind, traj in (("coarse", result.coarse), ("refined", result.refined)):
+        if traj.is_empty:
+            continue
+        lines += [f"{kind}: {v.message}" for v in verify(scenario, traj, kind=kind).violations]
+    lines += [f"metrics: {v.message}" for v in check_metrics(result, scenario)]
+    if lines:
+        print("\n".join(lines))
+        return EXIT_FAILED
+    print(f"{args.result}: valid ({result.status})")
+    return EXIT_OK
+
+
+def _cmd_plot(args) -> int:
+    from .io import read_result
+    from .plotting import plot_result
+    from .scenario import load_scenario
+
+    result = read_result(args.result)
+    scenario = load_scenario(args.scenario) if args.scenario else None
+    fig = plot_result(result, scenario)
+    fig.savefig(args.out, dpi=110, bbox_inches="tight")
+    print(f"Figure written to {args.out}.")
+    return EXIT_OK
+
+
+def _cmd_scenarios(args) -> int:
+    from .scenario import builtin_scenarios
+
+    for name, path in sorted(builtin_scenarios().items()):
+        print(f"{name:<16} {path.name}")
+    return EXIT_OK
+
+
+def _cmd_info(args) -> int:
+    from .scenario import format_scenario_summary, load_scenario
+
+    t0 = time.perf_counter()
+    s = load_scenario(args.scenario)
+    print(format_scenario_summary(s))
+    print(f"(valid; loaded in {time.perf_counter() - t0:.3f} s)")
+    return EXIT_OK
+
+
+_COMMANDS = {
+    "plan": _cmd_plan,
+    "verify": _cmd_verify,
+    "plot": _cmd_plot,
+    "scenarios": _cmd_scenarios,
+    "info": _cmd_info,
+}

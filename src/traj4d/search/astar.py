@@ -1,0 +1,336 @@
+"""Weighted and dynamically weighted A* over the 4-D grid (paper section VI, eq. 54-59).
+
+State identity (PAPER-NOTES 10): a search state is a grid point and a grid
+time index, (i, j, k, l). The paper keys states this way although a state's
+speed, heading and real time depend on the path that reached it; each state
+keeps the single arrival with the lowest past cost (eq. 59) and a better
+arrival replaces an open one. Closed states are not reopened. The price: two
+arrivals at the same (i, j, k, l) with different speeds or headings are merged,
+so an arrival with a higher past cost but a speed or heading that would have
+made a cheaper continuation possible is lost. With W = 1 the search is
+therefore optimal over this state graph (the one an exhaustive uniform-cost
+search over the same keys explores), not over all continuous speed profiles.
+
+Determinism: the open list orders by (f, insertion order), like networkx's A*
+with its ``itertools.count()`` tie breaker, so equal inputs give equal outputs.
+
+The open list is a heap of *batches*: the successors of one expansion, sorted
+by f once in numpy; the heap holds each batch's next entry. A state improved
+later gets a new entry and its old one is skipped when popped (its past cost
+no longer matches). This keeps per-successor Python work to zero.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..scenario import Scenario
+from .heuristic import Heuristic
+from .space import SearchSpace
+from .successors import SuccessorGenerator
+
+
+@dataclass(frozen=True, slots=True)
+class SearchOptions:
+    """How the search runs and when it stops (termination as values, DESIGN 7)."""
+
+    weight: float = 1.0
+    dynamic_weight: tuple[float, float, float] | None = None  # (far, near, radius)
+    time_limit: float | None = None  # seconds
+    max_expansions: int | None = None
+
+
+@dataclass(frozen=True)
+class SearchOutcome:
+    """What the search found. ``status``: ok, no_path or timeout."""
+
+    status: str
+    message: str
+    t: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    points: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    v: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    grid_l: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    stats: dict = field(default_factory=dict)
+
+
+class _StateStore:
+    """Compact store for the states actually reached (not arrays over the 4-D grid).
+
+    A dense int32 map from grid point to a row, allocated on first reach, and
+    per row the slot of each time index; per slot, 1-D growing arrays.
+    """
+
+    def __init__(self, n_cells: int, nt: int) -> None:
+        self.row_of_cell = np.full(n_cells, -1, dtype=np.int32)
+        self.slots = np.full((64, nt + 1), -1, dtype=np.int64)
+        self.n_rows = 0
+        cap = 1024
+        self.g = np.zeros(cap)
+        self.v = np.zeros(cap)
+        self.t = np.zeros(cap)
+        self.psi = np.zeros(cap)
+        self.parent = np.zeros(cap, dtype=np.int64)
+        self.cell = np.zeros(cap, dtype=np.int64)
+        self.l = np.zeros(cap, dtype=np.int64)
+        self.closed = np.zeros(cap, dtype=bool)
+        self.n = 0
+
+    def rows(self, cells: np.ndarray) -> np.ndarray:
+        r = self.row_of_cell[cells]
+        new = r < 0
+        if new.any():
+            fresh = np.unique(cells[new])
+            k = fresh.size
+            while self.n_rows + k > self.slots.shape[0]:
+                self.slots = np.concatenate([self.slots, np.full_like(self.slots, -1)])
+            self.row_of_cell[fresh] = np.arange(self.n_rows, self.n_rows + k, dtype=np.int32)
+            self.n_rows += k
+            r = self.row_of_cell[cells]
+        return r
+
+    def allocate(self, k: int) -> np.ndarray:
+        while self.n + k > self.g.size:
+            for name in ("g", "v", "t", "psi", "parent", "cell", "l", "closed"):
+                a = getattr(self, name)
+                setattr(self, name, np.concatenate([a, np.zeros_like(a)]))
+        out = np.arange(self.n, self.n + k)
+        self.n += k
+        return out
+
+
+def plan_search(
+    scenario: Scenario,
+    options: SearchOptions | None = None,
+    *,
+    progress: Callable[[dict], None] | None = None,
+) -> SearchOutcome:
+    """Run the A* search of the paper on ``scenario``."""
+    opts = options or SearchOptions(weight=scenario.search.weight)
+    clock = time.perf_counter
+    t_start = clock()
+    space = SearchSpace.from_scenario(scenario)
+    gen = SuccessorGenerator(scenario, space)
+    veh = scenario.vehicle
+    kd, kt = scenario.cost.kd, scenario.cost.kt
+    # PAPER-NOTES 12: the heuristic flies at the highest speed any state can hold.
+    # Successor speeds are clipped to v_max read at grid points, so the maximum
+    # over the grid bounds every speed the search can produce.
+    if veh.v_max.is_constant:
+        v_bound = float(veh.v_max.constant)
+    else:
+        pts = space.all_points()
+        v_bound = float(np.max(veh.v_max.value(pts[:, 0], pts[:, 1], pts[:, 2])))
+    heur = Heuristic(
+        kd=kd,
+        kt=kt,
+        v_max=v_bound,
+        a_max=veh.a_max,
+        a_min=veh.a_min,
+        goal=space.goal_point[0] if space.goal_point.ndim == 2 else space.goal_point,
+        goal_speed=scenario.goal.v,
+    )
+    dyn = opts.dynamic_weight
+
+    def weights(d: np.ndarray) -> np.ndarray | float:
+        if dyn is None:
+            return opts.weight
+        far, near, radius = dyn
+        return np.where(d > radius, far, near)
+
+    stats = {"expansions": 0, "pushed": 0, "popped": 0, "stale": 0, "cells_cached": 0}
+    start_cell = int(space.cell_id(*space.start_index))
+    goal_cell = gen.goal_cell
+
+    def finish(status: str, message: str, **extra) -> SearchOutcome:
+        stats["cells_cached"] = len(gen._cache)
+        stats["seconds"] = clock() - t_start
+        return SearchOutcome(status=status, message=message, stats=stats, **extra)
+
+    # cheap proofs of unreachability before any search
+    reason = _unreachable(scenario, space, gen, heur, start_cell, goal_cell)
+    if reason:
+        return finish("no_path", reason)
+
+    store = _StateStore(space.n_cells, space.nt)
+    s0 = store.allocate(1)[0]
+    store.slots[store.rows(np.array([start_cell]))[0], 0] = s0
+    store.g[s0], store.v[s0], store.t[s0] = 0.0, scenario.start.v, 0.0
+    store.psi[s0], store.parent[s0], store.cell[s0], store.l[s0] = math.nan, -1, start_cell, 0
+
+    heap: list = []
+    batches: list = []
+    seq = 0
+    d0 = heur.distance_to_goal(space.start_point)
+    f0 = float(heur.cost_from_distance(np.array([d0]), np.array([scenario.start.v]))[0])
+    batches.append(([f0], [s0], [0.0], 0))
+    heapq.heappush(heap, (f0, 0, 0, 0))
+    seq = 1
+    deadline = t_start + opts.time_limit if opts.time_limit is not None else math.inf
+    max_exp = opts.max_expansions if opts.max_expansions is not None else math.inf
+    next_report = t_start + 1.0
+    moving = gen.moving_world
+    g_arr = store.g
+
+    while heap:
+        f, _, b, pos = heapq.heappop(heap)
+        fl, sl, gl, base = batches[b]
+        if pos + 1 < len(fl):
+            heapq.heappush(heap, (fl[pos + 1], base + pos + 1, b, pos + 1))
+        else:
+            batches[b] = None  # free the finished batch
+        slot = sl[pos]
+        stats["popped"] += 1
+        g_arr = store.g
+        if store.closed[slot] or gl[pos] != g_arr[slot]:
+            stats["stale"] += 1
+            continue
+        store.closed[slot] = True
+        cell = int(store.cell[slot])
+        if cell == goal_cell:  # PAPER-NOTES 11: goal test on pop, at any l
+            return finish("ok", "", **_path(store, slot, space, gen))
+        if stats["expansions"] >= max_exp:
+            return finish("timeout", f"stopped by the expansion limit ({int(max_exp)})")
+        now = clock()
+        if now > deadline:
+            return finish("timeout", f"stopped by the time limit ({opts.time_limit:g} s)")
+        if progress is not None and now >= next_report:
+            progress({"expansions": stats["expansions"], "elapsed": now - t_start, "f": f})
+            next_report = now + 1.0
+        stats["expansions"] += 1
+        l = int(store.l[slot])
+        vc = float(store.v[slot])
+        tc = float(store.t[slot])
+        succ = gen.expand(cell, l, vc, float(store.psi[slot]), tc)
+        if len(succ) == 0:
+            continue
+        g_new = g_arr[slot] + kd * succ.step_length + kt * succ.step_time  # eq. 55-59
+        rows = store.rows(succ.target)
+        existing = store.slots[rows, succ.l]
+        seen = existing >= 0
+        ex = np.where(seen, existing, 0)
+        better = ~seen | (~store.closed[ex] & (g_new < store.g[ex] - 1e-9 * np.abs(g_new)))
+        sel = np.flatnonzero(better)
+        if sel.size == 0:
+            continue
+        if moving is not None:
+            p0 = gen.space.to_world(*space.unravel(cell))
+            p1 = p0 + succ.displacement[sel]
+            n = sel.size
+            free = moving.segments_free(
+                np.broadcast_to(p0, p1.shape),
+                p1,
+                np.full(n, tc),
+                tc + succ.step_time[sel],
+                np.full(n, vc),
+                succ.v[sel],
+            )
+            sel = sel[free]
+            if sel.size == 0:
+                continue
+        slots = np.where(seen[sel], existing[sel], -1)
+        new = slots < 0
+        if new.any():
+            fresh = store.allocate(int(new.sum()))
+            slots[new] = fresh
+            store.slots[rows[sel][new], succ.l[sel][new]] = fresh
+        g_arr = store.g
+        g_s = g_new[sel]
+        g_arr[slots] = g_s
+        store.v[slots] = succ.v[sel]
+        store.t[slots] = tc + succ.step_time[sel]
+        store.psi[slots] = succ.heading[sel]
+        store.parent[slots] = slot
+        store.cell[slots] = succ.target[sel]
+        store.l[slots] = succ.l[sel]
+        ti, tj, tk = space.unravel(succ.target[sel])
+        d = np.sqrt(
+            ((ti - space.goal_index[0]) * space.dl) ** 2
+            + ((tj - space.goal_index[1]) * space.dd) ** 2
+            + ((tk - space.goal_index[2]) * space.dh) ** 2
+        )
+        f_s = g_s + weights(d) * heur.cost_from_distance(d, succ.v[sel])  # eq. 54
+        order = np.argsort(f_s, kind="stable")
+        batches.append((f_s[order].tolist(), slots[order].tolist(), g_s[order].tolist(), seq))
+        # seq numbers: insertion order of the successors (before sorting) breaks ties
+        heapq.heappush(heap, (float(f_s[order[0]]), seq + int(order[0]), len(batches) - 1, 0))
+        seq += sel.size
+        stats["pushed"] += int(sel.size)
+    return finish("no_path", "the search space holds no feasible trajectory (search exhausted)")
+
+
+def _path(store: _StateStore, slot: int, space: SearchSpace, gen: SuccessorGenerator) -> dict:
+    chain = []
+    s = slot
+    while s >= 0:
+        chain.append(s)
+        s = int(store.parent[s])
+    chain.reverse()
+    chain = np.array(chain)
+    i, j, k = space.unravel(store.cell[chain])
+    return {
+        "t": store.t[chain].copy(),
+        "points": space.to_world(i, j, k),
+        "v": store.v[chain].copy(),
+        "grid_l": store.l[chain].copy(),
+    }
+
+
+def _unreachable(scenario, space, gen, heur, start_cell, goal_cell) -> str:
+    """A reason the goal cannot be reached, proven cheaply, or ''."""
+    if not gen.point_free[goal_cell]:
+        return "the goal grid point lies inside a static obstacle"
+    d0 = float(heur.distance_to_goal(space.start_point))
+    t_min = float(heur.time_to_go(np.array([d0]), np.array([scenario.start.v]))[0])
+    if t_min > space.horizon * (1 + 1e-9):
+        return (
+            f"the goal is {d0:.1f} away: even the fastest speed profile needs {t_min:.1f} s,"
+            f" more than the horizon of {space.horizon:g} s"
+        )
+    if not _connected(space, gen.point_free, gen.space.shape, start_cell, goal_cell, gen):
+        return "the goal is not connected to the start through the free grid points"
+    return ""
+
+
+def _connected(space, free_flat, shape, start_cell, goal_cell, gen) -> bool:
+    """Whether the goal is reachable in a superset of the search graph.
+
+    Grid points are joined when both are free of static obstacles and within
+    depth N_s on every axis (segments and dynamics ignored), so a False here
+    proves that no path exists. Grown by separable max-filters (a cube dilation).
+    """
+    free = free_flat.reshape(shape)
+    n = gen.di.max() if gen.di.size else 0
+    reach = np.zeros(shape, dtype=bool)
+    reach[np.unravel_index(start_cell, shape)] = True
+    goal = np.unravel_index(goal_cell, shape)
+    while True:
+        grown = reach
+        for axis in range(3):
+            grown = _dilate(grown, axis, int(n))
+        grown &= free
+        grown |= reach
+        if grown[goal]:
+            return True
+        if np.array_equal(grown, reach):
+            return False
+        reach = grown
+
+
+def _dilate(a: np.ndarray, axis: int, n: int) -> np.ndarray:
+    out = a.copy()
+    size = a.shape[axis]
+    for s in range(1, n + 1):
+        if s >= size:
+            break
+        src = [slice(None)] * 3
+        dst = [slice(None)] * 3
+        src[axis], dst[axis] = slice(0, size - s), slice(s, size)
+        out[tuple(dst)] |= a[tuple(src)]
+        out[tuple(src)] |= a[tuple(dst)]
+    return out

@@ -1,0 +1,289 @@
+"""Candidate successors and the dynamic constraints of eq. 36-53, vectorized.
+
+This module is the one place the search's motion rule lives (DESIGN.md
+principle 2). For a current state C = (grid point, grid time index l, speed
+V_c, heading psi_pc, real time t_c) it returns every successor S that passes:
+
+* eq. 36: a grid point within depth N_s on each axis, inside the grid;
+* eq. 38 / PAPER-NOTES 7: |dh| <= tan(max_path_angle) * horizontal step;
+* eq. 39-40: |dh| <= climb_rate_max * dd / V_c (no bound when V_c = 0,
+  PAPER-NOTES 9) and, PAPER-NOTES 8, |dh| <= climb_rate_max * (eq. 57 step
+  time), because eq. 39's dd / V_c overestimates the step time when the
+  vehicle accelerates;
+* eq. 41-43: heading change |psi_cs - psi_pc| (atan2, wrapped to +-180 deg) <=
+  min(yaw_rate_max * dd / V_c, max_heading_change); none at the start, none
+  for a vertical parent step;
+* eq. 46-51: grid time increments tau = m dt, m from ceil(tau_min / dt) (at
+  least 1) to floor(tau_max / dt), capped so l + m <= nt (PAPER-NOTES 3, 4);
+* eq. 52-53: V_s = 2 dd / tau - V_c clipped to [v_min, v_max] read at S, then
+  eq. 44-45 on the clipped speed (PAPER-NOTES 6);
+* the segment C -> S outside every static obstacle (exact test, cached per
+  grid point for all offsets at once) and, in ``astar.py``, outside every
+  moving obstacle at the times it is flown.
+
+Two clocks (PAPER-NOTES 3). A successor has a *grid* time index l + m (eq. 46),
+which identifies the search state and bounds tau_max by T - l dt (eq. 50), and
+a *real* time t_c + 2 dd / (V_c + V_s) (eq. 56-57), which is what the cost, the
+output trajectory, the horizon check and the moving-obstacle checks use. After
+the clip of eq. 53 the two differ (the clipped speed flies the step in a time
+other than m dt); the search never uses the grid time for anything physical,
+so the path it outputs is exactly the path it checked.
+
+Clipped copies (PAPER-NOTES 5): every tau that clips V_s to the same bound
+gives the same real arrival (speed, time, cost) at different grid indices. Only
+the smallest m of each (offset, clipped bound) is kept: it dominates the others
+(same physical state, more grid horizon left), so nothing is lost and the open
+list is not flooded with copies.
+
+Goal speed: when the scenario fixes an arrival speed, a step into the goal
+grid point is generated once per offset, with V_s = goal speed exactly (its grid
+index the nearest increment), and the other arrivals there are dropped.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..geometry.world import World
+from ..scenario import Scenario
+from .space import SearchSpace
+
+TOL = 1e-9
+
+
+@dataclass(frozen=True, slots=True)
+class CellMoves:
+    """The static part of the moves from one grid point, for all offsets at once."""
+
+    offset: np.ndarray  # (m,) indices into the generator's offset table
+    target: np.ndarray  # (m,) target cell ids
+    vmin: np.ndarray  # (m,) v_min at the target point
+    vmax: np.ndarray  # (m,) v_max at the target point
+
+
+@dataclass(frozen=True, slots=True)
+class Successors:
+    """Parallel arrays describing the successors of one state."""
+
+    target: np.ndarray  # cell ids
+    l: np.ndarray  # grid time indices (eq. 46)
+    v: np.ndarray  # speeds at the successor (eq. 52-53)
+    step_time: np.ndarray  # eq. 57 time of the step
+    step_length: np.ndarray  # eq. 40
+    heading: np.ndarray  # heading of the step, rad clockwise from north
+    displacement: np.ndarray  # (n, 3) world displacement
+
+    def __len__(self) -> int:
+        return int(self.target.shape[0])
+
+
+class SuccessorGenerator:
+    """Generates the feasible successors of search states (eq. 36-53)."""
+
+    def __init__(self, scenario: Scenario, space: SearchSpace) -> None:
+        self.space = space
+        # static obstacles are checked once per grid point (cached), moving ones per step
+        static = tuple(o for o in scenario.obstacles if o.is_static)
+        moving = tuple(o for o in scenario.obstacles if not o.is_static)
+        self.static_world = World(static) if static else None
+        self.moving_world = World(moving) if moving else None
+        veh = scenario.vehicle
+        self.v_min_field = veh.v_min
+        self.v_max_field = veh.v_max
+        self.a_min = veh.a_min
+        self.a_max = veh.a_max
+        self.yaw_rate_max = veh.yaw_rate_max
+        self.climb_rate_max = veh.climb_rate_max
+        self.max_heading_change = veh.max_heading_change
+        self.goal_cell = int(space.cell_id(*space.goal_index))
+        self.goal_speed = scenario.goal.v
+        n = scenario.grid.depth
+        r = np.arange(-n, n + 1)
+        di, dj, dk = (a.ravel() for a in np.meshgrid(r, r, r, indexing="ij"))
+        keep = (di != 0) | (dj != 0) | (dk != 0)  # eq. 36: (2N+1)^3 - 1 offsets
+        di, dj, dk = di[keep], dj[keep], dk[keep]
+        disp = space.offset_to_world(di, dj, dk)
+        horiz = np.hypot(disp[:, 0], disp[:, 1])
+        dh = np.abs(disp[:, 2])
+        # eq. 38 with dH_max = tan(max_path_angle) * horizontal step (PAPER-NOTES 7)
+        keep = dh <= veh.tan_path_angle * horiz * (1 + TOL) + TOL
+        self.di, self.dj, self.dk = di[keep], dj[keep], dk[keep]
+        self.disp = disp[keep]
+        self.length = np.linalg.norm(self.disp, axis=1)  # eq. 40
+        self.dh_abs = dh[keep]
+        self.heading = np.arctan2(self.disp[:, 0], self.disp[:, 1])  # eq. 41-42 via atan2
+        self.cell_step = (self.di * space.shape[1] + self.dj) * space.shape[2] + self.dk
+        self._cache: dict[int, CellMoves] = {}
+        self._point_free: np.ndarray | None = None
+
+    # -- static part, cached per grid point ---------------------------------
+    @property
+    def point_free(self) -> np.ndarray:
+        """(n_cells,) whether each grid point is outside every static obstacle."""
+        if self._point_free is None:
+            pts = self.space.all_points()
+            free = np.ones(len(pts), dtype=bool)
+            if self.static_world is not None:
+                chunk = 200_000
+                for a in range(0, len(pts), chunk):
+                    free[a : a + chunk] = self.static_world.points_free(pts[a : a + chunk], 0.0)
+            self._point_free = free
+        return self._point_free
+
+    def moves_from(self, cell: int) -> CellMoves:
+        """Offsets from ``cell`` whose target is in the grid, free, and reached by a free segment."""
+        moves = self._cache.get(cell)
+        if moves is not None:
+            return moves
+        i, j, k = (int(a) for a in self.space.unravel(cell))
+        ni, nj, nk = self.space.shape
+        ti, tj, tk = i + self.di, j + self.dj, k + self.dk
+        inside = (ti >= 0) & (ti < ni) & (tj >= 0) & (tj < nj) & (tk >= 0) & (tk < nk)
+        idx = np.flatnonzero(inside)
+        target = cell + self.cell_step[idx]
+        free = self.point_free[target]
+        idx, target = idx[free], target[free]
+        if self.static_world is not None and idx.size:
+            p0 = self.space.to_world(i, j, k)
+            p1 = p0 + self.disp[idx]
+            ok = self.static_world.segments_free_static(np.broadcast_to(p0, p1.shape), p1)
+            idx, target = idx[ok], target[ok]
+        pts = self.space.to_world(ti[idx], tj[idx], tk[idx]) if idx.size else np.zeros((0, 3))
+        vmin = self.v_min_field.value(pts[:, 0], pts[:, 1], pts[:, 2])
+        vmax = self.v_max_field.value(pts[:, 0], pts[:, 1], pts[:, 2])
+        moves = CellMoves(offset=idx, target=target, vmin=vmin, vmax=vmax)
+        self._cache[cell] = moves
+        return moves
+
+    # -- dynamic part, per state ------------------------------------------
+    def expand(self, cell: int, l: int, vc: float, psi: float, t_real: float) -> Successors:
+        """Successors of the state (cell, l) with speed ``vc``, heading ``psi`` (nan: none)."""
+        mv = self.moves_from(cell)
+        off = mv.offset
+        dd = self.length[off]
+        dh = self.dh_abs[off]
+        keep = np.ones(off.shape, dtype=bool)
+        if vc > 0:
+            keep &= dh <= self.climb_rate_max * dd / vc * (1 + TOL)  # eq. 39
+        if not math.isnan(psi):
+            turn = np.abs((self.heading[off] - psi + math.pi) % (2 * math.pi) - math.pi)
+            limit = self.max_heading_change
+            if vc > 0:
+                limit = np.minimum(limit, self.yaw_rate_max * dd / vc)  # eq. 43
+            keep &= turn <= limit * (1 + TOL) + TOL
+        sel = np.flatnonzero(keep)
+        if sel.size == 0:
+            return _EMPTY
+        off, dd, dh = off[sel], dd[sel], dh[sel]
+        target, vmin, vmax = mv.target[sel], mv.vmin[sel], mv.vmax[sel]
+        dt = self.space.dt
+        amax, amin = self.a_max, self.a_min
+        # eq. 48-49: shortest step time (accelerate at a_max, then hold v_max)
+        d_t1 = (vmax**2 - vc**2) / (2 * amax)
+        tau_a = (np.sqrt(np.maximum(vc**2 + 2 * amax * dd, 0.0)) - vc) / amax
+        tau_b = (vmax - vc) / amax + (dd - d_t1) / vmax
+        tau_min = np.where(dd <= d_t1, tau_a, tau_b)
+        # eq. 50-51: longest step time (decelerate at a_min, then hold v_min)
+        t_left = self.space.horizon - l * dt  # eq. 50's cap uses the grid time
+        d_t2 = (vmin**2 - vc**2) / (2 * amin)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tau_c = (np.sqrt(np.maximum(vc**2 + 2 * amin * dd, 0.0)) - vc) / amin
+            hold = np.where(vmin > 0, (dd - d_t2) / np.where(vmin > 0, vmin, 1.0), np.inf)
+            tau_d = np.minimum(t_left, (vmin - vc) / amin + hold)
+        tau_max = np.where(dd <= d_t2, tau_c, tau_d)
+        tau_max = np.minimum(tau_max, t_left)
+        m_lo = np.maximum(1, np.ceil(tau_min / dt - TOL)).astype(np.int64)
+        m_hi = np.floor(tau_max / dt + TOL).astype(np.int64)
+        m_hi = np.minimum(m_hi, self.space.nt - l)
+        counts = np.maximum(m_hi - m_lo + 1, 0)
+        total = int(counts.sum())
+        if total == 0:
+            return _EMPTY
+        grp = np.repeat(np.arange(off.size), counts)
+        starts = np.cumsum(counts) - counts
+        m = m_lo[grp] + (np.arange(total) - starts[grp])
+        d = dd[grp]
+        raw = 2 * d / (m * dt) - vc  # eq. 52
+        lo, hi = vmin[grp], vmax[grp]
+        vs = np.clip(raw, lo, hi)  # eq. 53
+        first = np.zeros(total, dtype=bool)
+        first[starts[counts > 0]] = True
+        clipped_low = raw < lo
+        clipped_high = raw > hi
+        prev_low = np.concatenate(([False], clipped_low[:-1])) & ~first
+        keep = ~((clipped_low & prev_low) | (clipped_high & ~first))  # PAPER-NOTES 5
+        # eq. 44-45 on the clipped speed
+        keep &= vs >= np.sqrt(np.maximum(vc**2 + 2 * amin * d, 0.0)) * (1 - TOL) - TOL
+        keep &= vs <= np.sqrt(vc**2 + 2 * amax * d) * (1 + TOL) + TOL
+        keep &= (vs + vc) > 0
+        if self.goal_speed is not None:
+            keep &= target[grp] != self.goal_cell
+        sel = np.flatnonzero(keep)
+        grp, m, vs, d = grp[sel], m[sel], vs[sel], d[sel]
+        step = 2 * d / (vc + vs)  # eq. 56-57
+        ok = dh[grp] <= self.climb_rate_max * step * (1 + TOL) + TOL  # PAPER-NOTES 8
+        ok &= t_real + step <= self.space.horizon * (1 + TOL)
+        sel = np.flatnonzero(ok)
+        grp, m, vs, step = grp[sel], m[sel], vs[sel], step[sel]
+        out = Successors(
+            target=target[grp],
+            l=l + m,
+            v=vs,
+            step_time=step,
+            step_length=dd[grp],
+            heading=self.heading[off[grp]],
+            displacement=self.disp[off[grp]],
+        )
+        if self.goal_speed is not None:
+            out = _concat(out, self._goal_arrivals(off, dd, dh, target, vmin, vmax, l, vc, t_real))
+        return out
+
+    def _goal_arrivals(self, off, dd, dh, target, vmin, vmax, l, vc, t_real) -> Successors:
+        """Steps into the goal grid point that arrive at exactly the goal speed."""
+        sel = np.flatnonzero(target == self.goal_cell)
+        if sel.size == 0:
+            return _EMPTY
+        vg = float(self.goal_speed)
+        d = dd[sel]
+        ok = (vg >= vmin[sel] * (1 - TOL)) & (vg <= vmax[sel] * (1 + TOL)) & (vg + vc > 0)
+        ok &= vg >= np.sqrt(np.maximum(vc**2 + 2 * self.a_min * d, 0.0)) * (1 - TOL) - TOL
+        ok &= vg <= np.sqrt(vc**2 + 2 * self.a_max * d) * (1 + TOL) + TOL
+        step = 2 * d / max(vg + vc, 1e-300)
+        ok &= dh[sel] <= self.climb_rate_max * step * (1 + TOL) + TOL
+        ok &= t_real + step <= self.space.horizon * (1 + TOL)
+        m = np.maximum(1, np.rint(step / self.space.dt)).astype(np.int64)
+        ok &= l + m <= self.space.nt
+        s = sel[ok]
+        return Successors(
+            target=target[s],
+            l=l + m[ok],
+            v=np.full(s.size, vg),
+            step_time=step[ok],
+            step_length=dd[s],
+            heading=self.heading[off[s]],
+            displacement=self.disp[off[s]],
+        )
+
+
+def _concat(a: Successors, b: Successors) -> Successors:
+    if len(b) == 0:
+        return a
+    if len(a) == 0:
+        return b
+    return Successors(
+        *(np.concatenate([getattr(a, f), getattr(b, f)]) for f in Successors.__slots__)
+    )
+
+
+_EMPTY = Successors(
+    target=np.zeros(0, np.int64),
+    l=np.zeros(0, np.int64),
+    v=np.zeros(0),
+    step_time=np.zeros(0),
+    step_length=np.zeros(0),
+    heading=np.zeros(0),
+    displacement=np.zeros((0, 3)),
+)

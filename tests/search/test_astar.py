@@ -1,0 +1,139 @@
+"""The A* search: optimality on tiny grids, weights, statuses, determinism, the paper's examples."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import traj4d
+from traj4d.io import result_to_json
+from traj4d.scenario import load_scenario
+from traj4d.search.astar import SearchOptions, plan_search
+from traj4d.verify import verify
+
+from .conftest import random_scenario, tiny
+from .reference import uniform_cost
+
+TINY_CASES = {
+    "free": tiny(),
+    "ellipsoid": tiny(obstacles=[{"type": "ellipsoid", "center": [1500, 0, 250],
+                                  "semi_axes": [300, 400, 300]}]),
+    "cuboid-rotated": tiny(obstacles=[{"type": "cuboid", "center": [1200, 100, 200],
+                                       "size": [300, 600, 500], "psi": 30}]),
+    "goal-speed": tiny(goal={"x": 3000, "y": 0, "h": 250, "v": 40}),
+    "mover": tiny(obstacles=[{"type": "ellipsoid", "center": [2000, "-700 + 20*t", 250],
+                              "semi_axes": [250, 250, 250]}]),
+}
+
+
+def _cost(outcome, s):
+    pts = outcome.points
+    d = np.linalg.norm(np.diff(pts, axis=0), axis=1).sum()
+    return s.cost.kd * d + s.cost.kt * outcome.t[-1]
+
+
+@pytest.mark.parametrize("case", sorted(TINY_CASES))
+def test_w1_matches_exhaustive_uniform_cost(case):
+    s = load_scenario(TINY_CASES[case])
+    out = plan_search(s, SearchOptions(weight=1.0))
+    best, _ = uniform_cost(s)
+    assert out.status == "ok"
+    assert _cost(out, s) == pytest.approx(best, rel=1e-9)
+
+
+@pytest.mark.parametrize("w", [2.0, 5.0, 100.0])
+def test_weighted_cost_within_w_times_optimum(w):
+    s = load_scenario(TINY_CASES["ellipsoid"])
+    best, _ = uniform_cost(s)
+    out = plan_search(s, SearchOptions(weight=w))
+    assert out.status == "ok"
+    assert best - 1e-9 <= _cost(out, s) <= w * best + 1e-9
+
+
+def test_result_cost_is_metrics_cost():
+    s = load_scenario(TINY_CASES["ellipsoid"])
+    r = traj4d.plan(s, refine=False)
+    assert r.status == "ok"
+    m = r.metrics["coarse"]
+    assert m["cost"] == pytest.approx(s.cost.kd * m["distance"] + s.cost.kt * m["time"])
+    assert verify(s, r.coarse, kind="coarse").ok
+
+
+def test_goal_speed_met_on_arrival():
+    s = load_scenario(TINY_CASES["goal-speed"])
+    r = traj4d.plan(s, refine=False)
+    assert r.status == "ok"
+    assert r.coarse.v[-1] == pytest.approx(40.0)
+
+
+def test_moving_obstacle_path_passes_verifier():
+    s = load_scenario(TINY_CASES["mover"])
+    r = traj4d.plan(s, refine=False)
+    assert r.status == "ok"
+    assert verify(s, r.coarse, kind="coarse").ok
+
+
+def test_no_path_when_a_wall_blocks_the_space():
+    wall = {"type": "cuboid", "center": [1500, 0, 500], "size": [100, 3000, 2000]}
+    s = load_scenario(tiny(obstacles=[wall]))
+    out = plan_search(s, SearchOptions(weight=1.0))
+    assert out.status == "no_path"
+    assert "not connected" in out.message
+
+
+def test_no_path_when_the_horizon_is_too_short():
+    s = load_scenario(tiny(grid={"horizon": 20, "nt": 20}))
+    out = plan_search(s, SearchOptions(weight=1.0))
+    assert out.status == "no_path"
+    assert "horizon" in out.message
+
+
+def test_no_path_by_exhaustion_agrees_with_reference():
+    # reachable in space and in the time bound of the heuristic, but not with the turn
+    # limits: the goal sits behind the start at the end of a too-short horizon
+    s = load_scenario(tiny(grid={"horizon": 36, "nt": 36}))
+    out = plan_search(s, SearchOptions(weight=1.0))
+    best, _ = uniform_cost(s)
+    assert (out.status == "no_path") == math.isinf(best)
+
+
+def test_expansion_limit_ends_in_timeout():
+    s = load_scenario(TINY_CASES["ellipsoid"])
+    out = plan_search(s, SearchOptions(weight=1.0, max_expansions=3))
+    assert out.status == "timeout"
+    assert "expansion limit" in out.message
+    assert out.stats["expansions"] == 3
+
+
+def test_time_limit_ends_in_timeout_promptly():
+    s = load_scenario("paper-fig13")
+    out = plan_search(s, SearchOptions(weight=1.0, time_limit=0.05))
+    assert out.status == "timeout"
+    assert "time limit" in out.message
+    assert out.stats["seconds"] < 1.0
+
+
+def test_deterministic_json():
+    s = load_scenario(TINY_CASES["mover"])
+    a = result_to_json(traj4d.plan(s, refine=False))
+    b = result_to_json(traj4d.plan(s, refine=False))
+    for doc in (a, b):
+        doc["metrics"].pop("search_seconds")
+    assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_random_scenarios_ok_verified_or_no_path_proven(seed):
+    s = load_scenario(random_scenario(seed))
+    r = traj4d.plan(s, refine=False, weight=1.0)
+    if r.status == "ok":
+        assert verify(s, r.coarse, kind="coarse").ok
+        best, _ = uniform_cost(s)
+        assert r.metrics["coarse"]["cost"] == pytest.approx(best, rel=1e-9)
+    else:
+        assert r.status == "no_path"
+        best, _ = uniform_cost(s)
+        assert math.isinf(best)
