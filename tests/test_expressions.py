@@ -1,0 +1,93 @@
+"""The safe expression parser: whitelist, numpy values, interval bounds, CasADi form."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from traj4d.errors import ExpressionError
+from traj4d.expressions import parse_expression
+
+VARS = ("x", "y", "h")
+
+
+def test_paper_speed_field_values():
+    e = parse_expression("100 + 200 * abs(2 * y / 2500)", VARS)
+    assert e.variables == ("y",)
+    np.testing.assert_allclose(e.evaluate(x=0, y=np.array([0.0, 625, -1250]), h=0), [100, 200, 300])
+
+
+@pytest.mark.parametrize(
+    "text, rule",
+    [
+        ("__import__('os').system('true')", "unknown function"),
+        ("x.real", "Attribute is not allowed"),
+        ("open", "unknown name"),
+        ("z + 1", "unknown name 'z'"),
+        ("1 if x else 2", "IfExp is not allowed"),
+        ("[x]", "List is not allowed"),
+        ("'a'", "is not a number"),
+        ("x < 2", "Compare is not allowed"),
+        ("min(x)", "at least two"),
+        ("sqrt(x, y)", "exactly one"),
+        ("lambda: 1", "Lambda is not allowed"),
+        ("x +", "cannot parse"),
+        ("", "empty"),
+        ("sin(x=1)", "keyword"),
+        ("(" * 300 + "1" + ")" * 300, ""),
+    ],
+)
+def test_whitelist_refuses(text, rule):
+    with pytest.raises(ExpressionError, match=rule):
+        parse_expression(text, VARS)
+
+
+def test_constants_pi_and_g():
+    e = parse_expression("g * pi", ("t",), {"g": 32.174})
+    assert float(e.evaluate()) == pytest.approx(32.174 * math.pi)
+
+
+SOUNDNESS = [
+    "x * y - 3",
+    "x / (y + 10)",
+    "abs(x) ** 2 + sqrt(abs(y))",
+    "sin(x) * cos(y) + tan(x / 10)",
+    "exp(x / 5) - min(x, y) + max(x, -y, 2)",
+    "x ** 3 - y ** -2",
+    "(x - y) ** 0.5",
+    "-x * -y / 2",
+]
+
+
+@pytest.mark.parametrize("text", SOUNDNESS)
+def test_interval_bounds_enclose_sampled_values(text):
+    e = parse_expression(text, ("x", "y"))
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        a, b = np.sort(rng.uniform(-8, 8, 2))
+        c, d = np.sort(rng.uniform(-8, 8, 2))
+        lo, hi = e.bounds(x=(a, b), y=(c, d))
+        xs = rng.uniform(a, b, 400)
+        ys = rng.uniform(c, d, 400)
+        vals = e.evaluate(x=xs, y=ys)
+        vals = vals[np.isfinite(vals)]
+        if vals.size:
+            assert lo <= vals.min() + 1e-9 and vals.max() - 1e-9 <= hi
+
+
+def test_bounds_are_tight_for_monotone_expressions():
+    e = parse_expression("-1000 + 10 * t", ("t",))
+    lo, hi = e.bounds(t=(np.array([0.0, 5.0]), np.array([1.0, 10.0])))
+    np.testing.assert_allclose(lo, [-1000, -950])
+    np.testing.assert_allclose(hi, [-990, -900])
+
+
+def test_casadi_form_matches_numpy():
+    casadi = pytest.importorskip("casadi")
+    e = parse_expression("100 + 200 * abs(2 * y / 2500) + sin(x) * max(h, 3)", VARS)
+    x, y, h = (casadi.SX.sym(n) for n in VARS)
+    f = casadi.Function("f", [x, y, h], [e.to_casadi(x=x, y=y, h=h)])
+    for px, py, ph in [(0.1, -300.0, 2.0), (1.0, 1200.0, 10.0)]:
+        assert float(f(px, py, ph)) == pytest.approx(float(e.evaluate(x=px, y=py, h=ph)))
