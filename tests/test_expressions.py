@@ -22,7 +22,8 @@ def test_paper_speed_field_values():
 @pytest.mark.parametrize(
     "text, rule",
     [
-        ("__import__('os').system('true')", "unknown function"),
+        ("__import__('os').system('true')", "only plain function names"),
+        ("__import__('os')", "unknown function"),
         ("x.real", "Attribute is not allowed"),
         ("open", "unknown name"),
         ("z + 1", "unknown name 'z'"),

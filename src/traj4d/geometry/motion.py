@@ -143,3 +143,102 @@ class ObstacleSpec:
     @property
     def is_static(self) -> bool:
         return all(f.is_constant for f in (*self.anchor, *self.dims, *self.angles))
+
+
+# -- evaluating specs at times (added by the geometry layer) --------------------
+@dataclass(frozen=True, slots=True)
+class ObstacleParams:
+    """An obstacle's parameters at ``n`` times (or their bounds over ``n`` intervals).
+
+    ``anchor (n, 3)``, ``dims (n, k)``, ``angles (n, 3)`` radians (phi, theta, psi).
+    """
+
+    anchor: np.ndarray
+    dims: np.ndarray
+    angles: np.ndarray
+
+
+def params_at(spec: ObstacleSpec, times: np.ndarray | float) -> ObstacleParams:
+    """The spec's parameters at each of ``times`` ``(n,)``."""
+    t = np.atleast_1d(np.asarray(times, float)).reshape(-1)
+
+    def col(fs):
+        return np.stack([np.broadcast_to(f.value(t), t.shape) for f in fs], axis=-1)
+
+    return ObstacleParams(col(spec.anchor), col(spec.dims), col(spec.angles))
+
+
+def params_bounds(spec: ObstacleSpec, t0: np.ndarray, t1: np.ndarray
+                  ) -> tuple[ObstacleParams, ObstacleParams]:
+    """Guaranteed (lo, hi) of every parameter over each ``[t0, t1]`` ``(n,)``."""
+    t0 = np.atleast_1d(np.asarray(t0, float)).reshape(-1)
+    t1 = np.atleast_1d(np.asarray(t1, float)).reshape(-1)
+
+    def col(fs):
+        lo, hi = [], []
+        for f in fs:
+            a, b = f.bounds(t0, t1)
+            lo.append(np.broadcast_to(a, t0.shape))
+            hi.append(np.broadcast_to(b, t0.shape))
+        return np.stack(lo, -1), np.stack(hi, -1)
+
+    (al, ah), (dl, dh), (gl, gh) = col(spec.anchor), col(spec.dims), col(spec.angles)
+    return ObstacleParams(al, dl, gl), ObstacleParams(ah, dh, gh)
+
+
+def constant_spec(kind: str, name: str, anchor, dims, angles=(0.0, 0.0, 0.0),
+                  mesh: Any = None) -> ObstacleSpec:
+    """An :class:`ObstacleSpec` with constant parameters (angles in radians)."""
+    return ObstacleSpec(
+        kind=kind,
+        name=name,
+        anchor=tuple(Constant(float(v)) for v in anchor),
+        dims=tuple(Constant(float(v)) for v in dims),
+        angles=tuple(Constant(float(v)) for v in angles),
+        mesh=mesh,
+    )
+
+
+def obstacle_at(spec: ObstacleSpec, t: float = 0.0):
+    """The static primitive (``primitives.Ellipsoid`` ... ``MeshObstacle``) at time ``t``.
+
+    A mesh is placed as ``p = position + R.T @ (scale * v)`` with ``R`` of eq. 2,
+    the same convention as the other primitives' principal frames.
+    """
+    from . import primitives as P
+
+    p = params_at(spec, t)
+    c, d, (phi, theta, psi) = p.anchor[0], p.dims[0], p.angles[0]
+    if spec.kind == "ellipsoid":
+        return P.Ellipsoid(tuple(c), tuple(d), phi, theta, psi)
+    if spec.kind == "cuboid":
+        return P.Cuboid(tuple(c), tuple(d), phi, theta, psi)
+    if spec.kind == "cylinder":
+        return P.Cylinder(tuple(c), d[0], d[1], d[2], phi, theta)
+    if spec.kind == "pyramid":
+        return P.Pyramid(tuple(c), (d[0], d[1]), d[2], phi, theta, psi)
+    if spec.kind == "mesh":
+        import trimesh
+
+        from .frames import rotation
+
+        rot = rotation(phi, theta, psi)
+        v = np.asarray(spec.mesh.vertices, float) * d[0] @ rot + c
+        return P.MeshObstacle(trimesh.Trimesh(v, np.asarray(spec.mesh.faces), process=False))
+    raise ValueError(f"unknown obstacle kind {spec.kind!r}")
+
+
+def load_mesh(path: str) -> Any:
+    """Load a closed triangle mesh (``trimesh.Trimesh``) from a file.
+
+    Raises ``ValueError`` when the file holds no triangles or the mesh is not
+    closed (watertight); the scenario loader turns that into a ScenarioError.
+    """
+    import trimesh
+
+    mesh = trimesh.load(path, force="mesh")
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise ValueError("holds no triangle mesh")
+    if not mesh.is_watertight:
+        raise ValueError("mesh is not closed (watertight)")
+    return mesh
