@@ -37,7 +37,7 @@ def test_paper_speed_field_values():
         ("x +", "cannot parse"),
         ("", "empty"),
         ("sin(x=1)", "keyword"),
-        ("(" * 300 + "1" + ")" * 300, ""),
+        ("(" * 300 + "1" + ")" * 300, "nested too deeply|more than|cannot parse"),
     ],
 )
 def test_whitelist_refuses(text, rule):
