@@ -209,8 +209,10 @@ def plan_search(
         succ = gen.expand(cell, l, vc, float(store.psi[slot]), tc)
         if len(succ) == 0:
             continue
+        mv = gen.moves_from(cell)  # cached: the arrays the successors index
+        target = mv.target[succ.move]
         g_new = g_arr[slot] + kd * succ.step_length + kt * succ.step_time  # eq. 55-59
-        rows = store.rows(succ.target)
+        rows = store.rows(target)
         existing = store.slots[rows, succ.l]
         seen = existing >= 0
         ex = np.where(seen, existing, 0)
@@ -219,8 +221,8 @@ def plan_search(
         if sel.size == 0:
             continue
         if moving is not None:
-            p0 = gen.space.to_world(*space.unravel(cell))
-            p1 = p0 + succ.displacement[sel]
+            p0 = space.to_world(*space.unravel(cell))
+            p1 = p0 + mv.displacement[succ.move[sel]]
             n = sel.size
             free = moving.segments_free(
                 np.broadcast_to(p0, p1.shape),
@@ -241,20 +243,17 @@ def plan_search(
             store.slots[rows[sel][new], succ.l[sel][new]] = fresh
         g_arr = store.g
         g_s = g_new[sel]
+        move = succ.move[sel]
+        v_s = succ.v[sel]
         g_arr[slots] = g_s
-        store.v[slots] = succ.v[sel]
+        store.v[slots] = v_s
         store.t[slots] = tc + succ.step_time[sel]
-        store.psi[slots] = succ.heading[sel]
+        store.psi[slots] = mv.heading[move]
         store.parent[slots] = slot
-        store.cell[slots] = succ.target[sel]
+        store.cell[slots] = target[sel]
         store.l[slots] = succ.l[sel]
-        ti, tj, tk = space.unravel(succ.target[sel])
-        d = np.sqrt(
-            ((ti - space.goal_index[0]) * space.dl) ** 2
-            + ((tj - space.goal_index[1]) * space.dd) ** 2
-            + ((tk - space.goal_index[2]) * space.dh) ** 2
-        )
-        f_s = g_s + weights(d) * heur.cost_from_distance(d, succ.v[sel])  # eq. 54
+        d = mv.goal_distance[move]
+        f_s = g_s + weights(d) * heur.cost_from_distance(d, v_s)  # eq. 54
         order = np.argsort(f_s, kind="stable")
         batches.append((f_s[order].tolist(), slots[order].tolist(), g_s[order].tolist(), seq))
         # seq numbers: insertion order of the successors (before sorting) breaks ties

@@ -58,26 +58,32 @@ TOL = 1e-9
 class CellMoves:
     """The static part of the moves from one grid point, for all offsets at once."""
 
-    offset: np.ndarray  # (m,) indices into the generator's offset table
     target: np.ndarray  # (m,) target cell ids
+    length: np.ndarray  # (m,) eq. 40 step lengths
+    dh: np.ndarray  # (m,) |altitude change|
+    heading: np.ndarray  # (m,) rad clockwise from north
+    displacement: np.ndarray  # (m, 3) world displacement
     vmin: np.ndarray  # (m,) v_min at the target point
     vmax: np.ndarray  # (m,) v_max at the target point
+    goal_distance: np.ndarray  # (m,) eq. 60 distance from the target to the goal point
 
 
 @dataclass(frozen=True, slots=True)
 class Successors:
-    """Parallel arrays describing the successors of one state."""
+    """Parallel arrays describing the successors of one state.
 
-    target: np.ndarray  # cell ids
+    ``move`` indexes the :class:`CellMoves` of the expanded grid point, where
+    the target, heading, displacement and goal distance of each successor are.
+    """
+
+    move: np.ndarray  # indices into the cell's CellMoves
     l: np.ndarray  # grid time indices (eq. 46)
     v: np.ndarray  # speeds at the successor (eq. 52-53)
     step_time: np.ndarray  # eq. 57 time of the step
     step_length: np.ndarray  # eq. 40
-    heading: np.ndarray  # heading of the step, rad clockwise from north
-    displacement: np.ndarray  # (n, 3) world displacement
 
     def __len__(self) -> int:
-        return int(self.target.shape[0])
+        return int(self.l.shape[0])
 
 
 class SuccessorGenerator:
@@ -99,6 +105,7 @@ class SuccessorGenerator:
         self.climb_rate_max = veh.climb_rate_max
         self.max_heading_change = veh.max_heading_change
         self.goal_cell = int(space.cell_id(*space.goal_index))
+        self.goal_point = space.to_world(*space.goal_index)
         self.goal_speed = scenario.goal.v
         n = scenario.grid.depth
         r = np.arange(-n, n + 1)
@@ -152,120 +159,132 @@ class SuccessorGenerator:
             ok = self.static_world.segments_free_static(np.broadcast_to(p0, p1.shape), p1)
             idx, target = idx[ok], target[ok]
         pts = self.space.to_world(ti[idx], tj[idx], tk[idx]) if idx.size else np.zeros((0, 3))
-        vmin = self.v_min_field.value(pts[:, 0], pts[:, 1], pts[:, 2])
-        vmax = self.v_max_field.value(pts[:, 0], pts[:, 1], pts[:, 2])
-        moves = CellMoves(offset=idx, target=target, vmin=vmin, vmax=vmax)
+        moves = CellMoves(
+            target=target,
+            length=self.length[idx],
+            dh=self.dh_abs[idx],
+            heading=self.heading[idx],
+            displacement=self.disp[idx],
+            vmin=self.v_min_field.value(pts[:, 0], pts[:, 1], pts[:, 2]),
+            vmax=self.v_max_field.value(pts[:, 0], pts[:, 1], pts[:, 2]),
+            goal_distance=np.linalg.norm(pts - self.goal_point, axis=1),
+        )
         self._cache[cell] = moves
         return moves
 
     # -- dynamic part, per state ------------------------------------------
     def expand(self, cell: int, l: int, vc: float, psi: float, t_real: float) -> Successors:
-        """Successors of the state (cell, l) with speed ``vc``, heading ``psi`` (nan: none)."""
+        """Successors of the state (cell, l) with speed ``vc``, heading ``psi`` (nan: none).
+
+        Every constraint on a step is a bound on the successor speed V_s, and V_s
+        falls as the time increment m grows (eq. 52), so the feasible increments
+        of each offset form at most three runs, computed per offset before any
+        successor is enumerated: the first increment when it clips to v_max, the
+        unclipped increments, and the first increment that clips to v_min.
+        """
         mv = self.moves_from(cell)
-        off = mv.offset
-        dd = self.length[off]
-        dh = self.dh_abs[off]
-        keep = np.ones(off.shape, dtype=bool)
+        dd, dh = mv.length, mv.dh
+        keep = None
         if vc > 0:
-            keep &= dh <= self.climb_rate_max * dd / vc * (1 + TOL)  # eq. 39
+            keep = dh * vc <= self.climb_rate_max * dd * (1 + TOL)  # eq. 39
         if not math.isnan(psi):
-            turn = np.abs((self.heading[off] - psi + math.pi) % (2 * math.pi) - math.pi)
+            turn = np.abs((mv.heading - psi + math.pi) % (2 * math.pi) - math.pi)
             limit = self.max_heading_change
             if vc > 0:
-                limit = np.minimum(limit, self.yaw_rate_max * dd / vc)  # eq. 43
-            keep &= turn <= limit * (1 + TOL) + TOL
-        sel = np.flatnonzero(keep)
-        if sel.size == 0:
-            return _EMPTY
-        off, dd, dh = off[sel], dd[sel], dh[sel]
-        target, vmin, vmax = mv.target[sel], mv.vmin[sel], mv.vmax[sel]
+                limit = np.minimum(limit, (self.yaw_rate_max / vc) * dd)  # eq. 43
+            ok = turn <= limit * (1 + TOL) + TOL
+            keep = ok if keep is None else keep & ok
+        if keep is not None:
+            sel = np.flatnonzero(keep)
+            if sel.size == 0:
+                return _EMPTY
+            dd, dh, vmin, vmax = dd[sel], dh[sel], mv.vmin[sel], mv.vmax[sel]
+        else:
+            sel = np.arange(dd.size)
+            vmin, vmax = mv.vmin, mv.vmax
         dt = self.space.dt
         amax, amin = self.a_max, self.a_min
-        # eq. 48-49: shortest step time (accelerate at a_max, then hold v_max)
-        d_t1 = (vmax**2 - vc**2) / (2 * amax)
-        tau_a = (np.sqrt(np.maximum(vc**2 + 2 * amax * dd, 0.0)) - vc) / amax
-        tau_b = (vmax - vc) / amax + (dd - d_t1) / vmax
-        tau_min = np.where(dd <= d_t1, tau_a, tau_b)
-        # eq. 50-51: longest step time (decelerate at a_min, then hold v_min)
+        vc2 = vc * vc
         t_left = self.space.horizon - l * dt  # eq. 50's cap uses the grid time
-        d_t2 = (vmin**2 - vc**2) / (2 * amin)
         with np.errstate(divide="ignore", invalid="ignore"):
-            tau_c = (np.sqrt(np.maximum(vc**2 + 2 * amin * dd, 0.0)) - vc) / amin
-            hold = np.where(vmin > 0, (dd - d_t2) / np.where(vmin > 0, vmin, 1.0), np.inf)
-            tau_d = np.minimum(t_left, (vmin - vc) / amin + hold)
-        tau_max = np.where(dd <= d_t2, tau_c, tau_d)
-        tau_max = np.minimum(tau_max, t_left)
-        m_lo = np.maximum(1, np.ceil(tau_min / dt - TOL)).astype(np.int64)
-        m_hi = np.floor(tau_max / dt + TOL).astype(np.int64)
-        m_hi = np.minimum(m_hi, self.space.nt - l)
-        counts = np.maximum(m_hi - m_lo + 1, 0)
+            # eq. 48-49: shortest step time (accelerate at a_max, then hold v_max)
+            v_acc = np.sqrt(vc2 + (2 * amax) * dd)
+            d_t1 = (vmax * vmax - vc2) / (2 * amax)
+            tau_min = np.where(
+                dd <= d_t1, (v_acc - vc) / amax, (vmax - vc) / amax + (dd - d_t1) / vmax
+            )
+            # eq. 50-51: longest step time (decelerate at a_min, then hold v_min)
+            v_dec = np.sqrt(np.maximum(vc2 + (2 * amin) * dd, 0.0))
+            d_t2 = (vmin * vmin - vc2) / (2 * amin)
+            tau_hold = (vmin - vc) / amin + (dd - d_t2) / vmin  # inf when v_min = 0
+            tau_max = np.where(dd <= d_t2, (v_dec - vc) / amin, tau_hold)
+            m_lo = np.maximum(1.0, np.ceil(tau_min / dt - TOL))
+            m_hi = np.minimum(np.floor(np.minimum(tau_max, t_left) / dt + TOL), self.space.nt - l)
+            # bounds on V_s: eq. 44-45, the real climb rate (PAPER-NOTES 8), the horizon
+            two_d = 2 * dd
+            v_up = v_acc * (1 + TOL) + TOL
+            v_up = np.minimum(v_up, two_d * self.climb_rate_max / dh * (1 + TOL) + TOL - vc)
+            v_low = np.maximum(v_dec, two_d / (self.space.horizon - t_real) - vc)
+            v_low = v_low * (1 - TOL) - TOL
+            if vc <= 0:
+                v_low = np.maximum(v_low, 1e-12)  # V_s + V_c > 0: the step must take finite time
+            # runs of m: raw V_s > v_max below m_he, < v_min from m_le on (eq. 52-53)
+            step_dt = two_d / dt
+            m_he = np.ceil(step_dt / (vmax + vc) - TOL)
+            m_le = np.floor(step_dt / (vmin + vc) + TOL) + 1
+            lead = (m_lo < m_he) & (m_lo <= m_hi) & (vmax >= v_low) & (vmax <= v_up)
+            a = np.maximum(np.maximum(m_lo, m_he), np.ceil(step_dt / (v_up + vc) - TOL))
+            b = np.minimum(np.minimum(m_hi, m_le - 1), np.floor(step_dt / (v_low + vc) + TOL))
+            tail_m = np.maximum(m_le, m_lo)
+            tail = (tail_m <= m_hi) & (vmin >= v_low) & (vmin <= v_up)
+        n_mid = np.maximum(b - a + 1, 0.0)
+        n_mid = np.where(np.isfinite(n_mid), n_mid, 0.0)
+        counts = (lead + n_mid + tail).astype(np.int64)
         total = int(counts.sum())
         if total == 0:
             return _EMPTY
-        grp = np.repeat(np.arange(off.size), counts)
-        starts = np.cumsum(counts) - counts
-        m = m_lo[grp] + (np.arange(total) - starts[grp])
+        grp = np.repeat(np.arange(counts.size), counts)
+        k = np.arange(total) - (np.cumsum(counts) - counts)[grp]
+        lead_g = lead[grp]
+        n_first = lead_g + n_mid[grp]
+        m = np.where(k < lead_g, m_lo[grp], np.where(k < n_first, a[grp] + (k - lead_g), tail_m[grp]))
         d = dd[grp]
-        raw = 2 * d / (m * dt) - vc  # eq. 52
-        lo, hi = vmin[grp], vmax[grp]
-        vs = np.clip(raw, lo, hi)  # eq. 53
-        first = np.zeros(total, dtype=bool)
-        first[starts[counts > 0]] = True
-        clipped_low = raw < lo
-        clipped_high = raw > hi
-        prev_low = np.concatenate(([False], clipped_low[:-1])) & ~first
-        keep = ~((clipped_low & prev_low) | (clipped_high & ~first))  # PAPER-NOTES 5
-        # eq. 44-45 on the clipped speed
-        keep &= vs >= np.sqrt(np.maximum(vc**2 + 2 * amin * d, 0.0)) * (1 - TOL) - TOL
-        keep &= vs <= np.sqrt(vc**2 + 2 * amax * d) * (1 + TOL) + TOL
-        keep &= (vs + vc) > 0
-        if self.goal_speed is not None:
-            keep &= target[grp] != self.goal_cell
-        sel = np.flatnonzero(keep)
-        grp, m, vs, d = grp[sel], m[sel], vs[sel], d[sel]
-        step = 2 * d / (vc + vs)  # eq. 56-57
-        ok = dh[grp] <= self.climb_rate_max * step * (1 + TOL) + TOL  # PAPER-NOTES 8
-        ok &= t_real + step <= self.space.horizon * (1 + TOL)
-        sel = np.flatnonzero(ok)
-        grp, m, vs, step = grp[sel], m[sel], vs[sel], step[sel]
+        vs = np.clip(2 * d / (m * dt) - vc, vmin[grp], vmax[grp])  # eq. 52-53
         out = Successors(
-            target=target[grp],
-            l=l + m,
+            move=sel[grp],
+            l=l + m.astype(np.int64),
             v=vs,
-            step_time=step,
-            step_length=dd[grp],
-            heading=self.heading[off[grp]],
-            displacement=self.disp[off[grp]],
+            step_time=2 * d / (vc + vs),  # eq. 56-57
+            step_length=d,
         )
         if self.goal_speed is not None:
-            out = _concat(out, self._goal_arrivals(off, dd, dh, target, vmin, vmax, l, vc, t_real))
+            out = self._with_goal_speed(out, mv, sel, l, vc, t_real)
         return out
 
-    def _goal_arrivals(self, off, dd, dh, target, vmin, vmax, l, vc, t_real) -> Successors:
-        """Steps into the goal grid point that arrive at exactly the goal speed."""
-        sel = np.flatnonzero(target == self.goal_cell)
-        if sel.size == 0:
-            return _EMPTY
+    def _with_goal_speed(self, out, mv, sel, l, vc, t_real) -> Successors:
+        """Arrivals at the goal only at exactly the goal speed (one per offset)."""
+        at_goal = mv.target[out.move] == self.goal_cell
+        if at_goal.any():
+            keep = np.flatnonzero(~at_goal)
+            out = Successors(*(getattr(out, f)[keep] for f in Successors.__slots__))
+        into = sel[mv.target[sel] == self.goal_cell]
+        if into.size == 0:
+            return out
         vg = float(self.goal_speed)
-        d = dd[sel]
-        ok = (vg >= vmin[sel] * (1 - TOL)) & (vg <= vmax[sel] * (1 + TOL)) & (vg + vc > 0)
-        ok &= vg >= np.sqrt(np.maximum(vc**2 + 2 * self.a_min * d, 0.0)) * (1 - TOL) - TOL
-        ok &= vg <= np.sqrt(vc**2 + 2 * self.a_max * d) * (1 + TOL) + TOL
+        d, dh = mv.length[into], mv.dh[into]
+        ok = (vg >= mv.vmin[into] * (1 - TOL)) & (vg <= mv.vmax[into] * (1 + TOL)) & (vg + vc > 0)
+        ok &= vg * vg >= (vc * vc + 2 * self.a_min * d) * (1 - TOL) - TOL  # eq. 44
+        ok &= vg * vg <= (vc * vc + 2 * self.a_max * d) * (1 + TOL) + TOL  # eq. 45
         step = 2 * d / max(vg + vc, 1e-300)
-        ok &= dh[sel] <= self.climb_rate_max * step * (1 + TOL) + TOL
+        ok &= dh <= self.climb_rate_max * step * (1 + TOL) + TOL
         ok &= t_real + step <= self.space.horizon * (1 + TOL)
         m = np.maximum(1, np.rint(step / self.space.dt)).astype(np.int64)
         ok &= l + m <= self.space.nt
-        s = sel[ok]
-        return Successors(
-            target=target[s],
-            l=l + m[ok],
-            v=np.full(s.size, vg),
-            step_time=step[ok],
-            step_length=dd[s],
-            heading=self.heading[off[s]],
-            displacement=self.disp[off[s]],
+        arrivals = Successors(
+            move=into[ok], l=l + m[ok], v=np.full(int(ok.sum()), vg),
+            step_time=step[ok], step_length=d[ok],
         )
+        return _concat(out, arrivals)
 
 
 def _concat(a: Successors, b: Successors) -> Successors:
@@ -279,11 +298,9 @@ def _concat(a: Successors, b: Successors) -> Successors:
 
 
 _EMPTY = Successors(
-    target=np.zeros(0, np.int64),
+    move=np.zeros(0, np.int64),
     l=np.zeros(0, np.int64),
     v=np.zeros(0),
     step_time=np.zeros(0),
     step_length=np.zeros(0),
-    heading=np.zeros(0),
-    displacement=np.zeros((0, 3)),
 )
