@@ -18,7 +18,11 @@ from traj4d.search.successors import SuccessorGenerator
 
 
 def uniform_cost(scenario, max_states: int = 2_000_000):
-    """Lowest past cost to the goal grid point (inf when unreachable), and states closed."""
+    """Lowest past cost to the goal grid point (inf when unreachable), and states closed.
+
+    Same state identity as the A* search: one arrival per (grid point, time
+    index), the lowest past cost, ties toward the higher speed.
+    """
     space = SearchSpace.from_scenario(scenario)
     gen = SuccessorGenerator(scenario, space)
     kd, kt = scenario.cost.kd, scenario.cost.kt
@@ -42,10 +46,13 @@ def uniform_cost(scenario, max_states: int = 2_000_000):
         succ = gen.expand(cell, l, v, psi, t)
         if len(succ) == 0:
             continue
+        moves = gen.moves_from(cell)
+        target = moves.target[succ.move]
+        heading = moves.heading[succ.move]
         free = np.ones(len(succ), dtype=bool)
         if moving is not None:
             p0 = space.to_world(*space.unravel(cell))
-            p1 = p0 + succ.displacement
+            p1 = p0 + moves.displacement[succ.move]
             n = len(succ)
             free = moving.segments_free(
                 np.broadcast_to(p0, p1.shape), p1, np.full(n, t), t + succ.step_time,
@@ -54,11 +61,16 @@ def uniform_cost(scenario, max_states: int = 2_000_000):
         for q in range(len(succ)):
             if not free[q]:
                 continue
-            nk = (int(succ.target[q]), int(succ.l[q]))
+            nk = (int(target[q]), int(succ.l[q]))
             if nk in closed:
                 continue
             ng = g + kd * succ.step_length[q] + kt * succ.step_time[q]
-            if nk not in best or ng < best[nk][0] - 1e-9 * abs(ng):
-                best[nk] = (ng, float(succ.v[q]), float(succ.heading[q]), t + succ.step_time[q])
+            old = best.get(nk)
+            if (
+                old is None
+                or ng < old[0] - 1e-9 * abs(ng)
+                or (abs(ng - old[0]) <= 1e-9 * abs(ng) and succ.v[q] > old[1] + 1e-12)
+            ):
+                best[nk] = (ng, float(succ.v[q]), float(heading[q]), t + succ.step_time[q])
                 heapq.heappush(heap, (ng, next(tie), nk))
     return math.inf, len(closed)

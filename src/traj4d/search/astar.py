@@ -3,8 +3,16 @@
 State identity (PAPER-NOTES 10): a search state is a grid point and a grid
 time index, (i, j, k, l). The paper keys states this way although a state's
 speed, heading and real time depend on the path that reached it; each state
-keeps the single arrival with the lowest past cost (eq. 59) and a better
-arrival replaces an open one. Closed states are not reopened. The price: two
+keeps the single arrival with the lowest past cost (eq. 59), ties broken
+toward the higher speed so that the kept arrival does not depend on the order
+in which arrivals are generated, and a better arrival replaces an open one.
+
+Departure from PAPER-NOTES 10: a better arrival also *reopens* a closed state.
+The heuristic depends on the arrival speed, not only on the state key, so it
+is not consistent over a state's arrivals; without reopening, A* at W = 1
+could close a state with an arrival that an exhaustive uniform-cost search
+would replace, and return a costlier path. On the paper's examples this never
+happens (0 reopenings), so their results are those of the notes. The price: two
 arrivals at the same (i, j, k, l) with different speeds or headings are merged,
 so an arrival with a higher past cost but a speed or heading that would have
 made a cheaper continuation possible is lost. With W = 1 the search is
@@ -34,6 +42,8 @@ from ..scenario import Scenario
 from .heuristic import Heuristic
 from .space import SearchSpace
 from .successors import SuccessorGenerator
+
+PROOF_AFTER = 1500  # expansions before the segment-level unreachability proof runs
 
 
 @dataclass(frozen=True, slots=True)
@@ -143,7 +153,8 @@ def plan_search(
         far, near, radius = dyn
         return np.where(d > radius, far, near)
 
-    stats = {"expansions": 0, "pushed": 0, "popped": 0, "stale": 0, "cells_cached": 0}
+    stats = {"expansions": 0, "pushed": 0, "popped": 0, "stale": 0, "reopened": 0,
+             "cells_cached": 0}
     start_cell = int(space.cell_id(*space.start_index))
     goal_cell = gen.goal_cell
 
@@ -194,6 +205,11 @@ def plan_search(
         cell = int(store.cell[slot])
         if cell == goal_cell:  # PAPER-NOTES 11: goal test on pop, at any l
             return finish("ok", "", **_path(store, slot, space, gen))
+        if stats["expansions"] == PROOF_AFTER and not _moves_connected(gen, start_cell, goal_cell):
+            return finish(
+                "no_path",
+                "the goal is not connected to the start by obstacle-free grid segments",
+            )
         if stats["expansions"] >= max_exp:
             return finish("timeout", f"stopped by the expansion limit ({int(max_exp)})")
         now = clock()
@@ -216,7 +232,10 @@ def plan_search(
         existing = store.slots[rows, succ.l]
         seen = existing >= 0
         ex = np.where(seen, existing, 0)
-        better = ~seen | (~store.closed[ex] & (g_new < store.g[ex] - 1e-9 * np.abs(g_new)))
+        g_old = store.g[ex]
+        margin = 1e-9 * np.abs(g_new)
+        better = ~seen | (g_new < g_old - margin)
+        better |= seen & (np.abs(g_new - g_old) <= margin) & (succ.v > store.v[ex] + 1e-12)
         sel = np.flatnonzero(better)
         if sel.size == 0:
             continue
@@ -237,6 +256,10 @@ def plan_search(
                 continue
         slots = np.where(seen[sel], existing[sel], -1)
         new = slots < 0
+        reopened = int(np.count_nonzero(store.closed[slots[~new]]))
+        if reopened:
+            store.closed[slots[~new]] = False
+            stats["reopened"] += reopened
         if new.any():
             fresh = store.allocate(int(new.sum()))
             slots[new] = fresh
@@ -319,6 +342,34 @@ def _connected(space, free_flat, shape, start_cell, goal_cell, gen) -> bool:
         if np.array_equal(grown, reach):
             return False
         reach = grown
+
+
+def _moves_connected(gen: SuccessorGenerator, start_cell: int, goal_cell: int) -> bool:
+    """Whether the goal is reachable through obstacle-free static segments.
+
+    A superset of the search graph (speed, turn, climb and time ignored, moving
+    obstacles too), so False proves there is no path, including through walls
+    thinner than a grid cell that the point test of :func:`_connected` cannot
+    see. Costs one cached static-move computation per reachable grid point,
+    which the search reuses, so it runs only once a search has gone long.
+    """
+    # greedy best-first toward the goal: quick to find a connection when there is
+    # one, exhaustive over the start's component when there is none
+    seen = np.zeros(gen.space.n_cells, dtype=bool)
+    seen[start_cell] = True
+    heap = [(0.0, start_cell)]
+    while heap:
+        _, cell = heapq.heappop(heap)
+        if cell == goal_cell:
+            return True
+        moves = gen.moves_from(cell)
+        fresh = ~seen[moves.target]
+        if fresh.any():
+            targets = moves.target[fresh]
+            seen[targets] = True
+            for d, c in zip(moves.goal_distance[fresh].tolist(), targets.tolist(), strict=True):
+                heapq.heappush(heap, (d, c))
+    return False
 
 
 def _dilate(a: np.ndarray, axis: int, n: int) -> np.ndarray:

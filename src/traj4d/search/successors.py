@@ -141,7 +141,7 @@ class SuccessorGenerator:
         return self._point_free
 
     def moves_from(self, cell: int) -> CellMoves:
-        """Offsets from ``cell`` whose target is in the grid, free, and reached by a free segment."""
+        """Moves from ``cell`` to free grid points in range, along obstacle-free segments."""
         moves = self._cache.get(cell)
         if moves is not None:
             return moves
@@ -247,7 +247,8 @@ class SuccessorGenerator:
         k = np.arange(total) - (np.cumsum(counts) - counts)[grp]
         lead_g = lead[grp]
         n_first = lead_g + n_mid[grp]
-        m = np.where(k < lead_g, m_lo[grp], np.where(k < n_first, a[grp] + (k - lead_g), tail_m[grp]))
+        mid_m = np.where(k < n_first, a[grp] + (k - lead_g), tail_m[grp])
+        m = np.where(k < lead_g, m_lo[grp], mid_m)
         d = dd[grp]
         vs = np.clip(2 * d / (m * dt) - vc, vmin[grp], vmax[grp])  # eq. 52-53
         out = Successors(
