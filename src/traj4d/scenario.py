@@ -37,7 +37,7 @@ from pydantic_core import PydanticCustomError
 
 from .errors import ExpressionError, ScenarioError
 from .expressions import Expression, parse_expression
-from .geometry.motion import Constant, ObstacleSpec, TimeExpression, Track
+from .geometry.motion import Constant, ObstacleSpec, TimeExpression, Track, load_mesh
 from .vehicle import SpeedField, VehicleLimits
 
 __all__ = [
@@ -163,8 +163,8 @@ MAX_STATES = 2_000_000_000
 #: Guards against documents that would take long to even look at.
 MAX_FILE_BYTES = 64 * 1024 * 1024
 MAX_DOCUMENT_NODES = 1_000_000
-#: Speed fields are sampled on the grid when interval bounds cannot prove a rule;
-#: above this many points, on a regular subset of it that keeps its corners.
+#: Speed fields are checked at the grid points; above this many, at a regular
+#: subset that keeps the corners. Moving sizes: at up to this many times.
 _MAX_FIELD_SAMPLES = 1_000_000
 _MAX_TIME_SAMPLES = 400_001
 
@@ -221,7 +221,9 @@ def _type_name(value: Any) -> str:
         return "text"
     if value is None:
         return "null"
-    return "a number"
+    if isinstance(value, int | float):
+        return "a number"
+    return f"a {type(value).__name__}"  # e.g. a date: YAML reads 2024-01-01 as one
 
 
 # -- scalar validators --------------------------------------------------------
@@ -297,11 +299,10 @@ def _number_or_expression(value: Any, info: ValidationInfo, variables: tuple[str
                 raise _fail(f"must be a finite number (got {_show(out)} from {_show(value)})")
             return out
         return expr
-    try:
+    if isinstance(value, int | float):  # booleans and non-finite numbers: _to_number says why
         return _to_number(value)
-    except PydanticCustomError:
-        names = ", ".join(variables)
-        raise _fail(f"must be a number or an expression in {names} (got {_show(value)})") from None
+    names = ", ".join(variables)
+    raise _fail(f"must be a number or an expression in {names} (got {_type_name(value)})")
 
 
 def _time_value(value: Any, info: ValidationInfo) -> Any:
@@ -589,6 +590,9 @@ _LIST_LENGTHS = {
 }
 
 
+_KEY_ERRORS = ("extra_forbidden", "invalid_key")
+
+
 def _rule_of(error: Mapping[str, Any], siblings: list[Mapping[str, Any]]) -> tuple[str, str]:
     """(field path, rule) for one pydantic error."""
     kind = error["type"]
@@ -602,7 +606,7 @@ def _rule_of(error: Mapping[str, Any], siblings: list[Mapping[str, Any]]) -> tup
         parent = loc[:-1]
         # a misspelt key gives both "missing" and "unknown key": the second says more
         for other in siblings:
-            if other["type"] == "extra_forbidden" and tuple(other["loc"])[:-1] == parent:
+            if other["type"] in _KEY_ERRORS and tuple(other["loc"])[:-1] == parent:
                 return _rule_of(other, [])
         return path, "is required"
     if kind == "extra_forbidden":
@@ -620,9 +624,14 @@ def _rule_of(error: Mapping[str, Any], siblings: list[Mapping[str, Any]]) -> tup
             where = f" for {article} {loc[2]}"
         listing = f" (allowed: {', '.join(allowed)})" if allowed else ""
         return path, f"unknown key{where}{listing}{hint}"
+    if kind == "invalid_key":
+        key = value if value is not None else loc[-1]
+        hint = " (YAML reads unquoted yes/no/on/off as booleans)" if isinstance(key, bool) else ""
+        return _field_path(loc[:-1]), f"key {_show(key)} is not a name{hint}"
     if kind == "union_tag_invalid":
         kinds = ", ".join(_OBSTACLE_MODELS)
-        return f"{path}.type", f"must be one of {kinds} (got {_show(ctx.get('tag'))})"
+        tag = value.get("type") if isinstance(value, Mapping) else ctx.get("tag")
+        return f"{path}.type", f"must be one of {kinds} (got {_show(tag)})"
     if kind == "union_tag_not_found":
         kinds = ", ".join(_OBSTACLE_MODELS)
         return f"{path}.type", f"is required (one of {kinds})"
@@ -710,52 +719,41 @@ def _check_grid_memory(grid: _Grid) -> None:
         )
 
 
-def _altitude_levels(h0: float, height: float, nh: int) -> np.ndarray:
-    """Grid altitudes with the start on a level (PAPER-NOTES.md 2)."""
+def _altitude_spacing(h0: float, height: float, nh: int) -> tuple[float, int]:
+    """(spacing, number of levels above the ground) with the start on a level (PAPER-NOTES 2)."""
     dh = height / nh
     if h0 > 0:
         dh = h0 / max(1, round(h0 / dh))
-    count = int(math.floor(height / dh + 1e-9))
-    return np.arange(count + 1, dtype=float) * dh
+    return dh, int(math.floor(height / dh + 1e-9))
 
 
-def _axis_sample(count: int, length: float, offset: float, limit: int) -> np.ndarray:
-    """Grid coordinates ``(i - offset) * length / count``, thinned to ``limit`` keeping ends."""
-    idx = np.arange(count + 1, dtype=float)
-    if count + 1 > limit:
-        idx = np.unique(np.round(np.linspace(0, count, limit)))
-    return (idx - offset) * (length / count)
+def _sample_indices(count: int, limit: int) -> np.ndarray:
+    """Indices 0..count, thinned to about ``limit`` evenly spread ones keeping both ends."""
+    if count + 1 <= limit:
+        return np.arange(count + 1, dtype=float)
+    return np.unique(np.round(np.linspace(0, count, limit)))
 
 
 def _field_samples(frame: _Frame, space: _Space, grid: _Grid, h0: float) -> tuple:
-    """World (x, y, h) of the grid points, or a regular subset of them."""
-    levels = _altitude_levels(h0, space.height, grid.nh)
-    total = (grid.nx + 1) * (grid.ny + 1) * len(levels)
-    per_axis = 10**9 if total <= _MAX_FIELD_SAMPLES else int(round(_MAX_FIELD_SAMPLES ** (1 / 3)))
-    X = _axis_sample(grid.nx, space.length, 0.0, per_axis)
-    Y = _axis_sample(grid.ny, space.width, grid.ny / 2, per_axis)
-    if len(levels) > per_axis:
-        levels = levels[np.unique(np.round(np.linspace(0, len(levels) - 1, per_axis)).astype(int))]
-    XX, YY, HH = np.meshgrid(X, Y, levels, indexing="ij")
+    """World (x, y, h) of the grid points (eq. 30), or a regular subset of them."""
+    dh, levels = _altitude_spacing(h0, space.height, grid.nh)
+    total = (grid.nx + 1) * (grid.ny + 1) * (levels + 1)
+    limit = 10**9 if total <= _MAX_FIELD_SAMPLES else round(_MAX_FIELD_SAMPLES ** (1 / 3))
+    X = _sample_indices(grid.nx, limit) * (space.length / grid.nx)
+    Y = (_sample_indices(grid.ny, limit) - grid.ny / 2) * (space.width / grid.ny)
+    H = _sample_indices(levels, limit) * dh
+    XX, YY, HH = np.meshgrid(X, Y, H, indexing="ij")
     xx, yy = frame.to_world(XX.ravel(), YY.ravel())
     return xx, yy, HH.ravel()
-
-
-def _world_box(frame: _Frame, space: _Space) -> tuple[np.ndarray, np.ndarray]:
-    X = np.array([0.0, space.length, space.length, 0.0])
-    Y = np.array([-1.0, -1.0, 1.0, 1.0]) * space.width / 2
-    x, y = frame.to_world(X, Y)
-    return (
-        np.array([x.min(), y.min(), 0.0]),
-        np.array([x.max(), y.max(), space.height]),
-    )
 
 
 def _check_speed_fields(v: _Vehicle, frame: _Frame, space: _Space, grid: _Grid, h0: float) -> None:
     """v_min >= 0, v_max > 0 and v_max >= v_min over the space (eq. 44-45).
 
-    Interval bounds over the space's box prove the rule cheaply when they can;
-    otherwise the fields are sampled where the search reads them, the grid.
+    Checked where the search reads the fields, at the grid points (a regular
+    subset of them on huge grids). Interval bounds (``Expression.bounds``) are
+    not used to decide: they are conservative (they would refuse good fields
+    such as ``y - y + 100``) and blind to domain errors (``sqrt`` of a negative).
     """
     vmin, vmax = SpeedField.of(v.v_min), SpeedField.of(v.v_max)
     if vmin.is_constant and vmax.is_constant:
@@ -764,11 +762,6 @@ def _check_speed_fields(v: _Vehicle, frame: _Frame, space: _Space, grid: _Grid, 
                 "vehicle.v_max",
                 f"must be > v_min {_show(vmin.constant)} (got {_show(vmax.constant)})",
             )
-        return
-    lo, hi = _world_box(frame, space)
-    min_lo, min_hi = vmin.bounds(lo, hi)
-    max_lo, max_hi = vmax.bounds(lo, hi)
-    if min_lo >= 0 and max_lo > 0 and max_lo >= min_hi and math.isfinite(min_hi):
         return
     x, y, h = _field_samples(frame, space, grid, h0)
     a, b = vmin.value(x, y, h), vmax.value(x, y, h)
@@ -862,35 +855,34 @@ def _time_function(
     op: str | None = None,
     factor: float = 1.0,
 ) -> Any:
-    """A :class:`Constant` or :class:`TimeExpression`; checks ``value op 0`` over [0, T]."""
+    """A :class:`Constant` or :class:`TimeExpression`; checks ``value op 0`` over [0, T].
+
+    An expression is sampled at four times the grid's time resolution over the
+    horizon: it must be finite there (no ``1/(t - 5)``, no ``sqrt`` of a
+    negative) and keep its sign rule (a size stays > 0).
+    """
     if not isinstance(value, Expression):
         return Constant(float(value) * factor)
     T = grid.horizon
-    lo, hi = value.bounds(t=(0.0, T))
-    proven_finite = bool(np.isfinite(lo) and np.isfinite(hi))
-    proven = proven_finite and (
-        op is None or (op == ">" and float(lo) > 0) or (op == ">=" and float(lo) >= 0)
-    )
-    if not proven:
-        t = _time_samples(grid)
-        values = value.evaluate(t=t)
-        bad = ~np.isfinite(values)
+    t = _time_samples(grid)
+    values = value.evaluate(t=t)
+    bad = ~np.isfinite(values)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise _Rule(
+            path,
+            f"must be finite for 0 <= t <= {_show(T)} (got {_show(float(values[k]))}"
+            f" at t = {_show(float(t[k]))})",
+        )
+    if op is not None:
+        bad = values <= 0 if op == ">" else values < 0
         if bad.any():
             k = int(np.argmax(bad))
             raise _Rule(
                 path,
-                f"must be finite for 0 <= t <= {_show(T)} (got {_show(float(values[k]))}"
+                f"must be {op} 0 for 0 <= t <= {_show(T)} (got {_show(float(values[k]))}"
                 f" at t = {_show(float(t[k]))})",
             )
-        if op is not None:
-            bad = values <= 0 if op == ">" else values < 0
-            if bad.any():
-                k = int(np.argmax(bad))
-                raise _Rule(
-                    path,
-                    f"must be {op} 0 for 0 <= t <= {_show(T)} (got {_show(float(values[k]))}"
-                    f" at t = {_show(float(t[k]))})",
-                )
     expr = value.scaled(factor) if factor != 1.0 else value
     return TimeExpression(expr)
 
@@ -921,17 +913,12 @@ def _load_mesh(file: str, base_dir: Path, path: str) -> Any:
         target = base_dir / target
     if not target.is_file():
         raise _Rule(path, f"mesh file not found: {target}")
-    import trimesh  # only meshes need it; kept out of the import of this module
-
     try:
-        mesh = trimesh.load(str(target), force="mesh")
-    except Exception as exc:  # trimesh raises many kinds for unreadable files
+        return load_mesh(str(target))  # trimesh stays under geometry/ (DESIGN.md)
+    except ValueError as exc:  # no triangles, or not closed
+        raise _Rule(path, f"{exc}: {target.name}") from None
+    except Exception as exc:  # trimesh raises many kinds for files it cannot read
         raise _Rule(path, f"cannot read mesh {target.name}: {exc}") from None
-    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise _Rule(path, f"mesh {target.name} holds no triangles")
-    if not mesh.is_watertight:
-        raise _Rule(path, f"mesh is not closed (watertight): {target.name}")
-    return mesh
 
 
 def _build_obstacle(index: int, raw: _Obstacle, grid: _Grid, base_dir: Path) -> ObstacleSpec:
@@ -984,12 +971,7 @@ def _check_clearance(obstacles: tuple[ObstacleSpec, ...], start: Start, goal: Go
     """The start is free at t = 0 and the goal is free of every static obstacle."""
     if not obstacles:
         return
-    try:
-        from .geometry.world import World
-    except ModuleNotFoundError as exc:  # world.py is being written; see the module note
-        if exc.name != f"{__package__}.geometry.world":
-            raise
-        return
+    from .geometry.world import World  # builds FCL objects: imported only when needed
 
     def offender(candidates: tuple[tuple[int, ObstacleSpec], ...], p: np.ndarray) -> int | None:
         free = np.asarray(World(tuple(o for _, o in candidates)).points_free(p, 0.0)).reshape(-1)
@@ -1025,12 +1007,12 @@ def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Sc
     """The frozen scenario from a validated document: the cross-field rules."""
     _check_grid_memory(doc.grid)
     frame = _Frame(doc.start, doc.goal)
-    _check_speed_fields(doc.vehicle, frame, doc.space, doc.grid, doc.start.h)
     _check_in_space("start", doc.start, frame, doc.space)
+    _check_in_space("goal", doc.goal, frame, doc.space)
+    _check_speed_fields(doc.vehicle, frame, doc.space, doc.grid, doc.start.h)
     _check_speed_at(
         "start.v", "start", doc.start.v, doc.vehicle, doc.start.x, doc.start.y, doc.start.h
     )
-    _check_in_space("goal", doc.goal, frame, doc.space)
     if doc.goal.v is not None:
         _check_speed_at(
             "goal.v", "goal", doc.goal.v, doc.vehicle, doc.goal.x, doc.goal.y, doc.goal.h
