@@ -46,13 +46,12 @@ def uniform_cost(scenario, max_states: int = 2_000_000):
         succ = gen.expand(cell, l, v, psi, t)
         if len(succ) == 0:
             continue
-        moves = gen.moves_from(cell)
-        target = moves.target[succ.move]
-        heading = moves.heading[succ.move]
+        target = succ.target
+        heading = gen.heading[succ.offset]
         free = np.ones(len(succ), dtype=bool)
         if moving is not None:
             p0 = space.to_world(*space.unravel(cell))
-            p1 = p0 + moves.displacement[succ.move]
+            p1 = p0 + gen.disp[succ.offset]
             n = len(succ)
             free = moving.segments_free(
                 np.broadcast_to(p0, p1.shape), p1, np.full(n, t), t + succ.step_time,

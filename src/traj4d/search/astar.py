@@ -225,8 +225,7 @@ def plan_search(
         succ = gen.expand(cell, l, vc, float(store.psi[slot]), tc)
         if len(succ) == 0:
             continue
-        mv = gen.moves_from(cell)  # cached: the arrays the successors index
-        target = mv.target[succ.move]
+        target = succ.target
         g_new = g_arr[slot] + kd * succ.step_length + kt * succ.step_time  # eq. 55-59
         rows = store.rows(target)
         existing = store.slots[rows, succ.l]
@@ -241,7 +240,7 @@ def plan_search(
             continue
         if moving is not None:
             p0 = space.to_world(*space.unravel(cell))
-            p1 = p0 + mv.displacement[succ.move[sel]]
+            p1 = p0 + gen.disp[succ.offset[sel]]
             n = sel.size
             free = moving.segments_free(
                 np.broadcast_to(p0, p1.shape),
@@ -266,16 +265,15 @@ def plan_search(
             store.slots[rows[sel][new], succ.l[sel][new]] = fresh
         g_arr = store.g
         g_s = g_new[sel]
-        move = succ.move[sel]
         v_s = succ.v[sel]
         g_arr[slots] = g_s
         store.v[slots] = v_s
         store.t[slots] = tc + succ.step_time[sel]
-        store.psi[slots] = mv.heading[move]
+        store.psi[slots] = gen.heading[succ.offset[sel]]
         store.parent[slots] = slot
         store.cell[slots] = target[sel]
         store.l[slots] = succ.l[sel]
-        d = mv.goal_distance[move]
+        d = succ.goal_distance[sel]
         f_s = g_s + weights(d) * heur.cost_from_distance(d, v_s)  # eq. 54
         order = np.argsort(f_s, kind="stable")
         batches.append((f_s[order].tolist(), slots[order].tolist(), g_s[order].tolist(), seq))

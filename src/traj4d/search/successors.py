@@ -56,27 +56,27 @@ TOL = 1e-9
 
 @dataclass(frozen=True, slots=True)
 class CellMoves:
-    """The static part of the moves from one grid point, for all offsets at once."""
+    """The static part of the moves from one grid point, for all offsets at once.
 
+    ``offset`` indexes the generator's offset table, which is sorted by heading,
+    so the moves within a heading window are one slice (found by searchsorted).
+    Speed limits are stored per move only when they are fields.
+    """
+
+    offset: np.ndarray  # (m,) ascending indices into the offset table
     target: np.ndarray  # (m,) target cell ids
-    length: np.ndarray  # (m,) eq. 40 step lengths
-    dh: np.ndarray  # (m,) |altitude change|
-    heading: np.ndarray  # (m,) rad clockwise from north
-    displacement: np.ndarray  # (m, 3) world displacement
-    vmin: np.ndarray  # (m,) v_min at the target point
-    vmax: np.ndarray  # (m,) v_max at the target point
     goal_distance: np.ndarray  # (m,) eq. 60 distance from the target to the goal point
+    vmin: np.ndarray | None  # (m,) v_min at the targets, None when constant
+    vmax: np.ndarray | None  # (m,) v_max at the targets, None when constant
 
 
 @dataclass(frozen=True, slots=True)
 class Successors:
-    """Parallel arrays describing the successors of one state.
+    """Parallel arrays describing the successors of one state."""
 
-    ``move`` indexes the :class:`CellMoves` of the expanded grid point, where
-    the target, heading, displacement and goal distance of each successor are.
-    """
-
-    move: np.ndarray  # indices into the cell's CellMoves
+    offset: np.ndarray  # indices into the generator's offset table (heading, displacement)
+    target: np.ndarray  # target cell ids
+    goal_distance: np.ndarray  # eq. 60 at the target
     l: np.ndarray  # grid time indices (eq. 46)
     v: np.ndarray  # speeds at the successor (eq. 52-53)
     step_time: np.ndarray  # eq. 57 time of the step
@@ -117,11 +117,16 @@ class SuccessorGenerator:
         dh = np.abs(disp[:, 2])
         # eq. 38 with dH_max = tan(max_path_angle) * horizontal step (PAPER-NOTES 7)
         keep = dh <= veh.tan_path_angle * horiz * (1 + TOL) + TOL
-        self.di, self.dj, self.dk = di[keep], dj[keep], dk[keep]
-        self.disp = disp[keep]
+        heading = np.arctan2(disp[:, 0], disp[:, 1])  # eq. 41-42 via atan2
+        order = np.flatnonzero(keep)
+        order = order[np.argsort(heading[order], kind="stable")]  # by heading
+        self.di, self.dj, self.dk = di[order], dj[order], dk[order]
+        self.disp = disp[order]
         self.length = np.linalg.norm(self.disp, axis=1)  # eq. 40
-        self.dh_abs = dh[keep]
-        self.heading = np.arctan2(self.disp[:, 0], self.disp[:, 1])  # eq. 41-42 via atan2
+        self.dh_abs = dh[order]
+        self.heading = heading[order]
+        self.vmin_const = veh.v_min.constant
+        self.vmax_const = veh.v_max.constant
         self.cell_step = (self.di * space.shape[1] + self.dj) * space.shape[2] + self.dk
         self._cache: dict[int, CellMoves] = {}
         self._point_free: np.ndarray | None = None
@@ -159,18 +164,34 @@ class SuccessorGenerator:
             ok = self.static_world.segments_free_static(np.broadcast_to(p0, p1.shape), p1)
             idx, target = idx[ok], target[ok]
         pts = self.space.to_world(ti[idx], tj[idx], tk[idx]) if idx.size else np.zeros((0, 3))
+        fields = {}
+        for name, f in (("vmin", self.v_min_field), ("vmax", self.v_max_field)):
+            fields[name] = None if f.is_constant else f.value(pts[:, 0], pts[:, 1], pts[:, 2])
         moves = CellMoves(
-            target=target,
-            length=self.length[idx],
-            dh=self.dh_abs[idx],
-            heading=self.heading[idx],
-            displacement=self.disp[idx],
-            vmin=self.v_min_field.value(pts[:, 0], pts[:, 1], pts[:, 2]),
-            vmax=self.v_max_field.value(pts[:, 0], pts[:, 1], pts[:, 2]),
+            offset=idx.astype(np.int64),
+            target=target.astype(np.int64),
             goal_distance=np.linalg.norm(pts - self.goal_point, axis=1),
+            **fields,
         )
         self._cache[cell] = moves
         return moves
+
+    def _window(self, mv: CellMoves, psi: float) -> np.ndarray | slice:
+        """Positions in ``mv`` of the moves whose heading is within max_heading_change of psi."""
+        lim = self.max_heading_change * (1 + TOL) + TOL
+        if math.isnan(psi) or lim >= math.pi:
+            return slice(None)
+        h = self.heading
+        lo_b, lo_w = np.searchsorted(h, [psi - lim, psi - lim + 2 * math.pi], side="left")
+        hi_b, hi_w = np.searchsorted(h, [psi + lim, psi + lim - 2 * math.pi], side="right")
+        a, b = np.searchsorted(mv.offset, [lo_b, hi_b])
+        if psi - lim < -math.pi:  # the window wraps past -pi: add the top end
+            c = np.searchsorted(mv.offset, lo_w)
+            return np.r_[np.arange(c, mv.offset.size), np.arange(a, b)]
+        if psi + lim > math.pi:  # wraps past +pi: add the bottom end
+            d = np.searchsorted(mv.offset, hi_w)
+            return np.r_[np.arange(a, b), np.arange(0, d)]
+        return slice(a, b)
 
     # -- dynamic part, per state ------------------------------------------
     def expand(self, cell: int, l: int, vc: float, psi: float, t_real: float) -> Successors:
@@ -183,25 +204,27 @@ class SuccessorGenerator:
         unclipped increments, and the first increment that clips to v_min.
         """
         mv = self.moves_from(cell)
-        dd, dh = mv.length, mv.dh
+        win = self._window(mv, psi)
+        off = mv.offset[win]
+        dd, dh = self.length[off], self.dh_abs[off]
         keep = None
         if vc > 0:
             keep = dh * vc <= self.climb_rate_max * dd * (1 + TOL)  # eq. 39
         if not math.isnan(psi):
-            turn = np.abs((mv.heading - psi + math.pi) % (2 * math.pi) - math.pi)
+            turn = np.abs((self.heading[off] - psi + math.pi) % (2 * math.pi) - math.pi)
             limit = self.max_heading_change
             if vc > 0:
                 limit = np.minimum(limit, (self.yaw_rate_max / vc) * dd)  # eq. 43
             ok = turn <= limit * (1 + TOL) + TOL
             keep = ok if keep is None else keep & ok
+        pos = np.arange(mv.offset.size)[win]
         if keep is not None:
             sel = np.flatnonzero(keep)
             if sel.size == 0:
                 return _EMPTY
-            dd, dh, vmin, vmax = dd[sel], dh[sel], mv.vmin[sel], mv.vmax[sel]
-        else:
-            sel = np.arange(dd.size)
-            vmin, vmax = mv.vmin, mv.vmax
+            pos, dd, dh = pos[sel], dd[sel], dh[sel]
+        vmin = self.vmin_const if mv.vmin is None else mv.vmin[pos]
+        vmax = self.vmax_const if mv.vmax is None else mv.vmax[pos]
         dt = self.space.dt
         amax, amin = self.a_max, self.a_min
         vc2 = vc * vc
@@ -250,30 +273,38 @@ class SuccessorGenerator:
         mid_m = np.where(k < n_first, a[grp] + (k - lead_g), tail_m[grp])
         m = np.where(k < lead_g, m_lo[grp], mid_m)
         d = dd[grp]
-        vs = np.clip(2 * d / (m * dt) - vc, vmin[grp], vmax[grp])  # eq. 52-53
+        lo = vmin if mv.vmin is None else vmin[grp]
+        hi = vmax if mv.vmax is None else vmax[grp]
+        vs = np.clip(2 * d / (m * dt) - vc, lo, hi)  # eq. 52-53
+        move = pos[grp]
         out = Successors(
-            move=sel[grp],
+            offset=mv.offset[move],
+            target=mv.target[move],
+            goal_distance=mv.goal_distance[move],
             l=l + m.astype(np.int64),
             v=vs,
             step_time=2 * d / (vc + vs),  # eq. 56-57
             step_length=d,
         )
         if self.goal_speed is not None:
-            out = self._with_goal_speed(out, mv, sel, l, vc, t_real)
+            out = self._with_goal_speed(out, mv, pos, l, vc, t_real)
         return out
 
-    def _with_goal_speed(self, out, mv, sel, l, vc, t_real) -> Successors:
+    def _with_goal_speed(self, out, mv, pos, l, vc, t_real) -> Successors:
         """Arrivals at the goal only at exactly the goal speed (one per offset)."""
-        at_goal = mv.target[out.move] == self.goal_cell
+        at_goal = out.target == self.goal_cell
         if at_goal.any():
             keep = np.flatnonzero(~at_goal)
             out = Successors(*(getattr(out, f)[keep] for f in Successors.__slots__))
-        into = sel[mv.target[sel] == self.goal_cell]
+        into = pos[mv.target[pos] == self.goal_cell]
         if into.size == 0:
             return out
         vg = float(self.goal_speed)
-        d, dh = mv.length[into], mv.dh[into]
-        ok = (vg >= mv.vmin[into] * (1 - TOL)) & (vg <= mv.vmax[into] * (1 + TOL)) & (vg + vc > 0)
+        off = mv.offset[into]
+        d, dh = self.length[off], self.dh_abs[off]
+        vmin = self.vmin_const if mv.vmin is None else mv.vmin[into]
+        vmax = self.vmax_const if mv.vmax is None else mv.vmax[into]
+        ok = (vg >= vmin * (1 - TOL)) & (vg <= vmax * (1 + TOL)) & (vg + vc > 0)
         ok &= vg * vg >= (vc * vc + 2 * self.a_min * d) * (1 - TOL) - TOL  # eq. 44
         ok &= vg * vg <= (vc * vc + 2 * self.a_max * d) * (1 + TOL) + TOL  # eq. 45
         step = 2 * d / max(vg + vc, 1e-300)
@@ -281,9 +312,10 @@ class SuccessorGenerator:
         ok &= t_real + step <= self.space.horizon * (1 + TOL)
         m = np.maximum(1, np.rint(step / self.space.dt)).astype(np.int64)
         ok &= l + m <= self.space.nt
+        into = into[ok]
         arrivals = Successors(
-            move=into[ok], l=l + m[ok], v=np.full(int(ok.sum()), vg),
-            step_time=step[ok], step_length=d[ok],
+            offset=mv.offset[into], target=mv.target[into], goal_distance=mv.goal_distance[into],
+            l=l + m[ok], v=np.full(into.size, vg), step_time=step[ok], step_length=d[ok],
         )
         return _concat(out, arrivals)
 
@@ -299,7 +331,9 @@ def _concat(a: Successors, b: Successors) -> Successors:
 
 
 _EMPTY = Successors(
-    move=np.zeros(0, np.int64),
+    offset=np.zeros(0, np.int64),
+    target=np.zeros(0, np.int64),
+    goal_distance=np.zeros(0),
     l=np.zeros(0, np.int64),
     v=np.zeros(0),
     step_time=np.zeros(0),
