@@ -205,11 +205,10 @@ def plan_search(
         cell = int(store.cell[slot])
         if cell == goal_cell:  # PAPER-NOTES 11: goal test on pop, at any l
             return finish("ok", "", **_path(store, slot, space, gen))
-        if stats["expansions"] == PROOF_AFTER and not _moves_connected(gen, start_cell, goal_cell):
-            return finish(
-                "no_path",
-                "the goal is not connected to the start by obstacle-free grid segments",
-            )
+        if stats["expansions"] == PROOF_AFTER:
+            reason = _disconnected(space, gen, start_cell, goal_cell)
+            if reason:
+                return finish("no_path", reason)
         if stats["expansions"] >= max_exp:
             return finish("timeout", f"stopped by the expansion limit ({int(max_exp)})")
         now = clock()
@@ -302,8 +301,8 @@ def _path(store: _StateStore, slot: int, space: SearchSpace, gen: SuccessorGener
 
 
 def _unreachable(scenario, space, gen, heur, start_cell, goal_cell) -> str:
-    """A reason the goal cannot be reached, proven cheaply, or ''."""
-    if not gen.point_free[goal_cell]:
+    """A reason the goal cannot be reached, proven at once and cheaply, or ''."""
+    if not gen.points_free(np.array([goal_cell]))[0]:
         return "the goal grid point lies inside a static obstacle"
     d0 = float(heur.distance_to_goal(space.start_point))
     t_min = float(heur.time_to_go(np.array([d0]), np.array([scenario.start.v]))[0])
@@ -312,8 +311,19 @@ def _unreachable(scenario, space, gen, heur, start_cell, goal_cell) -> str:
             f"the goal is {d0:.1f} away: even the fastest speed profile needs {t_min:.1f} s,"
             f" more than the horizon of {space.horizon:g} s"
         )
-    if not _connected(space, gen.point_free, gen.space.shape, start_cell, goal_cell, gen):
+    return ""
+
+
+def _disconnected(space, gen, start_cell, goal_cell) -> str:
+    """A proof that no path exists in a superset of the search graph, or ''.
+
+    Run once a search has gone long (``PROOF_AFTER`` expansions): first over
+    free grid points alone, then over obstacle-free segments.
+    """
+    if not _connected(space, gen.point_free, space.shape, start_cell, goal_cell, gen):
         return "the goal is not connected to the start through the free grid points"
+    if not _moves_connected(gen, start_cell, goal_cell):
+        return "the goal is not connected to the start by obstacle-free grid segments"
     return ""
 
 

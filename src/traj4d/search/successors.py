@@ -129,21 +129,36 @@ class SuccessorGenerator:
         self.vmax_const = veh.v_max.constant
         self.cell_step = (self.di * space.shape[1] + self.dj) * space.shape[2] + self.dk
         self._cache: dict[int, CellMoves] = {}
-        self._point_free: np.ndarray | None = None
+        self._point_state = np.full(space.n_cells, -1, dtype=np.int8)  # -1 unknown, 0, 1
 
     # -- static part, cached per grid point ---------------------------------
+    def points_free(self, cells: np.ndarray) -> np.ndarray:
+        """Whether grid points are outside every static obstacle, computed once each.
+
+        Lazily, for the points the search actually reaches: a greedy search
+        touches a few thousand of the grid's points.
+        """
+        cells = np.asarray(cells, dtype=np.int64)
+        known = self._point_state[cells]
+        todo = known < 0
+        if todo.any():
+            fresh = np.unique(cells[todo])
+            if self.static_world is None:
+                self._point_state[fresh] = 1
+            else:
+                pts = self.space.to_world(*self.space.unravel(fresh))
+                self._point_state[fresh] = self.static_world.points_free(pts, 0.0)
+            known = self._point_state[cells]
+        return known > 0
+
     @property
     def point_free(self) -> np.ndarray:
-        """(n_cells,) whether each grid point is outside every static obstacle."""
-        if self._point_free is None:
-            pts = self.space.all_points()
-            free = np.ones(len(pts), dtype=bool)
-            if self.static_world is not None:
-                chunk = 200_000
-                for a in range(0, len(pts), chunk):
-                    free[a : a + chunk] = self.static_world.points_free(pts[a : a + chunk], 0.0)
-            self._point_free = free
-        return self._point_free
+        """(n_cells,) whether each grid point is outside every static obstacle (all of them)."""
+        todo = np.flatnonzero(self._point_state < 0)
+        chunk = 200_000
+        for a in range(0, todo.size, chunk):
+            self.points_free(todo[a : a + chunk])
+        return self._point_state > 0
 
     def moves_from(self, cell: int) -> CellMoves:
         """Moves from ``cell`` to free grid points in range, along obstacle-free segments."""
@@ -156,7 +171,7 @@ class SuccessorGenerator:
         inside = (ti >= 0) & (ti < ni) & (tj >= 0) & (tj < nj) & (tk >= 0) & (tk < nk)
         idx = np.flatnonzero(inside)
         target = cell + self.cell_step[idx]
-        free = self.point_free[target]
+        free = self.points_free(target)
         idx, target = idx[free], target[free]
         if self.static_world is not None and idx.size:
             p0 = self.space.to_world(i, j, k)

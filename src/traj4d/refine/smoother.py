@@ -1,0 +1,256 @@
+"""Solve, verify, tighten and re-solve: never an unverified refined trajectory.
+
+:func:`refine` runs the NLP of :mod:`.nlp` warm-started from the coarse path,
+turns its node solution into RESULT-FORMAT samples (at most 1 s apart, each
+interval a straight constant-acceleration segment with
+``t[k+1] - t[k] = 2 |dp| / (v[k] + v[k+1])`` exactly), and checks them with
+:func:`traj4d.verify.verify` (kind ``refined``). When verification fails it
+re-solves with larger obstacle margins, more nodes and every (segment,
+obstacle) pair, a bounded number of times; when IPOPT does not converge or every
+attempt fails verification the outcome is ``refine_failed`` with the reason.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from ..scenario import Scenario
+from ..trajectory import Trajectory
+from .nlp import NlpOptions, NlpSolution, Pieces, node_count, solve_nlp
+
+STATUSES = ("ok", "refine_failed")
+
+
+@dataclass(frozen=True, slots=True)
+class RefineOptions:
+    """How hard to try.
+
+    ``nodes``: NLP intervals of the first attempt (``None``: about one per 2 s
+    of the coarse flight, clipped to 30..70). ``margin``: obstacle clearance of
+    the first attempt in length units (``None``: 5e-5 of the space's largest
+    side). After a failed verification the next attempt starts from that
+    solution, pairs obstacles near it as well as near the coarse path and
+    multiplies the margin by ``margin_growth``; the last attempt also pairs every
+    segment with every obstacle and has ``node_growth`` times the nodes. After
+    IPOPT fails the next attempt restarts from the coarse path with every pair and
+    more nodes. ``max_iter``/``max_cpu_time``: IPOPT's caps per attempt.
+    """
+
+    nodes: int | None = None
+    margin: float | None = None
+    attempts: int = 3
+    margin_growth: float = 4.0
+    node_growth: float = 1.5
+    max_iter: int = 400
+    max_cpu_time: float = 10.0
+
+    def __post_init__(self) -> None:
+        if self.attempts < 1:
+            raise ValueError(f"attempts must be >= 1, got {self.attempts}")
+        if self.max_iter < 0:
+            raise ValueError(f"max_iter must be >= 0, got {self.max_iter}")
+
+
+@dataclass(frozen=True, slots=True)
+class RefineOutcome:
+    """``status`` ``ok`` only with a verified ``trajectory``; else ``refine_failed``.
+
+    ``stats``: ``ipopt_status``, ``iterations``, ``solve_seconds`` (IPOPT, summed
+    over attempts), ``build_seconds``, ``attempts``, ``nodes``, ``pairs`` and,
+    with status ok, ``preferred`` (``"refined"``, or ``"coarse"`` when the
+    refined cost is higher than the coarse one).
+    """
+
+    status: str
+    trajectory: Trajectory = field(default_factory=Trajectory.empty)
+    message: str = ""
+    stats: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.status not in STATUSES:
+            raise ValueError(f"status must be one of {STATUSES}, got {self.status!r}")
+
+    def __bool__(self) -> bool:
+        return self.status == "ok"
+
+
+def samples_from_nodes(points: np.ndarray, speeds: np.ndarray, pieces: Pieces) -> Trajectory:
+    """RESULT-FORMAT samples from node positions ``(N+1, 3)`` and speeds ``(N+1,)``.
+
+    Each node interval is flown straight with constant acceleration in time
+    ``2 |dp| / (v0 + v1)``; it is cut at the times ``pieces.boundaries(time)``, so
+    the pieces obey the same rule exactly (the distance covered by time ``tau`` is
+    ``v0 tau + a tau^2 / 2``) and are at most 1 s long.
+    """
+    p = np.asarray(points, float)
+    v = np.maximum(np.asarray(speeds, float), 0.0)
+    ts, ps, vs = [0.0], [p[0]], [v[0]]
+    t = 0.0
+    for k in range(len(p) - 1):
+        d = p[k + 1] - p[k]
+        length = float(np.linalg.norm(d))
+        vsum = v[k] + v[k + 1]
+        if vsum <= 0:
+            raise ValueError(f"segment {k}: both end speeds are 0")
+        dt = 2.0 * length / vsum
+        acc = (v[k + 1] - v[k]) / dt if dt > 0 else 0.0
+        taus = pieces.boundaries(dt)
+        for tau in taus[1:-1]:
+            s = v[k] * tau + 0.5 * acc * tau * tau
+            ts.append(t + tau)
+            ps.append(p[k] + (s / length) * d if length > 0 else p[k])
+            vs.append(v[k] + acc * tau)
+        t += dt
+        ts.append(t)
+        ps.append(p[k + 1])
+        vs.append(v[k + 1])
+    return Trajectory.from_points(np.array(ts), np.array(ps), np.array(vs))
+
+
+def _to_trajectory(scenario: Scenario, sol: NlpSolution) -> Trajectory:
+    """The node solution with start and goal snapped onto the scenario's, as samples."""
+    p = np.array(sol.points, float)
+    v = np.array(sol.speeds, float)
+    st, gl = scenario.start, scenario.goal
+    p[0] = (st.x, st.y, st.h)
+    v[0] = st.v
+    p[-1] = (gl.x, gl.y, gl.h)
+    if gl.v is not None:
+        v[-1] = gl.v
+    return samples_from_nodes(p, v, sol.pieces)
+
+
+def _default_nodes(coarse: Trajectory) -> int:
+    return node_count(coarse.duration, int(np.clip(round(coarse.duration / 2.5), 24, 60)))
+
+
+def refine(
+    scenario: Scenario,
+    coarse: Trajectory,
+    *,
+    time_limit: float | None = None,
+    options: RefineOptions | None = None,
+) -> RefineOutcome:
+    """Smooth ``coarse`` into a verified refined trajectory (or say why not).
+
+    ``time_limit`` (seconds) bounds the whole refinement, IPOPT's CPU time
+    included; no new attempt starts after it.
+    """
+    from ..verify import verify
+
+    opts = options or RefineOptions()
+    t_start = time.perf_counter()
+    stats: dict[str, Any] = {
+        "ipopt_status": "",
+        "iterations": 0,
+        "solve_seconds": 0.0,
+        "build_seconds": 0.0,
+        "attempts": 0,
+        "nodes": 0,
+        "pairs": 0,
+    }
+    if len(coarse) < 2:
+        return RefineOutcome("refine_failed", message="the coarse path has fewer than 2 samples",
+                             stats=stats)
+    sp = scenario.space
+    margin0 = opts.margin if opts.margin is not None else 5e-5 * max(sp.length, sp.width,
+                                                                     sp.height, 1.0)
+    nodes = opts.nodes or _default_nodes(coarse)
+    nlp_opts = NlpOptions(nodes=nodes, margin=margin0, max_iter=opts.max_iter,
+                          max_cpu_time=opts.max_cpu_time)
+    reasons: list[str] = []
+    guess, select_from = coarse, ()
+    best: tuple[Trajectory, int] | None = None  # a verified result costlier than the coarse
+    kd, kt = scenario.cost.kd, scenario.cost.kt
+    for attempt in range(1, opts.attempts + 1):
+        if time_limit is not None:
+            left = time_limit - (time.perf_counter() - t_start)
+            if left <= 0:
+                reasons.append("time limit reached")
+                break
+            nlp_opts = replace(nlp_opts, max_cpu_time=min(opts.max_cpu_time, left))
+        sol = solve_nlp(scenario, guess, nlp_opts, select_from)
+        stats.update(
+            ipopt_status=sol.status,
+            iterations=stats["iterations"] + sol.iterations,
+            solve_seconds=stats["solve_seconds"] + sol.solve_seconds,
+            build_seconds=stats["build_seconds"] + sol.build_seconds,
+            attempts=attempt,
+            nodes=nlp_opts.nodes,
+            pairs=sol.pairs,
+        )
+        last = attempt == opts.attempts
+        if not sol.success:
+            reasons.append(
+                f"attempt {attempt}: IPOPT did not converge ({sol.status}, "
+                f"{sol.iterations} iterations)"
+            )
+            # retry from the coarse path with more nodes and every (segment, obstacle) pair
+            guess, select_from = coarse, ()
+            nlp_opts = replace(nlp_opts, nodes=int(math.ceil(nlp_opts.nodes * opts.node_growth)),
+                               neighbourhood=None)
+            continue
+        try:
+            traj = _to_trajectory(scenario, sol)
+        except ValueError as exc:
+            reasons.append(f"attempt {attempt}: {exc}")
+            continue
+        check = verify(scenario, traj, kind="refined")
+        if check.ok:
+            if traj.cost(kd, kt) <= coarse.cost(kd, kt) or last:
+                return _accepted(scenario, coarse, *_cheaper((traj, attempt), best, kd, kt),
+                                 stats, reasons)
+            # verified but no better than the coarse path: a poor local optimum; keep it
+            # and try once more from the coarse path with a different node count
+            best = _cheaper((traj, attempt), best, kd, kt)
+            reasons.append(f"attempt {attempt}: verified, but costlier than the coarse path")
+            guess, select_from = coarse, ()
+            nlp_opts = replace(nlp_opts, nodes=int(math.ceil(nlp_opts.nodes * opts.node_growth)))
+            continue
+        first = check.violations[0].message
+        reasons.append(
+            f"attempt {attempt}: verification failed ({len(check.violations)} "
+            f"violations, rules {', '.join(check.rules)}; first: {first})"
+        )
+        if last:
+            break
+        # tighten: warm-start from this solution with planes near both it and the coarse
+        # path (its nodes may have slid past the obstacles paired with them) and larger
+        # margins; on the last attempt every (segment, obstacle) pair and more nodes
+        guess, select_from = traj, (coarse,)
+        nlp_opts = replace(nlp_opts, margin=nlp_opts.margin * opts.margin_growth)
+        if attempt + 1 == opts.attempts:
+            nlp_opts = replace(nlp_opts, neighbourhood=None,
+                               nodes=int(math.ceil(nlp_opts.nodes * opts.node_growth)))
+    if best is not None:
+        return _accepted(scenario, coarse, *best, stats, reasons)
+    return RefineOutcome("refine_failed", message="refinement failed: " + "; ".join(reasons),
+                         stats=stats)
+
+
+def _cheaper(a, b, kd, kt):
+    if b is None:
+        return a
+    return a if a[0].cost(kd, kt) <= b[0].cost(kd, kt) else b
+
+
+def _accepted(scenario, coarse, traj, attempt, stats, reasons=()) -> RefineOutcome:
+    kd, kt = scenario.cost.kd, scenario.cost.kt
+    c_ref, c_coarse = traj.cost(kd, kt), coarse.cost(kd, kt)
+    stats["refined_cost"] = c_ref
+    stats["coarse_cost"] = c_coarse
+    msg = f"refined in attempt {attempt}"
+    if reasons:
+        msg += f" ({'; '.join(reasons)})"
+    if c_ref > c_coarse:
+        stats["preferred"] = "coarse"
+        msg += (f"; the refined cost {c_ref:.6g} is higher than the coarse cost {c_coarse:.6g},"
+                " so the coarse path is preferred")
+    else:
+        stats["preferred"] = "refined"
+    return RefineOutcome("ok", traj, msg, stats)
