@@ -27,7 +27,7 @@ def uniform_cost(scenario, max_states: int = 2_000_000):
     gen = SuccessorGenerator(scenario, space)
     kd, kt = scenario.cost.kd, scenario.cost.kt
     start = (int(space.cell_id(*space.start_index)), 0)
-    best = {start: (0.0, scenario.start.v, math.nan, 0.0)}  # g, v, psi, t
+    best = {start: (0.0, scenario.start.v, -1, 0.0)}  # g, v, arriving offset, t
     closed = set()
     tie = itertools.count()
     heap = [(0.0, next(tie), start)]
@@ -47,7 +47,6 @@ def uniform_cost(scenario, max_states: int = 2_000_000):
         if len(succ) == 0:
             continue
         target = succ.target
-        heading = gen.heading[succ.offset]
         free = np.ones(len(succ), dtype=bool)
         if moving is not None:
             p0 = space.to_world(*space.unravel(cell))
@@ -70,6 +69,6 @@ def uniform_cost(scenario, max_states: int = 2_000_000):
                 or ng < old[0] - 1e-9 * abs(ng)
                 or (abs(ng - old[0]) <= 1e-9 * abs(ng) and succ.v[q] > old[1] + 1e-12)
             ):
-                best[nk] = (ng, float(succ.v[q]), float(heading[q]), t + succ.step_time[q])
+                best[nk] = (ng, float(succ.v[q]), int(succ.offset[q]), t + succ.step_time[q])
                 heapq.heappush(heap, (ng, next(tie), nk))
     return math.inf, len(closed)

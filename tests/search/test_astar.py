@@ -12,7 +12,7 @@ import traj4d
 from traj4d.io import result_to_json
 from traj4d.scenario import load_scenario
 from traj4d.search.astar import SearchOptions, plan_search
-from traj4d.verify import verify
+from traj4d.verification import verify
 
 from .conftest import random_scenario, tiny
 from .reference import uniform_cost
@@ -81,7 +81,23 @@ def test_no_path_when_a_wall_blocks_the_space():
     s = load_scenario(tiny(obstacles=[wall]))
     out = plan_search(s, SearchOptions(weight=1.0))
     assert out.status == "no_path"
-    assert "not connected" in out.message
+    assert "not connected" in out.message or "exhausted" in out.message
+
+
+def test_no_path_through_a_thin_wall_on_the_paper_grid_is_proven_not_exhausted():
+    # a 40 ft wall across the whole space, thinner than a grid cell (333 ft): every grid
+    # point is free, so only the segment-level proof shows the goal is cut off
+    wall = {"type": "cuboid", "center": [5000, 0, 1250], "size": [40, 3000, 2600]}
+    paper = tiny(
+        space={"length": 10000, "width": 2500, "height": 2500},
+        goal={"x": 10000, "y": 0, "h": 250},
+        grid={"nx": 30, "ny": 30, "nh": 30, "nt": 200, "horizon": 200, "depth": 3},
+        obstacles=[wall],
+    )
+    out = plan_search(load_scenario(paper), SearchOptions(weight=1.0, time_limit=60))
+    assert out.status == "no_path"
+    assert "obstacle-free grid segments" in out.message
+    assert out.stats["expansions"] < 200_000
 
 
 def test_no_path_when_the_horizon_is_too_short():

@@ -43,7 +43,9 @@ from .heuristic import Heuristic
 from .space import SearchSpace
 from .successors import SuccessorGenerator
 
-PROOF_AFTER = 1500  # expansions before the segment-level unreachability proof runs
+PROOF_AFTER_SECONDS = 0.5  # search time before the unreachability proofs run
+BATCH_AFTER = 256  # expansions one state at a time before expanding in batches
+MAX_BATCH = 16  # states expanded together, in one vectorized pass, once the search goes long
 
 
 @dataclass(frozen=True, slots=True)
@@ -80,11 +82,12 @@ class _StateStore:
         self.row_of_cell = np.full(n_cells, -1, dtype=np.int32)
         self.slots = np.full((64, nt + 1), -1, dtype=np.int64)
         self.n_rows = 0
+        self._scratch: np.ndarray | None = None
         cap = 1024
         self.g = np.zeros(cap)
         self.v = np.zeros(cap)
         self.t = np.zeros(cap)
-        self.psi = np.zeros(cap)
+        self.heading = np.zeros(cap, dtype=np.int64)  # offset index of the arriving step
         self.parent = np.zeros(cap, dtype=np.int64)
         self.cell = np.zeros(cap, dtype=np.int64)
         self.l = np.zeros(cap, dtype=np.int64)
@@ -104,9 +107,15 @@ class _StateStore:
             r = self.row_of_cell[cells]
         return r
 
+    def scratch(self) -> np.ndarray:
+        """An int array shaped like ``slots``, for scatter tricks (contents arbitrary)."""
+        if self._scratch is None or self._scratch.shape[0] < self.slots.shape[0]:
+            self._scratch = np.empty(self.slots.shape, dtype=np.int64)
+        return self._scratch
+
     def allocate(self, k: int) -> np.ndarray:
         while self.n + k > self.g.size:
-            for name in ("g", "v", "t", "psi", "parent", "cell", "l", "closed"):
+            for name in ("g", "v", "t", "heading", "parent", "cell", "l", "closed"):
                 a = getattr(self, name)
                 setattr(self, name, np.concatenate([a, np.zeros_like(a)]))
         out = np.arange(self.n, self.n + k)
@@ -172,61 +181,77 @@ def plan_search(
     s0 = store.allocate(1)[0]
     store.slots[store.rows(np.array([start_cell]))[0], 0] = s0
     store.g[s0], store.v[s0], store.t[s0] = 0.0, scenario.start.v, 0.0
-    store.psi[s0], store.parent[s0], store.cell[s0], store.l[s0] = math.nan, -1, start_cell, 0
+    store.heading[s0], store.parent[s0], store.cell[s0], store.l[s0] = -1, -1, start_cell, 0
 
     heap: list = []
-    batches: list = []
-    seq = 0
+    batches: list = []  # per push: (f sorted, slots, g, insertion numbers), as lists
     d0 = heur.distance_to_goal(space.start_point)
     f0 = float(heur.cost_from_distance(np.array([d0]), np.array([scenario.start.v]))[0])
-    batches.append(([f0], [s0], [0.0], 0))
+    batches.append(([f0], [s0], [0.0], [0]))
     heapq.heappush(heap, (f0, 0, 0, 0))
     seq = 1
     deadline = t_start + opts.time_limit if opts.time_limit is not None else math.inf
     max_exp = opts.max_expansions if opts.max_expansions is not None else math.inf
     next_report = t_start + 1.0
+    proof_at = t_start + PROOF_AFTER_SECONDS
     moving = gen.moving_world
-    g_arr = store.g
+    closed = store.closed
 
     while heap:
-        f, _, b, pos = heapq.heappop(heap)
-        fl, sl, gl, base = batches[b]
-        if pos + 1 < len(fl):
-            heapq.heappush(heap, (fl[pos + 1], base + pos + 1, b, pos + 1))
-        else:
-            batches[b] = None  # free the finished batch
-        slot = sl[pos]
-        stats["popped"] += 1
-        g_arr = store.g
-        if store.closed[slot] or gl[pos] != g_arr[slot]:
-            stats["stale"] += 1
+        # -- pop a batch of the best open states (one, until the search goes long)
+        size = 1 if stats["expansions"] < BATCH_AFTER else MAX_BATCH
+        size = int(min(size, max_exp - stats["expansions"]))
+        picked: list[int] = []
+        f_best = math.inf
+        while heap and len(picked) < max(size, 1):
+            f, sq, b, pos = heapq.heappop(heap)
+            fl, sl, gl, ql = batches[b]
+            if pos + 1 < len(fl):
+                heapq.heappush(heap, (fl[pos + 1], ql[pos + 1], b, pos + 1))
+            else:
+                batches[b] = None  # free the finished batch
+            slot = sl[pos]
+            stats["popped"] += 1
+            if closed[slot] or gl[pos] != store.g[slot]:
+                stats["stale"] += 1
+                continue
+            if store.cell[slot] == goal_cell:  # PAPER-NOTES 11: goal test on pop, at any l
+                if not picked:
+                    return finish("ok", "", **_path(store, slot, space, gen))
+                # the goal is not the best open state yet: back on the heap
+                batches.append(([f], [slot], [gl[pos]], [sq]))
+                heapq.heappush(heap, (f, sq, len(batches) - 1, 0))
+                break
+            if size < 1:
+                return finish("timeout", f"stopped by the expansion limit ({int(max_exp)})")
+            closed[slot] = True
+            picked.append(slot)
+            f_best = min(f_best, f)
+        if not picked:
             continue
-        store.closed[slot] = True
-        cell = int(store.cell[slot])
-        if cell == goal_cell:  # PAPER-NOTES 11: goal test on pop, at any l
-            return finish("ok", "", **_path(store, slot, space, gen))
-        if stats["expansions"] == PROOF_AFTER:
-            reason = _disconnected(space, gen, start_cell, goal_cell)
-            if reason:
-                return finish("no_path", reason)
-        if stats["expansions"] >= max_exp:
-            return finish("timeout", f"stopped by the expansion limit ({int(max_exp)})")
         now = clock()
         if now > deadline:
             return finish("timeout", f"stopped by the time limit ({opts.time_limit:g} s)")
+        if now > proof_at:
+            proof_at = math.inf
+            reason = _disconnected(space, gen, start_cell, goal_cell)
+            if reason:
+                return finish("no_path", reason)
         if progress is not None and now >= next_report:
-            progress({"expansions": stats["expansions"], "elapsed": now - t_start, "f": f})
+            progress({"expansions": stats["expansions"], "elapsed": now - t_start, "f": f_best})
             next_report = now + 1.0
-        stats["expansions"] += 1
-        l = int(store.l[slot])
-        vc = float(store.v[slot])
-        tc = float(store.t[slot])
-        succ = gen.expand(cell, l, vc, float(store.psi[slot]), tc)
+        stats["expansions"] += len(picked)
+        par = np.array(picked, dtype=np.int64)
+        p_cell, p_t, p_v = store.cell[par], store.t[par], store.v[par]
+        succ = gen.expand_many(p_cell, store.l[par], p_v, store.heading[par], p_t)
         if len(succ) == 0:
             continue
         target = succ.target
-        g_new = g_arr[slot] + kd * succ.step_length + kt * succ.step_time  # eq. 55-59
+        g_new = store.g[par][succ.parent] + kd * succ.step_length + kt * succ.step_time  # eq. 59
         rows = store.rows(target)
+        cand = None
+        if len(picked) > 1:  # the same state reached from two parents: keep the better
+            cand = _best_per_state(store.scratch(), rows, succ.l, g_new, succ.v)
         existing = store.slots[rows, succ.l]
         seen = existing >= 0
         ex = np.where(seen, existing, 0)
@@ -234,53 +259,74 @@ def plan_search(
         margin = 1e-9 * np.abs(g_new)
         better = ~seen | (g_new < g_old - margin)
         better |= seen & (np.abs(g_new - g_old) <= margin) & (succ.v > store.v[ex] + 1e-12)
-        sel = np.flatnonzero(better)
+        if cand is not None:
+            sel = cand[better[cand]]
+        else:
+            sel = np.flatnonzero(better)
         if sel.size == 0:
             continue
+        parent = succ.parent[sel]
+        t0 = p_t[parent]
         if moving is not None:
-            p0 = space.to_world(*space.unravel(cell))
+            p0 = space.to_world(*space.unravel(p_cell[parent]))
             p1 = p0 + gen.disp[succ.offset[sel]]
-            n = sel.size
             free = moving.segments_free(
-                np.broadcast_to(p0, p1.shape),
-                p1,
-                np.full(n, tc),
-                tc + succ.step_time[sel],
-                np.full(n, vc),
-                succ.v[sel],
+                p0, p1, t0, t0 + succ.step_time[sel], p_v[parent], succ.v[sel]
             )
-            sel = sel[free]
+            sel, parent, t0 = sel[free], parent[free], t0[free]
             if sel.size == 0:
                 continue
         slots = np.where(seen[sel], existing[sel], -1)
         new = slots < 0
-        reopened = int(np.count_nonzero(store.closed[slots[~new]]))
+        reopened = int(np.count_nonzero(closed[slots[~new]]))
         if reopened:
-            store.closed[slots[~new]] = False
+            closed[slots[~new]] = False
             stats["reopened"] += reopened
         if new.any():
             fresh = store.allocate(int(new.sum()))
+            closed = store.closed
             slots[new] = fresh
             store.slots[rows[sel][new], succ.l[sel][new]] = fresh
-        g_arr = store.g
         g_s = g_new[sel]
         v_s = succ.v[sel]
-        g_arr[slots] = g_s
+        store.g[slots] = g_s
         store.v[slots] = v_s
-        store.t[slots] = tc + succ.step_time[sel]
-        store.psi[slots] = gen.heading[succ.offset[sel]]
-        store.parent[slots] = slot
+        store.t[slots] = t0 + succ.step_time[sel]
+        store.heading[slots] = succ.offset[sel]
+        store.parent[slots] = par[parent]
         store.cell[slots] = target[sel]
         store.l[slots] = succ.l[sel]
         d = succ.goal_distance[sel]
         f_s = g_s + weights(d) * heur.cost_from_distance(d, v_s)  # eq. 54
         order = np.argsort(f_s, kind="stable")
-        batches.append((f_s[order].tolist(), slots[order].tolist(), g_s[order].tolist(), seq))
-        # seq numbers: insertion order of the successors (before sorting) breaks ties
-        heapq.heappush(heap, (float(f_s[order[0]]), seq + int(order[0]), len(batches) - 1, 0))
+        # insertion numbers (before sorting) break ties between equal f
+        numbers = (seq + order).tolist()
+        batches.append((f_s[order].tolist(), slots[order].tolist(), g_s[order].tolist(), numbers))
+        heapq.heappush(heap, (float(f_s[order[0]]), numbers[0], len(batches) - 1, 0))
         seq += sel.size
         stats["pushed"] += int(sel.size)
     return finish("no_path", "the search space holds no feasible trajectory (search exhausted)")
+
+
+def _best_per_state(scratch, rows, l, g, v) -> np.ndarray | None:
+    """Indices of the best arrival (lowest g, then highest v) per (row, l), or None
+    when no two arrivals share a state. Scatters indices into ``scratch``: the
+    last write wins, so only the few shared states need sorting."""
+    n = g.size
+    idx = np.arange(n)
+    scratch[rows, l] = idx
+    winner = scratch[rows, l]
+    lost = np.flatnonzero(winner != idx)
+    if lost.size == 0:
+        return None
+    shared = np.union1d(lost, winner[lost])
+    by_v = shared[np.argsort(v[shared], kind="stable")]
+    order = by_v[np.argsort(-g[by_v], kind="stable")]  # best last
+    scratch[rows[order], l[order]] = order
+    keep = np.ones(n, dtype=bool)
+    keep[shared] = False
+    keep[scratch[rows[shared], l[shared]]] = True
+    return np.flatnonzero(keep)
 
 
 def _path(store: _StateStore, slot: int, space: SearchSpace, gen: SuccessorGenerator) -> dict:
@@ -317,7 +363,7 @@ def _unreachable(scenario, space, gen, heur, start_cell, goal_cell) -> str:
 def _disconnected(space, gen, start_cell, goal_cell) -> str:
     """A proof that no path exists in a superset of the search graph, or ''.
 
-    Run once a search has gone long (``PROOF_AFTER`` expansions): first over
+    Run once a search has gone long (``PROOF_AFTER_SECONDS``): first over
     free grid points alone, then over obstacle-free segments.
     """
     if not _connected(space, gen.point_free, space.shape, start_cell, goal_cell, gen):

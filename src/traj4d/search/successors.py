@@ -64,6 +64,7 @@ class CellMoves:
     """
 
     offset: np.ndarray  # (m,) ascending indices into the offset table
+    cum: np.ndarray  # (n_offsets + 1,) number of moves with an offset index below each
     target: np.ndarray  # (m,) target cell ids
     goal_distance: np.ndarray  # (m,) eq. 60 distance from the target to the goal point
     vmin: np.ndarray | None  # (m,) v_min at the targets, None when constant
@@ -74,6 +75,7 @@ class CellMoves:
 class Successors:
     """Parallel arrays describing the successors of one state."""
 
+    parent: np.ndarray  # index of the expanded state within its batch
     offset: np.ndarray  # indices into the generator's offset table (heading, displacement)
     target: np.ndarray  # target cell ids
     goal_distance: np.ndarray  # eq. 60 at the target
@@ -128,6 +130,7 @@ class SuccessorGenerator:
         self.vmin_const = veh.v_min.constant
         self.vmax_const = veh.v_max.constant
         self.cell_step = (self.di * space.shape[1] + self.dj) * space.shape[2] + self.dk
+        self.windows = self._turn_windows()
         self._cache: dict[int, CellMoves] = {}
         self._point_state = np.full(space.n_cells, -1, dtype=np.int8)  # -1 unknown, 0, 1
 
@@ -184,6 +187,7 @@ class SuccessorGenerator:
             fields[name] = None if f.is_constant else f.value(pts[:, 0], pts[:, 1], pts[:, 2])
         moves = CellMoves(
             offset=idx.astype(np.int64),
+            cum=np.searchsorted(idx, np.arange(self.heading.size + 1)).astype(np.int32),
             target=target.astype(np.int64),
             goal_distance=np.linalg.norm(pts - self.goal_point, axis=1),
             **fields,
@@ -191,59 +195,102 @@ class SuccessorGenerator:
         self._cache[cell] = moves
         return moves
 
-    def _window(self, mv: CellMoves, psi: float) -> np.ndarray | slice:
-        """Positions in ``mv`` of the moves whose heading is within max_heading_change of psi."""
+    def _turn_windows(self) -> list[tuple[int, int, int, int]]:
+        """Per offset, the ranges of the (heading-sorted) offset table within
+        max_heading_change of its heading: (a, b, c, d) = [a, b) + [c, d)."""
         lim = self.max_heading_change * (1 + TOL) + TOL
-        if math.isnan(psi) or lim >= math.pi:
-            return slice(None)
         h = self.heading
-        lo_b, lo_w = np.searchsorted(h, [psi - lim, psi - lim + 2 * math.pi], side="left")
-        hi_b, hi_w = np.searchsorted(h, [psi + lim, psi + lim - 2 * math.pi], side="right")
-        a, b = np.searchsorted(mv.offset, [lo_b, hi_b])
-        if psi - lim < -math.pi:  # the window wraps past -pi: add the top end
-            c = np.searchsorted(mv.offset, lo_w)
-            return np.r_[np.arange(c, mv.offset.size), np.arange(a, b)]
-        if psi + lim > math.pi:  # wraps past +pi: add the bottom end
-            d = np.searchsorted(mv.offset, hi_w)
-            return np.r_[np.arange(a, b), np.arange(0, d)]
-        return slice(a, b)
+        n = h.size
+        out = []
+        for psi in h.tolist():
+            if lim >= math.pi:
+                out.append((0, n, 0, 0))
+                continue
+            a = int(np.searchsorted(h, psi - lim, side="left"))
+            b = int(np.searchsorted(h, psi + lim, side="right"))
+            if psi - lim < -math.pi:  # wraps past -pi: add the top end
+                out.append((a, b, int(np.searchsorted(h, psi - lim + 2 * math.pi, "left")), n))
+            elif psi + lim > math.pi:  # wraps past +pi: add the bottom end
+                out.append((a, b, 0, int(np.searchsorted(h, psi + lim - 2 * math.pi, "right"))))
+            else:
+                out.append((a, b, 0, 0))
+        return out
 
-    # -- dynamic part, per state ------------------------------------------
-    def expand(self, cell: int, l: int, vc: float, psi: float, t_real: float) -> Successors:
-        """Successors of the state (cell, l) with speed ``vc``, heading ``psi`` (nan: none).
+    def _window(self, mv: CellMoves, heading: int) -> np.ndarray | slice:
+        """Positions in ``mv`` of the moves within max_heading_change of offset ``heading``'s
+        heading (-1: no heading yet, every move)."""
+        if heading < 0:
+            return slice(None)
+        a, b, c, d = self.windows[heading]
+        cum = mv.cum
+        if c == d:
+            return slice(int(cum[a]), int(cum[b]))
+        return np.r_[np.arange(cum[a], cum[b]), np.arange(cum[c], cum[d])]
 
+    # -- dynamic part, per batch of states -----------------------------------
+    def expand(self, cell: int, l: int, vc: float, heading: int, t_real: float) -> Successors:
+        """Successors of one state (cell, l) with speed ``vc``, arrived by offset ``heading``
+        (an index of the offset table; -1 at the start: no heading yet)."""
+        return self.expand_many(
+            np.array([cell]), np.array([l]), np.array([vc]), np.array([heading]), np.array([t_real])
+        )
+
+    def expand_many(self, cells, ls, vcs, headings, ts) -> Successors:
+        """Successors of a batch of states, in one vectorized pass.
+
+        ``Successors.parent`` says which state of the batch each comes from.
         Every constraint on a step is a bound on the successor speed V_s, and V_s
         falls as the time increment m grows (eq. 52), so the feasible increments
         of each offset form at most three runs, computed per offset before any
         successor is enumerated: the first increment when it clips to v_max, the
         unclipped increments, and the first increment that clips to v_min.
         """
-        mv = self.moves_from(cell)
-        win = self._window(mv, psi)
-        off = mv.offset[win]
+        # gather each state's moves within its turn window (one slice each)
+        parts = []
+        for q in range(len(cells)):
+            mv = self.moves_from(int(cells[q]))
+            win = self._window(mv, int(headings[q]))
+            parts.append((mv, win))
+        off = _cat([mv.offset[w] for mv, w in parts], np.int64)
+        if off.size == 0:
+            return _EMPTY
+        sizes = np.array([mv.offset[w].size for mv, w in parts])
+        state = np.repeat(np.arange(len(cells)), sizes)
+        target = _cat([mv.target[w] for mv, w in parts], np.int64)
+        goal_d = _cat([mv.goal_distance[w] for mv, w in parts], float)
+        vmin = self.vmin_const
+        vmax = self.vmax_const
+        if vmin is None:
+            vmin = _cat([mv.vmin[w] for mv, w in parts], float)
+        if vmax is None:
+            vmax = _cat([mv.vmax[w] for mv, w in parts], float)
+        vc, came = vcs[state], headings[state]
+        psi = np.where(came >= 0, self.heading[came], np.nan)
         dd, dh = self.length[off], self.dh_abs[off]
-        keep = None
-        if vc > 0:
-            keep = dh * vc <= self.climb_rate_max * dd * (1 + TOL)  # eq. 39
-        if not math.isnan(psi):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            keep = (vc <= 0) | (dh * vc <= self.climb_rate_max * dd * (1 + TOL))  # eq. 39
             turn = np.abs((self.heading[off] - psi + math.pi) % (2 * math.pi) - math.pi)
-            limit = self.max_heading_change
-            if vc > 0:
-                limit = np.minimum(limit, (self.yaw_rate_max / vc) * dd)  # eq. 43
-            ok = turn <= limit * (1 + TOL) + TOL
-            keep = ok if keep is None else keep & ok
-        pos = np.arange(mv.offset.size)[win]
-        if keep is not None:
-            sel = np.flatnonzero(keep)
-            if sel.size == 0:
-                return _EMPTY
-            pos, dd, dh = pos[sel], dd[sel], dh[sel]
-        vmin = self.vmin_const if mv.vmin is None else mv.vmin[pos]
-        vmax = self.vmax_const if mv.vmax is None else mv.vmax[pos]
+            limit = np.where(
+                vc > 0,
+                np.minimum(self.max_heading_change, (self.yaw_rate_max / vc) * dd),  # eq. 43
+                self.max_heading_change,
+            )
+            keep &= np.isnan(psi) | (turn <= limit * (1 + TOL) + TOL)
+        sel = np.flatnonzero(keep)
+        if sel.size == 0:
+            return _EMPTY
+        off, target, goal_d, state = off[sel], target[sel], goal_d[sel], state[sel]
+        dd, dh, vc = dd[sel], dh[sel], vc[sel]
+        if not np.isscalar(vmin):
+            vmin = vmin[sel]
+        if not np.isscalar(vmax):
+            vmax = vmax[sel]
+        l_s = ls[state]
+        t_s = ts[state]
         dt = self.space.dt
         amax, amin = self.a_max, self.a_min
         vc2 = vc * vc
-        t_left = self.space.horizon - l * dt  # eq. 50's cap uses the grid time
+        t_left = self.space.horizon - l_s * dt  # eq. 50's cap uses the grid time
         with np.errstate(divide="ignore", invalid="ignore"):
             # eq. 48-49: shortest step time (accelerate at a_max, then hold v_max)
             v_acc = np.sqrt(vc2 + (2 * amax) * dd)
@@ -257,15 +304,14 @@ class SuccessorGenerator:
             tau_hold = (vmin - vc) / amin + (dd - d_t2) / vmin  # inf when v_min = 0
             tau_max = np.where(dd <= d_t2, (v_dec - vc) / amin, tau_hold)
             m_lo = np.maximum(1.0, np.ceil(tau_min / dt - TOL))
-            m_hi = np.minimum(np.floor(np.minimum(tau_max, t_left) / dt + TOL), self.space.nt - l)
+            m_hi = np.minimum(np.floor(np.minimum(tau_max, t_left) / dt + TOL), self.space.nt - l_s)
             # bounds on V_s: eq. 44-45, the real climb rate (PAPER-NOTES 8), the horizon
             two_d = 2 * dd
             v_up = v_acc * (1 + TOL) + TOL
             v_up = np.minimum(v_up, two_d * self.climb_rate_max / dh * (1 + TOL) + TOL - vc)
-            v_low = np.maximum(v_dec, two_d / (self.space.horizon - t_real) - vc)
+            v_low = np.maximum(v_dec, two_d / (self.space.horizon - t_s) - vc)
             v_low = v_low * (1 - TOL) - TOL
-            if vc <= 0:
-                v_low = np.maximum(v_low, 1e-12)  # V_s + V_c > 0: the step must take finite time
+            v_low = np.where(vc <= 0, np.maximum(v_low, 1e-12), v_low)  # V_s + V_c > 0
             # runs of m: raw V_s > v_max below m_he, < v_min from m_le on (eq. 52-53)
             step_dt = two_d / dt
             m_he = np.ceil(step_dt / (vmax + vc) - TOL)
@@ -275,12 +321,15 @@ class SuccessorGenerator:
             b = np.minimum(np.minimum(m_hi, m_le - 1), np.floor(step_dt / (v_low + vc) + TOL))
             tail_m = np.maximum(m_le, m_lo)
             tail = (tail_m <= m_hi) & (vmin >= v_low) & (vmin <= v_up)
-        n_mid = np.maximum(b - a + 1, 0.0)
+            n_mid = np.maximum(b - a + 1, 0.0)
         n_mid = np.where(np.isfinite(n_mid), n_mid, 0.0)
+        if self.goal_speed is not None:
+            # arrivals at the goal only at exactly the goal speed (below)
+            into = target == self.goal_cell
+            lead, tail = lead & ~into, tail & ~into
+            n_mid = np.where(into, 0.0, n_mid)
         counts = (lead + n_mid + tail).astype(np.int64)
         total = int(counts.sum())
-        if total == 0:
-            return _EMPTY
         grp = np.repeat(np.arange(counts.size), counts)
         k = np.arange(total) - (np.cumsum(counts) - counts)[grp]
         lead_g = lead[grp]
@@ -288,51 +337,53 @@ class SuccessorGenerator:
         mid_m = np.where(k < n_first, a[grp] + (k - lead_g), tail_m[grp])
         m = np.where(k < lead_g, m_lo[grp], mid_m)
         d = dd[grp]
-        lo = vmin if mv.vmin is None else vmin[grp]
-        hi = vmax if mv.vmax is None else vmax[grp]
-        vs = np.clip(2 * d / (m * dt) - vc, lo, hi)  # eq. 52-53
-        move = pos[grp]
+        v0 = vc[grp]
+        lo = vmin if np.isscalar(vmin) else vmin[grp]
+        hi = vmax if np.isscalar(vmax) else vmax[grp]
+        vs = np.clip(2 * d / (m * dt) - v0, lo, hi)  # eq. 52-53
         out = Successors(
-            offset=mv.offset[move],
-            target=mv.target[move],
-            goal_distance=mv.goal_distance[move],
-            l=l + m.astype(np.int64),
+            parent=state[grp],
+            offset=off[grp],
+            target=target[grp],
+            goal_distance=goal_d[grp],
+            l=l_s[grp] + m.astype(np.int64),
             v=vs,
-            step_time=2 * d / (vc + vs),  # eq. 56-57
+            step_time=2 * d / (v0 + vs),  # eq. 56-57
             step_length=d,
         )
         if self.goal_speed is not None:
-            out = self._with_goal_speed(out, mv, pos, l, vc, t_real)
+            out = _concat(out, self._goal_arrivals(into, state, off, target, goal_d, dd, dh,
+                                                   vc, vmin, vmax, l_s, t_s))
         return out
 
-    def _with_goal_speed(self, out, mv, pos, l, vc, t_real) -> Successors:
-        """Arrivals at the goal only at exactly the goal speed (one per offset)."""
-        at_goal = out.target == self.goal_cell
-        if at_goal.any():
-            keep = np.flatnonzero(~at_goal)
-            out = Successors(*(getattr(out, f)[keep] for f in Successors.__slots__))
-        into = pos[mv.target[pos] == self.goal_cell]
-        if into.size == 0:
-            return out
+    def _goal_arrivals(self, into, state, off, target, goal_d, dd, dh, vc, vmin, vmax, l_s, t_s):
+        """Steps into the goal grid point at exactly the goal speed (one per offset)."""
+        sel = np.flatnonzero(into)
+        if sel.size == 0:
+            return _EMPTY
         vg = float(self.goal_speed)
-        off = mv.offset[into]
-        d, dh = self.length[off], self.dh_abs[off]
-        vmin = self.vmin_const if mv.vmin is None else mv.vmin[into]
-        vmax = self.vmax_const if mv.vmax is None else mv.vmax[into]
-        ok = (vg >= vmin * (1 - TOL)) & (vg <= vmax * (1 + TOL)) & (vg + vc > 0)
-        ok &= vg * vg >= (vc * vc + 2 * self.a_min * d) * (1 - TOL) - TOL  # eq. 44
-        ok &= vg * vg <= (vc * vc + 2 * self.a_max * d) * (1 + TOL) + TOL  # eq. 45
-        step = 2 * d / max(vg + vc, 1e-300)
-        ok &= dh <= self.climb_rate_max * step * (1 + TOL) + TOL
-        ok &= t_real + step <= self.space.horizon * (1 + TOL)
+        d, h, v0 = dd[sel], dh[sel], vc[sel]
+        lo = vmin if np.isscalar(vmin) else vmin[sel]
+        hi = vmax if np.isscalar(vmax) else vmax[sel]
+        ok = (vg >= lo * (1 - TOL)) & (vg <= hi * (1 + TOL)) & (vg + v0 > 0)
+        ok &= vg * vg >= (v0 * v0 + 2 * self.a_min * d) * (1 - TOL) - TOL  # eq. 44
+        ok &= vg * vg <= (v0 * v0 + 2 * self.a_max * d) * (1 + TOL) + TOL  # eq. 45
+        step = 2 * d / np.maximum(vg + v0, 1e-300)
+        ok &= h <= self.climb_rate_max * step * (1 + TOL) + TOL
+        ok &= t_s[sel] + step <= self.space.horizon * (1 + TOL)
         m = np.maximum(1, np.rint(step / self.space.dt)).astype(np.int64)
-        ok &= l + m <= self.space.nt
-        into = into[ok]
-        arrivals = Successors(
-            offset=mv.offset[into], target=mv.target[into], goal_distance=mv.goal_distance[into],
-            l=l + m[ok], v=np.full(into.size, vg), step_time=step[ok], step_length=d[ok],
+        ok &= l_s[sel] + m <= self.space.nt
+        s = sel[ok]
+        return Successors(
+            parent=state[s], offset=off[s], target=target[s], goal_distance=goal_d[s],
+            l=l_s[s] + m[ok], v=np.full(s.size, vg), step_time=step[ok], step_length=d[ok],
         )
-        return _concat(out, arrivals)
+
+
+def _cat(arrays: list, dtype) -> np.ndarray:
+    if len(arrays) == 1:
+        return arrays[0]
+    return np.concatenate(arrays) if arrays else np.zeros(0, dtype)
 
 
 def _concat(a: Successors, b: Successors) -> Successors:
@@ -346,6 +397,7 @@ def _concat(a: Successors, b: Successors) -> Successors:
 
 
 _EMPTY = Successors(
+    parent=np.zeros(0, np.int64),
     offset=np.zeros(0, np.int64),
     target=np.zeros(0, np.int64),
     goal_distance=np.zeros(0),
