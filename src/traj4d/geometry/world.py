@@ -183,15 +183,25 @@ class _Group:
     def _shape(self, a: np.ndarray) -> np.ndarray:
         return a.reshape(self.m, -1, a.shape[-1])  # (m, k, rows): reductions over axis 1
 
-    def segments_hit(self, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
-        """``(r, 3), (r, 3) -> (m, r) bool``."""
-        a = self._shape(self.matT @ p0.T - self.off[:, None])
-        d = self._shape(self.matT @ (p1 - p0).T)
+    def segments_hit(
+        self, p0: np.ndarray, p1: np.ndarray, members: np.ndarray | None = None
+    ) -> np.ndarray:
+        """``(r, 3), (r, 3) -> (m, r) bool`` (only the rows of ``members`` when given)."""
+        mat, off, m = self.matT, self.off, self.m
+        if members is not None:
+            k = mat.shape[0] // self.m
+            rows = (members[:, None] * k + np.arange(k)).ravel()
+            mat, off, m = mat[rows], off[rows], members.size
+        a = (mat @ p0.T - off[:, None]).reshape(m, -1, p0.shape[0])
+        d = (mat @ (p1 - p0).T).reshape(m, -1, p0.shape[0])
         if self.kind == "polytope":
             return clip_open(-a, d, axis=1)
         if self.kind == "ellipsoid":
             return unit_sphere_min(a, d, axis=1) < 1.0
-        in_slab, dmin = cone_local_min(a, d, self.rb, self.rt, self.L, axis=1)
+        rb, rt, L = self.rb, self.rt, self.L
+        if members is not None:
+            rb, rt, L = rb[members], rt[members], L[members]
+        in_slab, dmin = cone_local_min(a, d, rb, rt, L, axis=1)
         return in_slab & (dmin < 0.0)
 
     def contains(self, pts: np.ndarray) -> np.ndarray:
@@ -313,11 +323,15 @@ class World:
         blo, bhi = lo.min(axis=0), hi.max(axis=0)
         with np.errstate(all="ignore"):
             for g in self._groups:
-                if not np.any(np.all((g.aabb[:, 0] <= bhi) & (g.aabb[:, 1] >= blo), axis=1)):
+                near = np.all((g.aabb[:, 0] <= bhi) & (g.aabb[:, 1] >= blo), axis=1)
+                if not near.any():
                     continue
-                h = g.segments_hit(p0, p1)  # dense: cheaper than a per-row broadphase
+                # broadphase: only the members whose box meets the batch's box, then dense
+                members = None if near.all() else np.flatnonzero(near)
+                h = g.segments_hit(p0, p1, members)
                 if only is not None:
-                    h = h[g.ids == only]
+                    ids = g.ids if members is None else g.ids[members]
+                    h = h[ids == only]
                 hit |= h.any(axis=0)
         for i, prim, box in self._static_meshes:
             if only is not None and i != only:
