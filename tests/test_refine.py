@@ -30,7 +30,7 @@ from traj4d.refine.nlp import (
 from traj4d.refine.smoother import _accepted
 from traj4d.scenario import Goal, load_scenario
 from traj4d.trajectory import Trajectory
-from traj4d.verify import verify
+from traj4d.verification import verify
 
 # --------------------------------------------------------------------------- helpers
 

@@ -19,7 +19,7 @@ from traj4d.result import Result
 from traj4d.scenario import Cost, Goal, Grid, Scenario, SearchOptions, Space, Start
 from traj4d.trajectory import Trajectory
 from traj4d.vehicle import SpeedField, VehicleLimits
-from traj4d.verify import check_metrics, grid_goal, grid_goals, verify, verify_result
+from traj4d.verification import check_metrics, grid_goal, grid_goals, verify, verify_result
 
 # --------------------------------------------------------------------------- helpers
 

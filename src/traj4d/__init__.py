@@ -33,7 +33,7 @@ _LAZY = {
     "Scenario": ("scenario", "Scenario"),
     "Result": ("result", "Result"),
     "Trajectory": ("trajectory", "Trajectory"),
-    "verify": ("verify", "verify"),
+    "verify": ("verification", "verify"),
     "read_result": ("io", "read_result"),
     "write_result": ("io", "write_result"),
 }
@@ -44,7 +44,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .result import Result
     from .scenario import Scenario, builtin_scenarios, load_scenario
     from .trajectory import Trajectory
-    from .verify import verify
+    from .verification import verify
 
 
 def __getattr__(name: str) -> Any:

@@ -35,7 +35,7 @@ def plan(
     status ``timeout``. The returned Result is truthy only when ``status == "ok"``.
     """
     from .search.astar import SearchOptions, plan_search
-    from .verify import verify
+    from .verification import verify
 
     s = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     if weight is not None:

@@ -4,7 +4,7 @@
 turns its node solution into RESULT-FORMAT samples (at most 1 s apart, each
 interval a straight constant-acceleration segment with
 ``t[k+1] - t[k] = 2 |dp| / (v[k] + v[k+1])`` exactly), and checks them with
-:func:`traj4d.verify.verify` (kind ``refined``). When verification fails it
+:func:`traj4d.verification.verify` (kind ``refined``). When verification fails it
 re-solves with larger obstacle margins, more nodes and every (segment,
 obstacle) pair, a bounded number of times; when IPOPT does not converge or every
 attempt fails verification the outcome is ``refine_failed`` with the reason.
@@ -141,7 +141,7 @@ def refine(
     ``time_limit`` (seconds) bounds the whole refinement, IPOPT's CPU time
     included; no new attempt starts after it.
     """
-    from ..verify import verify
+    from ..verification import verify
 
     opts = options or RefineOptions()
     t_start = time.perf_counter()

@@ -1,0 +1,27 @@
+"""The public API: lazy exports stay the functions they name, and Result's truthiness."""
+
+from __future__ import annotations
+
+import traj4d
+
+
+def test_verify_stays_the_function_after_planning():
+    # the checker's module is not called ``verify``, so importing it cannot rebind
+    # ``traj4d.verify`` to a module (it did once, in the notebooks)
+    s = traj4d.load_scenario("paper-fig10")
+    r = traj4d.plan(s, refine=False)
+    assert callable(traj4d.verify)
+    assert traj4d.verify(s, r.coarse).ok
+
+
+def test_result_is_truthy_only_when_ok():
+    assert not traj4d.Result("x", "no_path")
+    assert not traj4d.Result("x", "timeout")
+    assert not traj4d.Result("x", "refine_failed")
+    assert traj4d.Result("x", "ok")
+
+
+def test_plan_accepts_a_builtin_name_and_a_weight():
+    r = traj4d.plan("paper-fig11", refine=False, weight=100)
+    assert r.status == "ok"
+    assert r.metrics["weight"] == 100
