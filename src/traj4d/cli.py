@@ -22,6 +22,27 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: {message} (see --help)\n")
 
 
+def _positive(kind):
+    """An argparse type: a number of ``kind`` that is > 0 (NaN refused)."""
+
+    def convert(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"invalid number: {text!r}") from None
+        if not value > 0:
+            raise argparse.ArgumentTypeError(f"must be > 0 (got {text})")
+        return value
+
+    convert.__name__ = kind.__name__
+    return convert
+
+
+def _one_line(message: str) -> str:
+    """The promised single line, even when a library message spans several."""
+    return " ".join(part.strip() for part in str(message).splitlines() if part.strip())
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="traj4d", description="4-D trajectory planning amid obstacles and conflicts")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -29,9 +50,9 @@ def _parser() -> argparse.ArgumentParser:
     s = sub.add_parser("plan", help="plan, verify and write a trajectory")
     s.add_argument("scenario", help="scenario file (YAML/JSON) or built-in name")
     s.add_argument("--out", help="result JSON path (default: NAME.result.json; '-' for stdout)")
-    s.add_argument("--weight", type=float, help="A* weight W (overrides the scenario)")
-    s.add_argument("--time-limit", type=float, default=60.0, help="search time limit, s")
-    s.add_argument("--max-expansions", type=int, help="search expansion limit")
+    s.add_argument("--weight", type=_positive(float), help="A* weight W (overrides the scenario)")
+    s.add_argument("--time-limit", type=_positive(float), default=60.0, help="search time limit, s")
+    s.add_argument("--max-expansions", type=_positive(int), help="search expansion limit")
     s.add_argument("--no-refine", action="store_true", help="skip the smoothing stage")
     s.add_argument("--quiet", action="store_true", help="no summary")
 
@@ -56,10 +77,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return _COMMANDS[args.command](args)
     except InputError as exc:
-        print(f"traj4d: {exc}", file=sys.stderr)
+        print(f"traj4d: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except Traj4dError as exc:
-        print(f"traj4d: {exc}", file=sys.stderr)
+        print(f"traj4d: {_one_line(exc)}", file=sys.stderr)
         return EXIT_FAILED
     except KeyboardInterrupt:
         print("traj4d: interrupted", file=sys.stderr)
@@ -146,7 +167,7 @@ def _progress_printer():
 def _cmd_verify(args) -> int:
     from .io import read_result
     from .scenario import load_scenario
-    from .verify import check_metrics, verify
+    from .verification import check_metrics, verify
 
     scenario = load_scenario(args.scenario)
     result = read_result(args.result)
@@ -167,6 +188,13 @@ def _cmd_verify(args) -> int:
 
 
 def _cmd_plot(args) -> int:
+    from pathlib import Path
+
+    suffix = Path(args.out).suffix.lstrip(".").lower()
+    if suffix not in _FIGURE_FORMATS:
+        raise InputError(
+            args.out, "--out", f"unsupported figure format (use {', '.join(_FIGURE_FORMATS)})"
+        )
     from .io import read_result
     from .plotting import plot_result
     from .scenario import load_scenario
@@ -196,6 +224,8 @@ def _cmd_info(args) -> int:
     print(f"(valid; loaded in {time.perf_counter() - t0:.3f} s)")
     return EXIT_OK
 
+
+_FIGURE_FORMATS = ("png", "pdf", "svg", "svgz", "jpg", "jpeg", "eps", "ps", "tif", "tiff", "webp")
 
 _COMMANDS = {
     "plan": _cmd_plan,

@@ -1,0 +1,147 @@
+"""The import layering of DESIGN.md, checked mechanically.
+
+``lint-imports`` checks the contracts in pyproject.toml's ``[tool.importlinter]``:
+the one-way layer order, and which modules may import casadi, fcl, trimesh and
+matplotlib. The other tests hold the contracts themselves to DESIGN.md (so that
+they are not weakened silently) and check that the light entry points stay light.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+import tomllib
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# DESIGN.md: `errors, expressions` <- `geometry, vehicle, trajectory` <- `scenario` <-
+# `search`, `verify` <- `refine` <- `api`, `io`, `plotting` <- `cli`; top to bottom here.
+# result.py sits with trajectory (it may import trajectory only); expressions imports errors.
+DESIGN_LAYERS = [
+    "__main__",
+    "cli",
+    "api | io | plotting",
+    "refine",
+    "search | verification",
+    "scenario",
+    "result",
+    "geometry | vehicle | trajectory",
+    "expressions",
+    "errors",
+]
+
+# external package -> the only modules allowed to import it directly
+DESIGN_EXTERNAL = {
+    "casadi": {"traj4d.refine.**", "traj4d.expressions"},
+    "fcl": {"traj4d.geometry.**"},
+    "trimesh": {"traj4d.geometry.**"},
+    "matplotlib": {"traj4d.plotting"},
+}
+
+HEAVY = ("numpy", "casadi", "matplotlib", "fcl", "trimesh", "pydantic", "yaml")
+
+
+def _config() -> dict:
+    with open(ROOT / "pyproject.toml", "rb") as f:
+        return tomllib.load(f)["tool"]["importlinter"]
+
+
+def test_lint_imports_keeps_every_contract() -> None:
+    pytest.importorskip(
+        "importlinter", reason="import-linter is not installed (pip install .[test])"
+    )
+    exe = Path(sys.executable).with_name("lint-imports")
+    if not exe.exists():
+        pytest.skip(f"import-linter is installed but {exe} is missing")
+    proc = subprocess.run(
+        [str(exe), "--no-cache"], cwd=ROOT, capture_output=True, text=True, timeout=300
+    )
+    output = proc.stdout + proc.stderr
+    assert proc.returncode == 0, f"lint-imports exited {proc.returncode}:\n{output}"
+    assert "0 broken" in output, output
+
+
+def test_contracts_state_design_md() -> None:
+    config = _config()
+    assert config["root_package"] == "traj4d"
+    assert config.get("include_external_packages") is True
+    contracts = config["contracts"]
+
+    layers = [c for c in contracts if c["type"] == "layers"]
+    assert len(layers) == 1
+    assert layers[0]["containers"] == ["traj4d"]
+    assert layers[0].get("exhaustive") is True, "every new module must be given a layer"
+    assert not layers[0].get("ignore_imports"), "no exceptions to the layer order"
+    assert layers[0]["layers"] == DESIGN_LAYERS
+
+    for package, allowed in DESIGN_EXTERNAL.items():
+        found = [
+            c for c in contracts if c["type"] == "forbidden" and package in c["forbidden_modules"]
+        ]
+        assert len(found) == 1, package
+        (c,) = found
+        assert c["source_modules"] == ["traj4d"], package
+        importers = {
+            rule.split("->")[0].strip()
+            for rule in c.get("ignore_imports", [])
+            if rule.split("->")[1].strip() == package
+        }
+        assert importers == allowed, package
+
+
+def _modules_after(code: str) -> set[str]:
+    """The heavy top-level packages loaded after running ``code`` in a fresh interpreter."""
+    probe = (
+        "import sys\n"
+        + textwrap.dedent(code)
+        + f"\nprint('HEAVY:', *sorted(m for m in {HEAVY!r} if m in sys.modules))\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, timeout=120
+    )
+    assert proc.returncode == 0, proc.stderr
+    (line,) = [x for x in proc.stdout.splitlines() if x.startswith("HEAVY:")]
+    return set(line.split()[1:])
+
+
+def test_import_traj4d_is_light() -> None:
+    assert _modules_after("import traj4d") == set()
+
+
+def test_help_is_light() -> None:
+    loaded = _modules_after(
+        """
+        import runpy
+        sys.argv = ["traj4d", "--help"]
+        try:
+            runpy.run_module("traj4d", run_name="__main__", alter_sys=True)
+        except SystemExit as exc:
+            assert exc.code == 0, exc.code
+        """
+    )
+    assert loaded == set()
+
+
+@pytest.mark.parametrize(
+    "module",
+    ["traj4d.scenario", "traj4d.api", "traj4d.io", "traj4d.verification", "traj4d.plotting"],
+)
+def test_modules_defer_casadi_and_matplotlib(module: str) -> None:
+    loaded = _modules_after(f"import {module}")
+    assert not loaded & {"casadi", "matplotlib"}, loaded
+
+
+def test_plan_without_refinement_never_loads_casadi_or_matplotlib(tmp_path: Path) -> None:
+    loaded = _modules_after(
+        f"""
+        from traj4d.cli import main
+        assert main(["plan", "paper-fig10", "--no-refine", "--quiet",
+                     "--out", {str(tmp_path / "r.json")!r}]) == 0
+        assert main(["verify", "paper-fig10", {str(tmp_path / "r.json")!r}]) == 0
+        """
+    )
+    assert not loaded & {"casadi", "matplotlib"}, loaded
