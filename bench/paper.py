@@ -45,9 +45,14 @@ def run(name: str, weight: float, runs: int, refine: bool) -> dict:
         m = r.metrics
         row.update(flight=m["coarse"]["time"], distance=m["coarse"]["distance"],
                    cost=m["coarse"]["cost"])
-        if refine and r.refined is not None and not r.refined.is_empty:
+        if refine and not r.refined.is_empty:
             row.update(refine_s=m["refine_seconds"], r_flight=m["refined"]["time"],
-                       r_distance=m["refined"]["distance"], r_cost=m["refined"]["cost"])
+                       r_distance=m["refined"]["distance"], r_cost=m["refined"]["cost"],
+                       saving=m["coarse"]["cost"] - m["refined"]["cost"],
+                       total_s=row["seconds"] + m["refine_seconds"],
+                       ipopt=m.get("refine_ipopt_status"))
+            if name in PAPER_SECONDS:
+                row["vs_bound"] = m["refined"]["cost"] / LOWER_BOUND_COST
         row["final"] = r.status
     paper = PAPER_SECONDS.get(name)
     row["paper_s"] = paper
@@ -65,7 +70,8 @@ def main() -> None:
     cols = ["name", "W", "status", "seconds", "expansions", "pushed", "flight", "distance",
             "cost", "paper_s", "speedup"]
     if args.refine:
-        cols += ["final", "refine_s", "r_flight", "r_distance", "r_cost"]
+        cols += ["final", "refine_s", "total_s", "r_flight", "r_distance", "r_cost", "saving",
+                 "vs_bound", "ipopt"]
     print("| " + " | ".join(cols) + " |")
     print("|" + "---|" * len(cols))
     for name in names:
@@ -78,7 +84,8 @@ def main() -> None:
                 if v is None:
                     cells.append("")
                 elif isinstance(v, float):
-                    cells.append(f"{v:.4g}" if c in ("seconds", "refine_s") else f"{v:.1f}")
+                    exact = c in ("seconds", "refine_s", "total_s", "vs_bound")
+                    cells.append(f"{v:.4g}" if exact else f"{v:.1f}")
                 else:
                     cells.append(str(v))
             print("| " + " | ".join(cells) + " |", flush=True)

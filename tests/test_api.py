@@ -25,3 +25,13 @@ def test_plan_accepts_a_builtin_name_and_a_weight():
     r = traj4d.plan("paper-fig11", refine=False, weight=100)
     assert r.status == "ok"
     assert r.metrics["weight"] == 100
+
+
+def test_best_prefers_the_coarse_path_when_refinement_costs_more():
+    s = traj4d.load_scenario("paper-fig11")
+    r = traj4d.plan(s, refine=False)
+    costlier = traj4d.Result(
+        "x", "ok", coarse=r.coarse, refined=r.coarse, metrics={"refine_preferred": "coarse"}
+    )
+    assert costlier.best is r.coarse
+    assert traj4d.Result("x", "ok", coarse=r.coarse).best is r.coarse

@@ -33,5 +33,8 @@ class Result:
 
     @property
     def best(self) -> Trajectory:
-        """The trajectory to fly: the refined one when there is one, else the coarse one."""
-        return self.refined if not self.refined.is_empty else self.coarse
+        """The trajectory to fly: the refined one when there is one and it is not
+        costlier than the coarse one (``metrics["refine_preferred"]``), else the coarse."""
+        if self.refined.is_empty or self.metrics.get("refine_preferred") == "coarse":
+            return self.coarse
+        return self.refined

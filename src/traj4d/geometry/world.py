@@ -214,6 +214,49 @@ class _Group:
         return cone_local_contains(a, self.rb, self.rt, self.L, axis=1)
 
 
+class _Broadphase:
+    """FCL's dynamic AABB tree over the static obstacles' boxes: which obstacles can
+    a batch of segments (or points) inside a box possibly meet?
+
+    Box against box is exact in FCL, and both boxes are grown by a small margin,
+    so an obstacle is only ever skipped when it is clear of the whole batch.
+    """
+
+    def __init__(self, boxes: dict[int, np.ndarray]) -> None:
+        self.size = max(boxes) + 1
+        self._index: dict[int, int] = {}
+        objects = []
+        self._geoms = []  # keep the geometries alive: contacts name them by identity
+        for i, box in boxes.items():
+            lo, hi = box[0], box[1]
+            pad = 1e-6 * float(np.max(np.abs(box))) + 1e-6
+            geom = fcl.Box(*(hi - lo + 2 * pad))
+            self._geoms.append(geom)
+            self._index[id(geom)] = i
+            objects.append(fcl.CollisionObject(geom, fcl.Transform(0.5 * (lo + hi))))
+        self._manager = fcl.DynamicAABBTreeCollisionManager()
+        self._manager.registerObjects(objects)
+        self._manager.setup()
+        self._objects = objects
+        # box-box contacts come several to a pair: room for all of them
+        self._request = fcl.CollisionRequest(num_max_contacts=16 * len(objects) + 16,
+                                             enable_contact=True)
+
+    def near(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """``(size,) bool``: True for obstacles whose box meets the box [lo, hi]."""
+        out = np.zeros(self.size, dtype=bool)
+        pad = 1e-6 * float(np.max(np.abs(np.concatenate([lo, hi])))) + 1e-6
+        query = fcl.CollisionObject(fcl.Box(*(hi - lo + 2 * pad)), fcl.Transform(0.5 * (lo + hi)))
+        data = fcl.CollisionData(self._request, fcl.CollisionResult())
+        self._manager.collide(query, data, fcl.defaultCollisionCallback)
+        for contact in data.result.contacts:
+            for geom in (contact.o1, contact.o2):
+                i = self._index.get(id(geom))
+                if i is not None:
+                    out[i] = True
+        return out
+
+
 class World:
     """All obstacles of a scenario; ``True`` = free everywhere.
 
@@ -232,6 +275,9 @@ class World:
         self._static_meshes: list[tuple[int, MeshObstacle, np.ndarray]] = []
         self._moving = [_MovingObstacle(i, self.specs[i]) for i in self._moving_ids]
         self._build_static()
+        self._broadphase = _Broadphase(
+            {i: self._static[i].aabb() for i in self._static_ids}
+        ) if self._static_ids else None
 
     # -- construction ------------------------------------------------------------
     def _build_static(self) -> None:
@@ -321,9 +367,12 @@ class World:
         lo = np.minimum(p0, p1)
         hi = np.maximum(p0, p1)
         blo, bhi = lo.min(axis=0), hi.max(axis=0)
+        if self._broadphase is None:
+            return hit
+        close = self._broadphase.near(blo, bhi)  # FCL: obstacles whose box meets the batch's
         with np.errstate(all="ignore"):
             for g in self._groups:
-                near = np.all((g.aabb[:, 0] <= bhi) & (g.aabb[:, 1] >= blo), axis=1)
+                near = close[g.ids]
                 if not near.any():
                     continue
                 # broadphase: only the members whose box meets the batch's box, then dense
@@ -334,7 +383,7 @@ class World:
                     h = h[ids == only]
                 hit |= h.any(axis=0)
         for i, prim, box in self._static_meshes:
-            if only is not None and i != only:
+            if (only is not None and i != only) or not close[i]:
                 continue
             ov = np.all((lo <= box[1]) & (hi >= box[0]), axis=1)
             if ov.any():
