@@ -44,8 +44,8 @@ from .space import SearchSpace
 from .successors import SuccessorGenerator
 
 PROOF_AFTER_SECONDS = 0.5  # search time before the unreachability proofs run
-BATCH_AFTER = 256  # expansions one state at a time before expanding in batches
-MAX_BATCH = 16  # states expanded together, in one vectorized pass, once the search goes long
+BATCH_AFTER = 16  # expansions one state at a time before expanding in batches
+MAX_BATCH = 64  # states expanded together, in one vectorized pass, once the search goes long
 
 
 @dataclass(frozen=True, slots=True)
@@ -92,6 +92,7 @@ class _StateStore:
         self.cell = np.zeros(cap, dtype=np.int64)
         self.l = np.zeros(cap, dtype=np.int64)
         self.closed = np.zeros(cap, dtype=bool)
+        self.superseded = np.zeros(cap, dtype=bool)  # a better arrival replaced this record
         self.n = 0
 
     def rows(self, cells: np.ndarray) -> np.ndarray:
@@ -115,7 +116,7 @@ class _StateStore:
 
     def allocate(self, k: int) -> np.ndarray:
         while self.n + k > self.g.size:
-            for name in ("g", "v", "t", "heading", "parent", "cell", "l", "closed"):
+            for name in ("g", "v", "t", "heading", "parent", "cell", "l", "closed", "superseded"):
                 a = getattr(self, name)
                 setattr(self, name, np.concatenate([a, np.zeros_like(a)]))
         out = np.arange(self.n, self.n + k)
@@ -196,12 +197,20 @@ def plan_search(
     proof_at = t_start + PROOF_AFTER_SECONDS
     moving = gen.moving_world
     closed = store.closed
+    # Batches hold only states that cannot reach one another: reaching Y from X takes
+    # a later time index and costs at least kd * d + kt * d / v_max over their
+    # distance d (any path is at least that long), so if neither past cost exceeds
+    # the other's by that much, expanding them together is expanding them in turn.
+    cost_per_length = kd + kt / v_bound
+    plane = space.shape[1] * space.shape[2]
+    nk = space.shape[2]
 
     while heap:
         # -- pop a batch of the best open states (one, until the search goes long)
         size = 1 if stats["expansions"] < BATCH_AFTER else MAX_BATCH
         size = int(min(size, max_exp - stats["expansions"]))
         picked: list[int] = []
+        members: list[tuple] = []
         f_best = math.inf
         while heap and len(picked) < max(size, 1):
             f, sq, b, pos = heapq.heappop(heap)
@@ -212,7 +221,7 @@ def plan_search(
                 batches[b] = None  # free the finished batch
             slot = sl[pos]
             stats["popped"] += 1
-            if closed[slot] or gl[pos] != store.g[slot]:
+            if closed[slot] or store.superseded[slot]:
                 stats["stale"] += 1
                 continue
             if store.cell[slot] == goal_cell:  # PAPER-NOTES 11: goal test on pop, at any l
@@ -224,6 +233,17 @@ def plan_search(
                 break
             if size < 1:
                 return finish("timeout", f"stopped by the expansion limit ({int(max_exp)})")
+            g = gl[pos]
+            cell_i = int(store.cell[slot])
+            li = int(store.l[slot])
+            ci, rem = divmod(cell_i, plane)
+            here = (ci * space.dl, (rem // nk) * space.dd, (rem % nk) * space.dh)
+            if picked and _could_interact(members, here, g, li, cost_per_length):
+                # it could improve a state of the batch or be improved by one: not together
+                batches.append(([f], [slot], [g], [sq]))
+                heapq.heappush(heap, (f, sq, len(batches) - 1, 0))
+                break
+            members.append((here, g, li))
             closed[slot] = True
             picked.append(slot)
             f_best = min(f_best, f)
@@ -249,9 +269,6 @@ def plan_search(
         target = succ.target
         g_new = store.g[par][succ.parent] + kd * succ.step_length + kt * succ.step_time  # eq. 59
         rows = store.rows(target)
-        cand = None
-        if len(picked) > 1:  # the same state reached from two parents: keep the better
-            cand = _best_per_state(store.scratch(), rows, succ.l, g_new, succ.v)
         existing = store.slots[rows, succ.l]
         seen = existing >= 0
         ex = np.where(seen, existing, 0)
@@ -259,12 +276,11 @@ def plan_search(
         margin = 1e-9 * np.abs(g_new)
         better = ~seen | (g_new < g_old - margin)
         better |= seen & (np.abs(g_new - g_old) <= margin) & (succ.v > store.v[ex] + 1e-12)
-        if cand is not None:
-            sel = cand[better[cand]]
-        else:
-            sel = np.flatnonzero(better)
+        sel = np.flatnonzero(better)
         if sel.size == 0:
             continue
+        if len(picked) > 1:  # the same state reached from two parents: keep the better
+            sel = _best_per_state(store.scratch(), rows, succ.l, g_new, succ.v, sel)
         parent = succ.parent[sel]
         t0 = p_t[parent]
         if moving is not None:
@@ -276,17 +292,17 @@ def plan_search(
             sel, parent, t0 = sel[free], parent[free], t0[free]
             if sel.size == 0:
                 continue
-        slots = np.where(seen[sel], existing[sel], -1)
-        new = slots < 0
-        reopened = int(np.count_nonzero(closed[slots[~new]]))
-        if reopened:
-            closed[slots[~new]] = False
-            stats["reopened"] += reopened
-        if new.any():
-            fresh = store.allocate(int(new.sum()))
-            closed = store.closed
-            slots[new] = fresh
-            store.slots[rows[sel][new], succ.l[sel][new]] = fresh
+        # every arrival is a new, immutable record: descendants of a replaced arrival
+        # keep pointing at the record they were computed from, so any path read back
+        # through parent records is exactly the path that was costed and checked
+        old = existing[sel]
+        replaced = old[old >= 0]
+        if replaced.size:
+            stats["reopened"] += int(np.count_nonzero(closed[replaced]))
+            store.superseded[replaced] = True
+        slots = store.allocate(sel.size)
+        closed = store.closed
+        store.slots[rows[sel], succ.l[sel]] = slots
         g_s = g_new[sel]
         v_s = succ.v[sel]
         store.g[slots] = g_s
@@ -308,25 +324,30 @@ def plan_search(
     return finish("no_path", "the search space holds no feasible trajectory (search exhausted)")
 
 
-def _best_per_state(scratch, rows, l, g, v) -> np.ndarray | None:
-    """Indices of the best arrival (lowest g, then highest v) per (row, l), or None
-    when no two arrivals share a state. Scatters indices into ``scratch``: the
-    last write wins, so only the few shared states need sorting."""
-    n = g.size
-    idx = np.arange(n)
-    scratch[rows, l] = idx
-    winner = scratch[rows, l]
-    lost = np.flatnonzero(winner != idx)
-    if lost.size == 0:
-        return None
-    shared = np.union1d(lost, winner[lost])
-    by_v = shared[np.argsort(v[shared], kind="stable")]
-    order = by_v[np.argsort(-g[by_v], kind="stable")]  # best last
-    scratch[rows[order], l[order]] = order
-    keep = np.ones(n, dtype=bool)
-    keep[shared] = False
-    keep[scratch[rows[shared], l[shared]]] = True
-    return np.flatnonzero(keep)
+def _could_interact(members, here, g, l, cost_per_length) -> bool:
+    """Whether a state (position ``here`` in the search frame, past cost ``g``, time
+    index ``l``) could improve, or be improved by, a member of the batch."""
+    x, y, h = here
+    for (mx, my, mh), mg, ml in members:
+        if ml == l:
+            continue  # the time index grows with every step: neither reaches the other
+        reach = cost_per_length * math.sqrt((x - mx) ** 2 + (y - my) ** 2 + (h - mh) ** 2)
+        if (ml < l and g - mg >= reach) or (l < ml and mg - g >= reach):
+            return True
+    return False
+
+
+def _best_per_state(scratch, rows, l, g, v, sel) -> np.ndarray:
+    """The members of ``sel`` that are the best arrival (lowest g, then highest v)
+    at their state (row, l) among ``sel``, in ``sel``'s order.
+
+    Scatters positions into ``scratch`` from worst to best: the last write wins.
+    """
+    by_v = np.argsort(-v[sel], kind="stable")
+    order = by_v[np.argsort(g[sel][by_v], kind="stable")][::-1]  # worst first
+    r, t = rows[sel], l[sel]
+    scratch[r[order], t[order]] = order
+    return sel[scratch[r, t] == np.arange(sel.size)]
 
 
 def _path(store: _StateStore, slot: int, space: SearchSpace, gen: SuccessorGenerator) -> dict:

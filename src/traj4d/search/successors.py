@@ -166,34 +166,47 @@ class SuccessorGenerator:
     def moves_from(self, cell: int) -> CellMoves:
         """Moves from ``cell`` to free grid points in range, along obstacle-free segments."""
         moves = self._cache.get(cell)
-        if moves is not None:
-            return moves
-        i, j, k = (int(a) for a in self.space.unravel(cell))
-        ni, nj, nk = self.space.shape
-        ti, tj, tk = i + self.di, j + self.dj, k + self.dk
-        inside = (ti >= 0) & (ti < ni) & (tj >= 0) & (tj < nj) & (tk >= 0) & (tk < nk)
-        idx = np.flatnonzero(inside)
-        target = cell + self.cell_step[idx]
-        free = self.points_free(target)
-        idx, target = idx[free], target[free]
-        if self.static_world is not None and idx.size:
-            p0 = self.space.to_world(i, j, k)
-            p1 = p0 + self.disp[idx]
-            ok = self.static_world.segments_free_static(np.broadcast_to(p0, p1.shape), p1)
-            idx, target = idx[ok], target[ok]
-        pts = self.space.to_world(ti[idx], tj[idx], tk[idx]) if idx.size else np.zeros((0, 3))
-        fields = {}
-        for name, f in (("vmin", self.v_min_field), ("vmax", self.v_max_field)):
-            fields[name] = None if f.is_constant else f.value(pts[:, 0], pts[:, 1], pts[:, 2])
-        moves = CellMoves(
-            offset=idx.astype(np.int64),
-            cum=np.searchsorted(idx, np.arange(self.heading.size + 1)).astype(np.int32),
-            target=target.astype(np.int64),
-            goal_distance=np.linalg.norm(pts - self.goal_point, axis=1),
-            **fields,
-        )
-        self._cache[cell] = moves
+        if moves is None:
+            self.prepare([cell])
+            moves = self._cache[cell]
         return moves
+
+    def prepare(self, cells) -> None:
+        """Compute the static moves of every grid point in ``cells`` not cached yet, in
+        one vectorized pass (one point test and one segment test for all of them)."""
+        todo = sorted({int(c) for c in cells if int(c) not in self._cache})
+        if not todo:
+            return
+        ci, cj, ck = (np.asarray(a)[:, None] for a in self.space.unravel(np.array(todo)))
+        ni, nj, nk = self.space.shape
+        ti, tj, tk = ci + self.di, cj + self.dj, ck + self.dk
+        inside = (ti >= 0) & (ti < ni) & (tj >= 0) & (tj < nj) & (tk >= 0) & (tk < nk)
+        row, idx = np.nonzero(inside)  # row-major: grouped by cell, offsets ascending
+        origin = self.space.to_world(ci[:, 0], cj[:, 0], ck[:, 0])
+        target = np.asarray(todo, dtype=np.int64)[row] + self.cell_step[idx]
+        keep = self.points_free(target)
+        row, idx, target = row[keep], idx[keep], target[keep]
+        p0 = origin[row]
+        p1 = p0 + self.disp[idx]
+        if self.static_world is not None and idx.size:
+            ok = self.static_world.segments_free_static(p0, p1)
+            row, idx, target, p1 = row[ok], idx[ok], target[ok], p1[ok]
+        vmin = None if self.v_min_field.is_constant else self.v_min_field.value(*p1.T)
+        vmax = None if self.v_max_field.is_constant else self.v_max_field.value(*p1.T)
+        goal_d = np.linalg.norm(p1 - self.goal_point, axis=1)
+        bounds = np.searchsorted(row, np.arange(len(todo) + 1))
+        n_off = self.heading.size
+        for q, cell in enumerate(todo):
+            a, b = int(bounds[q]), int(bounds[q + 1])
+            off = idx[a:b]
+            self._cache[cell] = CellMoves(
+                offset=off,
+                cum=np.searchsorted(off, np.arange(n_off + 1)).astype(np.int32),
+                target=target[a:b],
+                goal_distance=goal_d[a:b],
+                vmin=None if vmin is None else vmin[a:b],
+                vmax=None if vmax is None else vmax[a:b],
+            )
 
     def _turn_windows(self) -> list[tuple[int, int, int, int]]:
         """Per offset, the ranges of the (heading-sorted) offset table within
@@ -246,6 +259,7 @@ class SuccessorGenerator:
         unclipped increments, and the first increment that clips to v_min.
         """
         # gather each state's moves within its turn window (one slice each)
+        self.prepare(cells)
         parts = []
         for q in range(len(cells)):
             mv = self.moves_from(int(cells[q]))
