@@ -19,13 +19,27 @@ made a cheaper continuation possible is lost. With W = 1 the search is
 therefore optimal over this state graph (the one an exhaustive uniform-cost
 search over the same keys explores), not over all continuous speed profiles.
 
+Arrivals are immutable records (grid point, time index, speed, heading, real
+time, past cost, parent record). A state points at its best record; a better
+arrival adds a record and supersedes the old one, whose descendants keep
+pointing at it. So a path read back through parent records is always exactly
+the path whose cost and collisions were computed.
+
 Determinism: the open list orders by (f, insertion order), like networkx's A*
 with its ``itertools.count()`` tie breaker, so equal inputs give equal outputs.
 
-The open list is a heap of *batches*: the successors of one expansion, sorted
-by f once in numpy; the heap holds each batch's next entry. A state improved
-later gets a new entry and its old one is skipped when popped (its past cost
-no longer matches). This keeps per-successor Python work to zero.
+The open list is a heap of *pushes*: the successors of one expansion, sorted by
+f once in numpy; the heap holds each push's next entry, and superseded or
+closed records are skipped when popped. This keeps per-successor Python work
+to zero.
+
+Batches: once a search has gone past ``BATCH_AFTER`` expansions, it pops up to
+``MAX_BATCH`` best states and expands them in one vectorized pass, but only
+states that cannot reach one another. Reaching Y from X needs a later time
+index and costs at least ``(kd + kt / v_max) * |Y - X|``; a state joins the
+batch only if no member could improve it, or be improved by it, within that
+bound. Expanding such a batch is expanding its members in turn, so the search
+is the same as one state at a time, only with fewer numpy calls per state.
 """
 
 from __future__ import annotations
@@ -75,7 +89,9 @@ class _StateStore:
     """Compact store for the states actually reached (not arrays over the 4-D grid).
 
     A dense int32 map from grid point to a row, allocated on first reach, and
-    per row the slot of each time index; per slot, 1-D growing arrays.
+    per row the current record of each time index; per record, 1-D growing
+    arrays (append-only: a record never changes once written, but for its
+    closed / superseded flags).
     """
 
     def __init__(self, n_cells: int, nt: int) -> None:
