@@ -153,3 +153,38 @@ def test_random_scenarios_ok_verified_or_no_path_proven(seed):
         assert r.status == "no_path"
         best, _ = uniform_cost(s)
         assert math.isinf(best)
+
+
+def test_dynamic_weighting_plans_between_greedy_and_optimal():
+    doc = TINY_CASES["ellipsoid"]
+    best, _ = uniform_cost(load_scenario(doc))
+    dyn = dict(doc, search={"dynamic_weight": {"far": 100, "near": 1, "radius": 1000}})
+    s = load_scenario(dyn)
+    assert s.search.dynamic_weight is not None
+    r = traj4d.plan(s, refine=False)
+    assert r.status == "ok"
+    assert verify(s, r.coarse, kind="coarse").ok
+    assert best - 1e-9 <= r.metrics["coarse"]["cost"] <= 100 * best
+
+
+def test_weights_switch_at_the_radius():
+    s = load_scenario(TINY_CASES["ellipsoid"])
+    # radius 0: "far" everywhere, the greedy search; a huge radius: "near", the optimal one
+    everywhere_far = plan_search(s, SearchOptions(dynamic_weight=(100.0, 1.0, 0.0)))
+    everywhere_near = plan_search(s, SearchOptions(dynamic_weight=(100.0, 1.0, 1e12)))
+    greedy = plan_search(s, SearchOptions(weight=100.0))
+    optimal = plan_search(s, SearchOptions(weight=1.0))
+    assert np.array_equal(everywhere_far.points, greedy.points)
+    assert everywhere_far.stats["expansions"] == greedy.stats["expansions"]
+    assert np.array_equal(everywhere_near.points, optimal.points)
+    assert everywhere_near.stats["expansions"] == optimal.stats["expansions"]
+    assert greedy.stats["expansions"] < optimal.stats["expansions"]
+
+
+def test_progress_reports_for_long_searches():
+    s = load_scenario("paper-fig13")
+    seen = []
+    out = plan_search(s, SearchOptions(weight=1.0, time_limit=2.5), progress=seen.append)
+    assert out.status in ("ok", "timeout")
+    assert seen and {"expansions", "elapsed", "f"} <= set(seen[0])
+    assert all(a["expansions"] <= b["expansions"] for a, b in zip(seen, seen[1:]))
