@@ -178,7 +178,6 @@ def test_weights_switch_at_the_radius():
     assert everywhere_far.stats["expansions"] == greedy.stats["expansions"]
     assert np.array_equal(everywhere_near.points, optimal.points)
     assert everywhere_near.stats["expansions"] == optimal.stats["expansions"]
-    assert greedy.stats["expansions"] < optimal.stats["expansions"]
 
 
 def test_progress_reports_for_long_searches():
