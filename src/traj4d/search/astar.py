@@ -57,7 +57,7 @@ from .heuristic import Heuristic
 from .space import SearchSpace
 from .successors import SuccessorGenerator
 
-PROOF_AFTER_SECONDS = 0.5  # search time before the unreachability proofs run
+PROOF_AFTER_SECONDS = 1.0  # search time before the unreachability proofs run
 BATCH_AFTER = 16  # expansions one state at a time before expanding in batches
 MAX_BATCH = 64  # states expanded together, in one vectorized pass, once the search goes long
 
