@@ -11,11 +11,10 @@ per-row parameter arrays so moving obstacles can use them at many times.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import fcl
 import numpy as np
-import trimesh
 
 from .frames import rotation
 from .kernels import (
@@ -32,6 +31,9 @@ from .kernels import (
     polytope_segments_hit,
     pyramid_planes,
 )
+
+if TYPE_CHECKING:  # trimesh is imported when a mesh form is first needed
+    import trimesh
 
 __all__ = [
     "Ellipsoid",
@@ -187,6 +189,8 @@ class Ellipsoid(_Rigid):
 
     def to_trimesh(self, subdivisions: int = 3) -> trimesh.Trimesh:
         """An icosphere scaled to the semi-axes (vertices on the surface)."""
+        import trimesh
+
         s = trimesh.creation.icosphere(subdivisions=subdivisions)
         v = s.vertices * np.array(self.semi_axes)
         return trimesh.Trimesh(_to_world(self.rot, self.center, v), s.faces, process=False)
@@ -246,6 +250,8 @@ class ConvexPolytope(_Rigid):
         return _fcl_convex(v, faces), fcl_transform(self.rot, self.anchor)
 
     def to_trimesh(self) -> trimesh.Trimesh:
+        import trimesh
+
         v, faces = self.local_vertices()
         return trimesh.Trimesh(_to_world(self.rot, self.anchor, v), _fan(faces), process=False)
 
@@ -337,6 +343,8 @@ class Cuboid(_Rigid):
         return fcl.Box(*self.size), fcl_transform(self.rot, self.center)
 
     def to_trimesh(self) -> trimesh.Trimesh:
+        import trimesh
+
         return trimesh.creation.box(extents=self.size,
                                     transform=_homogeneous(self.rot, np.array(self.center)))
 
@@ -452,6 +460,8 @@ class Cylinder(_Rigid):
 
     def to_trimesh(self, sides: int = CONE_SIDES) -> trimesh.Trimesh:
         """A polygonal frustum with vertices on the surface (inscribed)."""
+        import trimesh
+
         v, faces = self._frustum_local(sides, circumscribed=False)
         return trimesh.Trimesh(_to_world(self.rot, self.base, v), _fan(faces), process=False)
 
@@ -515,6 +525,8 @@ class Pyramid(_Rigid):
                 fcl_transform(self.rot, self.base))
 
     def to_trimesh(self) -> trimesh.Trimesh:
+        import trimesh
+
         return trimesh.Trimesh(_to_world(self.rot, self.base, self.local_vertices()),
                                _fan([list(f) for f in self._FACES]), process=False)
 
@@ -593,6 +605,8 @@ class MeshObstacle:
         return fcl.CollisionObject(m, fcl.Transform())
 
     def to_trimesh(self) -> trimesh.Trimesh:
+        import trimesh
+
         return self.mesh
 
 

@@ -91,6 +91,7 @@ import numpy as np
 
 from ..geometry.frames import rotation as np_rotation
 from ..geometry.frames import search_frame
+from ..expressions import Expression
 from ..geometry.motion import Constant, ObstacleSpec, TimeExpression, TrackCoordinate
 from ..scenario import Scenario
 from ..trajectory import Trajectory
@@ -123,6 +124,8 @@ class NlpOptions:
     max_iter: int = 400
     max_cpu_time: float = 10.0
     tol: float = 1e-8
+    field_smoothing: float = 1e-3
+    ipopt: tuple[tuple[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
         if self.nodes < 2:
@@ -248,6 +251,128 @@ def _rotation(phi: Any, theta: Any, psi: Any) -> list[list[Any]]:
         return [[sum(a[i][k] * b[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
 
     return mul(mul(t_phi, t_theta), t_psi)
+
+
+# ============================================================================ speed fields
+
+
+def _is_constant_node(node: tuple) -> bool:
+    kind = node[0]
+    if kind == "num":
+        return True
+    if kind == "var":
+        return False
+    if kind == "neg":
+        return _is_constant_node(node[1])
+    if kind == "call":
+        return all(_is_constant_node(a) for a in node[2])
+    return _is_constant_node(node[1]) and _is_constant_node(node[2])
+
+
+def _constant_value(node: tuple) -> float:
+    return float(Expression(source="", node=node).evaluate())
+
+
+class FieldSmoother:
+    """A speed field as a CasADi expression with its kinks rounded off *soundly*.
+
+    ``abs``, ``min`` and ``max`` (``min(a, b) = (a + b) / 2 - |a - b| / 2``) have a
+    kink where their argument vanishes; CasADi's ``fabs`` has derivative 0 there, and
+    a path lying on the kink (e.g. on ``y = 0`` of ``100 + 200 |2 y / D|``) stalls
+    IPOPT. Each kink whose effect on the field has a known sign (it sits below
+    only ``+``, ``-``, multiplication or division by constants, ``sqrt``, ``exp``,
+    ``min`` and ``max``, all monotone) is replaced by a smooth function on the
+    *conservative* side: for an upper limit (``v <= v_max``) a surrogate below the
+    field, ``|u| >= u^2 / sqrt(u^2 + e^2)`` (error at most ``0.3 e``, vanishing
+    away from the kink), and for a lower limit one above it,
+    ``|u| <= sqrt(u^2 + e^2)``. Every other kink keeps the exact ``fabs``/``fmin``/
+    ``fmax``. ``e`` is ``rel`` times the largest ``|u|`` over ``box`` (interval
+    bounds), or over the sample points ``points`` when that is unbounded.
+    """
+
+    def __init__(self, rel: float, box: tuple[np.ndarray, np.ndarray],
+                 points: np.ndarray) -> None:
+        self.rel = float(rel)
+        self.box = box
+        self.points = np.asarray(points, float)
+
+    def to_casadi(self, expr: Expression, world: list[Any], side: int) -> Any:
+        """``expr`` at CasADi ``world = [x, y, h]``; ``side`` +1: the result must stay
+        <= the field, -1: >= the field, 0: exact."""
+        return self._eval(expr.node, {"x": world[0], "y": world[1], "h": world[2]},
+                          side if self.rel > 0 else 0)
+
+    def _width(self, node: tuple) -> float | None:
+        e = Expression(source="", node=node)
+        lo, hi = self.box
+        b_lo, b_hi = e.bounds(x=(lo[0], hi[0]), y=(lo[1], hi[1]), h=(lo[2], hi[2]))
+        m = float(max(abs(float(b_lo)), abs(float(b_hi))))
+        if not math.isfinite(m):
+            p = self.points
+            vals = e.evaluate(x=p[:, 0], y=p[:, 1], h=p[:, 2])
+            m = float(np.max(np.abs(vals))) if vals.size else 0.0
+        if not (math.isfinite(m) and m > 0):
+            return None
+        return self.rel * m
+
+    def _eval(self, node: tuple, v: dict, side: int) -> Any:
+        kind = node[0]
+        if kind == "num":
+            return node[1]
+        if kind == "var":
+            return v[node[1]]
+        if kind == "neg":
+            return -self._eval(node[1], v, -side)
+        if kind == "call":
+            name, args = node[1], node[2]
+            if name in ("min", "max"):
+                if side == 0 or len(args) < 2:
+                    f = ca.fmin if name == "min" else ca.fmax
+                    out = self._eval(args[0], v, side)
+                    for a in args[1:]:
+                        out = f(out, self._eval(a, v, side))
+                    return out
+                # (a + b) / 2 -+ |(a - b) / 2|, pairwise; monotone in both arguments
+                acc = args[0]
+                for b in args[1:]:
+                    half = ("/", ("-", acc, b), ("num", 2.0))
+                    mean = ("/", ("+", acc, b), ("num", 2.0))
+                    dev = ("call", "abs", (half,))
+                    acc = ("-", mean, dev) if name == "min" else ("+", mean, dev)
+                return self._eval(acc, v, side)
+            if name == "abs":
+                return self._smooth_abs(args[0], v, side)
+            inner_side = side if name in ("sqrt", "exp") else 0
+            a = self._eval(args[0], v, inner_side)
+            return {"sqrt": ca.sqrt, "sin": ca.sin, "cos": ca.cos, "tan": ca.tan,
+                    "exp": ca.exp}[name](a)
+        left, right = node[1], node[2]
+        if kind in ("+", "-"):
+            a = self._eval(left, v, side)
+            b = self._eval(right, v, side if kind == "+" else -side)
+            return a + b if kind == "+" else a - b
+        if kind in ("*", "/"):
+            sa = sb = 0
+            if _is_constant_node(right):
+                c = _constant_value(right)
+                sa = side * (1 if c > 0 else -1 if c < 0 else 0)
+            elif kind == "*" and _is_constant_node(left):
+                c = _constant_value(left)
+                sb = side * (1 if c > 0 else -1 if c < 0 else 0)
+            a = self._eval(left, v, sa)
+            b = self._eval(right, v, sb)
+            return a * b if kind == "*" else a / b
+        return self._eval(left, v, 0) ** self._eval(right, v, 0)
+
+    def _smooth_abs(self, arg: tuple, v: dict, side: int) -> Any:
+        e = self._width(arg) if side != 0 else None
+        # |u| is increasing in u for u > 0 and decreasing for u < 0: the argument's
+        # own kinks cannot be given a side, so they stay exact
+        u = self._eval(arg, v, 0)
+        if e is None:
+            return ca.fabs(u)
+        r = ca.sqrt(u * u + e * e)
+        return u * u / r if side > 0 else r
 
 
 # ============================================================================ obstacles
@@ -536,6 +661,7 @@ class RefineNLP:
                 "max_cpu_time": float(max(options.max_cpu_time, 1e-3)),
                 "tol": options.tol,
                 "mu_strategy": "adaptive",
+                **dict(options.ipopt),
             },
         )
         self.build_seconds = time.perf_counter() - t_build
@@ -549,7 +675,9 @@ class RefineNLP:
                 opti.subject_to(Vn >= vmin.constant / shrink / self.V)
             opti.subject_to(Vn <= vmax.constant * shrink / self.V)
             return
-        # a field: at every output sample of every segment, where the verifier reads it
+        # a field: at every output sample of every segment, where the verifier reads it;
+        # its kinks rounded off on the safe side (FieldSmoother)
+        smooth = FieldSmoother(self.options.field_smoothing, self._space_box(), self.warm.points)
         pc, dt, acc = self.pieces, self.Tf / self.N, self.acc
         dp = P[:, 1:] - P[:, :-1]
         v0, v1 = Vn[:-1], Vn[1:]
@@ -567,12 +695,22 @@ class RefineNLP:
             if vmax.is_constant:
                 opti.subject_to(v <= vmax.constant * shrink / self.V)
             else:
-                opti.subject_to(v * self.V <= shrink * vmax.to_casadi(*world))
+                opti.subject_to(v * self.V <= shrink * smooth.to_casadi(vmax.expression, world, +1))
             if vmin.is_constant:
                 if vmin.constant > 0:
                     opti.subject_to(v >= vmin.constant / shrink / self.V)
             else:
-                opti.subject_to(v * self.V * shrink >= vmin.to_casadi(*world))
+                opti.subject_to(v * self.V * shrink >= smooth.to_casadi(vmin.expression, world, -1))
+
+    def _space_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """World axis-aligned box around the search rectangle (and the start and goal)."""
+        sc, sp = self.scenario, self.scenario.space
+        frame = search_frame(np.array([sc.start.x, sc.start.y]), np.array([sc.goal.x, sc.goal.y]))
+        local = np.array([[x, y, h] for x in (0.0, sp.length)
+                          for y in (-sp.width / 2, sp.width / 2) for h in (0.0, sp.height)])
+        corners = local @ frame.rotation + frame.origin  # rotation is orthonormal
+        corners = np.vstack([corners, self.start, self.goal])
+        return corners.min(axis=0), corners.max(axis=0)
 
     def _space(self, P) -> None:
         if self.N < 2:
