@@ -69,17 +69,14 @@ _SPACE_STYLE = dict(color="0.45", ls=":", lw=1.0)
 
 
 def rotation_matrix(phi: float, theta: float, psi: float) -> np.ndarray:
-    """``R = T(phi) T(theta) T(psi)`` (eq. 2-5): world offsets -> principal frame.
+    """``R = T(phi) T(theta) T(psi)`` (eq. 2-5): world offsets -> principal frame, the
+    geometry's own rotation, so drawings and collision checks agree by construction.
 
     ``[X, Y, H] = R @ [x - xc, y - yc, h - hc]``; hence ``world = anchor + R.T @ local``.
     """
-    cf, sf = math.cos(phi), math.sin(phi)
-    ct, st = math.cos(theta), math.sin(theta)
-    cp, sp = math.cos(psi), math.sin(psi)
-    t_phi = np.array([[cf, 0.0, -sf], [0.0, 1.0, 0.0], [sf, 0.0, cf]])
-    t_theta = np.array([[1.0, 0.0, 0.0], [0.0, ct, st], [0.0, -st, ct]])
-    t_psi = np.array([[cp, -sp, 0.0], [sp, cp, 0.0], [0.0, 0.0, 1.0]])
-    return t_phi @ t_theta @ t_psi
+    from .geometry.frames import rotation
+
+    return np.asarray(rotation(phi, theta, psi), dtype=float)
 
 
 @dataclass(frozen=True)
