@@ -15,10 +15,12 @@ import textwrap
 import numpy as np
 import pytest
 
+from traj4d.expressions import parse_expression
 from traj4d.geometry.frames import rotation
 from traj4d.geometry.motion import Constant, ObstacleSpec
 from traj4d.refine import RefineOptions, RefineOutcome, refine, samples_from_nodes
 from traj4d.refine.nlp import (
+    FieldSmoother,
     NlpOptions,
     Pieces,
     _rotation,
@@ -158,6 +160,57 @@ def test_speed_field_is_respected(tmp_path):
     assert np.all(traj.v <= field * (1 + 1e-4))
     # the field pays: somewhere the refined flight is faster than 100 ft/s
     assert traj.v.max() > 100.5
+
+
+def test_path_on_a_speed_field_kink_refines_in_one_attempt(tmp_path):
+    # the coarse path lies exactly on the kink y = 0 of 100 + 200 |2y/D| (the
+    # situation of paper-fig14): the smoothed field must let IPOPT converge at once
+    hill = "obstacles:\n  - {name: H, type: ellipsoid, center: [2500, 0, 0], " \
+           "semi_axes: [600, 800, 320]}\n"
+    s = write_scenario(tmp_path, hill, v_max='"100 + 200 * abs(2 * y / 2500)"')
+    coarse = polyline([[0, 0, 250], [1600, 0, 400], [3400, 0, 400], [5000, 0, 250]],
+                      [60, 90, 95, 95])
+    assert verify(s, coarse, kind="coarse").ok
+    out = refine(s, coarse)
+    traj = assert_refined(s, coarse, out)
+    assert out.stats["attempts"] == 1
+    assert np.all(traj.v <= (100 + 200 * np.abs(2 * traj.y / 2500)) * (1 + 1e-4))
+
+
+@pytest.mark.parametrize("text", [
+    "100 + 200 * abs(2 * y / 2500)",
+    "300 - 0.1 * abs(y - 40)",
+    "min(150, 90 + abs(x / 50 - 20)) / 2 + max(10, abs(h - 300))",
+    "sqrt(1 + abs(y)) * 3 + exp(-abs(x) / 1000)",
+    "abs(sin(y / 100)) + 50 * abs(abs(y) - 10)",
+    "-abs(y) * abs(x) / 1000 + 200",
+])
+def test_field_smoother_is_conservative(text):
+    import casadi as ca
+
+    expr = parse_expression(text, ("x", "y", "h"))
+    box = (np.array([-100.0, -1250.0, 0.0]), np.array([5000.0, 1250.0, 1500.0]))
+    rng = np.random.default_rng(1)
+    pts = rng.uniform(box[0], box[1], size=(400, 3))
+    pts[:100, 1] = rng.normal(0, 3, 100)  # near the kinks
+    pts[100:150, 1] = 0.0
+    pts[150:200, 0] = 1000.0
+    X, Y, H = (ca.SX.sym(n) for n in "xyh")
+    true = expr.evaluate(x=pts[:, 0], y=pts[:, 1], h=pts[:, 2])
+    for shape in ("shift", "ratio"):
+        sm = FieldSmoother(1e-3, box, pts, shape)
+        for side in (+1, -1, 0):
+            f = ca.Function("f", [X, Y, H], [sm.to_casadi(expr, [X, Y, H], side)])
+            got = np.array([float(f(*p)) for p in pts])
+            scale = 1e-12 * max(1.0, float(np.max(np.abs(true))))
+            if side > 0:
+                assert np.all(got <= true + scale), (text, shape)
+            elif side < 0:
+                assert np.all(got >= true - scale), (text, shape)
+            else:
+                np.testing.assert_allclose(got, true, rtol=1e-12, atol=1e-12)
+            # the rounding is small (a percent or two of the field here)
+            assert np.max(np.abs(got - true)) <= 3e-2 * max(1.0, float(np.max(np.abs(true))))
 
 
 def test_horizon_too_short_fails_with_reason(tmp_path):

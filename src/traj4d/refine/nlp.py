@@ -28,7 +28,8 @@ imposed on exactly the discrete quantities the verifier measures on those
 samples:
 
 * speed ``v_min <= V <= v_max`` at the nodes (constant limits; the speed is linear
-  in time) or at every output sample (speed fields, via ``SpeedField.to_casadi``);
+  in time) or at every output sample (speed fields, via :class:`FieldSmoother`:
+  their kinks rounded off on the safe side);
 * acceleration ``a_min <= a_k <= a_max``;
 * yaw rate ``|psi_k - psi_{k-1}| <= yaw_rate_max * tau_1`` with ``tau_1`` the first
   output piece after node ``k`` (the verifier divides the heading change by the
@@ -89,9 +90,9 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from ..expressions import Expression
 from ..geometry.frames import rotation as np_rotation
 from ..geometry.frames import search_frame
-from ..expressions import Expression
 from ..geometry.motion import Constant, ObstacleSpec, TimeExpression, TrackCoordinate
 from ..scenario import Scenario
 from ..trajectory import Trajectory
@@ -125,6 +126,7 @@ class NlpOptions:
     max_cpu_time: float = 10.0
     tol: float = 1e-8
     field_smoothing: float = 1e-3
+    field_shape: str = "shift"
     ipopt: tuple[tuple[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
@@ -283,18 +285,20 @@ class FieldSmoother:
     only ``+``, ``-``, multiplication or division by constants, ``sqrt``, ``exp``,
     ``min`` and ``max``, all monotone) is replaced by a smooth function on the
     *conservative* side: for an upper limit (``v <= v_max``) a surrogate below the
-    field, ``|u| >= u^2 / sqrt(u^2 + e^2)`` (error at most ``0.3 e``, vanishing
-    away from the kink), and for a lower limit one above it,
+    field, ``|u| >= sqrt(u^2 + e^2) - e`` (``shape="shift"``, error at most ``e``)
+    or ``|u| >= u^2 / sqrt(u^2 + e^2)`` (``shape="ratio"``, error at most ``0.3 e``,
+    vanishing away from the kink), and for a lower limit one above it,
     ``|u| <= sqrt(u^2 + e^2)``. Every other kink keeps the exact ``fabs``/``fmin``/
     ``fmax``. ``e`` is ``rel`` times the largest ``|u|`` over ``box`` (interval
     bounds), or over the sample points ``points`` when that is unbounded.
     """
 
     def __init__(self, rel: float, box: tuple[np.ndarray, np.ndarray],
-                 points: np.ndarray) -> None:
+                 points: np.ndarray, shape: str = "shift") -> None:
         self.rel = float(rel)
         self.box = box
         self.points = np.asarray(points, float)
+        self.shape = shape
 
     def to_casadi(self, expr: Expression, world: list[Any], side: int) -> Any:
         """``expr`` at CasADi ``world = [x, y, h]``; ``side`` +1: the result must stay
@@ -372,7 +376,9 @@ class FieldSmoother:
         if e is None:
             return ca.fabs(u)
         r = ca.sqrt(u * u + e * e)
-        return u * u / r if side > 0 else r
+        if side < 0:
+            return r
+        return r - e if self.shape == "shift" else u * u / r
 
 
 # ============================================================================ obstacles
@@ -661,6 +667,9 @@ class RefineNLP:
                 "max_cpu_time": float(max(options.max_cpu_time, 1e-3)),
                 "tol": options.tol,
                 "mu_strategy": "adaptive",
+                # speed fields: keep the warm start's slacks (IPOPT's default push of
+                # 1e-2 off the bounds costs 2-3x the iterations on the paper's fields)
+                **({"bound_push": 1e-8, "bound_frac": 1e-8} if fields else {}),
                 **dict(options.ipopt),
             },
         )
@@ -677,7 +686,8 @@ class RefineNLP:
             return
         # a field: at every output sample of every segment, where the verifier reads it;
         # its kinks rounded off on the safe side (FieldSmoother)
-        smooth = FieldSmoother(self.options.field_smoothing, self._space_box(), self.warm.points)
+        smooth = FieldSmoother(self.options.field_smoothing, self._space_box(), self.warm.points,
+                               self.options.field_shape)
         pc, dt, acc = self.pieces, self.Tf / self.N, self.acc
         dp = P[:, 1:] - P[:, :-1]
         v0, v1 = Vn[:-1], Vn[1:]
