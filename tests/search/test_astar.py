@@ -186,4 +186,4 @@ def test_progress_reports_for_long_searches():
     out = plan_search(s, SearchOptions(weight=1.0, time_limit=2.5), progress=seen.append)
     assert out.status in ("ok", "timeout")
     assert seen and {"expansions", "elapsed", "f"} <= set(seen[0])
-    assert all(a["expansions"] <= b["expansions"] for a, b in zip(seen, seen[1:]))
+    assert all(a["expansions"] <= b["expansions"] for a, b in zip(seen, seen[1:], strict=False))

@@ -605,8 +605,6 @@ class MeshObstacle:
         return fcl.CollisionObject(m, fcl.Transform())
 
     def to_trimesh(self) -> trimesh.Trimesh:
-        import trimesh
-
         return self.mesh
 
 
