@@ -260,36 +260,45 @@ class SuccessorGenerator:
         """
         # gather each state's moves within its turn window (one slice each)
         self.prepare(cells)
-        parts = []
+        offs, targets, dists, vmins, vmaxs = [], [], [], [], []
         for q in range(len(cells)):
-            mv = self.moves_from(int(cells[q]))
-            win = self._window(mv, int(headings[q]))
-            parts.append((mv, win))
-        off = _cat([mv.offset[w] for mv, w in parts], np.int64)
+            mv = self._cache[int(cells[q])]
+            w = self._window(mv, int(headings[q]))
+            offs.append(mv.offset[w])
+            targets.append(mv.target[w])
+            dists.append(mv.goal_distance[w])
+            if mv.vmin is not None:
+                vmins.append(mv.vmin[w])
+            if mv.vmax is not None:
+                vmaxs.append(mv.vmax[w])
+        off = _cat(offs, np.int64)
         if off.size == 0:
             return _EMPTY
-        sizes = np.array([mv.offset[w].size for mv, w in parts])
-        state = np.repeat(np.arange(len(cells)), sizes)
-        target = _cat([mv.target[w] for mv, w in parts], np.int64)
-        goal_d = _cat([mv.goal_distance[w] for mv, w in parts], float)
-        vmin = self.vmin_const
-        vmax = self.vmax_const
-        if vmin is None:
-            vmin = _cat([mv.vmin[w] for mv, w in parts], float)
-        if vmax is None:
-            vmax = _cat([mv.vmax[w] for mv, w in parts], float)
+        state = np.repeat(np.arange(len(cells)), [o.size for o in offs])
+        target = _cat(targets, np.int64)
+        goal_d = _cat(dists, float)
+        vmin = self.vmin_const if self.vmin_const is not None else _cat(vmins, float)
+        vmax = self.vmax_const if self.vmax_const is not None else _cat(vmaxs, float)
         vc, came = vcs[state], headings[state]
-        psi = np.where(came >= 0, self.heading[came], np.nan)
         dd, dh = self.length[off], self.dh_abs[off]
+        moving = bool((vcs > 0).all())
         with np.errstate(divide="ignore", invalid="ignore"):
-            keep = (vc <= 0) | (dh * vc <= self.climb_rate_max * dd * (1 + TOL))  # eq. 39
-            turn = np.abs((self.heading[off] - psi + math.pi) % (2 * math.pi) - math.pi)
-            limit = np.where(
-                vc > 0,
-                np.minimum(self.max_heading_change, (self.yaw_rate_max / vc) * dd),  # eq. 43
-                self.max_heading_change,
-            )
-            keep &= np.isnan(psi) | (turn <= limit * (1 + TOL) + TOL)
+            if moving:
+                keep = dh * vc <= self.climb_rate_max * dd * (1 + TOL)  # eq. 39
+                limit = np.minimum(self.max_heading_change, (self.yaw_rate_max / vc) * dd)
+            else:
+                keep = (vc <= 0) | (dh * vc <= self.climb_rate_max * dd * (1 + TOL))
+                limit = np.where(
+                    vc > 0,
+                    np.minimum(self.max_heading_change, (self.yaw_rate_max / vc) * dd),
+                    self.max_heading_change,
+                )  # eq. 43; no rate bound when V_c = 0
+            turn = np.abs((self.heading[off] - self.heading[came] + math.pi) % (2 * math.pi)
+                          - math.pi)
+            ok = turn <= limit * (1 + TOL) + TOL
+            if (headings < 0).any():  # no heading yet at the start: no turn limit
+                ok |= came < 0
+            keep &= ok
         sel = np.flatnonzero(keep)
         if sel.size == 0:
             return _EMPTY
