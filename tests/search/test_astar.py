@@ -187,3 +187,24 @@ def test_progress_reports_for_long_searches():
     assert out.status in ("ok", "timeout")
     assert seen and {"expansions", "elapsed", "f"} <= set(seen[0])
     assert all(a["expansions"] <= b["expansions"] for a, b in zip(seen, seen[1:], strict=False))
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"weight": -1.0},
+        {"weight": 0.0},
+        {"weight": math.nan},
+        {"time_limit": 0.0},
+        {"time_limit": -1.0},
+        {"max_expansions": 0},
+        {"dynamic_weight": (100.0, 0.0, 10.0)},
+        {"dynamic_weight": (100.0, 1.0, math.inf)},
+    ],
+)
+def test_search_options_refuse_nonsense(kwargs):
+    with pytest.raises(ValueError):
+        SearchOptions(**kwargs)
+    if "dynamic_weight" not in kwargs:  # the API passes its limits through the same check
+        with pytest.raises(ValueError):
+            traj4d.plan(TINY_CASES["free"], refine=False, **kwargs)

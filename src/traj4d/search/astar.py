@@ -71,6 +71,23 @@ class SearchOptions:
     time_limit: float | None = None  # seconds
     max_expansions: int | None = None
 
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.weight) and self.weight > 0):
+            raise ValueError(f"weight must be a finite number > 0, got {self.weight!r}")
+        if self.dynamic_weight is not None:
+            far, near, radius = self.dynamic_weight
+            if not all(math.isfinite(x) for x in (far, near, radius)):
+                raise ValueError(f"dynamic_weight must be finite, got {self.dynamic_weight!r}")
+            if far <= 0 or near <= 0 or radius < 0:
+                raise ValueError(
+                    "dynamic_weight needs far, near > 0 and radius >= 0,"
+                    f" got {self.dynamic_weight!r}"
+                )
+        if self.time_limit is not None and not (self.time_limit > 0):
+            raise ValueError(f"time_limit must be > 0 seconds or None, got {self.time_limit!r}")
+        if self.max_expansions is not None and self.max_expansions < 1:
+            raise ValueError(f"max_expansions must be >= 1 or None, got {self.max_expansions!r}")
+
 
 @dataclass(frozen=True)
 class SearchOutcome:
