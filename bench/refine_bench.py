@@ -16,8 +16,6 @@ import statistics
 import sys
 import time
 
-import numpy as np
-
 from traj4d.refine import RefineOptions, refine
 from traj4d.scenario import load_scenario
 from traj4d.trajectory import Trajectory
@@ -26,11 +24,8 @@ PAPER = ("paper-fig10", "paper-fig11", "paper-fig12", "paper-fig13", "paper-fig1
 
 
 def polyline(points, speeds) -> Trajectory:
-    p = np.asarray(points, float)
-    v = np.asarray(speeds, float)
-    lengths = np.linalg.norm(np.diff(p, axis=0), axis=1)
-    t = np.concatenate([[0.0], np.cumsum(2 * lengths / (v[:-1] + v[1:]))])
-    return Trajectory.from_points(t, p, v)
+    """A path through ``points`` with eq. 57 times."""
+    return Trajectory.from_path(points, speeds)
 
 
 def searched(scenario, weight: float | None, time_limit: float) -> Trajectory | None:

@@ -35,3 +35,10 @@ def test_best_prefers_the_coarse_path_when_refinement_costs_more():
     )
     assert costlier.best is r.coarse
     assert traj4d.Result("x", "ok", coarse=r.coarse).best is r.coarse
+
+
+def test_from_path_times_follow_the_constant_acceleration_rule():
+    import numpy as np
+
+    traj = traj4d.Trajectory.from_path([[0, 0, 0], [300, 0, 0], [300, 400, 0]], [60, 90, 70])
+    np.testing.assert_allclose(traj.t, [0.0, 600 / 150, 600 / 150 + 800 / 160])

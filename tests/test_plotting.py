@@ -92,13 +92,9 @@ def make_scenario(obstacles=None, name="paper-fig12") -> Scenario:
     )
 
 
-def _traj(points, v) -> Trajectory:
-    """Samples with eq. 56-57 times: dt = 2 |dp| / (v0 + v1)."""
-    p = np.asarray(points, float)
-    v = np.asarray(v, float)
-    d = np.linalg.norm(np.diff(p, axis=0), axis=1)
-    t = np.concatenate([[0.0], np.cumsum(2 * d / (v[:-1] + v[1:]))])
-    return Trajectory.from_points(t, p, v)
+def _traj(points, speeds) -> Trajectory:
+    """A path through ``points`` with eq. 57 times."""
+    return Trajectory.from_path(points, speeds)
 
 
 def make_coarse() -> Trajectory:

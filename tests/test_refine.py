@@ -75,12 +75,8 @@ def write_scenario(tmp_path, obstacles: str, *, v_max="100", horizon=200, goal_v
 
 
 def polyline(points, speeds) -> Trajectory:
-    """A coarse path through ``points`` with eq. 57 times."""
-    p = np.asarray(points, float)
-    v = np.asarray(speeds, float)
-    lengths = np.linalg.norm(np.diff(p, axis=0), axis=1)
-    t = np.concatenate([[0.0], np.cumsum(2 * lengths / (v[:-1] + v[1:]))])
-    return Trajectory.from_points(t, p, v)
+    """A path through ``points`` with eq. 57 times."""
+    return Trajectory.from_path(points, speeds)
 
 
 # around E1 on its north side, between E2 and the cuboid, back to the goal

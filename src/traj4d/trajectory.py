@@ -47,6 +47,16 @@ class Trajectory:
         p = np.asarray(points, float)
         return cls(np.asarray(t, float), p[:, 0], p[:, 1], p[:, 2], np.asarray(v, float))
 
+    @classmethod
+    def from_path(cls, points, speeds) -> Trajectory:
+        """Samples at ``points`` (n, 3) with ``speeds`` (n,), timed by the constant-
+        acceleration rule: ``t[k+1] - t[k] = 2 |p[k+1] - p[k]| / (v[k] + v[k+1])``."""
+        p = np.asarray(points, float)
+        v = np.asarray(speeds, float)
+        lengths = np.linalg.norm(np.diff(p, axis=0), axis=1)
+        t = np.concatenate([[0.0], np.cumsum(2 * lengths / (v[:-1] + v[1:]))])
+        return cls.from_points(t, p, v)
+
     def __len__(self) -> int:
         return int(self.t.shape[0])
 
