@@ -38,17 +38,11 @@ def plan(
     from .verification import verify
 
     s = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-    if weight is not None:
-        opts = SearchOptions(weight=float(weight))
-    else:
-        dw = s.search.dynamic_weight
-        opts = SearchOptions(
-            weight=s.search.weight,
-            dynamic_weight=(dw.far, dw.near, dw.radius) if dw is not None else None,
-        )
+    dw = s.search.dynamic_weight
     opts = SearchOptions(
-        weight=opts.weight,
-        dynamic_weight=opts.dynamic_weight,
+        weight=float(weight) if weight is not None else s.search.weight,
+        # an explicit weight replaces the scenario's dynamic weighting too
+        dynamic_weight=(dw.far, dw.near, dw.radius) if dw is not None and weight is None else None,
         time_limit=time_limit,
         max_expansions=max_expansions,
     )
