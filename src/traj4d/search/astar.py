@@ -218,10 +218,12 @@ def plan_search(
     store.heading[s0], store.parent[s0], store.cell[s0], store.l[s0] = -1, -1, start_cell, 0
 
     heap: list = []
-    batches: list = []  # per push: (f sorted, slots, g, insertion numbers), as lists
+    # per push: (f sorted, records, first insertion number); with a stable sort, an
+    # entry's insertion number is the first one plus its position
+    pushes: list = []
     d0 = heur.distance_to_goal(space.start_point)
     f0 = float(heur.cost_from_distance(np.array([d0]), np.array([scenario.start.v]))[0])
-    batches.append(([f0], [s0], [0.0], [0]))
+    pushes.append(([f0], [s0], 0))
     heapq.heappush(heap, (f0, 0, 0, 0))
     seq = 1
     deadline = t_start + opts.time_limit if opts.time_limit is not None else math.inf
@@ -247,11 +249,11 @@ def plan_search(
         f_best = math.inf
         while heap and len(picked) < max(size, 1):
             f, sq, b, pos = heapq.heappop(heap)
-            fl, sl, gl, ql = batches[b]
+            fl, sl, base = pushes[b]
             if pos + 1 < len(fl):
-                heapq.heappush(heap, (fl[pos + 1], ql[pos + 1], b, pos + 1))
+                heapq.heappush(heap, (fl[pos + 1], base + pos + 1, b, pos + 1))
             else:
-                batches[b] = None  # free the finished batch
+                pushes[b] = None  # free the finished push
             slot = sl[pos]
             stats["popped"] += 1
             if closed[slot] or store.superseded[slot]:
@@ -261,20 +263,20 @@ def plan_search(
                 if not picked:
                     return finish("ok", "", **_path(store, slot, space, gen))
                 # the goal is not the best open state yet: back on the heap
-                batches.append(([f], [slot], [gl[pos]], [sq]))
-                heapq.heappush(heap, (f, sq, len(batches) - 1, 0))
+                pushes.append(([f], [slot], sq))
+                heapq.heappush(heap, (f, sq, len(pushes) - 1, 0))
                 break
             if size < 1:
                 return finish("timeout", f"stopped by the expansion limit ({int(max_exp)})")
-            g = gl[pos]
+            g = float(store.g[slot])
             cell_i = int(store.cell[slot])
             li = int(store.l[slot])
             ci, rem = divmod(cell_i, plane)
             here = (ci * space.dl, (rem // nk) * space.dd, (rem % nk) * space.dh)
             if picked and _could_interact(members, here, g, li, cost_per_length):
                 # it could improve a state of the batch or be improved by one: not together
-                batches.append(([f], [slot], [g], [sq]))
-                heapq.heappush(heap, (f, sq, len(batches) - 1, 0))
+                pushes.append(([f], [slot], sq))
+                heapq.heappush(heap, (f, sq, len(pushes) - 1, 0))
                 break
             members.append((here, g, li))
             closed[slot] = True
@@ -348,10 +350,10 @@ def plan_search(
         d = succ.goal_distance[sel]
         f_s = g_s + weights(d) * heur.cost_from_distance(d, v_s)  # eq. 54
         order = np.argsort(f_s, kind="stable")
-        # insertion numbers (before sorting) break ties between equal f
-        numbers = (seq + order).tolist()
-        batches.append((f_s[order].tolist(), slots[order].tolist(), g_s[order].tolist(), numbers))
-        heapq.heappush(heap, (float(f_s[order[0]]), numbers[0], len(batches) - 1, 0))
+        # ties between equal f: the stable sort keeps insertion order within a push,
+        # and later pushes get larger numbers
+        pushes.append((f_s[order].tolist(), slots[order].tolist(), seq))
+        heapq.heappush(heap, (float(f_s[order[0]]), seq, len(pushes) - 1, 0))
         seq += sel.size
         stats["pushed"] += int(sel.size)
     return finish("no_path", "the search space holds no feasible trajectory (search exhausted)")
