@@ -214,20 +214,16 @@ class SuccessorGenerator:
         lim = self.max_heading_change * (1 + TOL) + TOL
         h = self.heading
         n = h.size
-        out = []
-        for psi in h.tolist():
-            if lim >= math.pi:
-                out.append((0, n, 0, 0))
-                continue
-            a = int(np.searchsorted(h, psi - lim, side="left"))
-            b = int(np.searchsorted(h, psi + lim, side="right"))
-            if psi - lim < -math.pi:  # wraps past -pi: add the top end
-                out.append((a, b, int(np.searchsorted(h, psi - lim + 2 * math.pi, "left")), n))
-            elif psi + lim > math.pi:  # wraps past +pi: add the bottom end
-                out.append((a, b, 0, int(np.searchsorted(h, psi + lim - 2 * math.pi, "right"))))
-            else:
-                out.append((a, b, 0, 0))
-        return out
+        if lim >= math.pi:
+            return [(0, n, 0, 0)] * n
+        a = np.searchsorted(h, h - lim, side="left")
+        b = np.searchsorted(h, h + lim, side="right")
+        low = h - lim < -math.pi  # wraps past -pi: add the top end
+        high = h + lim > math.pi  # wraps past +pi: add the bottom end
+        c = np.where(low, np.searchsorted(h, h - lim + 2 * math.pi, side="left"), 0)
+        d = np.where(low, n, np.where(high, np.searchsorted(h, h + lim - 2 * math.pi,
+                                                              side="right"), 0))
+        return list(zip(a.tolist(), b.tolist(), c.tolist(), d.tolist(), strict=True))
 
     def _window(self, mv: CellMoves, heading: int) -> np.ndarray | slice:
         """Positions in ``mv`` of the moves within max_heading_change of offset ``heading``'s
