@@ -208,3 +208,32 @@ def test_search_options_refuse_nonsense(kwargs):
     if "dynamic_weight" not in kwargs:  # the API passes its limits through the same check
         with pytest.raises(ValueError):
             traj4d.plan(TINY_CASES["free"], refine=False, **kwargs)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_speed_field_scenarios_match_exhaustive_uniform_cost(seed):
+    # slow near the goal's centre line, fast at the sides: the arrival cap of the
+    # heuristic is below the field's maximum, so its tighter bound is exercised
+    doc = random_scenario(100 + seed)
+    doc["vehicle"]["v_max"] = "50 + 100 * abs(y) / 750"
+    doc["start"]["v"] = 40
+    doc["cost"] = {"kd": 0.1, "kt": 0.9}
+    s = load_scenario(doc)
+    out = plan_search(s, SearchOptions(weight=1.0))
+    best, _ = uniform_cost(s)
+    if out.status == "ok":
+        assert _cost(out, s) == pytest.approx(best, rel=1e-9)
+    else:
+        assert out.status == "no_path" and math.isinf(best)
+
+
+@pytest.mark.parametrize("case", ["ellipsoid", "cuboid-rotated", "mover"])
+def test_batched_expansion_finds_what_one_at_a_time_finds(case, monkeypatch):
+    import traj4d.search.astar as astar
+
+    s = load_scenario(TINY_CASES[case])
+    batched = plan_search(s, SearchOptions(weight=1.0))
+    monkeypatch.setattr(astar, "MAX_BATCH", 1)
+    single = plan_search(s, SearchOptions(weight=1.0))
+    assert batched.stats["expansions"] > astar.BATCH_AFTER  # batches did form
+    assert _cost(batched, s) == pytest.approx(_cost(single, s), rel=1e-12)

@@ -35,11 +35,16 @@ to zero.
 
 Batches: once a search has gone past ``BATCH_AFTER`` expansions, it pops up to
 ``MAX_BATCH`` best states and expands them in one vectorized pass, but only
-states that cannot reach one another. Reaching Y from X needs a later time
-index and costs at least ``(kd + kt / v_max) * |Y - X|``; a state joins the
-batch only if no member could improve it, or be improved by it, within that
-bound. Expanding such a batch is expanding its members in turn, so the search
-is the same as one state at a time, only with fewer numpy calls per state.
+states that cannot reach one another (:class:`_Batch`). Reaching Y from X over
+a distance d takes a later time index, at least ``T / dt`` more of them where T
+is the shortest time over d from X's speed (accelerating at a_max up to the
+field's maximum speed: every step's increment m is at least its own shortest
+time over dt, eq. 48-49), and costs at least ``kd * d + kt * T``; a state that
+returns to its own grid point flies at least two of the shortest steps. A state
+joins the batch only if no member could improve it, or be improved by it,
+within those bounds. Expanding such a batch is expanding its members in turn,
+so the search is the same as one state at a time, only with fewer numpy calls
+per state.
 """
 
 from __future__ import annotations
@@ -126,6 +131,7 @@ class _StateStore:
         self.l = np.zeros(cap, dtype=np.int64)
         self.closed = np.zeros(cap, dtype=bool)
         self.superseded = np.zeros(cap, dtype=bool)  # a better arrival replaced this record
+        self.unit_weight = np.zeros(cap, dtype=bool)  # pushed with weight <= 1: may be batched
         self.n = 0
 
     def rows(self, cells: np.ndarray) -> np.ndarray:
@@ -149,7 +155,8 @@ class _StateStore:
 
     def allocate(self, k: int) -> np.ndarray:
         while self.n + k > self.g.size:
-            for name in ("g", "v", "t", "heading", "parent", "cell", "l", "closed", "superseded"):
+            for name in ("g", "v", "t", "heading", "parent", "cell", "l", "closed", "superseded",
+                         "unit_weight"):
                 a = getattr(self, name)
                 setattr(self, name, np.concatenate([a, np.zeros_like(a)]))
         out = np.arange(self.n, self.n + k)
@@ -187,6 +194,7 @@ def plan_search(
         a_min=veh.a_min,
         goal=space.goal_point[0] if space.goal_point.ndim == 2 else space.goal_point,
         goal_speed=scenario.goal.v,
+        arrival_cap=_arrival_cap(veh, gen),
     )
     dyn = opts.dynamic_weight
 
@@ -232,11 +240,10 @@ def plan_search(
     proof_at = t_start + PROOF_AFTER_SECONDS
     moving = gen.moving_world
     closed = store.closed
-    # Batches hold only states that cannot reach one another: reaching Y from X takes
-    # a later time index and costs at least kd * d + kt * d / v_max over their
-    # distance d (any path is at least that long), so if neither past cost exceeds
-    # the other's by that much, expanding them together is expanding them in turn.
-    cost_per_length = kd + kt / v_bound
+    # weighted states are expanded one at a time: which states a weighted search
+    # expands depends on the order, and a batch would expand states the greedy order
+    # never reaches. Only states pushed with weight <= 1 (A*) are batched.
+    batch = _Batch(kd, kt, v_bound, veh.a_max, space.dt, float(gen.length.min()))
     plane = space.shape[1] * space.shape[2]
     nk = space.shape[2]
 
@@ -245,7 +252,7 @@ def plan_search(
         size = 1 if stats["expansions"] < BATCH_AFTER else MAX_BATCH
         size = int(min(size, max_exp - stats["expansions"]))
         picked: list[int] = []
-        members: list[tuple] = []
+        batch.clear()
         f_best = math.inf
         while heap and len(picked) < max(size, 1):
             f, sq, b, pos = heapq.heappop(heap)
@@ -269,19 +276,21 @@ def plan_search(
             if size < 1:
                 return finish("timeout", f"stopped by the expansion limit ({int(max_exp)})")
             g = float(store.g[slot])
-            cell_i = int(store.cell[slot])
             li = int(store.l[slot])
-            ci, rem = divmod(cell_i, plane)
+            ci, rem = divmod(int(store.cell[slot]), plane)
             here = (ci * space.dl, (rem // nk) * space.dd, (rem % nk) * space.dh)
-            if picked and _could_interact(members, here, g, li, cost_per_length):
+            vi = float(store.v[slot])
+            if picked and (not store.unit_weight[slot] or batch.could_interact(here, g, li, vi)):
                 # it could improve a state of the batch or be improved by one: not together
                 pushes.append(([f], [slot], sq))
                 heapq.heappush(heap, (f, sq, len(pushes) - 1, 0))
                 break
-            members.append((here, g, li))
+            batch.add(here, g, li, vi)
             closed[slot] = True
             picked.append(slot)
             f_best = min(f_best, f)
+            if not store.unit_weight[slot]:
+                break
         if not picked:
             continue
         now = clock()
@@ -348,7 +357,9 @@ def plan_search(
         store.cell[slots] = target[sel]
         store.l[slots] = succ.l[sel]
         d = succ.goal_distance[sel]
-        f_s = g_s + weights(d) * heur.cost_from_distance(d, v_s)  # eq. 54
+        w = weights(d)
+        store.unit_weight[slots] = w <= 1
+        f_s = g_s + w * heur.cost_from_distance(d, v_s)  # eq. 54
         order = np.argsort(f_s, kind="stable")
         # ties between equal f: the stable sort keeps insertion order within a push,
         # and later pushes get larger numbers
@@ -359,17 +370,67 @@ def plan_search(
     return finish("no_path", "the search space holds no feasible trajectory (search exhausted)")
 
 
-def _could_interact(members, here, g, l, cost_per_length) -> bool:
-    """Whether a state (position ``here`` in the search frame, past cost ``g``, time
-    index ``l``) could improve, or be improved by, a member of the batch."""
-    x, y, h = here
-    for (mx, my, mh), mg, ml in members:
-        if ml == l:
-            continue  # the time index grows with every step: neither reaches the other
-        reach = cost_per_length * math.sqrt((x - mx) ** 2 + (y - my) ** 2 + (h - mh) ** 2)
-        if (ml < l and g - mg >= reach) or (l < ml and mg - g >= reach):
-            return True
-    return False
+class _Batch:
+    """The states of one batch, and whether another could interact with them.
+
+    Two states interact when one could improve the other: the later one (by time
+    index) is reachable from the earlier one, and their past costs differ by at
+    least the cheapest way there. Both are bounded from below (module docstring):
+    over a distance d from speed v, the time is at least ``T(d, v)``, the fastest
+    profile accelerating at a_max up to ``v_bound`` (eq. 61-63); the time index
+    grows by at least ``T / dt`` and at least one per step; the cost is at least
+    ``kd * d + kt * T``. A state back at its own grid point has flown out and
+    back: two steps, at least twice the shortest step.
+    """
+
+    SLACK = 1e-6  # relative: the successor rule rounds increments with a 1e-9 tolerance
+
+    def __init__(self, kd: float, kt: float, v_bound: float, a_max: float, dt: float,
+                 min_step: float) -> None:
+        self.kd, self.kt, self.v_bound, self.a_max, self.dt = kd, kt, v_bound, a_max, dt
+        self.loop = 2.0 * min_step * (1 - self.SLACK)
+        self.members: list[tuple] = []
+
+    def clear(self) -> None:
+        self.members = []
+
+    def add(self, here: tuple, g: float, l: int, v: float) -> None:
+        self.members.append((here, g, l, v))
+
+    def shortest_time(self, d: float, v: float) -> float:
+        """The fastest time over distance ``d`` from speed ``v`` (eq. 61-63, capped at v_bound)."""
+        vb, a = self.v_bound, self.a_max
+        if v >= vb:
+            return d / v
+        d_cr = (vb * vb - v * v) / (2 * a)
+        if d < d_cr:
+            return (math.sqrt(v * v + 2 * a * d) - v) / a
+        return (vb - v) / a + (d - d_cr) / vb
+
+    def could_interact(self, here: tuple, g: float, l: int, v: float) -> bool:
+        # scalar Python: batches are small, and most pairs fail the first cheap test
+        x, y, h = here
+        slack = 1 + self.SLACK
+        for (mx, my, mh), mg, ml, mv in self.members:
+            if ml == l:
+                continue  # the time index grows with every step
+            if ml < l:
+                steps, gap, first_v = l - ml, g - mg, mv
+            else:
+                steps, gap, first_v = ml - l, mg - g, v
+            if gap <= 0.0:
+                continue  # the earlier state is no cheaper: it cannot improve the later one
+            dist = math.sqrt((x - mx) ** 2 + (y - my) ** 2 + (h - mh) ** 2)
+            if dist == 0.0:  # the same grid point: out and back
+                if steps < 2:
+                    continue
+                dist = self.loop
+            t_min = self.shortest_time(dist, first_v)
+            if steps * self.dt * slack < t_min:
+                continue
+            if gap * slack >= self.kd * dist + self.kt * t_min:
+                return True
+        return False
 
 
 def _best_per_state(scratch, rows, l, g, v, sel) -> np.ndarray:
@@ -383,6 +444,14 @@ def _best_per_state(scratch, rows, l, g, v, sel) -> np.ndarray:
     r, t = rows[sel], l[sel]
     scratch[r[order], t[order]] = order
     return sel[scratch[r, t] == np.arange(sel.size)]
+
+
+def _arrival_cap(vehicle, gen: SuccessorGenerator) -> float | None:
+    """v_max at the goal grid point, where arrivals are clipped (None when constant)."""
+    if vehicle.v_max.is_constant:
+        return None
+    x, y, h = (np.array([c]) for c in np.ravel(gen.goal_point))
+    return float(vehicle.v_max.value(x, y, h)[0])
 
 
 def _path(store: _StateStore, slot: int, space: SearchSpace, gen: SuccessorGenerator) -> dict:

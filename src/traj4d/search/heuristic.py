@@ -11,6 +11,15 @@ Speed fields (PAPER-NOTES 12): ``v_max`` is the highest speed any search state
 can hold (the maximum of the field over the grid points, where successor speeds
 are clipped), so the profile is never slower than the vehicle can be and the
 heuristic stays admissible.
+
+Arrival cap: without a goal speed, the vehicle still cannot arrive faster than
+``v_max`` read at the goal grid point (successor speeds are clipped there).
+When that is below the field's maximum, the profile of eq. 64-79 is flown with
+the cap as the goal speed, read as an upper bound: a vehicle slower than the
+cap that cannot reach it within ``d`` simply accelerates all the way (eq. 62),
+and one faster than the cap must at least decelerate to it. Fig. 13's field is
+100 ft/s at the goal and 300 ft/s at the sides: the bound from the start rises
+from 62 s to 73 s of the 84 s flown.
 """
 
 from __future__ import annotations
@@ -29,19 +38,36 @@ class Heuristic:
     a_min: float  # < 0
     goal: np.ndarray  # (3,) goal grid point
     goal_speed: float | None = None
+    arrival_cap: float | None = None  # an upper bound of any arrival speed at the goal
 
     def time_to_go(self, d: np.ndarray, vc: np.ndarray) -> np.ndarray:
         """Shortest time over distance ``d`` from speed ``vc`` (eq. 61-79)."""
         d = np.asarray(d, float)
         vc = np.minimum(np.asarray(vc, float), self.v_max)
+        if self.goal_speed is not None:
+            return self._to_goal_speed(d, vc, min(self.goal_speed, self.v_max))
+        free = self._free_arrival(d, vc)
+        cap = self.arrival_cap
+        if cap is None or cap >= self.v_max:
+            return free
+        # the cap read as an upper bound of the goal speed: a vehicle below it that
+        # cannot reach it within d accelerates all the way (eq. 62)
+        capped = self._to_goal_speed(d, vc, max(cap, 0.0))
+        below = (vc < cap) & (d < (cap**2 - vc**2) / (2 * self.a_max))
+        return np.where(below, free, capped)
+
+    def _free_arrival(self, d: np.ndarray, vc: np.ndarray) -> np.ndarray:
+        """Eq. 61-63: accelerate to v_max and hold it, any arrival speed."""
+        vmax, amax = self.v_max, self.a_max
+        d_cr0 = (vmax**2 - vc**2) / (2 * amax)  # eq. 61
+        v_g = np.sqrt(np.maximum(vc**2 + 2 * amax * d, 0.0))  # eq. 62
+        short = (v_g - vc) / amax
+        long = (vmax - vc) / amax + (d - d_cr0) / vmax  # eq. 63
+        return np.where(d < d_cr0, short, long)
+
+    def _to_goal_speed(self, d: np.ndarray, vc: np.ndarray, vg: float) -> np.ndarray:
+        """Eq. 64-79: arrive at exactly ``vg``."""
         vmax, amax, amin = self.v_max, self.a_max, self.a_min
-        if self.goal_speed is None:
-            d_cr0 = (vmax**2 - vc**2) / (2 * amax)  # eq. 61
-            v_g = np.sqrt(np.maximum(vc**2 + 2 * amax * d, 0.0))  # eq. 62
-            short = (v_g - vc) / amax
-            long = (vmax - vc) / amax + (d - d_cr0) / vmax  # eq. 63
-            return np.where(d < d_cr0, short, long)
-        vg = min(self.goal_speed, vmax)
         faster = vg > vc
         # eq. 64: distance needed to change speed from vc to vg
         d_cr1 = np.where(faster, (vg**2 - vc**2) / (2 * amax), (vg**2 - vc**2) / (2 * amin))
