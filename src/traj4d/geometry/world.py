@@ -140,6 +140,19 @@ KINDS: dict[str, _Kind] = {
 
 
 # -- static groups ------------------------------------------------------------------
+def _boxes_meeting(lo_t: np.ndarray, hi_t: np.ndarray, box: np.ndarray) -> np.ndarray:
+    """Rows whose box [lo, hi] (given per axis, (3, n)) meets ``box`` (2, 3), closed and
+    grown by a hair: one axis at a time, each on the survivors of the last."""
+    pad = 1e-9 * (1.0 + float(np.abs(box).max()))
+    b0, b1 = box[0] - pad, box[1] + pad
+    rows = np.flatnonzero((lo_t[0] <= b1[0]) & (hi_t[0] >= b0[0]))
+    for a in (1, 2):
+        if rows.size == 0:
+            break
+        rows = rows[(lo_t[a, rows] <= b1[a]) & (hi_t[a, rows] >= b0[a])]
+    return rows
+
+
 class _Group:
     """Static obstacles sharing one kernel, evaluated densely (rows x obstacles).
 
@@ -370,18 +383,25 @@ class World:
         if self._broadphase is None:
             return hit
         close = self._broadphase.near(blo, bhi)  # FCL: obstacles whose box meets the batch's
+        lo_t, hi_t = np.ascontiguousarray(lo.T), np.ascontiguousarray(hi.T)
         with np.errstate(all="ignore"):
             for g in self._groups:
                 near = close[g.ids]
+                if only is not None:
+                    near &= g.ids == only
                 if not near.any():
                     continue
-                # broadphase: only the members whose box meets the batch's box, then dense
-                members = None if near.all() else np.flatnonzero(near)
-                h = g.segments_hit(p0, p1, members)
-                if only is not None:
-                    ids = g.ids if members is None else g.ids[members]
-                    h = h[ids == only]
-                hit |= h.any(axis=0)
+                members = np.flatnonzero(near)
+                if members.size * 4 > n:  # few segments per obstacle: every pair at once
+                    hit |= g.segments_hit(p0, p1, members).any(axis=0)
+                    continue
+                # then each segment's own box against each member's box: the exact
+                # kernel runs only on the segments whose boxes meet it
+                for j in members:
+                    rows = _boxes_meeting(lo_t, hi_t, g.aabb[j])
+                    if rows.size:
+                        h = g.segments_hit(p0[rows], p1[rows], np.array([j]))[0]
+                        hit[rows[h]] = True
         for i, prim, box in self._static_meshes:
             if (only is not None and i != only) or not close[i]:
                 continue
