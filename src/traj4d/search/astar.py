@@ -59,6 +59,7 @@ import numpy as np
 
 from ..scenario import Scenario
 from .heuristic import Heuristic
+from .relaxed import relaxed_cost_to_go
 from .space import SearchSpace
 from .successors import SuccessorGenerator
 
@@ -218,6 +219,18 @@ def plan_search(
     reason = _unreachable(scenario, space, gen, heur, start_cell, goal_cell)
     if reason:
         return finish("no_path", reason)
+    deadline = t_start + opts.time_limit if opts.time_limit is not None else math.inf
+    # the obstacle-aware bound of relaxed.py, for states pushed with weight 1 (or
+    # below), where a better bound changes only how fast the optimum is found;
+    # weighted states keep eq. 60-79 as their guide, as in the paper
+    relaxed = None
+    if min(dyn[:2] if dyn is not None else (opts.weight,)) <= 1:
+        relaxed = relaxed_cost_to_go(scenario, space, gen, deadline=deadline)
+        if relaxed is None:
+            return finish("timeout", f"stopped by the time limit ({opts.time_limit:g} s)")
+        if not np.isfinite(relaxed[start_cell]):
+            return finish("no_path", "the goal is not connected to the start through"
+                                     " the free grid points")
 
     store = _StateStore(space.n_cells, space.nt)
     s0 = store.allocate(1)[0]
@@ -231,10 +244,11 @@ def plan_search(
     pushes: list = []
     d0 = heur.distance_to_goal(space.start_point)
     f0 = float(heur.cost_from_distance(np.array([d0]), np.array([scenario.start.v]))[0])
+    if relaxed is not None and float(np.max(weights(np.array([d0])))) <= 1:
+        f0 = max(f0, float(relaxed[start_cell]))
     pushes.append(([f0], [s0], 0))
     heapq.heappush(heap, (f0, 0, 0, 0))
     seq = 1
-    deadline = t_start + opts.time_limit if opts.time_limit is not None else math.inf
     max_exp = opts.max_expansions if opts.max_expansions is not None else math.inf
     next_report = t_start + 1.0
     proof_at = t_start + PROOF_AFTER_SECONDS
@@ -320,6 +334,11 @@ def plan_search(
         margin = 1e-9 * np.abs(g_new)
         better = ~seen | (g_new < g_old - margin)
         better |= seen & (np.abs(g_new - g_old) <= margin) & (succ.v > store.v[ex] + 1e-12)
+        if relaxed is not None:  # the goal cannot be reached from there: no arrival
+            dead = ~np.isfinite(relaxed[target])
+            if dyn is not None:
+                dead &= weights(succ.goal_distance) <= 1
+            better &= ~dead
         sel = np.flatnonzero(better)
         if sel.size == 0:
             continue
@@ -359,7 +378,10 @@ def plan_search(
         d = succ.goal_distance[sel]
         w = weights(d)
         store.unit_weight[slots] = w <= 1
-        f_s = g_s + w * heur.cost_from_distance(d, v_s)  # eq. 54
+        h_s = heur.cost_from_distance(d, v_s)
+        if relaxed is not None:
+            h_s = np.where(w <= 1, np.maximum(h_s, relaxed[target[sel]]), h_s)
+        f_s = g_s + w * h_s  # eq. 54
         order = np.argsort(f_s, kind="stable")
         # ties between equal f: the stable sort keeps insertion order within a push,
         # and later pushes get larger numbers
@@ -395,40 +417,46 @@ class _Batch:
         self.members = []
 
     def add(self, here: tuple, g: float, l: int, v: float) -> None:
-        self.members.append((here, g, l, v))
+        self.members.append((*here, g, l, v))
 
     def shortest_time(self, d: float, v: float) -> float:
-        """The fastest time over distance ``d`` from speed ``v`` (eq. 61-63, capped at v_bound)."""
+        """The fastest time over distance ``d`` from speed ``v`` (eq. 61-63). Speeds never
+        exceed v_bound (the search clips them to v_max at grid points)."""
         vb, a = self.v_bound, self.a_max
-        if v >= vb:
-            return d / v
+        v = min(v, vb)
         d_cr = (vb * vb - v * v) / (2 * a)
         if d < d_cr:
             return (math.sqrt(v * v + 2 * a * d) - v) / a
         return (vb - v) / a + (d - d_cr) / vb
 
     def could_interact(self, here: tuple, g: float, l: int, v: float) -> bool:
-        # scalar Python: batches are small, and most pairs fail the first cheap test
+        # scalar Python: a batch holds at most MAX_BATCH states, and most pairs fail one
+        # of the cheap necessary conditions first (no square root): a later time index,
+        # a cheaper earlier state, within v_bound's reach, a cost gap of kd * distance
         x, y, h = here
         slack = 1 + self.SLACK
-        for (mx, my, mh), mg, ml, mv in self.members:
-            if ml == l:
-                continue  # the time index grows with every step
+        reach = self.dt * self.v_bound * slack  # the farthest one time index can go
+        kd2 = self.kd * self.kd
+        for mx, my, mh, mg, ml, mv in self.members:
             if ml < l:
                 steps, gap, first_v = l - ml, g - mg, mv
-            else:
+            elif ml > l:
                 steps, gap, first_v = ml - l, mg - g, v
+            else:
+                continue  # the time index grows with every step
             if gap <= 0.0:
                 continue  # the earlier state is no cheaper: it cannot improve the later one
-            dist = math.sqrt((x - mx) ** 2 + (y - my) ** 2 + (h - mh) ** 2)
-            if dist == 0.0:  # the same grid point: out and back
+            d2 = (x - mx) ** 2 + (y - my) ** 2 + (h - mh) ** 2
+            if d2 > (steps * reach) ** 2 or gap * gap * slack * slack < kd2 * d2:
+                continue
+            if d2 == 0.0:  # the same grid point: out and back
                 if steps < 2:
                     continue
                 dist = self.loop
+            else:
+                dist = math.sqrt(d2)
             t_min = self.shortest_time(dist, first_v)
-            if steps * self.dt * slack < t_min:
-                continue
-            if gap * slack >= self.kd * dist + self.kt * t_min:
+            if steps * self.dt * slack >= t_min and gap * slack >= self.kd * dist + self.kt * t_min:
                 return True
         return False
 

@@ -1,0 +1,117 @@
+"""An obstacle-aware lower bound of the cost-to-go: a shortest path in a relaxed graph.
+
+The closed-form heuristic of eq. 60-79 flies the straight line to the goal, so
+in a cluttered space its error is the whole detour around the obstacles, and
+under ``kd``-heavy costs (fig. 14) every arrival time at every grid point near
+the line looks as good as the next. This bound sees the obstacles.
+
+The relaxed graph keeps only what every search step must satisfy anyway:
+nodes are the grid points outside every static obstacle, edges are the depth-N
+offsets of eq. 36 that pass eq. 38 (the successor generator's offset table),
+and an edge of length L and climb |dH| costs at least
+
+    kd * L + kt * max(L / max(v_max(p), v_max(q)), |dH| / climb_rate_max)
+
+because a step flies at constant acceleration between its end speeds, which
+the search clips to ``v_max`` read at the grid points (the start's own speed
+counts at the start), and climbs at no more than ``climb_rate_max`` over its
+real time (PAPER-NOTES 8). Speeds, headings, time and moving obstacles are
+dropped, and segments may cross obstacles, so every search path is a path of
+this graph at no less cost: the graph's shortest path to the goal is an
+admissible cost-to-go. The search takes the larger of it and eq. 60-79.
+
+Computed by Dijkstra's algorithm backward from the goal, in buckets: every
+edge costs at least ``delta`` (the cheapest edge), so the grid points whose
+tentative cost lies within ``delta`` of the smallest open one are final
+together, and each bucket relaxes all their edges in one numpy pass
+(``np.minimum.at``). The grid is padded by N unusable points on every side so
+that flat index arithmetic never wraps around an edge of the grid.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..scenario import Scenario
+from .space import SearchSpace
+from .successors import SuccessorGenerator
+
+SAFETY = 1e-9  # relative: the bound is shaded down so float rounding never overestimates
+
+
+def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGenerator,
+                       *, deadline: float = math.inf) -> np.ndarray | None:
+    """(n_cells,) the relaxed graph's cheapest cost from each grid point to the goal
+    grid point (inf where the goal cannot be reached even there); None when the
+    ``time.perf_counter()`` deadline passes first."""
+    veh = scenario.vehicle
+    kd, kt = scenario.cost.kd, scenario.cost.kt
+    ni, nj, nk = space.shape
+    n = int(max(np.max(np.abs(gen.di)), np.max(np.abs(gen.dj)), np.max(np.abs(gen.dk)), 1))
+    shape = (ni + 2 * n, nj + 2 * n, nk + 2 * n)
+    inner = (slice(n, n + ni), slice(n, n + nj), slice(n, n + nk))
+
+    free = np.zeros(shape, dtype=bool)
+    free[inner] = gen.point_free.reshape(space.shape)
+    free = free.ravel()
+    step = (gen.di * shape[1] + gen.dj) * shape[2] + gen.dk  # flat offset p -> q
+
+    # per-point speed cap: v_max read at the grid point, the start speed at the start
+    if veh.v_max.is_constant:
+        cap_inner = np.full(space.shape, float(veh.v_max.constant))
+    else:
+        pts = space.all_points()
+        cap_inner = np.asarray(veh.v_max.value(pts[:, 0], pts[:, 1], pts[:, 2]),
+                               float).reshape(space.shape)
+    cap_inner = cap_inner.copy()
+    cap_inner[space.start_index] = max(cap_inner[space.start_index], scenario.start.v)
+    inv_cap = np.zeros(shape)
+    inv_cap[inner] = 1.0 / np.maximum(cap_inner, 1e-12)
+    inv_cap = inv_cap.ravel()
+    climb_time = gen.dh_abs / veh.climb_rate_max
+
+    def edge_cost(p: np.ndarray, q: np.ndarray, off: np.ndarray) -> np.ndarray:
+        length = gen.length[off]
+        t = np.maximum(length * np.minimum(inv_cap[p], inv_cap[q]), climb_time[off])
+        return kd * length + kt * t
+
+    const_cost = None
+    if veh.v_max.is_constant and scenario.start.v <= veh.v_max.constant:
+        const_cost = kd * gen.length + kt * np.maximum(
+            gen.length / float(veh.v_max.constant), climb_time)
+    v_top = float(1.0 / inv_cap[free].min()) if free.any() else 1.0
+    delta = float(np.min(kd * gen.length + kt * np.maximum(gen.length / v_top, climb_time)))
+
+    h = np.full(free.size, np.inf)
+    gi, gj, gk = space.goal_index
+    goal = ((gi + n) * shape[1] + gj + n) * shape[2] + gk + n
+    h[goal] = 0.0
+    settled = ~free
+    offsets = np.arange(step.size)
+    while True:
+        if time.perf_counter() > deadline:
+            return None
+        open_h = np.where(settled, np.inf, h)
+        tau = open_h.min()
+        if not np.isfinite(tau):
+            break
+        bucket = np.flatnonzero(open_h < tau + delta) if delta > 0 else np.array([open_h.argmin()])
+        settled[bucket] = True
+        # every p with an edge p -> q into the bucket (q = p + step)
+        p = bucket[:, None] - step[None, :]
+        usable = ~settled[p]
+        pp = p[usable]
+        if pp.size == 0:
+            continue
+        if const_cost is not None:  # a constant v_max: an edge's cost is its offset's
+            cand = (h[bucket][:, None] + const_cost[None, :])[usable]
+        else:
+            qq = np.broadcast_to(bucket[:, None], p.shape)[usable]
+            off = np.broadcast_to(offsets[None, :], p.shape)[usable]
+            cand = h[qq] + edge_cost(pp, qq, off)
+        np.minimum.at(h, pp, cand)
+    out = h.reshape(shape)[inner].ravel()
+    return out * (1.0 - SAFETY)
