@@ -1,0 +1,108 @@
+"""The relaxed-graph cost-to-go: exact shortest paths of its graph, and admissible."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from traj4d.scenario import load_scenario
+from traj4d.search.astar import SearchOptions, plan_search
+from traj4d.search.relaxed import relaxed_cost_to_go
+from traj4d.search.space import SearchSpace
+from traj4d.search.successors import SuccessorGenerator
+
+from .conftest import random_scenario, tiny
+from .reference import uniform_cost
+
+
+def _setup(doc):
+    s = load_scenario(doc)
+    space = SearchSpace.from_scenario(s)
+    return s, space, SuccessorGenerator(s, space)
+
+
+def bellman_ford(s, space, gen) -> np.ndarray:
+    """The same graph's shortest paths, by plain repeated relaxation of every edge."""
+    veh = s.vehicle
+    pts = space.all_points()
+    free = gen.point_free
+    cap = (np.full(space.n_cells, float(veh.v_max.constant)) if veh.v_max.is_constant
+           else np.asarray(veh.v_max.value(pts[:, 0], pts[:, 1], pts[:, 2]), float))
+    start = int(space.cell_id(*space.start_index))
+    cap[start] = max(cap[start], s.start.v)
+    i, j, k = space.unravel(np.arange(space.n_cells))
+    edges = []
+    for o in range(gen.di.size):
+        ti, tj, tk = i + gen.di[o], j + gen.dj[o], k + gen.dk[o]
+        ok = ((ti >= 0) & (ti < space.shape[0]) & (tj >= 0) & (tj < space.shape[1])
+              & (tk >= 0) & (tk < space.shape[2]))
+        p = np.flatnonzero(ok)
+        q = space.cell_id(ti[ok], tj[ok], tk[ok])
+        keep = free[p] & free[q]
+        p, q = p[keep], q[keep]
+        length = gen.length[o]
+        t = np.maximum(length / np.maximum(cap[p], cap[q]), gen.dh_abs[o] / veh.climb_rate_max)
+        edges.append((p, q, s.cost.kd * length + s.cost.kt * t))
+    h = np.full(space.n_cells, np.inf)
+    h[gen.goal_cell] = 0.0
+    while True:
+        before = h.copy()
+        for p, q, c in edges:
+            np.minimum.at(h, p, h[q] + c)
+        if np.array_equal(before, h):
+            return h
+
+
+CASES = {
+    "ellipsoid": tiny(obstacles=[{"type": "ellipsoid", "center": [1500, 0, 250],
+                                  "semi_axes": [300, 400, 300]}]),
+    "field": tiny(vehicle={"v_max": "50 + 100 * abs(y) / 750"}, start={"v": 40},
+                  obstacles=[{"type": "cuboid", "center": [1200, 100, 200],
+                              "size": [300, 600, 500], "psi": 30}]),
+    "random-3": random_scenario(3),
+    "random-7": random_scenario(7),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_bucketed_dijkstra_equals_bellman_ford(case):
+    s, space, gen = _setup(CASES[case])
+    got = relaxed_cost_to_go(s, space, gen)
+    want = bellman_ford(s, space, gen)
+    assert np.array_equal(np.isinf(got), np.isinf(want))
+    fin = np.isfinite(want)
+    assert np.allclose(got[fin], want[fin], rtol=1e-8, atol=0)
+    assert np.all(got[fin] <= want[fin])  # shaded down, never above
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_bound_at_the_start_never_exceeds_the_optimum(seed):
+    doc = random_scenario(seed)
+    if seed % 2:
+        doc["vehicle"]["v_max"] = "50 + 100 * abs(y) / 750"
+        doc["start"]["v"] = 40
+    s, space, gen = _setup(doc)
+    h = relaxed_cost_to_go(s, space, gen)
+    best, _ = uniform_cost(s)
+    start = int(space.cell_id(*space.start_index))
+    if math.isinf(best):
+        return
+    assert h[start] <= best
+    assert h[start] > 0.9 * (s.cost.kd * 3000)  # not a trivial bound either
+
+
+def test_a_start_cut_off_in_the_relaxed_graph_is_no_path_at_once():
+    # a slab across the whole space, thicker than the depth-2 reach: no free point beyond
+    wall = {"type": "cuboid", "center": [1500, 0, 500], "size": [1400, 4000, 4000]}
+    s = load_scenario(tiny(obstacles=[wall]))
+    out = plan_search(s, SearchOptions(weight=1.0))
+    assert out.status == "no_path"
+    assert "not connected" in out.message
+    assert out.stats["expansions"] == 0
+
+
+def test_the_deadline_stops_it():
+    s, space, gen = _setup(CASES["ellipsoid"])
+    assert relaxed_cost_to_go(s, space, gen, deadline=0.0) is None
