@@ -348,18 +348,20 @@ class SuccessorGenerator:
             lead, tail = lead & ~into, tail & ~into
             n_mid = np.where(into, 0.0, n_mid)
         counts = (lead + n_mid + tail).astype(np.int64)
-        total = int(counts.sum())
+        ends = np.cumsum(counts)
+        starts = ends - counts
+        total = int(ends[-1])
         grp = np.repeat(np.arange(counts.size), counts)
-        k = np.arange(total) - (np.cumsum(counts) - counts)[grp]
-        lead_g = lead[grp]
-        n_first = lead_g + n_mid[grp]
-        mid_m = np.where(k < n_first, a[grp] + (k - lead_g), tail_m[grp])
-        m = np.where(k < lead_g, m_lo[grp], mid_m)
-        d = dd[grp]
+        # each offset's increments, in order: [m_lo if lead], a, a + 1, .., b, [tail_m if tail]
+        with np.errstate(invalid="ignore"):
+            m = np.arange(total, dtype=float) + (a - lead - starts)[grp]
+        first, last = lead & (counts > 0), tail & (counts > 0)
+        m[starts[first]] = m_lo[first]
+        m[ends[last] - 1] = tail_m[last]
         v0 = vc[grp]
         lo = vmin if np.isscalar(vmin) else vmin[grp]
         hi = vmax if np.isscalar(vmax) else vmax[grp]
-        vs = np.clip(2 * d / (m * dt) - v0, lo, hi)  # eq. 52-53
+        vs = np.minimum(np.maximum(step_dt[grp] / m - v0, lo), hi)  # eq. 52-53
         out = Successors(
             parent=state[grp],
             offset=off[grp],
@@ -367,8 +369,8 @@ class SuccessorGenerator:
             goal_distance=goal_d[grp],
             l=l_s[grp] + m.astype(np.int64),
             v=vs,
-            step_time=2 * d / (v0 + vs),  # eq. 56-57
-            step_length=d,
+            step_time=two_d[grp] / (v0 + vs),  # eq. 56-57
+            step_length=dd[grp],
         )
         if self.goal_speed is not None:
             out = _concat(out, self._goal_arrivals(into, state, off, target, goal_d, dd, dh,
