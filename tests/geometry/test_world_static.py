@@ -102,3 +102,19 @@ def test_search_sized_batches_are_fast() -> None:
                 world.segments_free_static(p0, p1)
         best = min(best, (time.process_time() - t) / (50 * len(batches)))
     assert best < 2e-3, best
+
+
+def test_broadphase_numpy_and_fcl_tree_agree(monkeypatch):
+    from traj4d.geometry import world as w
+
+    rng = np.random.default_rng(5)
+    lo = rng.uniform(-1000, 1000, (40, 3))
+    boxes = {i: np.stack([lo[i], lo[i] + rng.uniform(1, 300, 3)]) for i in range(40)}
+    small = w._Broadphase(boxes)  # 40 >= TREE_FROM: the FCL tree
+    monkeypatch.setattr(w._Broadphase, "TREE_FROM", 1000)
+    numpy_boxes = w._Broadphase(boxes)
+    assert small._boxes is None and numpy_boxes._boxes is not None
+    for _ in range(300):
+        q0 = rng.uniform(-1200, 1200, 3)
+        q1 = q0 + rng.uniform(0, 400, 3)
+        assert np.array_equal(small.near(q0, q1), numpy_boxes.near(q0, q1))

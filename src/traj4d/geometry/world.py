@@ -232,11 +232,22 @@ class _Broadphase:
     a batch of segments (or points) inside a box possibly meet?
 
     Box against box is exact in FCL, and both boxes are grown by a small margin,
-    so an obstacle is only ever skipped when it is clear of the whole batch.
+    so an obstacle is only ever skipped when it is clear of the whole batch. Below
+    ``TREE_FROM`` obstacles the same test runs on the stacked boxes in numpy: a
+    tree query costs about 0.1 ms, which the search would pay once per batch of
+    grid points for a handful of boxes.
     """
+
+    TREE_FROM = 32  # obstacles; below this the boxes are tested in numpy
 
     def __init__(self, boxes: dict[int, np.ndarray]) -> None:
         self.size = max(boxes) + 1
+        self._boxes = None
+        if len(boxes) < self.TREE_FROM:
+            self._ids = np.array(list(boxes))
+            self._boxes = np.stack([boxes[i] for i in self._ids])
+            self._pad = 1e-6 * float(np.max(np.abs(self._boxes))) + 1e-6
+            return
         self._index: dict[int, int] = {}
         objects = []
         self._geoms = []  # keep the geometries alive: contacts name them by identity
@@ -257,6 +268,12 @@ class _Broadphase:
 
     def near(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         """``(size,) bool``: True for obstacles whose box meets the box [lo, hi]."""
+        if self._boxes is not None:  # a handful of boxes: one numpy test beats a tree query
+            b = self._boxes
+            out = np.zeros(self.size, dtype=bool)
+            out[self._ids] = np.all((b[:, 0] <= hi + self._pad) & (b[:, 1] >= lo - self._pad),
+                                    axis=1)
+            return out
         out = np.zeros(self.size, dtype=bool)
         pad = 1e-6 * float(np.max(np.abs(np.concatenate([lo, hi])))) + 1e-6
         query = fcl.CollisionObject(fcl.Box(*(hi - lo + 2 * pad)), fcl.Transform(0.5 * (lo + hi)))
