@@ -121,7 +121,7 @@ class _StateStore:
         self.row_of_cell = np.full(n_cells, -1, dtype=np.int32)
         self.slots = np.full((64, nt + 1), -1, dtype=np.int64)
         self.n_rows = 0
-        self._scratch: np.ndarray | None = None
+        self._scratch: tuple[np.ndarray, np.ndarray] | None = None
         cap = 1024
         self.g = np.zeros(cap)
         self.v = np.zeros(cap)
@@ -148,10 +148,11 @@ class _StateStore:
             r = self.row_of_cell[cells]
         return r
 
-    def scratch(self) -> np.ndarray:
-        """An int array shaped like ``slots``, for scatter tricks (contents arbitrary)."""
-        if self._scratch is None or self._scratch.shape[0] < self.slots.shape[0]:
-            self._scratch = np.empty(self.slots.shape, dtype=np.int64)
+    def scratch(self) -> tuple[np.ndarray, np.ndarray]:
+        """A float and an int array shaped like ``slots``, for scatter tricks (contents
+        arbitrary)."""
+        if self._scratch is None or self._scratch[0].shape[0] < self.slots.shape[0]:
+            self._scratch = (np.empty(self.slots.shape), np.empty(self.slots.shape, np.int64))
         return self._scratch
 
     def allocate(self, k: int) -> np.ndarray:
@@ -343,7 +344,7 @@ def plan_search(
         if sel.size == 0:
             continue
         if len(picked) > 1:  # the same state reached from two parents: keep the better
-            sel = _best_per_state(store.scratch(), rows, succ.l, g_new, succ.v, sel)
+            sel = _best_per_state(store, rows, succ.l, g_new, succ.v, sel)
         parent = succ.parent[sel]
         t0 = p_t[parent]
         if moving is not None:
@@ -461,17 +462,24 @@ class _Batch:
         return False
 
 
-def _best_per_state(scratch, rows, l, g, v, sel) -> np.ndarray:
+def _best_per_state(store: _StateStore, rows, l, g, v, sel) -> np.ndarray:
     """The members of ``sel`` that are the best arrival (lowest g, then highest v)
-    at their state (row, l) among ``sel``, in ``sel``'s order.
+    at their state (row, l) among ``sel``, in ``sel``'s order; of exact ties, the first.
 
-    Scatters positions into ``scratch`` from worst to best: the last write wins.
+    Scatter-reduces into scratch arrays shaped like the state slots (no sorting).
     """
-    by_v = np.argsort(-v[sel], kind="stable")
-    order = by_v[np.argsort(g[sel][by_v], kind="stable")][::-1]  # worst first
-    r, t = rows[sel], l[sel]
-    scratch[r[order], t[order]] = order
-    return sel[scratch[r, t] == np.arange(sel.size)]
+    best, first = store.scratch()
+    r, t, gs, vs = rows[sel], l[sel], g[sel], v[sel]
+    best[r, t] = np.inf
+    np.minimum.at(best, (r, t), gs)
+    idx = np.flatnonzero(gs <= best[r, t])  # the lowest past cost at its state
+    r, t = r[idx], t[idx]
+    best[r, t] = -np.inf
+    np.maximum.at(best, (r, t), vs[idx])
+    up = vs[idx] >= best[r, t]  # of those, the highest speed
+    idx, r, t = idx[up], r[up], t[up]
+    first[r[::-1], t[::-1]] = idx[::-1]  # written last to first: the first one stays
+    return sel[idx[first[r, t] == idx]]
 
 
 def _arrival_cap(vehicle, gen: SuccessorGenerator) -> float | None:
