@@ -25,6 +25,14 @@ arrival adds a record and supersedes the old one, whose descendants keep
 pointing at it. So a path read back through parent records is always exactly
 the path whose cost and collisions were computed.
 
+Heuristic: eq. 60-79 (``heuristic.py``, with the arrival cap under a speed
+field). States pushed with weight <= 1 take the larger of it and the relaxed
+graph's cost-to-go (``relaxed.py``), and are not pushed at all where that graph
+cannot reach the goal; both bounds are admissible, so the search stays optimal
+over its state graph and only expands fewer states. Weighted states keep eq.
+60-79 alone: a different guide would change which path a weighted search finds,
+and the paper's W = 100 results are read with its heuristic.
+
 Determinism: the open list orders by (f, insertion order), like networkx's A*
 with its ``itertools.count()`` tie breaker, so equal inputs give equal outputs.
 
