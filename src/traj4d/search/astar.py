@@ -441,11 +441,12 @@ class _Batch:
     def could_interact(self, here: tuple, g: float, l: int, v: float) -> bool:
         # scalar Python: a batch holds at most MAX_BATCH states, and most pairs fail one
         # of the cheap necessary conditions first (no square root): a later time index,
-        # a cheaper earlier state, within v_bound's reach, a cost gap of kd * distance
+        # a cheaper earlier state, within v_bound's reach, a cost gap of at least
+        # (kd + kt / v_bound) * distance
         x, y, h = here
         slack = 1 + self.SLACK
         reach = self.dt * self.v_bound * slack  # the farthest one time index can go
-        kd2 = self.kd * self.kd
+        per_length = (self.kd + self.kt / self.v_bound) ** 2  # cost per length, squared
         for mx, my, mh, mg, ml, mv in self.members:
             if ml < l:
                 steps, gap, first_v = l - ml, g - mg, mv
@@ -456,7 +457,7 @@ class _Batch:
             if gap <= 0.0:
                 continue  # the earlier state is no cheaper: it cannot improve the later one
             d2 = (x - mx) ** 2 + (y - my) ** 2 + (h - mh) ** 2
-            if d2 > (steps * reach) ** 2 or gap * gap * slack * slack < kd2 * d2:
+            if d2 > (steps * reach) ** 2 or gap * gap * slack * slack < per_length * d2:
                 continue
             if d2 == 0.0:  # the same grid point: out and back
                 if steps < 2:

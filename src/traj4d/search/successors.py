@@ -194,14 +194,18 @@ class SuccessorGenerator:
         vmin = None if self.v_min_field.is_constant else self.v_min_field.value(*p1.T)
         vmax = None if self.v_max_field.is_constant else self.v_max_field.value(*p1.T)
         goal_d = np.linalg.norm(p1 - self.goal_point, axis=1)
-        bounds = np.searchsorted(row, np.arange(len(todo) + 1))
+        bounds = np.searchsorted(row, np.arange(len(todo) + 1)).tolist()
         n_off = self.heading.size
+        # every cell's running counts at once: moves of cell q below offset j
+        key = row * (n_off + 1) + idx
+        cums = (np.searchsorted(key, np.arange(len(todo) * (n_off + 1)))
+                .reshape(len(todo), n_off + 1) - np.array(bounds[:-1])[:, None]).astype(np.int32)
         for q, cell in enumerate(todo):
-            a, b = int(bounds[q]), int(bounds[q + 1])
+            a, b = bounds[q], bounds[q + 1]
             off = idx[a:b]
             self._cache[cell] = CellMoves(
                 offset=off,
-                cum=np.searchsorted(off, np.arange(n_off + 1)).astype(np.int32),
+                cum=cums[q],
                 target=target[a:b],
                 goal_distance=goal_d[a:b],
                 vmin=None if vmin is None else vmin[a:b],
