@@ -220,7 +220,7 @@ def plan_search(
     goal_cell = gen.goal_cell
 
     def finish(status: str, message: str, **extra) -> SearchOutcome:
-        stats["cells_cached"] = len(gen._cache)
+        stats["cells_cached"] = gen.cells_cached
         stats["seconds"] = clock() - t_start
         return SearchOutcome(status=status, message=message, stats=stats, **extra)
 

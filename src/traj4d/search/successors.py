@@ -17,9 +17,10 @@ V_c, heading psi_pc, real time t_c) it returns every successor S that passes:
   least 1) to floor(tau_max / dt), capped so l + m <= nt (PAPER-NOTES 3, 4);
 * eq. 52-53: V_s = 2 dd / tau - V_c clipped to [v_min, v_max] read at S, then
   eq. 44-45 on the clipped speed (PAPER-NOTES 6);
-* the segment C -> S outside every static obstacle (exact test, cached per
-  grid point for all offsets at once) and, in ``astar.py``, outside every
-  moving obstacle at the times it is flown.
+* the segment C -> S outside every static obstacle (exact test, computed once
+  per grid point and offset when the search first asks for it, a whole batch's
+  new moves in one call) and, in ``astar.py``, outside every moving obstacle at
+  the times it is flown.
 
 Two clocks (PAPER-NOTES 3). A successor has a *grid* time index l + m (eq. 46),
 which identifies the search state and bounds tau_max by T - l dt (eq. 50), and
@@ -55,20 +56,12 @@ TOL = 1e-9
 
 
 @dataclass(frozen=True, slots=True)
-class CellMoves:
-    """The static part of the moves from one grid point, for all offsets at once.
+class StaticMoves:
+    """The static moves from one grid point: offsets, target grid points, eq. 60 there."""
 
-    ``offset`` indexes the generator's offset table, which is sorted by heading,
-    so the moves within a heading window are one slice (found by searchsorted).
-    Speed limits are stored per move only when they are fields.
-    """
-
-    offset: np.ndarray  # (m,) ascending indices into the offset table
-    cum: np.ndarray  # (n_offsets + 1,) number of moves with an offset index below each
-    target: np.ndarray  # (m,) target cell ids
-    goal_distance: np.ndarray  # (m,) eq. 60 distance from the target to the goal point
-    vmin: np.ndarray | None  # (m,) v_min at the targets, None when constant
-    vmax: np.ndarray | None  # (m,) v_max at the targets, None when constant
+    offset: np.ndarray
+    target: np.ndarray
+    goal_distance: np.ndarray
 
 
 @dataclass(frozen=True, slots=True)
@@ -131,8 +124,15 @@ class SuccessorGenerator:
         self.vmax_const = veh.v_max.constant
         self.cell_step = (self.di * space.shape[1] + self.dj) * space.shape[2] + self.dk
         self.windows = self._turn_windows()
-        self._cache: dict[int, CellMoves] = {}
         self._point_state = np.full(space.n_cells, -1, dtype=np.int8)  # -1 unknown, 0, 1
+        # static move status per (grid point, offset), filled lazily: -1 unknown, 0, 1
+        self._row_of_cell = np.full(space.n_cells, -1, dtype=np.int32)
+        self._status = np.full((64, self.heading.size), -1, dtype=np.int8)
+        self._n_rows = 0
+        pts = space.all_points()
+        self.goal_distance_at = np.linalg.norm(pts - self.goal_point, axis=1)  # eq. 60
+        self.vmin_at = None if veh.v_min.is_constant else veh.v_min.value(*pts.T)
+        self.vmax_at = None if veh.v_max.is_constant else veh.v_max.value(*pts.T)
 
     # -- static part, cached per grid point ---------------------------------
     def points_free(self, cells: np.ndarray) -> np.ndarray:
@@ -163,63 +163,68 @@ class SuccessorGenerator:
             self.points_free(todo[a : a + chunk])
         return self._point_state > 0
 
-    def moves_from(self, cell: int) -> CellMoves:
+    @property
+    def cells_cached(self) -> int:
+        """Grid points whose static moves have been (partly) computed."""
+        return self._n_rows
+
+    def moves_from(self, cell: int) -> StaticMoves:
         """Moves from ``cell`` to free grid points in range, along obstacle-free segments."""
-        moves = self._cache.get(cell)
-        if moves is None:
-            self.prepare([cell])
-            moves = self._cache[cell]
-        return moves
+        off = np.arange(self.heading.size)
+        off = off[self.static_ok(np.full(off.size, cell, dtype=np.int64), off)]
+        target = cell + self.cell_step[off]
+        return StaticMoves(offset=off, target=target, goal_distance=self.goal_distance_at[target])
 
-    def prepare(self, cells) -> None:
-        """Compute the static moves of every grid point in ``cells`` not cached yet, in
-        one vectorized pass (one point test and one segment test for all of them)."""
-        todo = sorted({int(c) for c in cells if int(c) not in self._cache})
-        if not todo:
-            return
-        ci, cj, ck = (np.asarray(a)[:, None] for a in self.space.unravel(np.array(todo)))
-        ni, nj, nk = self.space.shape
-        ti, tj, tk = ci + self.di, cj + self.dj, ck + self.dk
-        inside = (ti >= 0) & (ti < ni) & (tj >= 0) & (tj < nj) & (tk >= 0) & (tk < nk)
-        row, idx = np.nonzero(inside)  # row-major: grouped by cell, offsets ascending
-        origin = self.space.to_world(ci[:, 0], cj[:, 0], ck[:, 0])
-        target = np.asarray(todo, dtype=np.int64)[row] + self.cell_step[idx]
-        keep = self.points_free(target)
-        row, idx, target = row[keep], idx[keep], target[keep]
-        p0 = origin[row]
-        p1 = p0 + self.disp[idx]
-        if self.static_world is not None and idx.size:
-            ok = self.static_world.segments_free_static(p0, p1)
-            row, idx, target, p1 = row[ok], idx[ok], target[ok], p1[ok]
-        vmin = None if self.v_min_field.is_constant else self.v_min_field.value(*p1.T)
-        vmax = None if self.v_max_field.is_constant else self.v_max_field.value(*p1.T)
-        goal_d = np.linalg.norm(p1 - self.goal_point, axis=1)
-        bounds = np.searchsorted(row, np.arange(len(todo) + 1)).tolist()
-        n_off = self.heading.size
-        # every cell's running counts at once: moves of cell q below offset j
-        key = row * (n_off + 1) + idx
-        cums = (np.searchsorted(key, np.arange(len(todo) * (n_off + 1)))
-                .reshape(len(todo), n_off + 1) - np.array(bounds[:-1])[:, None]).astype(np.int32)
-        for q, cell in enumerate(todo):
-            a, b = bounds[q], bounds[q + 1]
-            off = idx[a:b]
-            self._cache[cell] = CellMoves(
-                offset=off,
-                cum=cums[q],
-                target=target[a:b],
-                goal_distance=goal_d[a:b],
-                vmin=None if vmin is None else vmin[a:b],
-                vmax=None if vmax is None else vmax[a:b],
-            )
+    def static_ok(self, cells: np.ndarray, off: np.ndarray) -> np.ndarray:
+        """Whether each move (grid point, offset) stays in the grid and ends at a free
+        grid point along an obstacle-free segment: computed once per pair, when the
+        search first asks for it, all new pairs in one vectorized pass (one point test
+        and one segment test for all of them)."""
+        rows = self._rows(cells)
+        status = self._status[rows, off]
+        todo = np.flatnonzero(status < 0)
+        if todo.size:
+            n_off = self.heading.size
+            key = np.unique(cells[todo] * n_off + off[todo])  # each new pair once
+            cell, o = key // n_off, key % n_off
+            ni, nj, nk = self.space.shape
+            ci, cj, ck = self.space.unravel(cell)
+            ti, tj, tk = ci + self.di[o], cj + self.dj[o], ck + self.dk[o]
+            ok = (ti >= 0) & (ti < ni) & (tj >= 0) & (tj < nj) & (tk >= 0) & (tk < nk)
+            q = np.flatnonzero(ok)
+            free = self.points_free(cell[q] + self.cell_step[o[q]])
+            ok[q[~free]] = False
+            q = q[free]
+            if self.static_world is not None and q.size:
+                p0 = self.space.to_world(ci[q], cj[q], ck[q])
+                ok[q] = self.static_world.segments_free_static(p0, p0 + self.disp[o[q]])
+            self._status[self._rows(cell), o] = ok
+            status = self._status[rows, off]
+        return status > 0
 
-    def _turn_windows(self) -> list[tuple[int, int, int, int]]:
-        """Per offset, the ranges of the (heading-sorted) offset table within
-        max_heading_change of its heading: (a, b, c, d) = [a, b) + [c, d)."""
+    def _rows(self, cells: np.ndarray) -> np.ndarray:
+        """Rows of the status table for grid points, allocated on first use."""
+        r = self._row_of_cell[cells]
+        new = r < 0
+        if new.any():
+            fresh = np.unique(cells[new])
+            k = fresh.size
+            while self._n_rows + k > self._status.shape[0]:
+                self._status = np.concatenate([self._status, np.full_like(self._status, -1)])
+            self._row_of_cell[fresh] = np.arange(self._n_rows, self._n_rows + k, dtype=np.int32)
+            self._n_rows += k
+            r = self._row_of_cell[cells]
+        return r
+
+    def _turn_windows(self) -> np.ndarray:
+        """(n_offsets + 1, 4): per offset, the ranges of the (heading-sorted) offset
+        table within max_heading_change of its heading, [a, b) + [c, d); the last row,
+        which heading -1 (none yet, at the start) indexes, is every offset."""
         lim = self.max_heading_change * (1 + TOL) + TOL
         h = self.heading
         n = h.size
         if lim >= math.pi:
-            return [(0, n, 0, 0)] * n
+            return np.tile(np.array([0, n, 0, 0]), (n + 1, 1))
         a = np.searchsorted(h, h - lim, side="left")
         b = np.searchsorted(h, h + lim, side="right")
         low = h - lim < -math.pi  # wraps past -pi: add the top end
@@ -227,18 +232,26 @@ class SuccessorGenerator:
         c = np.where(low, np.searchsorted(h, h - lim + 2 * math.pi, side="left"), 0)
         d = np.where(low, n, np.where(high, np.searchsorted(h, h + lim - 2 * math.pi,
                                                               side="right"), 0))
-        return list(zip(a.tolist(), b.tolist(), c.tolist(), d.tolist(), strict=True))
+        win = np.stack([a, b, c, d], axis=1)
+        return np.concatenate([win, [[0, n, 0, 0]]]).astype(np.int64)
 
-    def _window(self, mv: CellMoves, heading: int) -> np.ndarray | slice:
-        """Positions in ``mv`` of the moves within max_heading_change of offset ``heading``'s
-        heading (-1: no heading yet, every move)."""
-        if heading < 0:
-            return slice(None)
-        a, b, c, d = self.windows[heading]
-        cum = mv.cum
-        if c == d:
-            return slice(int(cum[a]), int(cum[b]))
-        return np.r_[np.arange(cum[a], cum[b]), np.arange(cum[c], cum[d])]
+    def _window_moves(self, headings: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(state, offset) for every offset in each state's turn window, state by state
+        and, within one, the window's first range then its second."""
+        win = self.windows[headings]  # heading -1 picks the last row: every offset
+        parts = []
+        for lo, hi, rank in ((win[:, 0], win[:, 1], 0), (win[:, 2], win[:, 3], 1)):
+            n = np.maximum(hi - lo, 0)
+            total = int(n.sum())
+            state = np.repeat(np.arange(headings.size), n)
+            off = np.arange(total) + np.repeat(lo - (np.cumsum(n) - n), n)
+            parts.append((state, off, np.full(total, rank)))
+        state = np.concatenate([parts[0][0], parts[1][0]])
+        off = np.concatenate([parts[0][1], parts[1][1]])
+        if parts[1][0].size:
+            order = np.lexsort((np.concatenate([parts[0][2], parts[1][2]]), state))
+            state, off = state[order], off[order]
+        return state, off
 
     # -- dynamic part, per batch of states -----------------------------------
     def expand(self, cell: int, l: int, vc: float, heading: int, t_real: float) -> Successors:
@@ -258,27 +271,16 @@ class SuccessorGenerator:
         successor is enumerated: the first increment when it clips to v_max, the
         unclipped increments, and the first increment that clips to v_min.
         """
-        # gather each state's moves within its turn window (one slice each)
-        self.prepare(cells)
-        offs, targets, dists, vmins, vmaxs = [], [], [], [], []
-        for q in range(len(cells)):
-            mv = self._cache[int(cells[q])]
-            w = self._window(mv, int(headings[q]))
-            offs.append(mv.offset[w])
-            targets.append(mv.target[w])
-            dists.append(mv.goal_distance[w])
-            if mv.vmin is not None:
-                vmins.append(mv.vmin[w])
-            if mv.vmax is not None:
-                vmaxs.append(mv.vmax[w])
-        off = _cat(offs, np.int64)
+        # every move in each state's turn window that the static world allows
+        state, off = self._window_moves(np.asarray(headings, dtype=np.int64))
+        ok = self.static_ok(np.asarray(cells, dtype=np.int64)[state], off)
+        state, off = state[ok], off[ok]
         if off.size == 0:
             return _EMPTY
-        state = np.repeat(np.arange(len(cells)), [o.size for o in offs])
-        target = _cat(targets, np.int64)
-        goal_d = _cat(dists, float)
-        vmin = self.vmin_const if self.vmin_const is not None else _cat(vmins, float)
-        vmax = self.vmax_const if self.vmax_const is not None else _cat(vmaxs, float)
+        target = np.asarray(cells, dtype=np.int64)[state] + self.cell_step[off]
+        goal_d = self.goal_distance_at[target]
+        vmin = self.vmin_const if self.vmin_const is not None else self.vmin_at[target]
+        vmax = self.vmax_const if self.vmax_const is not None else self.vmax_at[target]
         vc, came = vcs[state], headings[state]
         dd, dh = self.length[off], self.dh_abs[off]
         moving = bool((vcs > 0).all())
@@ -403,12 +405,6 @@ class SuccessorGenerator:
             parent=state[s], offset=off[s], target=target[s], goal_distance=goal_d[s],
             l=l_s[s] + m[ok], v=np.full(s.size, vg), step_time=step[ok], step_length=d[ok],
         )
-
-
-def _cat(arrays: list, dtype) -> np.ndarray:
-    if len(arrays) == 1:
-        return arrays[0]
-    return np.concatenate(arrays) if arrays else np.zeros(0, dtype)
 
 
 def _concat(a: Successors, b: Successors) -> Successors:
