@@ -356,7 +356,7 @@ def plan_search(
         parent = succ.parent[sel]
         t0 = p_t[parent]
         if moving is not None:
-            p0 = space.to_world(*space.unravel(p_cell[parent]))
+            p0 = gen.points[p_cell[parent]]
             p1 = p0 + gen.disp[succ.offset[sel]]
             free = moving.segments_free(
                 p0, p1, t0, t0 + succ.step_time[sel], p_v[parent], succ.v[sel]

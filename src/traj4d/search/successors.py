@@ -130,6 +130,7 @@ class SuccessorGenerator:
         self._status = np.full((64, self.heading.size), -1, dtype=np.int8)
         self._n_rows = 0
         pts = space.all_points()
+        self.points = pts  # (n_cells, 3) world coordinates of every grid point
         self.goal_distance_at = np.linalg.norm(pts - self.goal_point, axis=1)  # eq. 60
         self.vmin_at = None if veh.v_min.is_constant else veh.v_min.value(*pts.T)
         self.vmax_at = None if veh.v_max.is_constant else veh.v_max.value(*pts.T)
@@ -196,7 +197,7 @@ class SuccessorGenerator:
             ok[q[~free]] = False
             q = q[free]
             if self.static_world is not None and q.size:
-                p0 = self.space.to_world(ci[q], cj[q], ck[q])
+                p0 = self.points[cell[q]]
                 ok[q] = self.static_world.segments_free_static(p0, p0 + self.disp[o[q]])
             self._status[self._rows(cell), o] = ok
             status = self._status[rows, off]
