@@ -237,3 +237,40 @@ def test_batched_expansion_finds_what_one_at_a_time_finds(case, monkeypatch):
     single = plan_search(s, SearchOptions(weight=1.0))
     assert batched.stats["expansions"] > astar.BATCH_AFTER  # batches did form
     assert _cost(batched, s) == pytest.approx(_cost(single, s), rel=1e-12)
+
+
+def test_dominated_arrivals_are_skipped_only_without_moving_obstacles():
+    static = load_scenario(TINY_CASES["ellipsoid"])
+    out = plan_search(static, SearchOptions(weight=1.0))
+    best, _ = uniform_cost(static)
+    assert out.stats["dominated"] > 0
+    assert _cost(out, static) == pytest.approx(best, rel=1e-9)
+    mover = plan_search(load_scenario(TINY_CASES["mover"]), SearchOptions(weight=1.0))
+    assert mover.stats["dominated"] == 0
+    greedy = plan_search(static, SearchOptions(weight=100.0))
+    assert greedy.stats["dominated"] == 0
+
+
+def _frozen(doc: dict) -> dict:
+    """The scenario with every moving anchor held at its t = 0 place."""
+    for ob in doc["obstacles"]:
+        for key in ("center", "base"):
+            if key in ob:
+                ob[key] = [float(c.split(" ")[0]) if isinstance(c, str) else c for c in ob[key]]
+    return doc
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_static_random_scenarios_with_dominance_match_exhaustive(seed):
+    doc = _frozen(random_scenario(300 + seed))
+    if seed % 2:
+        doc["vehicle"]["v_max"] = "50 + 100 * abs(y) / 750"
+        doc["start"]["v"] = 40
+        doc["cost"] = {"kd": 0.1, "kt": 0.9}
+    s = load_scenario(doc)
+    out = plan_search(s, SearchOptions(weight=1.0))
+    best, _ = uniform_cost(s)
+    if out.status == "ok":
+        assert _cost(out, s) == pytest.approx(best, rel=1e-9)
+    else:
+        assert out.status == "no_path" and math.isinf(best)
