@@ -499,20 +499,21 @@ def _best_per_state(store: _StateStore, rows, l, g, v, sel) -> np.ndarray:
     """The members of ``sel`` that are the best arrival (lowest g, then highest v)
     at their state (row, l) among ``sel``, in ``sel``'s order; of exact ties, the first.
 
-    Scatter-reduces into scratch arrays shaped like the state slots (no sorting).
+    Scatter-reduces into flat scratch arrays shaped like the state slots (no sorting).
     """
-    best, first = store.scratch()
-    r, t, gs, vs = rows[sel], l[sel], g[sel], v[sel]
-    best[r, t] = np.inf
-    np.minimum.at(best, (r, t), gs)
-    idx = np.flatnonzero(gs <= best[r, t])  # the lowest past cost at its state
-    r, t = r[idx], t[idx]
-    best[r, t] = -np.inf
-    np.maximum.at(best, (r, t), vs[idx])
-    up = vs[idx] >= best[r, t]  # of those, the highest speed
-    idx, r, t = idx[up], r[up], t[up]
-    first[r[::-1], t[::-1]] = idx[::-1]  # written last to first: the first one stays
-    return sel[idx[first[r, t] == idx]]
+    best, first = (a.reshape(-1) for a in store.scratch())
+    key = rows[sel] * store.slots.shape[1] + l[sel]
+    gs, vs = g[sel], v[sel]
+    best[key] = np.inf
+    np.minimum.at(best, key, gs)
+    idx = np.flatnonzero(gs <= best[key])  # the lowest past cost at its state
+    key = key[idx]
+    best[key] = -np.inf
+    np.maximum.at(best, key, vs[idx])
+    up = vs[idx] >= best[key]  # of those, the highest speed
+    idx, key = idx[up], key[up]
+    first[key[::-1]] = idx[::-1]  # written last to first: the first one stays
+    return sel[idx[first[key] == idx]]
 
 
 def _arrival_cap(vehicle, gen: SuccessorGenerator) -> float | None:

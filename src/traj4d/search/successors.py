@@ -124,6 +124,8 @@ class SuccessorGenerator:
         self.vmax_const = veh.v_max.constant
         self.cell_step = (self.di * space.shape[1] + self.dj) * space.shape[2] + self.dk
         self.windows = self._turn_windows()
+        self._window_offsets = [np.r_[np.arange(a, b), np.arange(c, d)].astype(np.int64)
+                                for a, b, c, d in self.windows.tolist()]
         self._point_state = np.full(space.n_cells, -1, dtype=np.int8)  # -1 unknown, 0, 1
         # static move status per (grid point, offset), filled lazily: -1 unknown, 0, 1
         self._row_of_cell = np.full(space.n_cells, -1, dtype=np.int32)
@@ -239,19 +241,9 @@ class SuccessorGenerator:
     def _window_moves(self, headings: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(state, offset) for every offset in each state's turn window, state by state
         and, within one, the window's first range then its second."""
-        win = self.windows[headings]  # heading -1 picks the last row: every offset
-        parts = []
-        for lo, hi, rank in ((win[:, 0], win[:, 1], 0), (win[:, 2], win[:, 3], 1)):
-            n = np.maximum(hi - lo, 0)
-            total = int(n.sum())
-            state = np.repeat(np.arange(headings.size), n)
-            off = np.arange(total) + np.repeat(lo - (np.cumsum(n) - n), n)
-            parts.append((state, off, np.full(total, rank)))
-        state = np.concatenate([parts[0][0], parts[1][0]])
-        off = np.concatenate([parts[0][1], parts[1][1]])
-        if parts[1][0].size:
-            order = np.lexsort((np.concatenate([parts[0][2], parts[1][2]]), state))
-            state, off = state[order], off[order]
+        offs = [self._window_offsets[h] for h in headings.tolist()]  # -1: every offset
+        off = np.concatenate(offs) if len(offs) > 1 else offs[0]
+        state = np.repeat(np.arange(len(offs)), [o.size for o in offs])
         return state, off
 
     # -- dynamic part, per batch of states -----------------------------------
