@@ -450,32 +450,30 @@ class _Batch:
         self.members = []
 
     def add(self, here: tuple, g: float, l: int, v: float) -> None:
-        self.members.append((*here, g, l, v))
+        v = min(v, self.v_bound)  # speeds never exceed it (clipped to v_max at grid points)
+        self.members.append((*here, g, l, v, self._crest(v)))
 
-    def shortest_time(self, d: float, v: float) -> float:
-        """The fastest time over distance ``d`` from speed ``v`` (eq. 61-63). Speeds never
-        exceed v_bound (the search clips them to v_max at grid points)."""
-        vb, a = self.v_bound, self.a_max
-        v = min(v, vb)
-        d_cr = (vb * vb - v * v) / (2 * a)
-        if d < d_cr:
-            return (math.sqrt(v * v + 2 * a * d) - v) / a
-        return (vb - v) / a + (d - d_cr) / vb
+    def _crest(self, v: float) -> float:
+        """Distance at which the fastest profile from ``v`` reaches v_bound (eq. 61)."""
+        return (self.v_bound ** 2 - v * v) / (2 * self.a_max)
 
     def could_interact(self, here: tuple, g: float, l: int, v: float) -> bool:
         # scalar Python: a batch holds at most MAX_BATCH states, and most pairs fail one
         # of the cheap necessary conditions first (no square root): a later time index,
         # a cheaper earlier state, within v_bound's reach, a cost gap of at least
-        # (kd + kt / v_bound) * distance
+        # (kd + kt / v_bound) * distance; then the fastest time of eq. 61-63
         x, y, h = here
         slack = 1 + self.SLACK
-        reach = self.dt * self.v_bound * slack  # the farthest one time index can go
-        per_length = (self.kd + self.kt / self.v_bound) ** 2  # cost per length, squared
-        for mx, my, mh, mg, ml, mv in self.members:
+        vb, a, dt, kd, kt = self.v_bound, self.a_max, self.dt, self.kd, self.kt
+        reach = dt * vb * slack  # the farthest one time index can go
+        per_length = (kd + kt / vb) ** 2  # cost per length, squared
+        v = min(v, vb)
+        own_crest = self._crest(v)
+        for mx, my, mh, mg, ml, mv, m_crest in self.members:
             if ml < l:
-                steps, gap, first_v = l - ml, g - mg, mv
+                steps, gap, v0, crest = l - ml, g - mg, mv, m_crest
             elif ml > l:
-                steps, gap, first_v = ml - l, mg - g, v
+                steps, gap, v0, crest = ml - l, mg - g, v, own_crest
             else:
                 continue  # the time index grows with every step
             if gap <= 0.0:
@@ -489,8 +487,11 @@ class _Batch:
                 dist = self.loop
             else:
                 dist = math.sqrt(d2)
-            t_min = self.shortest_time(dist, first_v)
-            if steps * self.dt * slack >= t_min and gap * slack >= self.kd * dist + self.kt * t_min:
+            if dist < crest:
+                t_min = (math.sqrt(v0 * v0 + 2 * a * dist) - v0) / a
+            else:
+                t_min = (vb - v0) / a + (dist - crest) / vb
+            if steps * dt * slack >= t_min and gap * slack >= kd * dist + kt * t_min:
                 return True
         return False
 
