@@ -64,9 +64,14 @@ field's maximum speed: every step's increment m is at least its own shortest
 time over dt, eq. 48-49), and costs at least ``kd * d + kt * T``; a state that
 returns to its own grid point flies at least two of the shortest steps. A state
 joins the batch only if no member could improve it, or be improved by it,
-within those bounds. Expanding such a batch is expanding its members in turn,
-so the search is the same as one state at a time, only with fewer numpy calls
-per state.
+within those bounds. A state that could goes back on the heap for a later
+batch, and the batch steps over up to ``MAX_WAITING`` such states, taking later
+ones that can interact neither with its members nor with the states it stepped
+over. The members' expansions cannot change one another, so expanding them
+together is expanding them in turn; only the order in which their successors
+join the open list differs from one state at a time, which at weight 1 changes
+how many states are expanded, not the cost found (the tests hold the result to
+the exhaustive search's, and batched to one at a time).
 """
 
 from __future__ import annotations
@@ -88,6 +93,7 @@ from .successors import SuccessorGenerator
 PROOF_AFTER_SECONDS = 1.0  # search time before the unreachability proofs run
 BATCH_AFTER = 16  # expansions one state at a time before expanding in batches
 MAX_BATCH = 64  # states expanded together, in one vectorized pass, once the search goes long
+MAX_WAITING = 8  # states a batch steps over (they could interact with it) before it closes
 
 
 @dataclass(frozen=True, slots=True)
@@ -290,6 +296,7 @@ def plan_search(
         size = 1 if stats["expansions"] < BATCH_AFTER else MAX_BATCH
         size = int(min(size, max_exp - stats["expansions"]))
         picked: list[int] = []
+        waiting: list[tuple] = []
         batch.clear()
         f_best = math.inf
         while heap and len(picked) < max(size, 1):
@@ -319,10 +326,14 @@ def plan_search(
             here = (ci * space.dl, (rem // nk) * space.dd, (rem % nk) * space.dh)
             vi = float(store.v[slot])
             if picked and (not store.unit_weight[slot] or batch.could_interact(here, g, li, vi)):
-                # it could improve a state of the batch or be improved by one: not together
-                pushes.append(([f], [slot], sq))
-                heapq.heappush(heap, (f, sq, len(pushes) - 1, 0))
-                break
+                # it could improve a state of the batch or be improved by one: not together.
+                # It waits for the next batch; the states after it may still join this
+                # one, but only if they cannot interact with it either
+                waiting.append((f, sq, slot))
+                if not store.unit_weight[slot] or len(waiting) >= MAX_WAITING:
+                    break
+                batch.add(here, g, li, vi)
+                continue
             if dominance is not None and store.unit_weight[slot]:
                 key = (int(store.cell[slot]), int(store.heading[slot]), vi)
                 ti = float(store.t[slot])
