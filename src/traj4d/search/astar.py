@@ -349,6 +349,9 @@ def plan_search(
             f_best = min(f_best, f)
             if not store.unit_weight[slot]:
                 break
+        for f_w, sq_w, slot_w in waiting:  # back on the heap, in their places
+            pushes.append(([f_w], [slot_w], sq_w))
+            heapq.heappush(heap, (f_w, sq_w, len(pushes) - 1, 0))
         if not picked:
             continue
         now = clock()
