@@ -46,15 +46,12 @@ class Heuristic:
         vc = np.minimum(np.asarray(vc, float), self.v_max)
         if self.goal_speed is not None:
             return self._to_goal_speed(d, vc, min(self.goal_speed, self.v_max))
-        free = self._free_arrival(d, vc)
         cap = self.arrival_cap
         if cap is None or cap >= self.v_max:
-            return free
+            return self._free_arrival(d, vc)
         # the cap read as an upper bound of the goal speed: a vehicle below it that
         # cannot reach it within d accelerates all the way (eq. 62)
-        capped = self._to_goal_speed(d, vc, max(cap, 0.0))
-        below = (vc < cap) & (d < (cap**2 - vc**2) / (2 * self.a_max))
-        return np.where(below, free, capped)
+        return self._to_goal_speed(d, vc, max(cap, 0.0), at_most=True)
 
     def _free_arrival(self, d: np.ndarray, vc: np.ndarray) -> np.ndarray:
         """Eq. 61-63: accelerate to v_max and hold it, any arrival speed."""
@@ -65,8 +62,9 @@ class Heuristic:
         long = (vmax - vc) / amax + (d - d_cr0) / vmax  # eq. 63
         return np.where(d < d_cr0, short, long)
 
-    def _to_goal_speed(self, d: np.ndarray, vc: np.ndarray, vg: float) -> np.ndarray:
-        """Eq. 64-79: arrive at exactly ``vg``."""
+    def _to_goal_speed(self, d: np.ndarray, vc: np.ndarray, vg: float,
+                       at_most: bool = False) -> np.ndarray:
+        """Eq. 64-79: arrive at exactly ``vg`` (``at_most``: at no more than ``vg``)."""
         vmax, amax, amin = self.v_max, self.a_max, self.a_min
         faster = vg > vc
         # eq. 64: distance needed to change speed from vc to vg
@@ -74,8 +72,13 @@ class Heuristic:
         d_cr1 = np.where(vg == vc, 0.0, d_cr1)
         # eq. 65: accelerate to vmax, then decelerate to vg
         d_cr2 = (vmax**2 - vc**2) / (2 * amax) + (vg**2 - vmax**2) / (2 * amin)
-        # eq. 66: one phase
-        t_one = np.where(faster, (vg - vc) / amax, (vg - vc) / amin)
+        # eq. 66: one phase; below an upper-bound goal speed, accelerating all the way
+        # over d (eq. 62) is as fast as it gets
+        if at_most:
+            up = (np.sqrt(np.maximum(vc**2 + 2 * amax * d, 0.0)) - vc) / amax
+        else:
+            up = (vg - vc) / amax
+        t_one = np.where(faster, up, (vg - vc) / amin)
         # eq. 67-72: accelerate to vm, decelerate to vg
         vm_sq = (2 * d * amax * amin + vc**2 * amin - vg**2 * amax) / (amin - amax)
         vm = np.sqrt(np.maximum(vm_sq, 0.0))
