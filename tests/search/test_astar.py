@@ -210,6 +210,16 @@ def test_search_options_refuse_nonsense(kwargs):
             traj4d.plan(TINY_CASES["free"], refine=False, **kwargs)
 
 
+def _assert_matches_exhaustive(s) -> None:
+    """W = 1 finds the exhaustive uniform-cost search's cost, or both find nothing."""
+    out = plan_search(s, SearchOptions(weight=1.0))
+    best, _ = uniform_cost(s)
+    if out.status == "ok":
+        assert _cost(out, s) == pytest.approx(best, rel=1e-9)
+    else:
+        assert out.status == "no_path" and math.isinf(best)
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_speed_field_scenarios_match_exhaustive_uniform_cost(seed):
     # slow near the goal's centre line, fast at the sides: the arrival cap of the
@@ -218,13 +228,7 @@ def test_speed_field_scenarios_match_exhaustive_uniform_cost(seed):
     doc["vehicle"]["v_max"] = "50 + 100 * abs(y) / 750"
     doc["start"]["v"] = 40
     doc["cost"] = {"kd": 0.1, "kt": 0.9}
-    s = load_scenario(doc)
-    out = plan_search(s, SearchOptions(weight=1.0))
-    best, _ = uniform_cost(s)
-    if out.status == "ok":
-        assert _cost(out, s) == pytest.approx(best, rel=1e-9)
-    else:
-        assert out.status == "no_path" and math.isinf(best)
+    _assert_matches_exhaustive(load_scenario(doc))
 
 
 @pytest.mark.parametrize("case", ["ellipsoid", "cuboid-rotated", "mover"])
@@ -267,10 +271,4 @@ def test_static_random_scenarios_with_dominance_match_exhaustive(seed):
         doc["vehicle"]["v_max"] = "50 + 100 * abs(y) / 750"
         doc["start"]["v"] = 40
         doc["cost"] = {"kd": 0.1, "kt": 0.9}
-    s = load_scenario(doc)
-    out = plan_search(s, SearchOptions(weight=1.0))
-    best, _ = uniform_cost(s)
-    if out.status == "ok":
-        assert _cost(out, s) == pytest.approx(best, rel=1e-9)
-    else:
-        assert out.status == "no_path" and math.isinf(best)
+    _assert_matches_exhaustive(load_scenario(doc))

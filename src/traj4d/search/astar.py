@@ -89,6 +89,7 @@ from .heuristic import Heuristic
 from .relaxed import relaxed_cost_to_go
 from .space import SearchSpace
 from .successors import SuccessorGenerator
+from .table import CellTable
 
 PROOF_AFTER_SECONDS = 1.0  # search time before the unreachability proofs run
 BATCH_AFTER = 16  # expansions one state at a time before expanding in batches
@@ -146,9 +147,8 @@ class _StateStore:
     """
 
     def __init__(self, n_cells: int, nt: int) -> None:
-        self.row_of_cell = np.full(n_cells, -1, dtype=np.int32)
-        self.slots = np.full((64, nt + 1), -1, dtype=np.int64)
-        self.n_rows = 0
+        self._table = CellTable(n_cells, nt + 1, -1, np.int64)
+        self.rows = self._table.rows
         self._scratch: tuple[np.ndarray, np.ndarray] | None = None
         cap = 1024
         self.g = np.zeros(cap)
@@ -163,18 +163,10 @@ class _StateStore:
         self.unit_weight = np.zeros(cap, dtype=bool)  # pushed with weight <= 1: may be batched
         self.n = 0
 
-    def rows(self, cells: np.ndarray) -> np.ndarray:
-        r = self.row_of_cell[cells]
-        new = r < 0
-        if new.any():
-            fresh = np.unique(cells[new])
-            k = fresh.size
-            while self.n_rows + k > self.slots.shape[0]:
-                self.slots = np.concatenate([self.slots, np.full_like(self.slots, -1)])
-            self.row_of_cell[fresh] = np.arange(self.n_rows, self.n_rows + k, dtype=np.int32)
-            self.n_rows += k
-            r = self.row_of_cell[cells]
-        return r
+    @property
+    def slots(self) -> np.ndarray:
+        """(rows, nt + 1): the current record of each (grid point, time index), or -1."""
+        return self._table.data
 
     def scratch(self) -> tuple[np.ndarray, np.ndarray]:
         """A float and an int array shaped like ``slots``, for scatter tricks (contents

@@ -51,6 +51,7 @@ import numpy as np
 from ..geometry.world import World
 from ..scenario import Scenario
 from .space import SearchSpace
+from .table import CellTable
 
 TOL = 1e-9
 
@@ -128,9 +129,7 @@ class SuccessorGenerator:
                                 for a, b, c, d in self.windows.tolist()]
         self._point_state = np.full(space.n_cells, -1, dtype=np.int8)  # -1 unknown, 0, 1
         # static move status per (grid point, offset), filled lazily: -1 unknown, 0, 1
-        self._row_of_cell = np.full(space.n_cells, -1, dtype=np.int32)
-        self._status = np.full((64, self.heading.size), -1, dtype=np.int8)
-        self._n_rows = 0
+        self._status = CellTable(space.n_cells, self.heading.size, -1, np.int8)
         pts = space.all_points()
         self.points = pts  # (n_cells, 3) world coordinates of every grid point
         self.goal_distance_at = np.linalg.norm(pts - self.goal_point, axis=1)  # eq. 60
@@ -169,7 +168,7 @@ class SuccessorGenerator:
     @property
     def cells_cached(self) -> int:
         """Grid points whose static moves have been (partly) computed."""
-        return self._n_rows
+        return self._status.n_rows
 
     def moves_from(self, cell: int) -> StaticMoves:
         """Moves from ``cell`` to free grid points in range, along obstacle-free segments."""
@@ -183,8 +182,9 @@ class SuccessorGenerator:
         grid point along an obstacle-free segment: computed once per pair, when the
         search first asks for it, all new pairs in one vectorized pass (one point test
         and one segment test for all of them)."""
-        rows = self._rows(cells)
-        status = self._status[rows, off]
+        table = self._status
+        rows = table.rows(cells)
+        status = table.data[rows, off]
         todo = np.flatnonzero(status < 0)
         if todo.size:
             n_off = self.heading.size
@@ -201,23 +201,9 @@ class SuccessorGenerator:
             if self.static_world is not None and q.size:
                 p0 = self.points[cell[q]]
                 ok[q] = self.static_world.segments_free_static(p0, p0 + self.disp[o[q]])
-            self._status[self._rows(cell), o] = ok
-            status = self._status[rows, off]
+            table.data[table.rows(cell), o] = ok
+            status = table.data[rows, off]
         return status > 0
-
-    def _rows(self, cells: np.ndarray) -> np.ndarray:
-        """Rows of the status table for grid points, allocated on first use."""
-        r = self._row_of_cell[cells]
-        new = r < 0
-        if new.any():
-            fresh = np.unique(cells[new])
-            k = fresh.size
-            while self._n_rows + k > self._status.shape[0]:
-                self._status = np.concatenate([self._status, np.full_like(self._status, -1)])
-            self._row_of_cell[fresh] = np.arange(self._n_rows, self._n_rows + k, dtype=np.int32)
-            self._n_rows += k
-            r = self._row_of_cell[cells]
-        return r
 
     def _turn_windows(self) -> np.ndarray:
         """(n_offsets + 1, 4): per offset, the ranges of the (heading-sorted) offset
