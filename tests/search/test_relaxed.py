@@ -106,3 +106,12 @@ def test_a_start_cut_off_in_the_relaxed_graph_is_no_path_at_once():
 def test_the_deadline_stops_it():
     s, space, gen = _setup(CASES["ellipsoid"])
     assert relaxed_cost_to_go(s, space, gen, deadline=0.0) is None
+
+
+def test_a_bucket_relaxed_in_slices_gives_the_same_bound(monkeypatch):
+    import traj4d.search.relaxed as relaxed
+
+    s, space, gen = _setup(CASES["field"])
+    whole = relaxed_cost_to_go(s, space, gen)
+    monkeypatch.setattr(relaxed, "CHUNK", 3)
+    assert np.array_equal(relaxed_cost_to_go(s, space, gen), whole)

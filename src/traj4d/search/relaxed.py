@@ -40,6 +40,7 @@ from .space import SearchSpace
 from .successors import SuccessorGenerator
 
 SAFETY = 1e-9  # relative: the bound is shaded down so float rounding never overestimates
+CHUNK = 4096  # grid points of a bucket relaxed in one numpy pass
 
 
 def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGenerator,
@@ -100,18 +101,21 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
             break
         bucket = np.flatnonzero(open_h < tau + delta) if delta > 0 else np.array([open_h.argmin()])
         settled[bucket] = True
-        # every p with an edge p -> q into the bucket (q = p + step)
-        p = bucket[:, None] - step[None, :]
-        usable = ~settled[p]
-        pp = p[usable]
-        if pp.size == 0:
-            continue
-        if const_cost is not None:  # a constant v_max: an edge's cost is its offset's
-            cand = (h[bucket][:, None] + const_cost[None, :])[usable]
-        else:
-            qq = np.broadcast_to(bucket[:, None], p.shape)[usable]
-            off = np.broadcast_to(offsets[None, :], p.shape)[usable]
-            cand = h[qq] + edge_cost(pp, qq, off)
-        np.minimum.at(h, pp, cand)
+        # every p with an edge p -> q into the bucket (q = p + step), a slice of the
+        # bucket at a time so that a wide bucket on a large grid stays small in memory
+        for a in range(0, bucket.size, CHUNK):
+            q = bucket[a : a + CHUNK]
+            p = q[:, None] - step[None, :]
+            usable = ~settled[p]
+            pp = p[usable]
+            if pp.size == 0:
+                continue
+            if const_cost is not None:  # a constant v_max: an edge's cost is its offset's
+                cand = (h[q][:, None] + const_cost[None, :])[usable]
+            else:
+                qq = np.broadcast_to(q[:, None], p.shape)[usable]
+                off = np.broadcast_to(offsets[None, :], p.shape)[usable]
+                cand = h[qq] + edge_cost(pp, qq, off)
+            np.minimum.at(h, pp, cand)
     out = h.reshape(shape)[inner].ravel()
     return out * (1.0 - SAFETY)
