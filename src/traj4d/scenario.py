@@ -866,23 +866,19 @@ def _time_function(
     T = grid.horizon
     t = _time_samples(grid)
     values = value.evaluate(t=t)
-    bad = ~np.isfinite(values)
-    if bad.any():
-        k = int(np.argmax(bad))
-        raise _Rule(
-            path,
-            f"must be finite for 0 <= t <= {_show(T)} (got {_show(float(values[k]))}"
-            f" at t = {_show(float(t[k]))})",
-        )
-    if op is not None:
-        bad = values <= 0 if op == ">" else values < 0
+
+    def refuse(bad: np.ndarray, rule: str) -> None:
         if bad.any():
             k = int(np.argmax(bad))
             raise _Rule(
                 path,
-                f"must be {op} 0 for 0 <= t <= {_show(T)} (got {_show(float(values[k]))}"
+                f"must be {rule} for 0 <= t <= {_show(T)} (got {_show(float(values[k]))}"
                 f" at t = {_show(float(t[k]))})",
             )
+
+    refuse(~np.isfinite(values), "finite")
+    if op is not None:
+        refuse(values <= 0 if op == ">" else values < 0, f"{op} 0")
     expr = value.scaled(factor) if factor != 1.0 else value
     return TimeExpression(expr)
 

@@ -320,6 +320,8 @@ class FieldSmoother:
         return self.rel * m
 
     def _eval(self, node: tuple, v: dict, side: int) -> Any:
+        if side == 0:  # no side to keep: the expression's own exact CasADi form
+            return Expression(source="", node=node).to_casadi(**v)
         kind = node[0]
         if kind == "num":
             return node[1]
@@ -330,12 +332,8 @@ class FieldSmoother:
         if kind == "call":
             name, args = node[1], node[2]
             if name in ("min", "max"):
-                if side == 0 or len(args) < 2:
-                    f = ca.fmin if name == "min" else ca.fmax
-                    out = self._eval(args[0], v, side)
-                    for a in args[1:]:
-                        out = f(out, self._eval(a, v, side))
-                    return out
+                if len(args) < 2:
+                    return self._eval(args[0], v, side)
                 # (a + b) / 2 -+ |(a - b) / 2|, pairwise; monotone in both arguments
                 acc = args[0]
                 for b in args[1:]:
@@ -369,7 +367,7 @@ class FieldSmoother:
         return self._eval(left, v, 0) ** self._eval(right, v, 0)
 
     def _smooth_abs(self, arg: tuple, v: dict, side: int) -> Any:
-        e = self._width(arg) if side != 0 else None
+        e = self._width(arg)
         # |u| is increasing in u for u > 0 and decreasing for u < 0: the argument's
         # own kinks cannot be given a side, so they stay exact
         u = self._eval(arg, v, 0)
