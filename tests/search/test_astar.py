@@ -231,16 +231,25 @@ def test_speed_field_scenarios_match_exhaustive_uniform_cost(seed):
     _assert_matches_exhaustive(load_scenario(doc))
 
 
-@pytest.mark.parametrize("case", ["ellipsoid", "cuboid-rotated", "mover"])
-def test_batched_expansion_finds_what_one_at_a_time_finds(case, monkeypatch):
+@pytest.mark.parametrize("case", ["ellipsoid", "cuboid-rotated", "mover", "goal-speed"])
+def test_the_compiled_loop_resumes_exactly_wherever_it_returns(case, monkeypatch):
+    # one expansion per call and tables that must double again and again: the loop
+    # returns to Python far more often, and must expand the same states all the same
     import traj4d.search.astar as astar
 
     s = load_scenario(TINY_CASES[case])
-    batched = plan_search(s, SearchOptions(weight=1.0))
-    monkeypatch.setattr(astar, "MAX_BATCH", 1)
-    single = plan_search(s, SearchOptions(weight=1.0))
-    assert batched.stats["expansions"] > astar.BATCH_AFTER  # batches did form
-    assert _cost(batched, s) == pytest.approx(_cost(single, s), rel=1e-12)
+    normal = plan_search(s, SearchOptions(weight=1.0))
+    monkeypatch.setattr(astar, "FIRST_BUDGET", 1)
+    monkeypatch.setattr(astar, "MIN_BUDGET", 1)
+    monkeypatch.setattr(astar, "CALL_SECONDS", 0.0)
+    monkeypatch.setattr(astar, "INITIAL_CAPACITY", 1)
+    stressed = plan_search(s, SearchOptions(weight=1.0))
+    assert normal.status == stressed.status == "ok"
+    assert normal.stats["expansions"] > 10
+    for key in ("expansions", "pushed", "popped", "stale", "reopened", "dominated"):
+        assert normal.stats[key] == stressed.stats[key], key
+    for name in ("t", "points", "v", "grid_l"):
+        np.testing.assert_array_equal(getattr(normal, name), getattr(stressed, name))
 
 
 def test_dominated_arrivals_are_skipped_only_without_moving_obstacles():

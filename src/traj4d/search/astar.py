@@ -50,28 +50,14 @@ and the paper's W = 100 results are read with its heuristic.
 Determinism: the open list orders by (f, insertion order), like networkx's A*
 with its ``itertools.count()`` tie breaker, so equal inputs give equal outputs.
 
-The open list is a heap of *pushes*: the successors of one expansion, sorted by
-f once in numpy; the heap holds each push's next entry, and superseded or
-closed records are skipped when popped. This keeps per-successor Python work
-to zero.
-
-Batches: once a search has gone past ``BATCH_AFTER`` expansions, it pops up to
-``MAX_BATCH`` best states and expands them in one vectorized pass, but only
-states that cannot reach one another (:class:`_Batch`). Reaching Y from X over
-a distance d takes a later time index, at least ``T / dt`` more of them where T
-is the shortest time over d from X's speed (accelerating at a_max up to the
-field's maximum speed: every step's increment m is at least its own shortest
-time over dt, eq. 48-49), and costs at least ``kd * d + kt * T``; a state that
-returns to its own grid point flies at least two of the shortest steps. A state
-joins the batch only if no member could improve it, or be improved by it,
-within those bounds. A state that could goes back on the heap for a later
-batch, and the batch steps over up to ``MAX_WAITING`` such states, taking later
-ones that can interact neither with its members nor with the states it stepped
-over. The members' expansions cannot change one another, so expanding them
-together is expanding them in turn; only the order in which their successors
-join the open list differs from one state at a time, which at weight 1 changes
-how many states are expanded, not the cost found (the tests hold the result to
-the exhaustive search's, and batched to one at a time).
+The loop itself (pop, goal test, dominance, successors, better arrival, push)
+is compiled (``core.py``): one state at a time, with the open list a binary
+heap ordered by (f, insertion number). It returns to this module for what
+only Python has: the exact static segment tests of states about to be
+expanded (cached per grid point and offset in the successor generator), the
+moving-obstacle test of each expansion's successors, larger tables, and the
+clock (time limit, progress, unreachability proofs) every ``budget``
+expansions, a budget sized so that a call lasts about ``CALL_SECONDS``.
 """
 
 from __future__ import annotations
@@ -85,16 +71,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..scenario import Scenario
+from . import core
 from .heuristic import Heuristic
 from .relaxed import relaxed_cost_to_go
 from .space import SearchSpace
 from .successors import SuccessorGenerator
-from .table import CellTable
 
 PROOF_AFTER_SECONDS = 1.0  # search time before the unreachability proofs run
-BATCH_AFTER = 16  # expansions one state at a time before expanding in batches
-MAX_BATCH = 64  # states expanded together, in one vectorized pass, once the search goes long
-MAX_WAITING = 8  # states a batch steps over (they could interact with it) before it closes
+CALL_SECONDS = 0.02  # how long one call of the compiled loop should last, about
+FIRST_BUDGET, MIN_BUDGET = 64, 16  # expansions per call: the first call's, the fewest
+INITIAL_CAPACITY = 4096  # records, heap entries and grid point rows before the first doubling
 
 
 @dataclass(frozen=True, slots=True)
@@ -137,53 +123,48 @@ class SearchOutcome:
     stats: dict = field(default_factory=dict)
 
 
-class _StateStore:
-    """Compact store for the states actually reached (not arrays over the 4-D grid).
+class _Tables:
+    """The arrays the compiled loop works on (``core.run``), doubled when one is full.
 
-    A dense int32 map from grid point to a row, allocated on first reach, and
-    per row the current record of each time index; per record, 1-D growing
-    arrays (append-only: a record never changes once written, but for its
-    closed / superseded flags).
+    Records are arrivals, append-only (a record never changes once written, but
+    for its flags): past cost, speed, real time, arriving offset, parent record,
+    grid point, time index. ``slots`` holds the current record of each (grid
+    point, time index) for the grid points reached only: a dense map from grid
+    point to a row, rows handed out on first reach (not arrays over the 4-D grid).
     """
 
-    def __init__(self, n_cells: int, nt: int) -> None:
-        self._table = CellTable(n_cells, nt + 1, -1, np.int64)
-        self.rows = self._table.rows
-        self._scratch: tuple[np.ndarray, np.ndarray] | None = None
-        cap = 1024
-        self.g = np.zeros(cap)
-        self.v = np.zeros(cap)
-        self.t = np.zeros(cap)
-        self.heading = np.zeros(cap, dtype=np.int64)  # offset index of the arriving step
-        self.parent = np.zeros(cap, dtype=np.int64)
-        self.cell = np.zeros(cap, dtype=np.int64)
-        self.l = np.zeros(cap, dtype=np.int64)
-        self.closed = np.zeros(cap, dtype=bool)
-        self.superseded = np.zeros(cap, dtype=bool)  # a better arrival replaced this record
-        self.unit_weight = np.zeros(cap, dtype=bool)  # pushed with weight <= 1: may be batched
-        self.n = 0
+    def __init__(self, n_cells: int, nt: int, buffer: int) -> None:
+        cap = INITIAL_CAPACITY
+        self.recs = [np.zeros(cap), np.zeros(cap), np.zeros(cap)] + [
+            np.zeros(cap, np.int64) for _ in range(4)] + [
+            np.zeros(cap, np.uint8), np.full(cap, -1, np.int64)]
+        self.heap = [np.zeros(cap), np.zeros(cap, np.int64), np.zeros(cap, np.int64)]
+        self.row_of_cell = np.full(n_cells, -1, np.int64)
+        self.slots = np.full((cap, nt + 1), -1, np.int64)
+        self.dom_head = np.full(cap, -1, np.int64)
+        self.buf = (np.zeros(buffer, np.int64), np.zeros(buffer, np.int64),
+                    np.zeros(buffer, np.int64), np.zeros(buffer), np.zeros(buffer),
+                    np.zeros(buffer), np.zeros(buffer, np.int64), np.zeros(buffer, bool))
+        self.req = (np.zeros(core.PREFETCH, np.int64), np.zeros(core.PREFETCH, np.int64))
 
     @property
-    def slots(self) -> np.ndarray:
-        """(rows, nt + 1): the current record of each (grid point, time index), or -1."""
-        return self._table.data
+    def store(self) -> tuple:
+        return (self.row_of_cell, self.slots, self.dom_head)
 
-    def scratch(self) -> tuple[np.ndarray, np.ndarray]:
-        """A float and an int array shaped like ``slots``, for scatter tricks (contents
-        arbitrary)."""
-        if self._scratch is None or self._scratch[0].shape[0] < self.slots.shape[0]:
-            self._scratch = (np.empty(self.slots.shape), np.empty(self.slots.shape, np.int64))
-        return self._scratch
+    def record(self, name: str) -> np.ndarray:
+        """One record column: g, v, t, heading, parent, cell or l."""
+        return self.recs[("g", "v", "t", "heading", "parent", "cell", "l").index(name)]
 
-    def allocate(self, k: int) -> np.ndarray:
-        while self.n + k > self.g.size:
-            for name in ("g", "v", "t", "heading", "parent", "cell", "l", "closed", "superseded",
-                         "unit_weight"):
-                a = getattr(self, name)
-                setattr(self, name, np.concatenate([a, np.zeros_like(a)]))
-        out = np.arange(self.n, self.n + k)
-        self.n += k
-        return out
+    def grow(self, reg: np.ndarray) -> None:
+        """Room for the ``reg[R_NBUF]`` successors waiting to be pushed."""
+        k = int(reg[core.R_NBUF])
+        while reg[core.R_NREC] + k > self.recs[0].size:
+            self.recs = [np.concatenate([a, np.zeros_like(a)]) for a in self.recs]
+        while reg[core.R_HEAP] + k > self.heap[0].size:
+            self.heap = [np.concatenate([a, np.zeros_like(a)]) for a in self.heap]
+        while reg[core.R_NROWS] + k > self.slots.shape[0]:
+            self.slots = np.concatenate([self.slots, np.full_like(self.slots, -1)])
+            self.dom_head = np.concatenate([self.dom_head, np.full_like(self.dom_head, -1)])
 
 
 def plan_search(
@@ -253,100 +234,62 @@ def plan_search(
             return finish("no_path", "the goal is not connected to the start through"
                                      " the free grid points")
 
-    store = _StateStore(space.n_cells, space.nt)
-    s0 = store.allocate(1)[0]
-    store.slots[store.rows(np.array([start_cell]))[0], 0] = s0
-    store.g[s0], store.v[s0], store.t[s0] = 0.0, scenario.start.v, 0.0
-    store.heading[s0], store.parent[s0], store.cell[s0], store.l[s0] = -1, -1, start_cell, 0
-
-    heap: list = []
-    # per push: (f sorted, records, first insertion number); with a stable sort, an
-    # entry's insertion number is the first one plus its position
-    pushes: list = []
     d0 = heur.distance_to_goal(space.start_point)
     f0 = float(heur.cost_from_distance(np.array([d0]), np.array([scenario.start.v]))[0])
     if relaxed is not None and float(np.max(weights(np.array([d0])))) <= 1:
         f0 = max(f0, float(relaxed[start_cell]))
-    pushes.append(([f0], [s0], 0))
-    heapq.heappush(heap, (f0, 0, 0, 0))
-    seq = 1
-    max_exp = opts.max_expansions if opts.max_expansions is not None else math.inf
+    tables = _Tables(space.n_cells, space.nt, gen.max_successors())
+    reg = np.zeros(core.N_REG, np.int64)
+    fr = np.zeros(1)
+    # the start: record 0, its own grid point's row 0, the first heap entry
+    g, v, t, heading, parent, cell, l, flags, dom_next = tables.recs
+    v[0], heading[0], parent[0], cell[0] = scenario.start.v, -1, -1, start_cell
+    tables.row_of_cell[start_cell] = 0
+    tables.slots[0, 0] = 0
+    reg[core.R_HEAP] = core.heap_push(tuple(tables.heap), 0, f0, 0, 0)
+    reg[core.R_NREC], reg[core.R_NROWS], reg[core.R_SEQ] = 1, 1, 1
+    reg[core.R_BUDGET] = FIRST_BUDGET
+    reg[core.R_MAX_EXP] = opts.max_expansions if opts.max_expansions is not None else 2**62
+    if dyn is None:
+        w_far = w_near = opts.weight
+        radius = math.inf
+    else:
+        w_far, w_near, radius = dyn
+    moving = gen.moving_world
+    par = np.array([kd, kt, w_far, w_near, radius, relaxed is not None,
+                    moving is None, moving is not None], dtype=float)
+    relaxed_arr = relaxed if relaxed is not None else np.zeros(0)
+    rule, limits, profile = gen.rule, gen.limits, heur.profile
     next_report = t_start + 1.0
     proof_at = t_start + PROOF_AFTER_SECONDS
-    moving = gen.moving_world
-    closed = store.closed
-    # weighted states are expanded one at a time: which states a weighted search
-    # expands depends on the order, and a batch would expand states the greedy order
-    # never reaches. Only states pushed with weight <= 1 (A*) are batched.
-    dominance: dict | None = {} if gen.moving_world is None else None
-    batch = _Batch(kd, kt, v_bound, veh.a_max, space.dt, float(gen.length.min()))
-    plane = space.shape[1] * space.shape[2]
-    nk = space.shape[2]
 
-    while heap:
-        # -- pop a batch of the best open states (one, until the search goes long)
-        size = 1 if stats["expansions"] < BATCH_AFTER else MAX_BATCH
-        size = int(min(size, max_exp - stats["expansions"]))
-        picked: list[int] = []
-        waiting: list[tuple] = []
-        batch.clear()
-        f_best = math.inf
-        while heap and len(picked) < max(size, 1):
-            f, sq, b, pos = heapq.heappop(heap)
-            fl, sl, base = pushes[b]
-            if pos + 1 < len(fl):
-                heapq.heappush(heap, (fl[pos + 1], base + pos + 1, b, pos + 1))
-            else:
-                pushes[b] = None  # free the finished push
-            slot = sl[pos]
-            stats["popped"] += 1
-            if closed[slot] or store.superseded[slot]:
-                stats["stale"] += 1
-                continue
-            if store.cell[slot] == goal_cell:  # PAPER-NOTES 11: goal test on pop, at any l
-                if not picked:
-                    return finish("ok", "", **_path(store, slot, space, gen))
-                # the goal is not the best open state yet: back on the heap
-                pushes.append(([f], [slot], sq))
-                heapq.heappush(heap, (f, sq, len(pushes) - 1, 0))
-                break
-            if size < 1:
-                return finish("timeout", f"stopped by the expansion limit ({int(max_exp)})")
-            g = float(store.g[slot])
-            li = int(store.l[slot])
-            ci, rem = divmod(int(store.cell[slot]), plane)
-            here = (ci * space.dl, (rem // nk) * space.dd, (rem % nk) * space.dh)
-            vi = float(store.v[slot])
-            if picked and (not store.unit_weight[slot] or batch.could_interact(here, g, li, vi)):
-                # it could improve a state of the batch or be improved by one: not together.
-                # It waits for the next batch; the states after it may still join this
-                # one, but only if they cannot interact with it either
-                waiting.append((f, sq, slot))
-                if not store.unit_weight[slot] or len(waiting) >= MAX_WAITING:
-                    break
-                batch.add(here, g, li, vi)
-                continue
-            if dominance is not None and store.unit_weight[slot]:
-                key = (int(store.cell[slot]), int(store.heading[slot]), vi)
-                ti = float(store.t[slot])
-                earlier = dominance.setdefault(key, [])
-                if any(l1 < li and t1 <= ti and g1 <= g for l1, t1, g1 in earlier):
-                    closed[slot] = True  # an expanded arrival flies all it can, sooner
-                    stats["dominated"] += 1
-                    continue
-                earlier.append((li, ti, g))
-            batch.add(here, g, li, vi)
-            closed[slot] = True
-            picked.append(slot)
-            f_best = min(f_best, f)
-            if not store.unit_weight[slot]:
-                break
-        for f_w, sq_w, slot_w in waiting:  # back on the heap, in their places
-            pushes.append(([f_w], [slot_w], sq_w))
-            heapq.heappush(heap, (f_w, sq_w, len(pushes) - 1, 0))
-        if not picked:
-            continue
+    while True:
+        t_call = clock()
+        code = core.run(reg, fr, tuple(tables.recs), tuple(tables.heap), tables.store,
+                        (gen.static_table.row_of_cell, gen.static_table.data), rule, limits,
+                        gen.win_ptr, gen.win_idx, gen.goal_distance_at, relaxed_arr, par,
+                        profile, tables.buf, tables.req)
+        _copy_stats(reg, stats)
+        if code == core.GOAL:
+            return finish("ok", "", **_path(tables, int(reg[core.R_RESULT]), space))
+        if code == core.EXHAUSTED:
+            return finish("no_path",
+                          "the search space holds no feasible trajectory (search exhausted)")
+        if code == core.LIMIT:
+            return finish("timeout", f"stopped by the expansion limit ({opts.max_expansions})")
+        if code == core.GROW:
+            tables.grow(reg)
+        elif code == core.NEED_STATIC:
+            n = int(reg[core.R_NREQ])
+            wins = [gen.window(h) for h in tables.req[1][:n].tolist()]
+            gen.static_ok(np.repeat(tables.req[0][:n], [w.size for w in wins]),
+                          np.concatenate(wins))
+        elif code == core.NEED_MOVING:
+            tables.buf[7][: reg[core.R_NBUF]] = _moving_free(tables, reg, gen)
         now = clock()
+        if code == core.YIELD:  # size the next call to last about CALL_SECONDS
+            rate = reg[core.R_BUDGET] / max(now - t_call, 1e-6)
+            reg[core.R_BUDGET] = int(min(max(rate * CALL_SECONDS, MIN_BUDGET), 1 << 20))
         if now > deadline:
             return finish("timeout", f"stopped by the time limit ({opts.time_limit:g} s)")
         if now > proof_at:
@@ -355,172 +298,30 @@ def plan_search(
             if reason:
                 return finish("no_path", reason)
         if progress is not None and now >= next_report:
-            progress({"expansions": stats["expansions"], "elapsed": now - t_start, "f": f_best})
+            progress({"expansions": stats["expansions"], "elapsed": now - t_start,
+                      "f": float(fr[core.F_BEST])})
             next_report = now + 1.0
-        stats["expansions"] += len(picked)
-        par = np.array(picked, dtype=np.int64)
-        p_cell, p_t, p_v = store.cell[par], store.t[par], store.v[par]
-        succ = gen.expand_many(p_cell, store.l[par], p_v, store.heading[par], p_t)
-        if len(succ) == 0:
-            continue
-        target = succ.target
-        g_new = store.g[par][succ.parent] + kd * succ.step_length + kt * succ.step_time  # eq. 59
-        rows = store.rows(target)
-        existing = store.slots[rows, succ.l]
-        seen = existing >= 0
-        ex = np.where(seen, existing, 0)
-        g_old = store.g[ex]
-        margin = 1e-9 * np.abs(g_new)
-        better = ~seen | (g_new < g_old - margin)
-        better |= seen & (np.abs(g_new - g_old) <= margin) & (succ.v > store.v[ex] + 1e-12)
-        if relaxed is not None:  # the goal cannot be reached from there: no arrival
-            dead = ~np.isfinite(relaxed[target])
-            if dyn is not None:
-                dead &= weights(succ.goal_distance) <= 1
-            better &= ~dead
-        sel = np.flatnonzero(better)
-        if sel.size == 0:
-            continue
-        if len(picked) > 1:  # the same state reached from two parents: keep the better
-            sel = _best_per_state(store, rows, succ.l, g_new, succ.v, sel)
-        parent = succ.parent[sel]
-        t0 = p_t[parent]
-        if moving is not None:
-            p0 = gen.points[p_cell[parent]]
-            p1 = p0 + gen.disp[succ.offset[sel]]
-            free = moving.segments_free(
-                p0, p1, t0, t0 + succ.step_time[sel], p_v[parent], succ.v[sel]
-            )
-            sel, parent, t0 = sel[free], parent[free], t0[free]
-            if sel.size == 0:
-                continue
-        # every arrival is a new, immutable record: descendants of a replaced arrival
-        # keep pointing at the record they were computed from, so any path read back
-        # through parent records is exactly the path that was costed and checked
-        old = existing[sel]
-        replaced = old[old >= 0]
-        if replaced.size:
-            stats["reopened"] += int(np.count_nonzero(closed[replaced]))
-            store.superseded[replaced] = True
-        slots = store.allocate(sel.size)
-        closed = store.closed
-        store.slots[rows[sel], succ.l[sel]] = slots
-        g_s = g_new[sel]
-        v_s = succ.v[sel]
-        store.g[slots] = g_s
-        store.v[slots] = v_s
-        store.t[slots] = t0 + succ.step_time[sel]
-        store.heading[slots] = succ.offset[sel]
-        store.parent[slots] = par[parent]
-        store.cell[slots] = target[sel]
-        store.l[slots] = succ.l[sel]
-        d = succ.goal_distance[sel]
-        w = weights(d)
-        store.unit_weight[slots] = w <= 1
-        h_s = heur.cost_from_distance(d, v_s)
-        if relaxed is not None:
-            h_s = np.where(w <= 1, np.maximum(h_s, relaxed[target[sel]]), h_s)
-        f_s = g_s + w * h_s  # eq. 54
-        order = np.argsort(f_s, kind="stable")
-        # ties between equal f: the stable sort keeps insertion order within a push,
-        # and later pushes get larger numbers
-        pushes.append((f_s[order].tolist(), slots[order].tolist(), seq))
-        heapq.heappush(heap, (float(f_s[order[0]]), seq, len(pushes) - 1, 0))
-        seq += sel.size
-        stats["pushed"] += int(sel.size)
-    return finish("no_path", "the search space holds no feasible trajectory (search exhausted)")
 
 
-class _Batch:
-    """The states of one batch, and whether another could interact with them.
-
-    Two states interact when one could improve the other: the later one (by time
-    index) is reachable from the earlier one, and their past costs differ by at
-    least the cheapest way there. Both are bounded from below (module docstring):
-    over a distance d from speed v, the time is at least ``T(d, v)``, the fastest
-    profile accelerating at a_max up to ``v_bound`` (eq. 61-63); the time index
-    grows by at least ``T / dt`` and at least one per step; the cost is at least
-    ``kd * d + kt * T``. A state back at its own grid point has flown out and
-    back: two steps, at least twice the shortest step.
-    """
-
-    SLACK = 1e-6  # relative: the successor rule rounds increments with a 1e-9 tolerance
-
-    def __init__(self, kd: float, kt: float, v_bound: float, a_max: float, dt: float,
-                 min_step: float) -> None:
-        self.kd, self.kt, self.v_bound, self.a_max, self.dt = kd, kt, v_bound, a_max, dt
-        self.loop = 2.0 * min_step * (1 - self.SLACK)
-        self.members: list[tuple] = []
-
-    def clear(self) -> None:
-        self.members = []
-
-    def add(self, here: tuple, g: float, l: int, v: float) -> None:
-        v = min(v, self.v_bound)  # speeds never exceed it (clipped to v_max at grid points)
-        self.members.append((*here, g, l, v, self._crest(v)))
-
-    def _crest(self, v: float) -> float:
-        """Distance at which the fastest profile from ``v`` reaches v_bound (eq. 61)."""
-        return (self.v_bound ** 2 - v * v) / (2 * self.a_max)
-
-    def could_interact(self, here: tuple, g: float, l: int, v: float) -> bool:
-        # scalar Python: a batch holds at most MAX_BATCH states, and most pairs fail one
-        # of the cheap necessary conditions first (no square root): a later time index,
-        # a cheaper earlier state, within v_bound's reach, a cost gap of at least
-        # (kd + kt / v_bound) * distance; then the fastest time of eq. 61-63
-        x, y, h = here
-        slack = 1 + self.SLACK
-        vb, a, dt, kd, kt = self.v_bound, self.a_max, self.dt, self.kd, self.kt
-        reach = dt * vb * slack  # the farthest one time index can go
-        per_length = (kd + kt / vb) ** 2  # cost per length, squared
-        v = min(v, vb)
-        own_crest = self._crest(v)
-        for mx, my, mh, mg, ml, mv, m_crest in self.members:
-            if ml < l:
-                steps, gap, v0, crest = l - ml, g - mg, mv, m_crest
-            elif ml > l:
-                steps, gap, v0, crest = ml - l, mg - g, v, own_crest
-            else:
-                continue  # the time index grows with every step
-            if gap <= 0.0:
-                continue  # the earlier state is no cheaper: it cannot improve the later one
-            d2 = (x - mx) ** 2 + (y - my) ** 2 + (h - mh) ** 2
-            if d2 > (steps * reach) ** 2 or gap * gap * slack * slack < per_length * d2:
-                continue
-            if d2 == 0.0:  # the same grid point: out and back
-                if steps < 2:
-                    continue
-                dist = self.loop
-            else:
-                dist = math.sqrt(d2)
-            if dist < crest:
-                t_min = (math.sqrt(v0 * v0 + 2 * a * dist) - v0) / a
-            else:
-                t_min = (vb - v0) / a + (dist - crest) / vb
-            if steps * dt * slack >= t_min and gap * slack >= kd * dist + kt * t_min:
-                return True
-        return False
+_STAT_REGISTERS = {"expansions": core.R_EXPANSIONS, "pushed": core.R_PUSHED,
+                   "popped": core.R_POPPED, "stale": core.R_STALE,
+                   "reopened": core.R_REOPENED, "dominated": core.R_DOMINATED}
 
 
-def _best_per_state(store: _StateStore, rows, l, g, v, sel) -> np.ndarray:
-    """The members of ``sel`` that are the best arrival (lowest g, then highest v)
-    at their state (row, l) among ``sel``, in ``sel``'s order; of exact ties, the first.
+def _copy_stats(reg: np.ndarray, stats: dict) -> None:
+    for name, i in _STAT_REGISTERS.items():
+        stats[name] = int(reg[i])
 
-    Scatter-reduces into flat scratch arrays shaped like the state slots (no sorting).
-    """
-    best, first = (a.reshape(-1) for a in store.scratch())
-    key = rows[sel] * store.slots.shape[1] + l[sel]
-    gs, vs = g[sel], v[sel]
-    best[key] = np.inf
-    np.minimum.at(best, key, gs)
-    idx = np.flatnonzero(gs <= best[key])  # the lowest past cost at its state
-    key = key[idx]
-    best[key] = -np.inf
-    np.maximum.at(best, key, vs[idx])
-    up = vs[idx] >= best[key]  # of those, the highest speed
-    idx, key = idx[up], key[up]
-    first[key[::-1]] = idx[::-1]  # written last to first: the first one stays
-    return sel[idx[first[key] == idx]]
+
+def _moving_free(tables: _Tables, reg: np.ndarray, gen: SuccessorGenerator) -> np.ndarray:
+    """Whether each waiting successor's step misses every moving obstacle, flown
+    from the parent's real time and speed (eq. 56-57)."""
+    k, r = int(reg[core.R_NBUF]), int(reg[core.R_PARENT])
+    off, _, _, vs, step_time = (a[:k] for a in tables.buf[:5])
+    p0 = np.repeat(gen.points[tables.record("cell")[r]][None, :], k, axis=0)
+    t0 = float(tables.record("t")[r])
+    return gen.moving_world.segments_free(p0, p0 + gen.disp[off], np.full(k, t0),
+                                          t0 + step_time, np.full(k, tables.record("v")[r]), vs)
 
 
 def _arrival_cap(vehicle, gen: SuccessorGenerator) -> float | None:
@@ -531,20 +332,21 @@ def _arrival_cap(vehicle, gen: SuccessorGenerator) -> float | None:
     return float(vehicle.v_max.value(x, y, h)[0])
 
 
-def _path(store: _StateStore, slot: int, space: SearchSpace, gen: SuccessorGenerator) -> dict:
+def _path(tables: _Tables, rec: int, space: SearchSpace) -> dict:
+    """The path to record ``rec``, read back through parent records."""
+    parent = tables.record("parent")
     chain = []
-    s = slot
+    s = rec
     while s >= 0:
         chain.append(s)
-        s = int(store.parent[s])
-    chain.reverse()
-    chain = np.array(chain)
-    i, j, k = space.unravel(store.cell[chain])
+        s = int(parent[s])
+    chain = np.array(chain[::-1])
+    i, j, k = space.unravel(tables.record("cell")[chain])
     return {
-        "t": store.t[chain].copy(),
+        "t": tables.record("t")[chain].copy(),
         "points": space.to_world(i, j, k),
-        "v": store.v[chain].copy(),
-        "grid_l": store.l[chain].copy(),
+        "v": tables.record("v")[chain].copy(),
+        "grid_l": tables.record("l")[chain].copy(),
     }
 
 

@@ -24,9 +24,69 @@ from 62 s to 73 s of the 84 s flown.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
+
+FREE, EXACT, AT_MOST = 0, 1, 2  # how the profile arrives: any speed, exactly vg, at most vg
+
+
+@njit(cache=True, error_model="numpy")
+def time_to_go_one(d: float, vc: float, v_max: float, a_max: float, a_min: float,
+                   vg: float, mode: int) -> float:
+    """Shortest time over distance ``d`` from speed ``vc`` (eq. 61-79), one state.
+
+    ``mode``: FREE (eq. 61-63, any arrival speed), EXACT (eq. 64-79, arrive at
+    ``vg``) or AT_MOST (eq. 64-79 with ``vg`` an upper bound of the arrival
+    speed). Compiled, because the search calls it for every successor it pushes.
+    """
+    if vc > v_max:
+        vc = v_max
+    if mode == FREE:
+        d_cr0 = (v_max * v_max - vc * vc) / (2 * a_max)  # eq. 61
+        if d < d_cr0:
+            return (math.sqrt(max(vc * vc + 2 * a_max * d, 0.0)) - vc) / a_max  # eq. 62
+        return (v_max - vc) / a_max + (d - d_cr0) / v_max  # eq. 63
+    # eq. 64: distance needed to change speed from vc to vg
+    faster = vg > vc
+    if vg == vc:
+        d_cr1 = 0.0
+    elif faster:
+        d_cr1 = (vg * vg - vc * vc) / (2 * a_max)
+    else:
+        d_cr1 = (vg * vg - vc * vc) / (2 * a_min)
+    if d < d_cr1:
+        # eq. 66: one phase; below an upper-bound goal speed, accelerating all the
+        # way over d (eq. 62) is as fast as it gets
+        if not faster:
+            return (vg - vc) / a_min
+        if mode == AT_MOST:
+            return (math.sqrt(max(vc * vc + 2 * a_max * d, 0.0)) - vc) / a_max
+        return (vg - vc) / a_max
+    # eq. 65: accelerate to v_max, then decelerate to vg
+    d_cr2 = (v_max * v_max - vc * vc) / (2 * a_max) + (vg * vg - v_max * v_max) / (2 * a_min)
+    if d < d_cr2:
+        # eq. 67-72: accelerate to vm, decelerate to vg
+        vm_sq = (2 * d * a_max * a_min + vc * vc * a_min - vg * vg * a_max) / (a_min - a_max)
+        vm = math.sqrt(max(vm_sq, 0.0))
+        vm = min(max(vm, max(vc, vg)), v_max)
+        return (vm - vc) / a_max + (vg - vm) / a_min
+    # eq. 73-79: accelerate, cruise at v_max, decelerate
+    t1 = (v_max - vc) / a_max
+    d1 = vc * t1 + 0.5 * a_max * (t1 * t1)
+    t3 = (vg - v_max) / a_min
+    d3 = v_max * t3 + 0.5 * a_min * (t3 * t3)
+    return t1 + (d - d1 - d3) / v_max + t3
+
+
+@njit(cache=True)
+def _time_to_go_many(d, vc, v_max, a_max, a_min, vg, mode):
+    out = np.empty(d.size)
+    for i in range(d.size):
+        out[i] = time_to_go_one(d[i], vc[i], v_max, a_max, a_min, vg, mode)
+    return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -40,57 +100,24 @@ class Heuristic:
     goal_speed: float | None = None
     arrival_cap: float | None = None  # an upper bound of any arrival speed at the goal
 
-    def time_to_go(self, d: np.ndarray, vc: np.ndarray) -> np.ndarray:
-        """Shortest time over distance ``d`` from speed ``vc`` (eq. 61-79)."""
-        d = np.asarray(d, float)
-        vc = np.minimum(np.asarray(vc, float), self.v_max)
+    @property
+    def profile(self) -> tuple[float, float, float, float, int]:
+        """(v_max, a_max, a_min, vg, mode): the arguments of :func:`time_to_go_one`."""
         if self.goal_speed is not None:
-            return self._to_goal_speed(d, vc, min(self.goal_speed, self.v_max))
+            return (self.v_max, self.a_max, self.a_min, min(self.goal_speed, self.v_max), EXACT)
         cap = self.arrival_cap
         if cap is None or cap >= self.v_max:
-            return self._free_arrival(d, vc)
+            return (self.v_max, self.a_max, self.a_min, 0.0, FREE)
         # the cap read as an upper bound of the goal speed: a vehicle below it that
         # cannot reach it within d accelerates all the way (eq. 62)
-        return self._to_goal_speed(d, vc, max(cap, 0.0), at_most=True)
+        return (self.v_max, self.a_max, self.a_min, max(cap, 0.0), AT_MOST)
 
-    def _free_arrival(self, d: np.ndarray, vc: np.ndarray) -> np.ndarray:
-        """Eq. 61-63: accelerate to v_max and hold it, any arrival speed."""
-        vmax, amax = self.v_max, self.a_max
-        d_cr0 = (vmax**2 - vc**2) / (2 * amax)  # eq. 61
-        v_g = np.sqrt(np.maximum(vc**2 + 2 * amax * d, 0.0))  # eq. 62
-        short = (v_g - vc) / amax
-        long = (vmax - vc) / amax + (d - d_cr0) / vmax  # eq. 63
-        return np.where(d < d_cr0, short, long)
-
-    def _to_goal_speed(self, d: np.ndarray, vc: np.ndarray, vg: float,
-                       at_most: bool = False) -> np.ndarray:
-        """Eq. 64-79: arrive at exactly ``vg`` (``at_most``: at no more than ``vg``)."""
-        vmax, amax, amin = self.v_max, self.a_max, self.a_min
-        faster = vg > vc
-        # eq. 64: distance needed to change speed from vc to vg
-        d_cr1 = np.where(faster, (vg**2 - vc**2) / (2 * amax), (vg**2 - vc**2) / (2 * amin))
-        d_cr1 = np.where(vg == vc, 0.0, d_cr1)
-        # eq. 65: accelerate to vmax, then decelerate to vg
-        d_cr2 = (vmax**2 - vc**2) / (2 * amax) + (vg**2 - vmax**2) / (2 * amin)
-        # eq. 66: one phase; below an upper-bound goal speed, accelerating all the way
-        # over d (eq. 62) is as fast as it gets
-        if at_most:
-            up = (np.sqrt(np.maximum(vc**2 + 2 * amax * d, 0.0)) - vc) / amax
-        else:
-            up = (vg - vc) / amax
-        t_one = np.where(faster, up, (vg - vc) / amin)
-        # eq. 67-72: accelerate to vm, decelerate to vg
-        vm_sq = (2 * d * amax * amin + vc**2 * amin - vg**2 * amax) / (amin - amax)
-        vm = np.sqrt(np.maximum(vm_sq, 0.0))
-        vm = np.clip(vm, np.maximum(vc, vg), vmax)
-        t_two = (vm - vc) / amax + (vg - vm) / amin
-        # eq. 73-79: accelerate, cruise at vmax, decelerate
-        t1 = (vmax - vc) / amax
-        d1 = vc * t1 + 0.5 * amax * t1**2
-        t3 = (vg - vmax) / amin
-        d3 = vmax * t3 + 0.5 * amin * t3**2
-        t_three = t1 + (d - d1 - d3) / vmax + t3
-        return np.where(d < d_cr1, t_one, np.where(d < d_cr2, t_two, t_three))
+    def time_to_go(self, d: np.ndarray, vc: np.ndarray) -> np.ndarray:
+        """Shortest time over distance ``d`` from speed ``vc`` (eq. 61-79)."""
+        d, vc = np.broadcast_arrays(np.asarray(d, float), np.asarray(vc, float))
+        flat = _time_to_go_many(np.ascontiguousarray(d).ravel(),
+                                np.ascontiguousarray(vc).ravel(), *self.profile)
+        return flat.reshape(d.shape)
 
     def distance_to_goal(self, points: np.ndarray) -> np.ndarray:
         """Eq. 60 for (n, 3) points."""
@@ -103,4 +130,4 @@ class Heuristic:
 
     def cost_from_distance(self, d: np.ndarray, speeds: np.ndarray) -> np.ndarray:
         t = self.time_to_go(d, speeds)
-        return self.kd * d + self.kt * np.maximum(t, 0.0)
+        return self.kd * np.asarray(d, float) + self.kt * np.maximum(t, 0.0)

@@ -18,9 +18,14 @@ V_c, heading psi_pc, real time t_c) it returns every successor S that passes:
 * eq. 52-53: V_s = 2 dd / tau - V_c clipped to [v_min, v_max] read at S, then
   eq. 44-45 on the clipped speed (PAPER-NOTES 6);
 * the segment C -> S outside every static obstacle (exact test, computed once
-  per grid point and offset when the search first asks for it, a whole batch's
-  new moves in one call) and, in ``astar.py``, outside every moving obstacle at
-  the times it is flown.
+  per grid point and offset when the search first asks for it, all the new
+  moves of the states next in line in one call) and, in ``astar.py``, outside
+  every moving obstacle at the times it is flown.
+
+Compiled (numba): :func:`state_successors` is the rule for one state, called by
+the search loop (``core.py``) and, through :meth:`SuccessorGenerator.expand`,
+by anything else that needs a state's successors; a loop over one state's
+offsets and increments costs far less than the numpy calls it replaces.
 
 Two clocks (PAPER-NOTES 3). A successor has a *grid* time index l + m (eq. 46),
 which identifies the search state and bounds tau_max by T - l dt (eq. 50), and
@@ -47,6 +52,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ..geometry.world import World
 from ..scenario import Scenario
@@ -125,11 +131,16 @@ class SuccessorGenerator:
         self.vmax_const = veh.v_max.constant
         self.cell_step = (self.di * space.shape[1] + self.dj) * space.shape[2] + self.dk
         self.windows = self._turn_windows()
-        self._window_offsets = [np.r_[np.arange(a, b), np.arange(c, d)].astype(np.int64)
-                                for a, b, c, d in self.windows.tolist()]
+        # the turn windows as one index array: heading h's window is
+        # win_idx[win_ptr[h]:win_ptr[h + 1]], and heading -1 (none yet) the last
+        wins = [np.r_[np.arange(a, b), np.arange(c, d)].astype(np.int64)
+                for a, b, c, d in self.windows.tolist()]
+        self.win_idx = np.concatenate(wins)
+        self.win_ptr = np.r_[0, np.cumsum([w.size for w in wins])].astype(np.int64)
         self._point_state = np.full(space.n_cells, -1, dtype=np.int8)  # -1 unknown, 0, 1
         # static move status per (grid point, offset), filled lazily: -1 unknown, 0, 1
-        self._status = CellTable(space.n_cells, self.heading.size, -1, np.int8)
+        # (the compiled search loop reads it)
+        self.static_table = CellTable(space.n_cells, self.heading.size, -1, np.int8)
         pts = space.all_points()
         self.points = pts  # (n_cells, 3) world coordinates of every grid point
         self.goal_distance_at = np.linalg.norm(pts - self.goal_point, axis=1)  # eq. 60
@@ -168,7 +179,7 @@ class SuccessorGenerator:
     @property
     def cells_cached(self) -> int:
         """Grid points whose static moves have been (partly) computed."""
-        return self._status.n_rows
+        return self.static_table.n_rows
 
     def moves_from(self, cell: int) -> StaticMoves:
         """Moves from ``cell`` to free grid points in range, along obstacle-free segments."""
@@ -182,7 +193,7 @@ class SuccessorGenerator:
         grid point along an obstacle-free segment: computed once per pair, when the
         search first asks for it, all new pairs in one vectorized pass (one point test
         and one segment test for all of them)."""
-        table = self._status
+        table = self.static_table
         rows = table.rows(cells)
         status = table.data[rows, off]
         todo = np.flatnonzero(status < 0)
@@ -224,15 +235,38 @@ class SuccessorGenerator:
         win = np.stack([a, b, c, d], axis=1)
         return np.concatenate([win, [[0, n, 0, 0]]]).astype(np.int64)
 
-    def _window_moves(self, headings: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(state, offset) for every offset in each state's turn window, state by state
-        and, within one, the window's first range then its second."""
-        offs = [self._window_offsets[h] for h in headings.tolist()]  # -1: every offset
-        off = np.concatenate(offs) if len(offs) > 1 else offs[0]
-        state = np.repeat(np.arange(len(offs)), [o.size for o in offs])
-        return state, off
+    def window(self, heading: int) -> np.ndarray:
+        """The offsets within the turn window of ``heading`` (-1: every offset)."""
+        h = heading if heading >= 0 else self.win_ptr.size - 2
+        return self.win_idx[self.win_ptr[h]:self.win_ptr[h + 1]]
 
-    # -- dynamic part, per batch of states -----------------------------------
+    @property
+    def rule(self) -> tuple:
+        """The tables :func:`state_successors` reads (per offset, per grid point)."""
+        empty = np.zeros(0)
+        return (self.cell_step, self.length, self.dh_abs, self.heading,
+                empty if self.vmin_at is None else self.vmin_at,
+                empty if self.vmax_at is None else self.vmax_at)
+
+    @property
+    def limits(self) -> np.ndarray:
+        """The numbers :func:`state_successors` reads, by its ``L_*`` indices."""
+        sp = self.space
+        nan = math.nan
+        return np.array([
+            nan if self.vmin_const is None else self.vmin_const,
+            nan if self.vmax_const is None else self.vmax_const,
+            self.a_max, self.a_min, self.yaw_rate_max, self.climb_rate_max,
+            self.max_heading_change, sp.dt, sp.horizon, sp.nt, self.goal_cell,
+            nan if self.goal_speed is None else self.goal_speed,
+        ], dtype=float)
+
+    def max_successors(self) -> int:
+        """An upper bound of one state's successors: per offset, at most the lead and
+        tail increments and one per remaining grid time index."""
+        return self.heading.size * (self.space.nt + 2)
+
+    # -- dynamic part, compiled ------------------------------------------------
     def expand(self, cell: int, l: int, vc: float, heading: int, t_real: float) -> Successors:
         """Successors of one state (cell, l) with speed ``vc``, arrived by offset ``heading``
         (an index of the offset table; -1 at the start: no heading yet)."""
@@ -241,159 +275,177 @@ class SuccessorGenerator:
         )
 
     def expand_many(self, cells, ls, vcs, headings, ts) -> Successors:
-        """Successors of a batch of states, in one vectorized pass.
+        """Successors of a batch of states (:func:`state_successors` for each, in turn).
 
         ``Successors.parent`` says which state of the batch each comes from.
-        Every constraint on a step is a bound on the successor speed V_s, and V_s
-        falls as the time increment m grows (eq. 52), so the feasible increments
-        of each offset form at most three runs, computed per offset before any
-        successor is enumerated: the first increment when it clips to v_max, the
-        unclipped increments, and the first increment that clips to v_min.
         """
-        # every move in each state's turn window that the static world allows
-        state, off = self._window_moves(np.asarray(headings, dtype=np.int64))
-        ok = self.static_ok(np.asarray(cells, dtype=np.int64)[state], off)
-        state, off = state[ok], off[ok]
-        if off.size == 0:
+        cells = np.asarray(cells, dtype=np.int64)
+        headings = np.asarray(headings, dtype=np.int64)
+        for c, h in zip(cells.tolist(), headings.tolist(), strict=True):
+            off = self.window(h)
+            self.static_ok(np.full(off.size, c, dtype=np.int64), off)
+        rows = self.static_table.rows(cells)
+        cap = cells.size * self.max_successors()
+        out = (np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap, np.int64),
+               np.empty(cap), np.empty(cap))
+        parent = np.empty(cap, np.int64)
+        n = _expand_states(cells, np.asarray(ls, np.int64), np.asarray(vcs, float), headings,
+                           np.asarray(ts, float), rows, self.static_table.data, self.win_ptr,
+                           self.win_idx, self.rule, self.limits, out, parent)
+        if n == 0:
             return _EMPTY
-        target = np.asarray(cells, dtype=np.int64)[state] + self.cell_step[off]
-        goal_d = self.goal_distance_at[target]
-        vmin = self.vmin_const if self.vmin_const is not None else self.vmin_at[target]
-        vmax = self.vmax_const if self.vmax_const is not None else self.vmax_at[target]
-        vc, came = vcs[state], headings[state]
-        dd, dh = self.length[off], self.dh_abs[off]
-        moving = bool((vcs > 0).all())
-        with np.errstate(divide="ignore", invalid="ignore"):
-            if moving:
-                keep = dh * vc <= self.climb_rate_max * dd * (1 + TOL)  # eq. 39
-                limit = np.minimum(self.max_heading_change, (self.yaw_rate_max / vc) * dd)
+        offset, target, l, v, step_time = (a[:n] for a in out)
+        return Successors(parent=parent[:n].copy(), offset=offset.copy(), target=target.copy(),
+                          goal_distance=self.goal_distance_at[target], l=l.copy(), v=v.copy(),
+                          step_time=step_time.copy(), step_length=self.length[offset])
+
+
+# -- the motion rule, compiled: one state's successors ---------------------------
+# ``limits`` (float64): the vehicle and grid numbers the rule reads, by these indices
+L_VMIN, L_VMAX, L_AMAX, L_AMIN, L_YAW, L_CLIMB, L_TURN, L_DT, L_HORIZON, L_NT, L_GOAL, \
+    L_GOAL_SPEED = range(12)
+
+
+@njit(cache=True, error_model="numpy")
+def _fmax(a: float, b: float) -> float:
+    """np.maximum for two floats (NaN in, NaN out)."""
+    if a != a or b != b:
+        return math.nan
+    return a if a >= b else b
+
+
+@njit(cache=True, error_model="numpy")
+def _fmin(a: float, b: float) -> float:
+    """np.minimum for two floats (NaN in, NaN out)."""
+    if a != a or b != b:
+        return math.nan
+    return a if a <= b else b
+
+
+@njit(cache=True, error_model="numpy")
+def state_successors(cell, l, vc, came, t_s, offs, status, rule, limits, out, n):
+    """Append the successors of one state (eq. 36-53) to ``out`` from row ``n`` on;
+    return the new row count.
+
+    ``offs``: the offsets of the state's turn window; ``status``: the static move
+    status of its grid point per offset (1: allowed, all of ``offs`` known);
+    ``rule``: (cell_step, length, dh_abs, heading, vmin_at, vmax_at), the per-cell
+    speed limits empty when constant; ``out``: (offset, target, l, v, step_time).
+    Every constraint on a step is a bound on the successor speed V_s, and V_s falls
+    as the time increment m grows (eq. 52), so the feasible increments of an offset
+    form at most three runs: the first increment when it clips to v_max, the
+    unclipped increments, and the first increment that clips to v_min.
+    """
+    cell_step, length, dh_abs, heading, vmin_at, vmax_at = rule
+    o_off, o_target, o_l, o_v, o_time = out
+    amax, amin = limits[L_AMAX], limits[L_AMIN]
+    climb, dt, horizon = limits[L_CLIMB], limits[L_DT], limits[L_HORIZON]
+    nt, goal_cell, goal_speed = int(limits[L_NT]), int(limits[L_GOAL]), limits[L_GOAL_SPEED]
+    has_goal_speed = goal_speed == goal_speed
+    vc2 = vc * vc
+    t_left = horizon - l * dt  # eq. 50's cap uses the grid time
+    into = -1
+    for o in offs:
+        if status[o] != 1:
+            continue
+        target = cell + cell_step[o]
+        dd, dh = length[o], dh_abs[o]
+        if vc > 0:
+            if not (dh * vc <= climb * dd * (1 + TOL)):  # eq. 39
+                continue
+            limit = _fmin(limits[L_TURN], (limits[L_YAW] / vc) * dd)  # eq. 43
+        else:
+            limit = limits[L_TURN]  # no rate bound when V_c = 0
+        if came >= 0:
+            turn = abs((heading[o] - heading[came] + math.pi) % (2 * math.pi) - math.pi)
+            if not (turn <= limit * (1 + TOL) + TOL):
+                continue
+        vmin = limits[L_VMIN] if vmin_at.size == 0 else vmin_at[target]
+        vmax = limits[L_VMAX] if vmax_at.size == 0 else vmax_at[target]
+        two_d = 2 * dd
+        if has_goal_speed and target == goal_cell:
+            into = o  # arrivals at the goal only at exactly the goal speed, after the rest
+            continue
+        # eq. 48-49: shortest step time (accelerate at a_max, then hold v_max)
+        v_acc = math.sqrt(vc2 + (2 * amax) * dd)
+        d_t1 = (vmax * vmax - vc2) / (2 * amax)
+        if dd <= d_t1:
+            tau_min = (v_acc - vc) / amax
+        else:
+            tau_min = (vmax - vc) / amax + (dd - d_t1) / vmax
+        # eq. 50-51: longest step time (decelerate at a_min, then hold v_min)
+        v_dec = math.sqrt(max(vc2 + (2 * amin) * dd, 0.0))
+        d_t2 = (vmin * vmin - vc2) / (2 * amin)
+        if dd <= d_t2:
+            tau_max = (v_dec - vc) / amin
+        else:
+            tau_max = (vmin - vc) / amin + (dd - d_t2) / vmin  # inf when v_min = 0
+        m_lo = _fmax(1.0, np.ceil(tau_min / dt - TOL))
+        m_hi = _fmin(np.floor(_fmin(tau_max, t_left) / dt + TOL), float(nt - l))
+        # bounds on V_s: eq. 44-45, the real climb rate (PAPER-NOTES 8), the horizon
+        v_up = v_acc * (1 + TOL) + TOL
+        v_up = _fmin(v_up, two_d * climb / dh * (1 + TOL) + TOL - vc)
+        v_low = _fmax(v_dec, two_d / (horizon - t_s) - vc)
+        v_low = v_low * (1 - TOL) - TOL
+        if vc <= 0:
+            v_low = _fmax(v_low, 1e-12)  # V_s + V_c > 0
+        # runs of m: raw V_s > v_max below m_he, < v_min from m_le on (eq. 52-53)
+        step_dt = two_d / dt
+        m_he = np.ceil(step_dt / (vmax + vc) - TOL)
+        m_le = np.floor(step_dt / (vmin + vc) + TOL) + 1
+        lead = (m_lo < m_he) and (m_lo <= m_hi) and (vmax >= v_low) and (vmax <= v_up)
+        a = _fmax(_fmax(m_lo, m_he), np.ceil(step_dt / (v_up + vc) - TOL))
+        b = _fmin(_fmin(m_hi, m_le - 1), np.floor(step_dt / (v_low + vc) + TOL))
+        tail_m = _fmax(m_le, m_lo)
+        tail = (tail_m <= m_hi) and (vmin >= v_low) and (vmin <= v_up)
+        n_mid = _fmax(b - a + 1, 0.0)
+        if not math.isfinite(n_mid):
+            n_mid = 0.0
+        # each offset's increments, in order: [m_lo if lead], a, a + 1, .., b, [tail_m]
+        k_end = int(lead) + int(n_mid) + int(tail)
+        for k in range(k_end):
+            if k == 0 and lead:
+                m = m_lo
+            elif k == k_end - 1 and tail:
+                m = tail_m
             else:
-                keep = (vc <= 0) | (dh * vc <= self.climb_rate_max * dd * (1 + TOL))
-                limit = np.where(
-                    vc > 0,
-                    np.minimum(self.max_heading_change, (self.yaw_rate_max / vc) * dd),
-                    self.max_heading_change,
-                )  # eq. 43; no rate bound when V_c = 0
-            turn = np.abs((self.heading[off] - self.heading[came] + math.pi) % (2 * math.pi)
-                          - math.pi)
-            ok = turn <= limit * (1 + TOL) + TOL
-            if (headings < 0).any():  # no heading yet at the start: no turn limit
-                ok |= came < 0
-            keep &= ok
-        sel = np.flatnonzero(keep)
-        if sel.size == 0:
-            return _EMPTY
-        off, target, goal_d, state = off[sel], target[sel], goal_d[sel], state[sel]
-        dd, dh, vc = dd[sel], dh[sel], vc[sel]
-        if not np.isscalar(vmin):
-            vmin = vmin[sel]
-        if not np.isscalar(vmax):
-            vmax = vmax[sel]
-        l_s = ls[state]
-        t_s = ts[state]
-        dt = self.space.dt
-        amax, amin = self.a_max, self.a_min
-        vc2 = vc * vc
-        t_left = self.space.horizon - l_s * dt  # eq. 50's cap uses the grid time
-        with np.errstate(divide="ignore", invalid="ignore"):
-            # eq. 48-49: shortest step time (accelerate at a_max, then hold v_max)
-            v_acc = np.sqrt(vc2 + (2 * amax) * dd)
-            d_t1 = (vmax * vmax - vc2) / (2 * amax)
-            tau_min = np.where(
-                dd <= d_t1, (v_acc - vc) / amax, (vmax - vc) / amax + (dd - d_t1) / vmax
-            )
-            # eq. 50-51: longest step time (decelerate at a_min, then hold v_min)
-            v_dec = np.sqrt(np.maximum(vc2 + (2 * amin) * dd, 0.0))
-            d_t2 = (vmin * vmin - vc2) / (2 * amin)
-            tau_hold = (vmin - vc) / amin + (dd - d_t2) / vmin  # inf when v_min = 0
-            tau_max = np.where(dd <= d_t2, (v_dec - vc) / amin, tau_hold)
-            m_lo = np.maximum(1.0, np.ceil(tau_min / dt - TOL))
-            m_hi = np.minimum(np.floor(np.minimum(tau_max, t_left) / dt + TOL), self.space.nt - l_s)
-            # bounds on V_s: eq. 44-45, the real climb rate (PAPER-NOTES 8), the horizon
-            two_d = 2 * dd
-            v_up = v_acc * (1 + TOL) + TOL
-            v_up = np.minimum(v_up, two_d * self.climb_rate_max / dh * (1 + TOL) + TOL - vc)
-            v_low = np.maximum(v_dec, two_d / (self.space.horizon - t_s) - vc)
-            v_low = v_low * (1 - TOL) - TOL
-            v_low = np.where(vc <= 0, np.maximum(v_low, 1e-12), v_low)  # V_s + V_c > 0
-            # runs of m: raw V_s > v_max below m_he, < v_min from m_le on (eq. 52-53)
-            step_dt = two_d / dt
-            m_he = np.ceil(step_dt / (vmax + vc) - TOL)
-            m_le = np.floor(step_dt / (vmin + vc) + TOL) + 1
-            lead = (m_lo < m_he) & (m_lo <= m_hi) & (vmax >= v_low) & (vmax <= v_up)
-            a = np.maximum(np.maximum(m_lo, m_he), np.ceil(step_dt / (v_up + vc) - TOL))
-            b = np.minimum(np.minimum(m_hi, m_le - 1), np.floor(step_dt / (v_low + vc) + TOL))
-            tail_m = np.maximum(m_le, m_lo)
-            tail = (tail_m <= m_hi) & (vmin >= v_low) & (vmin <= v_up)
-            n_mid = np.maximum(b - a + 1, 0.0)
-        n_mid = np.where(np.isfinite(n_mid), n_mid, 0.0)
-        if self.goal_speed is not None:
-            # arrivals at the goal only at exactly the goal speed (below)
-            into = target == self.goal_cell
-            lead, tail = lead & ~into, tail & ~into
-            n_mid = np.where(into, 0.0, n_mid)
-        counts = (lead + n_mid + tail).astype(np.int64)
-        ends = np.cumsum(counts)
-        starts = ends - counts
-        total = int(ends[-1])
-        grp = np.repeat(np.arange(counts.size), counts)
-        # each offset's increments, in order: [m_lo if lead], a, a + 1, .., b, [tail_m if tail]
-        with np.errstate(invalid="ignore"):
-            m = np.arange(total, dtype=float) + (a - lead - starts)[grp]
-        first, last = lead & (counts > 0), tail & (counts > 0)
-        m[starts[first]] = m_lo[first]
-        m[ends[last] - 1] = tail_m[last]
-        v0 = vc[grp]
-        lo = vmin if np.isscalar(vmin) else vmin[grp]
-        hi = vmax if np.isscalar(vmax) else vmax[grp]
-        vs = np.minimum(np.maximum(step_dt[grp] / m - v0, lo), hi)  # eq. 52-53
-        out = Successors(
-            parent=state[grp],
-            offset=off[grp],
-            target=target[grp],
-            goal_distance=goal_d[grp],
-            l=l_s[grp] + m.astype(np.int64),
-            v=vs,
-            step_time=two_d[grp] / (v0 + vs),  # eq. 56-57
-            step_length=dd[grp],
-        )
-        if self.goal_speed is not None:
-            out = _concat(out, self._goal_arrivals(into, state, off, target, goal_d, dd, dh,
-                                                   vc, vmin, vmax, l_s, t_s))
-        return out
-
-    def _goal_arrivals(self, into, state, off, target, goal_d, dd, dh, vc, vmin, vmax, l_s, t_s):
-        """Steps into the goal grid point at exactly the goal speed (one per offset)."""
-        sel = np.flatnonzero(into)
-        if sel.size == 0:
-            return _EMPTY
-        vg = float(self.goal_speed)
-        d, h, v0 = dd[sel], dh[sel], vc[sel]
-        lo = vmin if np.isscalar(vmin) else vmin[sel]
-        hi = vmax if np.isscalar(vmax) else vmax[sel]
-        ok = (vg >= lo * (1 - TOL)) & (vg <= hi * (1 + TOL)) & (vg + v0 > 0)
-        ok &= vg * vg >= (v0 * v0 + 2 * self.a_min * d) * (1 - TOL) - TOL  # eq. 44
-        ok &= vg * vg <= (v0 * v0 + 2 * self.a_max * d) * (1 + TOL) + TOL  # eq. 45
-        step = 2 * d / np.maximum(vg + v0, 1e-300)
-        ok &= h <= self.climb_rate_max * step * (1 + TOL) + TOL
-        ok &= t_s[sel] + step <= self.space.horizon * (1 + TOL)
-        m = np.maximum(1, np.rint(step / self.space.dt)).astype(np.int64)
-        ok &= l_s[sel] + m <= self.space.nt
-        s = sel[ok]
-        return Successors(
-            parent=state[s], offset=off[s], target=target[s], goal_distance=goal_d[s],
-            l=l_s[s] + m[ok], v=np.full(s.size, vg), step_time=step[ok], step_length=d[ok],
-        )
+                m = a + (k - int(lead))
+            vs = _fmin(_fmax(step_dt / m - vc, vmin), vmax)  # eq. 52-53
+            o_off[n], o_target[n], o_l[n], o_v[n] = o, target, l + int(m), vs
+            o_time[n] = two_d / (vc + vs)  # eq. 56-57
+            n += 1
+    if into >= 0:  # the step into the goal grid point at exactly the goal speed
+        o, vg, dd = into, goal_speed, length[into]
+        vmin = limits[L_VMIN] if vmin_at.size == 0 else vmin_at[goal_cell]
+        vmax = limits[L_VMAX] if vmax_at.size == 0 else vmax_at[goal_cell]
+        ok = (vg >= vmin * (1 - TOL)) and (vg <= vmax * (1 + TOL)) and (vg + vc > 0)
+        ok = ok and vg * vg >= (vc2 + 2 * amin * dd) * (1 - TOL) - TOL  # eq. 44
+        ok = ok and vg * vg <= (vc2 + 2 * amax * dd) * (1 + TOL) + TOL  # eq. 45
+        step = 2 * dd / max(vg + vc, 1e-300)
+        ok = ok and dh_abs[o] <= climb * step * (1 + TOL) + TOL
+        ok = ok and t_s + step <= horizon * (1 + TOL)
+        if ok:
+            m = max(1, int(np.rint(step / dt)))
+            if l + m <= nt:
+                o_off[n], o_target[n], o_l[n], o_v[n], o_time[n] = o, goal_cell, l + m, vg, step
+                n += 1
+    return n
 
 
-def _concat(a: Successors, b: Successors) -> Successors:
-    if len(b) == 0:
-        return a
-    if len(a) == 0:
-        return b
-    return Successors(
-        *(np.concatenate([getattr(a, f), getattr(b, f)]) for f in Successors.__slots__)
-    )
+@njit(cache=True, error_model="numpy")
+def _expand_states(cells, ls, vcs, headings, ts, rows, status, win_ptr, win_idx, rule, limits,
+                   out, parent):
+    """:func:`state_successors` of each state in turn; ``parent`` gets the state index."""
+    n = 0
+    for i in range(cells.size):
+        h = headings[i]
+        w = h if h >= 0 else win_ptr.size - 2
+        offs = win_idx[win_ptr[w]:win_ptr[w + 1]]
+        m = state_successors(cells[i], ls[i], vcs[i], h, ts[i], offs, status[rows[i]], rule,
+                             limits, out, n)
+        parent[n:m] = i
+        n = m
+    return n
 
 
 _EMPTY = Successors(

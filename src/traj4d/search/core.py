@@ -1,0 +1,296 @@
+"""The A* loop of ``astar.py``, compiled: pop, test, expand, push, one state at a time.
+
+``astar.py`` owns the search (what a state is, the heuristics, the statuses,
+the proofs, the time limit); this module is its inner loop, in numba, because a
+loop in Python with numpy calls per state costs several hundred microseconds of
+call overhead per expansion, far more than the arithmetic. The loop returns to
+Python whenever it needs something only Python has:
+
+* ``NEED_STATIC``: the static move status of the next state's turn window is
+  not known yet. The loop asks for it (and for the unknown windows of the
+  states next in the heap, a prefetch that only fills a cache) without popping
+  anything; ``astar.py`` runs the exact segment tests and calls again.
+* ``NEED_MOVING``: the candidate successors of the state just expanded wait
+  for the moving-obstacle test (``b_free``), which runs in Python.
+* ``GROW``: a table is full; ``astar.py`` doubles it and calls again.
+* ``YIELD``: ``budget`` expansions are done; the caller checks its clock.
+* ``GOAL``, ``EXHAUSTED``, ``LIMIT``: the search ends.
+
+Every return leaves the search in a state from which a call resumes it
+exactly: the loop keeps its position in ``reg`` (the phase, the state whose
+successors wait, the buffer length), so the sequence of states expanded does
+not depend on where it returned.
+
+The open list is a binary heap ordered by (f, insertion number); a state's
+successors get their numbers in the order of a stable sort by f, so ties go to
+insertion order, as in networkx's A*.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .heuristic import time_to_go_one
+from .successors import state_successors
+
+# return codes
+GOAL, EXHAUSTED, NEED_STATIC, NEED_MOVING, GROW, YIELD, LIMIT = range(7)
+
+# integer registers, ``reg``
+(R_NREC, R_HEAP, R_SEQ, R_EXPANSIONS, R_PUSHED, R_POPPED, R_STALE, R_REOPENED,
+ R_DOMINATED, R_PHASE, R_PARENT, R_NBUF, R_RESULT, R_NROWS, R_NREQ, R_BUDGET,
+ R_MAX_EXP) = range(17)
+N_REG = 17
+# float registers, ``fr``: the f of the last state expanded
+F_BEST = 0
+
+# ``par``: the search's numbers
+P_KD, P_KT, P_W_FAR, P_W_NEAR, P_RADIUS, P_RELAXED, P_DOMINANCE, P_MOVING = range(8)
+
+# record flags
+CLOSED, SUPERSEDED, UNIT_WEIGHT = 1, 2, 4
+
+# phases of ``reg[R_PHASE]``
+IDLE, AWAIT_MOVING, READY = 0, 1, 2
+
+PREFETCH = 64  # heap entries looked at for unknown static windows on NEED_STATIC
+
+
+@njit(cache=True)
+def _less(hf, hs, a, b):
+    return hf[a] < hf[b] or (hf[a] == hf[b] and hs[a] < hs[b])
+
+
+@njit(cache=True)
+def _swap(hf, hs, hr, a, b):
+    hf[a], hf[b] = hf[b], hf[a]
+    hs[a], hs[b] = hs[b], hs[a]
+    hr[a], hr[b] = hr[b], hr[a]
+
+
+@njit(cache=True)
+def heap_push(heap, n, f, seq, rec):
+    """Push (f, seq, rec) onto the heap of ``n`` entries; return the new size."""
+    hf, hs, hr = heap
+    i = n
+    hf[i], hs[i], hr[i] = f, seq, rec
+    while i > 0:
+        up = (i - 1) >> 1
+        if not _less(hf, hs, i, up):
+            break
+        _swap(hf, hs, hr, i, up)
+        i = up
+    return n + 1
+
+
+@njit(cache=True)
+def _heap_pop(heap, n):
+    """Remove the top entry of the heap of ``n`` entries; return the new size."""
+    hf, hs, hr = heap
+    n -= 1
+    hf[0], hs[0], hr[0] = hf[n], hs[n], hr[n]
+    i = 0
+    while True:
+        left = 2 * i + 1
+        if left >= n:
+            break
+        best = left
+        if left + 1 < n and _less(hf, hs, left + 1, left):
+            best = left + 1
+        if not _less(hf, hs, best, i):
+            break
+        _swap(hf, hs, hr, i, best)
+        i = best
+    return n
+
+
+@njit(cache=True)
+def _weight(d, par):
+    """The weight of eq. 54 (dynamic weighting, section VII: far beyond the radius)."""
+    return par[P_W_FAR] if d > par[P_RADIUS] else par[P_W_NEAR]
+
+
+@njit(cache=True)
+def _window_known(srow, st_data, offs):
+    if srow < 0:
+        return False
+    for o in offs:
+        if st_data[srow, o] < 0:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _window(win_ptr, win_idx, heading):
+    w = heading if heading >= 0 else win_ptr.size - 2
+    return win_idx[win_ptr[w]:win_ptr[w + 1]]
+
+
+@njit(cache=True, error_model="numpy")
+def run(reg, fr, recs, heap, store, static, rule, limits, win_ptr, win_idx, goal_dist,
+        relaxed, par, profile, buf, req):
+    """Run the search until it needs Python or ends; return a code (module docstring).
+
+    ``recs``: (g, v, t, heading, parent, cell, l, flags, dom_next) per arrival;
+    ``heap``: (f, insertion number, record); ``store``: (row_of_cell, slots,
+    dom_head), the record of each (grid point, time index) and the last expanded
+    arrival per grid point (dominance chains); ``static``: (row_of_cell, status)
+    of the static move table; ``buf``: (offset, target, l, v, step_time, g,
+    replaced record, free); ``req``: (cells, headings) asked for on NEED_STATIC.
+    """
+    g, v, t, heading, parent, cell, l, flags, dom_next = recs
+    row_of_cell, slots, dom_head = store
+    st_row, st_data = static
+    b_off, b_target, b_l, b_v, b_time, b_g, b_ex, b_free = buf
+    out = (b_off, b_target, b_l, b_v, b_time)
+    length = rule[1]
+    kd, kt = par[P_KD], par[P_KT]
+    v_max, a_max, a_min, vg, mode = profile
+    goal_cell = int(limits[10])
+    use_relaxed = par[P_RELAXED] > 0
+    done = 0
+    while True:
+        phase = reg[R_PHASE]
+        if phase == AWAIT_MOVING:  # keep the successors the moving-obstacle test let through
+            k = 0
+            for i in range(reg[R_NBUF]):
+                if b_free[i]:
+                    b_off[k], b_target[k], b_l[k], b_v[k] = b_off[i], b_target[i], b_l[i], b_v[i]
+                    b_time[k], b_g[k], b_ex[k] = b_time[i], b_g[i], b_ex[i]
+                    k += 1
+            reg[R_NBUF] = k
+            reg[R_PHASE] = READY
+            continue
+        if phase == READY:  # push the waiting successors
+            k = reg[R_NBUF]
+            if (reg[R_NREC] + k > g.size or reg[R_HEAP] + k > heap[0].size
+                    or reg[R_NROWS] + k > slots.shape[0]):
+                return GROW
+            r = reg[R_PARENT]
+            f_new = np.empty(k)
+            first = reg[R_NREC]
+            for i in range(k):
+                ex = b_ex[i]
+                if ex >= 0:
+                    if flags[ex] & CLOSED:
+                        reg[R_REOPENED] += 1
+                    flags[ex] |= SUPERSEDED
+                s = first + i
+                tg = b_target[i]
+                g[s], v[s], t[s] = b_g[i], b_v[i], t[r] + b_time[i]
+                heading[s], parent[s], cell[s], l[s] = b_off[i], r, tg, b_l[i]
+                d = goal_dist[tg]
+                w = _weight(d, par)
+                flags[s] = UNIT_WEIGHT if w <= 1 else 0
+                dom_next[s] = -1
+                row = row_of_cell[tg]
+                if row < 0:
+                    row = reg[R_NROWS]
+                    row_of_cell[tg] = row
+                    reg[R_NROWS] += 1
+                slots[row, b_l[i]] = s
+                h = kd * d + kt * max(time_to_go_one(d, b_v[i], v_max, a_max, a_min, vg, mode),
+                                      0.0)
+                if use_relaxed and w <= 1:
+                    h = max(h, relaxed[tg])
+                f_new[i] = b_g[i] + w * h  # eq. 54
+            reg[R_NREC] = first + k
+            n = reg[R_HEAP]
+            seq = reg[R_SEQ]
+            for i in np.argsort(f_new, kind="mergesort"):
+                n = heap_push(heap, n, f_new[i], seq, first + i)
+                seq += 1
+            reg[R_HEAP], reg[R_SEQ] = n, seq
+            reg[R_PUSHED] += k
+            reg[R_PHASE] = IDLE
+            continue
+        # -- pop the best open state
+        if reg[R_HEAP] == 0:
+            return EXHAUSTED
+        if done >= reg[R_BUDGET]:
+            return YIELD
+        r = heap[2][0]
+        f = heap[0][0]
+        if flags[r] & (CLOSED | SUPERSEDED):
+            reg[R_HEAP] = _heap_pop(heap, reg[R_HEAP])
+            reg[R_POPPED] += 1
+            reg[R_STALE] += 1
+            continue
+        if cell[r] == goal_cell:  # PAPER-NOTES 11: goal test on pop, at any l
+            reg[R_HEAP] = _heap_pop(heap, reg[R_HEAP])
+            reg[R_POPPED] += 1
+            reg[R_RESULT] = r
+            return GOAL
+        if reg[R_EXPANSIONS] >= reg[R_MAX_EXP]:
+            reg[R_HEAP] = _heap_pop(heap, reg[R_HEAP])
+            reg[R_POPPED] += 1
+            return LIMIT
+        c = cell[r]
+        offs = _window(win_ptr, win_idx, heading[r])
+        srow = st_row[c]
+        if not _window_known(srow, st_data, offs):
+            # ask for this window and for the unknown ones of the states next in line
+            req_cell, req_heading = req
+            reg[R_NREQ] = 0
+            for j in range(min(PREFETCH, reg[R_HEAP])):
+                q = heap[2][j]
+                if flags[q] & (CLOSED | SUPERSEDED) or cell[q] == goal_cell:
+                    continue
+                if _window_known(st_row[cell[q]], st_data,
+                                 _window(win_ptr, win_idx, heading[q])):
+                    continue
+                req_cell[reg[R_NREQ]], req_heading[reg[R_NREQ]] = cell[q], heading[q]
+                reg[R_NREQ] += 1
+            return NEED_STATIC
+        reg[R_HEAP] = _heap_pop(heap, reg[R_HEAP])
+        reg[R_POPPED] += 1
+        if par[P_DOMINANCE] > 0 and flags[r] & UNIT_WEIGHT:
+            # an expanded arrival at this grid point, same speed and arriving offset,
+            # earlier and no costlier, flies all this one can (astar.py)
+            row = row_of_cell[c]
+            e = dom_head[row]
+            dominated = False
+            while e >= 0:
+                if (heading[e] == heading[r] and v[e] == v[r] and l[e] < l[r]
+                        and t[e] <= t[r] and g[e] <= g[r]):
+                    dominated = True
+                    break
+                e = dom_next[e]
+            if dominated:
+                flags[r] |= CLOSED
+                reg[R_DOMINATED] += 1
+                continue
+            dom_next[r] = dom_head[row]
+            dom_head[row] = r
+        flags[r] |= CLOSED
+        reg[R_EXPANSIONS] += 1
+        done += 1
+        fr[F_BEST] = f
+        n = state_successors(c, l[r], v[r], heading[r], t[r], offs, st_data[srow], rule,
+                             limits, out, 0)
+        # the better arrival at each target state (eq. 59), in place
+        k = 0
+        g0 = g[r]
+        for i in range(n):
+            tg, li = b_target[i], b_l[i]
+            g_new = g0 + kd * length[b_off[i]] + kt * b_time[i]
+            if use_relaxed and not np.isfinite(relaxed[tg]) and _weight(goal_dist[tg], par) <= 1:
+                continue  # the goal cannot be reached from there: no arrival
+            row = row_of_cell[tg]
+            ex = slots[row, li] if row >= 0 else -1
+            if ex >= 0:
+                margin = 1e-9 * abs(g_new)
+                if not (g_new < g[ex] - margin
+                        or (abs(g_new - g[ex]) <= margin and b_v[i] > v[ex] + 1e-12)):
+                    continue
+            b_off[k], b_target[k], b_l[k], b_v[k], b_time[k] = b_off[i], tg, li, b_v[i], b_time[i]
+            b_g[k], b_ex[k] = g_new, ex
+            k += 1
+        if k == 0:
+            continue
+        reg[R_PARENT], reg[R_NBUF] = r, k
+        if par[P_MOVING] > 0:
+            reg[R_PHASE] = AWAIT_MOVING
+            return NEED_MOVING
+        reg[R_PHASE] = READY
