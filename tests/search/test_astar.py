@@ -180,12 +180,16 @@ def test_weights_switch_at_the_radius():
     assert everywhere_near.stats["expansions"] == optimal.stats["expansions"]
 
 
-def test_progress_reports_for_long_searches():
-    s = load_scenario("paper-fig13")
+def test_progress_reports_for_long_searches(monkeypatch):
+    import traj4d.search.astar as astar
+
+    s = load_scenario("paper-fig13")  # about 1 s: reports every 50 ms instead of every 1 s
+    monkeypatch.setattr(astar, "PROGRESS_SECONDS", 0.05)
     seen = []
-    out = plan_search(s, SearchOptions(weight=1.0, time_limit=2.5), progress=seen.append)
-    assert out.status in ("ok", "timeout")
-    assert seen and {"expansions", "elapsed", "f"} <= set(seen[0])
+    out = plan_search(s, SearchOptions(weight=1.0, time_limit=10), progress=seen.append)
+    assert out.status == "ok"
+    assert len(seen) >= 2 and {"expansions", "elapsed", "f"} <= set(seen[0])
+    assert all(r["f"] <= 176.3 and r["elapsed"] > 0.04 for r in seen)
     assert all(a["expansions"] <= b["expansions"] for a, b in zip(seen, seen[1:], strict=False))
 
 

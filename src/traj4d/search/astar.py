@@ -78,9 +78,14 @@ from .space import SearchSpace
 from .successors import SuccessorGenerator
 
 PROOF_AFTER_SECONDS = 1.0  # search time before the unreachability proofs run
+PROGRESS_SECONDS = 1.0  # between progress reports (the first after this long)
 CALL_SECONDS = 0.02  # how long one call of the compiled loop should last, about
 FIRST_BUDGET, MIN_BUDGET = 64, 16  # expansions per call: the first call's, the fewest
 INITIAL_CAPACITY = 4096  # records, heap entries and grid point rows before the first doubling
+# heap entries whose static moves are computed together when one is missing: at
+# W <= 1 the search floods the states near the top of the heap and expands most of
+# them, a weighted search dives and expands few
+PREFETCH_ASTAR, PREFETCH_WEIGHTED = 1024, 4
 
 
 @dataclass(frozen=True, slots=True)
@@ -128,9 +133,10 @@ class _Tables:
 
     Records are arrivals, append-only (a record never changes once written, but
     for its flags): past cost, speed, real time, arriving offset, parent record,
-    grid point, time index. ``slots`` holds the current record of each (grid
-    point, time index) for the grid points reached only: a dense map from grid
-    point to a row, rows handed out on first reach (not arrays over the 4-D grid).
+    grid point, time index. ``slots`` holds the current record (plus one, 0 for
+    none) of each (grid point, time index) for the grid points reached only: a
+    dense map from grid point to a row, rows handed out on first reach (not
+    arrays over the 4-D grid).
     """
 
     def __init__(self, n_cells: int, nt: int, buffer: int) -> None:
@@ -140,12 +146,14 @@ class _Tables:
             np.zeros(cap, np.uint8), np.full(cap, -1, np.int64)]
         self.heap = [np.zeros(cap), np.zeros(cap, np.int64), np.zeros(cap, np.int64)]
         self.row_of_cell = np.full(n_cells, -1, np.int64)
-        self.slots = np.full((cap, nt + 1), -1, np.int64)
-        self.dom_head = np.full(cap, -1, np.int64)
-        self.buf = (np.zeros(buffer, np.int64), np.zeros(buffer, np.int64),
-                    np.zeros(buffer, np.int64), np.zeros(buffer), np.zeros(buffer),
-                    np.zeros(buffer), np.zeros(buffer, np.int64), np.zeros(buffer, bool))
-        self.req = (np.zeros(core.PREFETCH, np.int64), np.zeros(core.PREFETCH, np.int64))
+        rows = max(cap // 16, 1)  # a row is a whole grid time axis
+        self.slots = np.zeros((rows, nt + 1), np.int64)  # record + 1, 0: none
+        self.dom_head = np.full(rows, -1, np.int64)
+        self.buf = (np.empty(buffer, np.int64), np.empty(buffer, np.int64),
+                    np.empty(buffer, np.int64), np.empty(buffer), np.empty(buffer),
+                    np.empty(buffer), np.empty(buffer, np.int64), np.empty(buffer, bool))
+        n = max(PREFETCH_ASTAR, PREFETCH_WEIGHTED)
+        self.req = (np.zeros(n, np.int64), np.zeros(n, np.int64))
 
     @property
     def store(self) -> tuple:
@@ -163,7 +171,9 @@ class _Tables:
         while reg[core.R_HEAP] + k > self.heap[0].size:
             self.heap = [np.concatenate([a, np.zeros_like(a)]) for a in self.heap]
         while reg[core.R_NROWS] + k > self.slots.shape[0]:
-            self.slots = np.concatenate([self.slots, np.full_like(self.slots, -1)])
+            bigger = np.zeros((2 * self.slots.shape[0], self.slots.shape[1]), np.int64)
+            bigger[: reg[core.R_NROWS]] = self.slots[: reg[core.R_NROWS]]
+            self.slots = bigger
             self.dom_head = np.concatenate([self.dom_head, np.full_like(self.dom_head, -1)])
 
 
@@ -245,10 +255,11 @@ def plan_search(
     g, v, t, heading, parent, cell, l, flags, dom_next = tables.recs
     v[0], heading[0], parent[0], cell[0] = scenario.start.v, -1, -1, start_cell
     tables.row_of_cell[start_cell] = 0
-    tables.slots[0, 0] = 0
+    tables.slots[0, 0] = 1  # record 0
     reg[core.R_HEAP] = core.heap_push(tuple(tables.heap), 0, f0, 0, 0)
     reg[core.R_NREC], reg[core.R_NROWS], reg[core.R_SEQ] = 1, 1, 1
     reg[core.R_BUDGET] = FIRST_BUDGET
+    reg[core.R_PREFETCH] = PREFETCH_ASTAR if relaxed is not None else PREFETCH_WEIGHTED
     reg[core.R_MAX_EXP] = opts.max_expansions if opts.max_expansions is not None else 2**62
     if dyn is None:
         w_far = w_near = opts.weight
@@ -260,7 +271,7 @@ def plan_search(
                     moving is None, moving is not None], dtype=float)
     relaxed_arr = relaxed if relaxed is not None else np.zeros(0)
     rule, limits, profile = gen.rule, gen.limits, heur.profile
-    next_report = t_start + 1.0
+    next_report = t_start + PROGRESS_SECONDS
     proof_at = t_start + PROOF_AFTER_SECONDS
 
     while True:
@@ -300,7 +311,7 @@ def plan_search(
         if progress is not None and now >= next_report:
             progress({"expansions": stats["expansions"], "elapsed": now - t_start,
                       "f": float(fr[core.F_BEST])})
-            next_report = now + 1.0
+            next_report = now + PROGRESS_SECONDS
 
 
 _STAT_REGISTERS = {"expansions": core.R_EXPANSIONS, "pushed": core.R_PUSHED,

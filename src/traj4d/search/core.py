@@ -7,8 +7,9 @@ call overhead per expansion, far more than the arithmetic. The loop returns to
 Python whenever it needs something only Python has:
 
 * ``NEED_STATIC``: the static move status of the next state's turn window is
-  not known yet. The loop asks for it (and for the unknown windows of the
-  states next in the heap, a prefetch that only fills a cache) without popping
+  not known yet. The loop asks for it, and for the unknown windows of the
+  first ``reg[R_PREFETCH]`` entries of the heap array (a prefetch that only
+  fills a cache: the states near the top of the heap), without popping
   anything; ``astar.py`` runs the exact segment tests and calls again.
 * ``NEED_MOVING``: the candidate successors of the state just expanded wait
   for the moving-obstacle test (``b_free``), which runs in Python.
@@ -40,8 +41,8 @@ GOAL, EXHAUSTED, NEED_STATIC, NEED_MOVING, GROW, YIELD, LIMIT = range(7)
 # integer registers, ``reg``
 (R_NREC, R_HEAP, R_SEQ, R_EXPANSIONS, R_PUSHED, R_POPPED, R_STALE, R_REOPENED,
  R_DOMINATED, R_PHASE, R_PARENT, R_NBUF, R_RESULT, R_NROWS, R_NREQ, R_BUDGET,
- R_MAX_EXP) = range(17)
-N_REG = 17
+ R_MAX_EXP, R_PREFETCH) = range(18)
+N_REG = 18
 # float registers, ``fr``: the f of the last state expanded
 F_BEST = 0
 
@@ -54,7 +55,6 @@ CLOSED, SUPERSEDED, UNIT_WEIGHT = 1, 2, 4
 # phases of ``reg[R_PHASE]``
 IDLE, AWAIT_MOVING, READY = 0, 1, 2
 
-PREFETCH = 64  # heap entries looked at for unknown static windows on NEED_STATIC
 
 
 @njit(cache=True)
@@ -134,7 +134,8 @@ def run(reg, fr, recs, heap, store, static, rule, limits, win_ptr, win_idx, goal
 
     ``recs``: (g, v, t, heading, parent, cell, l, flags, dom_next) per arrival;
     ``heap``: (f, insertion number, record); ``store``: (row_of_cell, slots,
-    dom_head), the record of each (grid point, time index) and the last expanded
+    dom_head), the record + 1 of each (grid point, time index) (0: none, so a
+    new table is zeros, which costs nothing until touched) and the last expanded
     arrival per grid point (dominance chains); ``static``: (row_of_cell, status)
     of the static move table; ``buf``: (offset, target, l, v, step_time, g,
     replaced record, free); ``req``: (cells, headings) asked for on NEED_STATIC.
@@ -189,7 +190,7 @@ def run(reg, fr, recs, heap, store, static, rule, limits, win_ptr, win_idx, goal
                     row = reg[R_NROWS]
                     row_of_cell[tg] = row
                     reg[R_NROWS] += 1
-                slots[row, b_l[i]] = s
+                slots[row, b_l[i]] = s + 1
                 h = kd * d + kt * max(time_to_go_one(d, b_v[i], v_max, a_max, a_min, vg, mode),
                                       0.0)
                 if use_relaxed and w <= 1:
@@ -233,7 +234,7 @@ def run(reg, fr, recs, heap, store, static, rule, limits, win_ptr, win_idx, goal
             # ask for this window and for the unknown ones of the states next in line
             req_cell, req_heading = req
             reg[R_NREQ] = 0
-            for j in range(min(PREFETCH, reg[R_HEAP])):
+            for j in range(min(reg[R_PREFETCH], reg[R_HEAP], req_cell.size)):
                 q = heap[2][j]
                 if flags[q] & (CLOSED | SUPERSEDED) or cell[q] == goal_cell:
                     continue
@@ -278,7 +279,7 @@ def run(reg, fr, recs, heap, store, static, rule, limits, win_ptr, win_idx, goal
             if use_relaxed and not np.isfinite(relaxed[tg]) and _weight(goal_dist[tg], par) <= 1:
                 continue  # the goal cannot be reached from there: no arrival
             row = row_of_cell[tg]
-            ex = slots[row, li] if row >= 0 else -1
+            ex = slots[row, li] - 1 if row >= 0 else -1
             if ex >= 0:
                 margin = 1e-9 * abs(g_new)
                 if not (g_new < g[ex] - margin

@@ -133,10 +133,11 @@ class SuccessorGenerator:
         self.windows = self._turn_windows()
         # the turn windows as one index array: heading h's window is
         # win_idx[win_ptr[h]:win_ptr[h + 1]], and heading -1 (none yet) the last
-        wins = [np.r_[np.arange(a, b), np.arange(c, d)].astype(np.int64)
-                for a, b, c, d in self.windows.tolist()]
-        self.win_idx = np.concatenate(wins)
-        self.win_ptr = np.r_[0, np.cumsum([w.size for w in wins])].astype(np.int64)
+        starts = self.windows[:, [0, 2]].ravel()  # each window's two ranges, in order
+        runs = (self.windows[:, [1, 3]] - self.windows[:, [0, 2]]).ravel()
+        first = np.repeat(starts - (np.cumsum(runs) - runs), runs)
+        self.win_idx = np.arange(int(runs.sum()), dtype=np.int64) + first
+        self.win_ptr = np.r_[0, np.cumsum(runs.reshape(-1, 2).sum(axis=1))].astype(np.int64)
         self._point_state = np.full(space.n_cells, -1, dtype=np.int8)  # -1 unknown, 0, 1
         # static move status per (grid point, offset), filled lazily: -1 unknown, 0, 1
         # (the compiled search loop reads it)
