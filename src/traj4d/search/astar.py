@@ -86,6 +86,7 @@ INITIAL_CAPACITY = 4096  # records, heap entries and grid point rows before the 
 # W <= 1 the search floods the states near the top of the heap and expands most of
 # them, a weighted search dives and expands few
 PREFETCH_ASTAR, PREFETCH_WEIGHTED = 1024, 4
+STATIC_CHUNK = 128  # prefetched windows whose exact tests run between two looks at the clock
 
 
 @dataclass(frozen=True, slots=True)
@@ -252,8 +253,9 @@ def plan_search(
     reg = np.zeros(core.N_REG, np.int64)
     fr = np.zeros(1)
     # the start: record 0, its own grid point's row 0, the first heap entry
-    g, v, t, heading, parent, cell, l, flags, dom_next = tables.recs
-    v[0], heading[0], parent[0], cell[0] = scenario.start.v, -1, -1, start_cell
+    for name, value in (("v", scenario.start.v), ("heading", -1), ("parent", -1),
+                        ("cell", start_cell)):
+        tables.record(name)[0] = value
     tables.row_of_cell[start_cell] = 0
     tables.slots[0, 0] = 1  # record 0
     reg[core.R_HEAP] = core.heap_push(tuple(tables.heap), 0, f0, 0, 0)
@@ -291,10 +293,16 @@ def plan_search(
         if code == core.GROW:
             tables.grow(reg)
         elif code == core.NEED_STATIC:
+            # the state at the top first (request 0), then the prefetch, a chunk at a
+            # time so that a time limit is honoured within a chunk's exact tests
             n = int(reg[core.R_NREQ])
-            wins = [gen.window(h) for h in tables.req[1][:n].tolist()]
-            gen.static_ok(np.repeat(tables.req[0][:n], [w.size for w in wins]),
-                          np.concatenate(wins))
+            for a in range(0, n, STATIC_CHUNK):
+                b = min(a + STATIC_CHUNK, n)
+                cells, heads = tables.req[0][a:b], tables.req[1][a:b]
+                wins = [gen.window(h) for h in heads.tolist()]
+                gen.static_ok(np.repeat(cells, [w.size for w in wins]), np.concatenate(wins))
+                if clock() > deadline:
+                    break
         elif code == core.NEED_MOVING:
             tables.buf[7][: reg[core.R_NBUF]] = _moving_free(tables, reg, gen)
         now = clock()
