@@ -167,15 +167,30 @@ class _Tables:
     def grow(self, reg: np.ndarray) -> None:
         """Room for the ``reg[R_NBUF]`` successors waiting to be pushed."""
         k = int(reg[core.R_NBUF])
-        while reg[core.R_NREC] + k > self.recs[0].size:
-            self.recs = [np.concatenate([a, np.zeros_like(a)]) for a in self.recs]
-        while reg[core.R_HEAP] + k > self.heap[0].size:
-            self.heap = [np.concatenate([a, np.zeros_like(a)]) for a in self.heap]
+        # records and heap entries are written before they are read: the new halves
+        # stay unwritten (np.empty), and only the part in use is copied
+        self.recs = _doubled(self.recs, int(reg[core.R_NREC]), k)
+        self.heap = _doubled(self.heap, int(reg[core.R_HEAP]), k)
         while reg[core.R_NROWS] + k > self.slots.shape[0]:
             bigger = np.zeros((2 * self.slots.shape[0], self.slots.shape[1]), np.int64)
             bigger[: reg[core.R_NROWS]] = self.slots[: reg[core.R_NROWS]]
             self.slots = bigger
             self.dom_head = np.concatenate([self.dom_head, np.full_like(self.dom_head, -1)])
+
+
+def _doubled(arrays: list[np.ndarray], used: int, more: int) -> list[np.ndarray]:
+    """``arrays`` with room for ``more`` beyond ``used``, doubling their size as needed."""
+    size = arrays[0].size
+    if used + more <= size:
+        return arrays
+    while used + more > size:
+        size *= 2
+    out = []
+    for a in arrays:
+        b = np.empty(size, a.dtype)
+        b[:used] = a[:used]
+        out.append(b)
+    return out
 
 
 def plan_search(
