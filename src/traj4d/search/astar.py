@@ -144,8 +144,11 @@ class _Tables:
         cap = INITIAL_CAPACITY
         self.recs = [np.zeros(cap), np.zeros(cap), np.zeros(cap)] + [
             np.zeros(cap, np.int64) for _ in range(4)] + [
-            np.zeros(cap, np.uint8), np.full(cap, -1, np.int64)]
-        self.heap = [np.zeros(cap), np.zeros(cap, np.int64), np.zeros(cap, np.int64)]
+            np.zeros(cap, np.uint8), np.full(cap, -1, np.int64), np.zeros(cap, np.int64),
+            np.zeros(cap)]
+        runs = max(cap // 16, 1)  # one per expansion that pushed anything
+        self.heap = [np.zeros(runs), np.zeros(runs, np.int64), np.zeros(runs, np.int64)]
+        self.runs = [np.zeros(runs, np.int64) for _ in range(3)]
         self.row_of_cell = np.full(n_cells, -1, np.int64)
         rows = max(cap // 16, 1)  # a row is a whole grid time axis
         self.slots = np.zeros((rows, nt + 1), np.int64)  # record + 1, 0: none
@@ -161,8 +164,10 @@ class _Tables:
         return (self.row_of_cell, self.slots, self.dom_head)
 
     def record(self, name: str) -> np.ndarray:
-        """One record column: g, v, t, heading, parent, cell or l."""
-        return self.recs[("g", "v", "t", "heading", "parent", "cell", "l").index(name)]
+        """One record column: g, v, t, heading, parent, cell, l, flags, dom_next, order
+        or order_f (``core.run``)."""
+        return self.recs[("g", "v", "t", "heading", "parent", "cell", "l", "flags",
+                          "dom_next", "order", "order_f").index(name)]
 
     def grow(self, reg: np.ndarray) -> None:
         """Room for the ``reg[R_NBUF]`` successors waiting to be pushed."""
@@ -170,7 +175,10 @@ class _Tables:
         # records and heap entries are written before they are read: the new halves
         # stay unwritten (np.empty), and only the part in use is copied
         self.recs = _doubled(self.recs, int(reg[core.R_NREC]), k)
-        self.heap = _doubled(self.heap, int(reg[core.R_HEAP]), k)
+        # a run per expansion that pushed; the heap holds at most one entry per run
+        n_runs, in_heap = int(reg[core.R_NRUNS]), int(reg[core.R_HEAP])
+        self.runs = _doubled(self.runs, n_runs, 1)
+        self.heap = _doubled(self.heap, in_heap, n_runs + 1 - in_heap)
         while reg[core.R_NROWS] + k > self.slots.shape[0]:
             bigger = np.zeros((2 * self.slots.shape[0], self.slots.shape[1]), np.int64)
             bigger[: reg[core.R_NROWS]] = self.slots[: reg[core.R_NROWS]]
@@ -269,12 +277,14 @@ def plan_search(
     fr = np.zeros(1)
     # the start: record 0, its own grid point's row 0, the first heap entry
     for name, value in (("v", scenario.start.v), ("heading", -1), ("parent", -1),
-                        ("cell", start_cell)):
+                        ("cell", start_cell), ("order", 0), ("order_f", f0)):
         tables.record(name)[0] = value
     tables.row_of_cell[start_cell] = 0
     tables.slots[0, 0] = 1  # record 0
+    for run_array, value in zip(tables.runs, (0, 1, 0), strict=True):  # run 0: record 0
+        run_array[0] = value
     reg[core.R_HEAP] = core.heap_push(tuple(tables.heap), 0, f0, 0, 0)
-    reg[core.R_NREC], reg[core.R_NROWS], reg[core.R_SEQ] = 1, 1, 1
+    reg[core.R_NREC], reg[core.R_NROWS], reg[core.R_SEQ], reg[core.R_NRUNS] = 1, 1, 1, 1
     reg[core.R_BUDGET] = FIRST_BUDGET
     reg[core.R_PREFETCH] = PREFETCH_ASTAR if relaxed is not None else PREFETCH_WEIGHTED
     reg[core.R_MAX_EXP] = opts.max_expansions if opts.max_expansions is not None else 2**62
@@ -293,7 +303,8 @@ def plan_search(
 
     while True:
         t_call = clock()
-        code = core.run(reg, fr, tuple(tables.recs), tuple(tables.heap), tables.store,
+        code = core.run(reg, fr, tuple(tables.recs), tuple(tables.heap), tuple(tables.runs),
+                        tables.store,
                         (gen.static_table.row_of_cell, gen.static_table.data), rule, limits,
                         gen.win_ptr, gen.win_idx, gen.goal_distance_at, relaxed_arr, par,
                         profile, tables.buf, tables.req)

@@ -22,9 +22,15 @@ exactly: the loop keeps its position in ``reg`` (the phase, the state whose
 successors wait, the buffer length), so the sequence of states expanded does
 not depend on where it returned.
 
-The open list is a binary heap ordered by (f, insertion number); a state's
-successors get their numbers in the order of a stable sort by f, so ties go to
-insertion order, as in networkx's A*.
+The open list is ordered by (f, insertion number); a state's successors get
+their numbers in the order of a stable sort by f, so ties go to insertion
+order, as in networkx's A*. It is stored as *runs*: each expansion's pushed
+successors, sorted by f once, form one run, and a binary heap holds each
+unfinished run's next entry (f, number, run). Popping takes a run's head and
+puts its next entry in its place. The order of pops is exactly that of a heap
+of every pushed entry, but the heap holds one entry per expansion rather than
+one per successor (fig14: thousands instead of 1.6 million), so it stays in
+cache.
 """
 
 from __future__ import annotations
@@ -41,13 +47,15 @@ GOAL, EXHAUSTED, NEED_STATIC, NEED_MOVING, GROW, YIELD, LIMIT = range(7)
 # integer registers, ``reg``
 (R_NREC, R_HEAP, R_SEQ, R_EXPANSIONS, R_PUSHED, R_POPPED, R_STALE, R_REOPENED,
  R_DOMINATED, R_PHASE, R_PARENT, R_NBUF, R_RESULT, R_NROWS, R_NREQ, R_BUDGET,
- R_MAX_EXP, R_PREFETCH) = range(18)
-N_REG = 18
+ R_MAX_EXP, R_PREFETCH, R_NRUNS) = range(19)
+N_REG = 19
 # float registers, ``fr``: the f of the last state expanded
 F_BEST = 0
 
 # ``par``: the search's numbers
 P_KD, P_KT, P_W_FAR, P_W_NEAR, P_RADIUS, P_RELAXED, P_DOMINANCE, P_MOVING = range(8)
+
+PER_RUN = 4  # entries of one run looked at by the static prefetch
 
 # record flags
 CLOSED, SUPERSEDED, UNIT_WEIGHT = 1, 2, 4
@@ -70,11 +78,11 @@ def _swap(hf, hs, hr, a, b):
 
 
 @njit(cache=True)
-def heap_push(heap, n, f, seq, rec):
-    """Push (f, seq, rec) onto the heap of ``n`` entries; return the new size."""
+def heap_push(heap, n, f, seq, run):
+    """Push (f, seq, run) onto the heap of ``n`` entries; return the new size."""
     hf, hs, hr = heap
     i = n
-    hf[i], hs[i], hr[i] = f, seq, rec
+    hf[i], hs[i], hr[i] = f, seq, run
     while i > 0:
         up = (i - 1) >> 1
         if not _less(hf, hs, i, up):
@@ -85,11 +93,25 @@ def heap_push(heap, n, f, seq, rec):
 
 
 @njit(cache=True)
-def _heap_pop(heap, n):
-    """Remove the top entry of the heap of ``n`` entries; return the new size."""
+def _consume(heap, n, runs, order_f):
+    """Move the top run of the heap of ``n`` entries past its head; return the new size."""
     hf, hs, hr = heap
-    n -= 1
-    hf[0], hs[0], hr[0] = hf[n], hs[n], hr[n]
+    run_pos, run_end, run_base = runs
+    top = hr[0]
+    p = run_pos[top] + 1
+    run_pos[top] = p
+    if p < run_end[top]:  # the run's next entry takes its place
+        hf[0], hs[0] = order_f[p], run_base[top] + p
+    else:  # the run is done
+        n -= 1
+        hf[0], hs[0], hr[0] = hf[n], hs[n], hr[n]
+    _sift_down(heap, n)
+    return n
+
+
+@njit(cache=True)
+def _sift_down(heap, n):
+    hf, hs, hr = heap
     i = 0
     while True:
         left = 2 * i + 1
@@ -102,7 +124,6 @@ def _heap_pop(heap, n):
             break
         _swap(hf, hs, hr, i, best)
         i = best
-    return n
 
 
 @njit(cache=True)
@@ -128,19 +149,22 @@ def _window(win_ptr, win_idx, heading):
 
 
 @njit(cache=True, error_model="numpy")
-def run(reg, fr, recs, heap, store, static, rule, limits, win_ptr, win_idx, goal_dist,
+def run(reg, fr, recs, heap, runs, store, static, rule, limits, win_ptr, win_idx, goal_dist,
         relaxed, par, profile, buf, req):
     """Run the search until it needs Python or ends; return a code (module docstring).
 
-    ``recs``: (g, v, t, heading, parent, cell, l, flags, dom_next) per arrival;
-    ``heap``: (f, insertion number, record); ``store``: (row_of_cell, slots,
+    ``recs``: (g, v, t, heading, parent, cell, l, flags, dom_next, order, order_f)
+    per arrival, the last two the runs' records sorted by f and their f; ``heap``:
+    (f, insertion number, run); ``runs``: (position of the next entry, end, insertion
+    number minus position) per run; ``store``: (row_of_cell, slots,
     dom_head), the record + 1 of each (grid point, time index) (0: none, so a
     new table is zeros, which costs nothing until touched) and the last expanded
     arrival per grid point (dominance chains); ``static``: (row_of_cell, status)
     of the static move table; ``buf``: (offset, target, l, v, step_time, g,
     replaced record, free); ``req``: (cells, headings) asked for on NEED_STATIC.
     """
-    g, v, t, heading, parent, cell, l, flags, dom_next = recs
+    g, v, t, heading, parent, cell, l, flags, dom_next, order, order_f = recs
+    run_pos, run_end, run_base = runs
     row_of_cell, slots, dom_head = store
     st_row, st_data = static
     b_off, b_target, b_l, b_v, b_time, b_g, b_ex, b_free = buf
@@ -161,11 +185,11 @@ def run(reg, fr, recs, heap, store, static, rule, limits, win_ptr, win_idx, goal
                     b_time[k], b_g[k], b_ex[k] = b_time[i], b_g[i], b_ex[i]
                     k += 1
             reg[R_NBUF] = k
-            reg[R_PHASE] = READY
+            reg[R_PHASE] = READY if k > 0 else IDLE  # no run for an empty push
             continue
         if phase == READY:  # push the waiting successors
             k = reg[R_NBUF]
-            if (reg[R_NREC] + k > g.size or reg[R_HEAP] + k > heap[0].size
+            if (reg[R_NREC] + k > g.size or reg[R_NRUNS] + 1 > run_pos.size
                     or reg[R_NROWS] + k > slots.shape[0]):
                 return GROW
             r = reg[R_PARENT]
@@ -197,12 +221,15 @@ def run(reg, fr, recs, heap, store, static, rule, limits, win_ptr, win_idx, goal
                     h = max(h, relaxed[tg])
                 f_new[i] = b_g[i] + w * h  # eq. 54
             reg[R_NREC] = first + k
-            n = reg[R_HEAP]
-            seq = reg[R_SEQ]
+            # one run: the new records sorted by f (stable), numbered in that order
+            j = first
             for i in np.argsort(f_new, kind="mergesort"):
-                n = heap_push(heap, n, f_new[i], seq, first + i)
-                seq += 1
-            reg[R_HEAP], reg[R_SEQ] = n, seq
+                order[j], order_f[j] = first + i, f_new[i]
+                j += 1
+            seq, run_id = reg[R_SEQ], reg[R_NRUNS]
+            run_pos[run_id], run_end[run_id], run_base[run_id] = first, first + k, seq - first
+            reg[R_HEAP] = heap_push(heap, reg[R_HEAP], order_f[first], seq, run_id)
+            reg[R_SEQ], reg[R_NRUNS] = seq + k, run_id + 1
             reg[R_PUSHED] += k
             reg[R_PHASE] = IDLE
             continue
@@ -211,20 +238,20 @@ def run(reg, fr, recs, heap, store, static, rule, limits, win_ptr, win_idx, goal
             return EXHAUSTED
         if done >= reg[R_BUDGET]:
             return YIELD
-        r = heap[2][0]
+        r = order[run_pos[heap[2][0]]]
         f = heap[0][0]
         if flags[r] & (CLOSED | SUPERSEDED):
-            reg[R_HEAP] = _heap_pop(heap, reg[R_HEAP])
+            reg[R_HEAP] = _consume(heap, reg[R_HEAP], runs, order_f)
             reg[R_POPPED] += 1
             reg[R_STALE] += 1
             continue
         if cell[r] == goal_cell:  # PAPER-NOTES 11: goal test on pop, at any l
-            reg[R_HEAP] = _heap_pop(heap, reg[R_HEAP])
+            reg[R_HEAP] = _consume(heap, reg[R_HEAP], runs, order_f)
             reg[R_POPPED] += 1
             reg[R_RESULT] = r
             return GOAL
         if reg[R_EXPANSIONS] >= reg[R_MAX_EXP]:
-            reg[R_HEAP] = _heap_pop(heap, reg[R_HEAP])
+            reg[R_HEAP] = _consume(heap, reg[R_HEAP], runs, order_f)
             reg[R_POPPED] += 1
             return LIMIT
         c = cell[r]
@@ -232,19 +259,27 @@ def run(reg, fr, recs, heap, store, static, rule, limits, win_ptr, win_idx, goal
         srow = st_row[c]
         if not _window_known(srow, st_data, offs):
             # ask for this window and for the unknown ones of the states next in line
+            # (the next PER_RUN entries of the runs at the top of the heap array)
             req_cell, req_heading = req
-            reg[R_NREQ] = 0
-            for j in range(min(reg[R_PREFETCH], reg[R_HEAP], req_cell.size)):
-                q = heap[2][j]
-                if flags[q] & (CLOSED | SUPERSEDED) or cell[q] == goal_cell:
-                    continue
-                if _window_known(st_row[cell[q]], st_data,
-                                 _window(win_ptr, win_idx, heading[q])):
-                    continue
-                req_cell[reg[R_NREQ]], req_heading[reg[R_NREQ]] = cell[q], heading[q]
-                reg[R_NREQ] += 1
+            n_req, cap = 0, min(reg[R_PREFETCH], req_cell.size)
+            for j in range(reg[R_HEAP]):
+                run_id = heap[2][j]
+                for p in range(run_pos[run_id], min(run_end[run_id], run_pos[run_id] + PER_RUN)):
+                    q = order[p]
+                    if flags[q] & (CLOSED | SUPERSEDED) or cell[q] == goal_cell:
+                        continue
+                    if _window_known(st_row[cell[q]], st_data,
+                                     _window(win_ptr, win_idx, heading[q])):
+                        continue
+                    req_cell[n_req], req_heading[n_req] = cell[q], heading[q]
+                    n_req += 1
+                    if n_req >= cap:
+                        break
+                if n_req >= cap or j + 1 >= cap:
+                    break
+            reg[R_NREQ] = n_req
             return NEED_STATIC
-        reg[R_HEAP] = _heap_pop(heap, reg[R_HEAP])
+        reg[R_HEAP] = _consume(heap, reg[R_HEAP], runs, order_f)
         reg[R_POPPED] += 1
         if par[P_DOMINANCE] > 0 and flags[r] & UNIT_WEIGHT:
             # an expanded arrival at this grid point, same speed and arriving offset,
