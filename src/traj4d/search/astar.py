@@ -51,8 +51,9 @@ Determinism: the open list orders by (f, insertion order), like networkx's A*
 with its ``itertools.count()`` tie breaker, so equal inputs give equal outputs.
 
 The loop itself (pop, goal test, dominance, successors, better arrival, push)
-is compiled (``core.py``): one state at a time, with the open list a binary
-heap ordered by (f, insertion number). It returns to this module for what
+is compiled (``core.py``): one state at a time, with the open list ordered by
+(f, insertion number) and stored as one sorted run per expansion under a
+binary heap of the runs' heads. It returns to this module for what
 only Python has: the exact static segment tests of states about to be
 expanded (cached per grid point and offset in the successor generator), the
 moving-obstacle test of each expansion's successors, larger tables, and the
