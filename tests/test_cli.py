@@ -420,3 +420,16 @@ def test_bad_command_line_exits_2_with_one_line(tmp_path: Path, args: tuple[str,
     assert one_error_line(run).startswith("traj4d"), run
     assert run.stdout == "", run
     assert json_files(tmp_path) == set()
+
+
+def test_summary_names_a_first_compile_and_keeps_it_out_of_search_seconds() -> None:
+    from traj4d.cli import summarize
+    from traj4d.result import Result
+
+    metrics = {"expansions": 18, "search_seconds": 0.012, "compile_seconds": 7.5}
+    first = summarize(Result("paper-fig10", "timeout", "", metrics=metrics))
+    assert "18 expansions, 0.012 s." in first
+    assert "Compiling the search code first took 7.5 s" in first
+    later = summarize(Result("paper-fig10", "timeout", "", metrics={**metrics,
+                                                                   "compile_seconds": 0.2}))
+    assert "Compiling" not in later

@@ -53,6 +53,8 @@ def plan(
         "refined": _zero_metrics(),
         "expansions": int(st.get("expansions", 0)),
         "search_seconds": float(st.get("seconds", 0.0)),
+        # loading the compiled search code, or compiling it on a machine's first use
+        "compile_seconds": float(st.get("compile_seconds", 0.0)),
         "refine_seconds": 0.0,
         "successors_pushed": int(st.get("pushed", 0)),
         "weight": opts.weight,

@@ -141,6 +141,9 @@ def summarize(result, out: str | None = None) -> str:
     parts.append(
         f"Search: {m.get('expansions', 0)} expansions, {m.get('search_seconds', 0.0):.3f} s."
     )
+    if m.get("compile_seconds", 0.0) >= 1.0:
+        parts.append(f"Compiling the search code first took {m['compile_seconds']:.1f} s"
+                     " (once per machine: it is cached for later runs).")
     if out and out != "-":
         parts.append(f"Written to {out}.")
     return " ".join(parts)

@@ -285,3 +285,14 @@ def test_static_random_scenarios_with_dominance_match_exhaustive(seed):
         doc["start"]["v"] = 40
         doc["cost"] = {"kd": 0.1, "kt": 0.9}
     _assert_matches_exhaustive(load_scenario(doc))
+
+
+def test_loading_the_compiled_loop_is_not_search_time():
+    from traj4d.search import core
+
+    s = load_scenario(TINY_CASES["ellipsoid"])
+    plan_search(s, SearchOptions(weight=1.0))  # loaded (or compiled) in this process now
+    again = plan_search(s, SearchOptions(weight=1.0))
+    assert again.stats["compile_seconds"] == 0.0
+    assert core.prepare(core.heap_push, core.HEAP_PUSH_TYPES) == 0.0
+    assert len(core.run.overloads) == 1  # one set of argument types: compiled once

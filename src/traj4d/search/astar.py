@@ -73,7 +73,7 @@ import numpy as np
 
 from ..scenario import Scenario
 from . import core
-from .heuristic import Heuristic
+from .heuristic import TIME_TO_GO_TYPES, Heuristic, time_to_go_many
 from .relaxed import relaxed_cost_to_go
 from .space import SearchSpace
 from .successors import SuccessorGenerator
@@ -211,6 +211,9 @@ def plan_search(
     """Run the A* search of the paper on ``scenario``."""
     opts = options or SearchOptions(weight=scenario.search.weight)
     clock = time.perf_counter
+    # the compiled helpers' load (or first compile) is not search time
+    compile_seconds = core.prepare(core.heap_push, core.HEAP_PUSH_TYPES)
+    compile_seconds += core.prepare(time_to_go_many, TIME_TO_GO_TYPES)
     t_start = clock()
     space = SearchSpace.from_scenario(scenario)
     gen = SuccessorGenerator(scenario, space)
@@ -243,7 +246,7 @@ def plan_search(
         return np.where(d > radius, far, near)
 
     stats = {"expansions": 0, "pushed": 0, "popped": 0, "stale": 0, "reopened": 0,
-             "dominated": 0, "cells_cached": 0}
+             "dominated": 0, "cells_cached": 0, "compile_seconds": compile_seconds}
     start_cell = int(space.cell_id(*space.start_index))
     goal_cell = gen.goal_cell
 
@@ -302,13 +305,20 @@ def plan_search(
     next_report = t_start + PROGRESS_SECONDS
     proof_at = t_start + PROOF_AFTER_SECONDS
 
+    loaded = False
     while True:
+        args = (reg, fr, tuple(tables.recs), tuple(tables.heap), tuple(tables.runs),
+                tables.store, (gen.static_table.row_of_cell, gen.static_table.data), rule,
+                limits, gen.win_ptr, gen.win_idx, gen.goal_distance_at, relaxed_arr, par,
+                profile, tables.buf, tables.req)
+        if not loaded:  # the compiled loop's load (or first compile) is not search time
+            extra = core.prepare(core.run, args)
+            stats["compile_seconds"] += extra
+            t_start, deadline = t_start + extra, deadline + extra
+            next_report, proof_at = next_report + extra, proof_at + extra
+            loaded = True
         t_call = clock()
-        code = core.run(reg, fr, tuple(tables.recs), tuple(tables.heap), tuple(tables.runs),
-                        tables.store,
-                        (gen.static_table.row_of_cell, gen.static_table.data), rule, limits,
-                        gen.win_ptr, gen.win_idx, gen.goal_distance_at, relaxed_arr, par,
-                        profile, tables.buf, tables.req)
+        code = core.run(*args)
         _copy_stats(reg, stats)
         if code == core.GOAL:
             return finish("ok", "", **_path(tables, int(reg[core.R_RESULT]), space))

@@ -35,6 +35,9 @@ cache.
 
 from __future__ import annotations
 
+import time
+
+import numba
 import numpy as np
 from numba import njit
 
@@ -65,6 +68,18 @@ IDLE, AWAIT_MOVING, READY = 0, 1, 2
 
 
 
+def prepare(dispatcher, args: tuple) -> float:
+    """Load ``dispatcher``'s machine code for the types of ``args`` without running it
+    (from numba's cache, or compiled on a machine's first use); the seconds it took,
+    0 when this process has it already. The search keeps this out of its own time."""
+    sig = tuple(numba.typeof(a) for a in args)
+    if sig in dispatcher.overloads:
+        return 0.0
+    t0 = time.perf_counter()
+    dispatcher.compile(sig)
+    return time.perf_counter() - t0
+
+
 @njit(cache=True)
 def _less(hf, hs, a, b):
     return hf[a] < hf[b] or (hf[a] == hf[b] and hs[a] < hs[b])
@@ -75,6 +90,10 @@ def _swap(hf, hs, hr, a, b):
     hf[a], hf[b] = hf[b], hf[a]
     hs[a], hs[b] = hs[b], hs[a]
     hr[a], hr[b] = hr[b], hr[a]
+
+
+# arguments of the types the search passes to heap_push, for prepare()
+HEAP_PUSH_TYPES = ((np.zeros(1), np.zeros(1, np.int64), np.zeros(1, np.int64)), 0, 0.0, 0, 0)
 
 
 @njit(cache=True)

@@ -82,11 +82,15 @@ def time_to_go_one(d: float, vc: float, v_max: float, a_max: float, a_min: float
 
 
 @njit(cache=True)
-def _time_to_go_many(d, vc, v_max, a_max, a_min, vg, mode):
+def time_to_go_many(d, vc, v_max, a_max, a_min, vg, mode):
     out = np.empty(d.size)
     for i in range(d.size):
         out[i] = time_to_go_one(d[i], vc[i], v_max, a_max, a_min, vg, mode)
     return out
+
+
+# arguments of the types Heuristic.time_to_go passes to time_to_go_many (core.prepare)
+TIME_TO_GO_TYPES = (np.zeros(1), np.zeros(1), 1.0, 1.0, -1.0, 0.0, FREE)
 
 
 @dataclass(frozen=True, slots=True)
@@ -115,7 +119,7 @@ class Heuristic:
     def time_to_go(self, d: np.ndarray, vc: np.ndarray) -> np.ndarray:
         """Shortest time over distance ``d`` from speed ``vc`` (eq. 61-79)."""
         d, vc = np.broadcast_arrays(np.asarray(d, float), np.asarray(vc, float))
-        flat = _time_to_go_many(np.ascontiguousarray(d).ravel(),
+        flat = time_to_go_many(np.ascontiguousarray(d).ravel(),
                                 np.ascontiguousarray(vc).ravel(), *self.profile)
         return flat.reshape(d.shape)
 

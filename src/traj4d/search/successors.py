@@ -146,8 +146,11 @@ class SuccessorGenerator:
         self.points = pts  # (n_cells, 3) world coordinates of every grid point
         d = pts - self.goal_point  # eq. 60; the sum written out is np.linalg.norm's, 4x faster
         self.goal_distance_at = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2])
-        self.vmin_at = None if veh.v_min.is_constant else veh.v_min.value(*pts.T)
-        self.vmax_at = None if veh.v_max.is_constant else veh.v_max.value(*pts.T)
+        # float64 always, so that the compiled rule is compiled for one set of types
+        self.vmin_at = None if veh.v_min.is_constant else np.asarray(
+            veh.v_min.value(*pts.T), dtype=float)
+        self.vmax_at = None if veh.v_max.is_constant else np.asarray(
+            veh.v_max.value(*pts.T), dtype=float)
 
     # -- static part, cached per grid point ---------------------------------
     def points_free(self, cells: np.ndarray) -> np.ndarray:
