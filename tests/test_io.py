@@ -270,3 +270,15 @@ def test_unknown_keys_are_ignored_and_extras_kept(tmp_path):
 def test_result_from_json_names_the_given_file():
     with pytest.raises(ResultFormatError, match=r"^memory: status: "):
         result_from_json(mutate(status=1), "memory")
+
+
+def test_a_failed_write_names_the_file_asked_for_and_leaves_no_temporary(tmp_path):
+    r = Result("paper-fig10", "no_path", "nothing")
+    with pytest.raises(OSError) as missing_dir:
+        write_result(r, tmp_path / "missing" / "r.json")
+    assert missing_dir.value.filename == str(tmp_path / "missing" / "r.json")
+    (tmp_path / "taken").mkdir()  # the temporary file is written, the replace fails
+    with pytest.raises(OSError) as onto_dir:
+        write_result(r, tmp_path / "taken")
+    assert onto_dir.value.filename == str(tmp_path / "taken")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["taken"]

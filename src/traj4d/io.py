@@ -132,8 +132,12 @@ def write_result(result: Result, path: str | os.PathLike[str]) -> None:
     path = Path(path)
     text = dumps_result(result)
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    except OSError as exc:  # name the file asked for, not the temporary one
+        tmp.unlink(missing_ok=True)
+        raise OSError(exc.errno, exc.strerror, str(path)) from exc
 
 
 def trajectory_to_csv(traj: Trajectory, path: str | os.PathLike[str]) -> None:
