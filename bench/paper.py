@@ -1,9 +1,12 @@
 """Benchmark: the paper's five examples at the scenario's W, W = 1 and W = 100.
 
 Run by hand (``make bench`` or ``.venv/bin/python bench/paper.py``); prints a
-table. Search seconds are the median of 5 runs on one core; the paper's times
-are from a 2000-era workstation (section VII). Pass ``--refine`` to add the
-smoothing stage's columns, ``--runs N`` to change the repeat count.
+table. Search seconds are the median of 5 runs on one core, wall time around
+``plan_search``; ``load_s`` is the part of the first run that loaded the
+compiled search code (once per process; the first run on a machine compiles
+it, about 10 s). The paper's times are from a 2000-era workstation (section
+VII). Pass ``--refine`` to add the smoothing stage's columns, ``--runs N`` to
+change the repeat count.
 """
 
 from __future__ import annotations
@@ -28,10 +31,12 @@ def run(name: str, weight: float, runs: int, refine: bool) -> dict:
     s = load_scenario(name)
     times = []
     out = None
+    load = 0.0
     for _ in range(runs):
         t0 = time.perf_counter()
         out = plan_search(s, SearchOptions(weight=weight, time_limit=120))
         times.append(time.perf_counter() - t0)
+        load += out.stats.get("compile_seconds", 0.0)
     row = {
         "name": name,
         "W": weight,
@@ -39,6 +44,7 @@ def run(name: str, weight: float, runs: int, refine: bool) -> dict:
         "seconds": statistics.median(times),
         "expansions": out.stats["expansions"],
         "pushed": out.stats["pushed"],
+        "load_s": load,  # loading the compiled code, once per process (in the first run)
     }
     if out.status == "ok":
         r = traj4d.plan(s, weight=weight, refine=refine, time_limit=120)
@@ -67,8 +73,8 @@ def main() -> None:
     ap.add_argument("--only", nargs="*")
     args = ap.parse_args()
     names = args.only or [f"paper-fig{n}" for n in (10, 11, 12, 13, 14)]
-    cols = ["name", "W", "status", "seconds", "expansions", "pushed", "flight", "distance",
-            "cost", "paper_s", "speedup"]
+    cols = ["name", "W", "status", "seconds", "load_s", "expansions", "pushed", "flight",
+            "distance", "cost", "paper_s", "speedup"]
     if args.refine:
         cols += ["final", "refine_s", "total_s", "r_flight", "r_distance", "r_cost", "saving",
                  "vs_bound", "ipopt"]
@@ -84,7 +90,7 @@ def main() -> None:
                 if v is None:
                     cells.append("")
                 elif isinstance(v, float):
-                    exact = c in ("seconds", "refine_s", "total_s", "vs_bound")
+                    exact = c in ("seconds", "load_s", "refine_s", "total_s", "vs_bound")
                     cells.append(f"{v:.4g}" if exact else f"{v:.1f}")
                 else:
                     cells.append(str(v))
