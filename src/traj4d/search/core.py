@@ -7,10 +7,11 @@ call overhead per expansion, far more than the arithmetic. The loop returns to
 Python whenever it needs something only Python has:
 
 * ``NEED_STATIC``: the static move status of the next state's turn window is
-  not known yet. The loop asks for it, and for the unknown windows of the
-  first ``reg[R_PREFETCH]`` entries of the heap array (a prefetch that only
-  fills a cache: the states near the top of the heap), without popping
-  anything; ``astar.py`` runs the exact segment tests and calls again.
+  not known yet. The loop asks for it, and for up to ``reg[R_PREFETCH]``
+  unknown windows of the states next in line (the next ``PER_RUN`` entries of
+  the runs at the top of the heap array: a prefetch that only fills a cache),
+  without popping anything; ``astar.py`` runs the exact segment tests and
+  calls again.
 * ``NEED_MOVING``: the candidate successors of the state just expanded wait
   for the moving-obstacle test (``b_free``), which runs in Python.
 * ``GROW``: a table is full; ``astar.py`` doubles it and calls again.
@@ -42,7 +43,7 @@ import numpy as np
 from numba import njit
 
 from .heuristic import time_to_go_one
-from .successors import state_successors
+from .successors import L_GOAL, state_successors
 
 # return codes
 GOAL, EXHAUSTED, NEED_STATIC, NEED_MOVING, GROW, YIELD, LIMIT = range(7)
@@ -65,7 +66,6 @@ CLOSED, SUPERSEDED, UNIT_WEIGHT = 1, 2, 4
 
 # phases of ``reg[R_PHASE]``
 IDLE, AWAIT_MOVING, READY = 0, 1, 2
-
 
 
 def prepare(dispatcher, args: tuple) -> float:
@@ -191,7 +191,7 @@ def run(reg, fr, recs, heap, runs, store, static, rule, limits, win_ptr, win_idx
     length = rule[1]
     kd, kt = par[P_KD], par[P_KT]
     v_max, a_max, a_min, vg, mode = profile
-    goal_cell = int(limits[10])
+    goal_cell = int(limits[L_GOAL])
     use_relaxed = par[P_RELAXED] > 0
     done = 0
     while True:
