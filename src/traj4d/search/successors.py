@@ -201,23 +201,18 @@ class SuccessorGenerator:
         table = self.static_table
         rows = table.rows(cells)
         status = table.data[rows, off]
-        todo = np.flatnonzero(status < 0)
-        if todo.size:
-            n_off = self.heading.size
-            key = np.unique(cells[todo] * n_off + off[todo])  # each new pair once
-            cell, o = key // n_off, key % n_off
-            ni, nj, nk = self.space.shape
-            ci, cj, ck = self.space.unravel(cell)
-            ti, tj, tk = ci + self.di[o], cj + self.dj[o], ck + self.dk[o]
-            ok = (ti >= 0) & (ti < ni) & (tj >= 0) & (tj < nj) & (tk >= 0) & (tk < nk)
-            q = np.flatnonzero(ok)
-            free = self.points_free(cell[q] + self.cell_step[o[q]])
-            ok[q[~free]] = False
-            q = q[free]
-            if self.static_world is not None and q.size:
-                p0 = self.points[cell[q]]
-                ok[q] = self.static_world.segments_free_static(p0, p0 + self.disp[o[q]])
-            table.data[table.rows(cell), o] = ok
+        if (status < 0).any():
+            # each new pair once; the ones that leave the grid are settled on the way
+            new_rows, cell, o = _new_moves(np.asarray(cells, np.int64), rows,
+                                           np.asarray(off, np.int64), table.data, self.di,
+                                           self.dj, self.dk, self.space.shape)
+            if cell.size:
+                ok = self.points_free(cell + self.cell_step[o])
+                q = np.flatnonzero(ok)
+                if self.static_world is not None and q.size:
+                    p0 = self.points[cell[q]]
+                    ok[q] = self.static_world.segments_free_static(p0, p0 + self.disp[o[q]])
+                table.data[new_rows, o] = ok
             status = table.data[rows, off]
         return status > 0
 
@@ -435,6 +430,31 @@ def state_successors(cell, l, vc, came, t_s, offs, status, rule, limits, out, n)
                 o_off[n], o_target[n], o_l[n], o_v[n], o_time[n] = o, goal_cell, l + m, vg, step
                 n += 1
     return n
+
+
+@njit(cache=True)
+def _new_moves(cells, rows, off, status, di, dj, dk, shape):
+    """The (grid point, offset) pairs among these whose static status is unknown (-1),
+    each once, in first-seen order, as (row, grid point, offset) arrays. They are
+    marked pending (-2); a pair whose target leaves the grid is settled (0) instead."""
+    ni, nj, nk = shape
+    out_r = np.empty(cells.size, np.int64)
+    out_c = np.empty(cells.size, np.int64)
+    out_o = np.empty(cells.size, np.int64)
+    n = 0
+    for i in range(cells.size):
+        r, o = rows[i], off[i]
+        if status[r, o] != -1:
+            continue
+        c = cells[i]
+        ti, tj, tk = c // (nj * nk) + di[o], (c // nk) % nj + dj[o], c % nk + dk[o]
+        if ti < 0 or ti >= ni or tj < 0 or tj >= nj or tk < 0 or tk >= nk:
+            status[r, o] = 0
+            continue
+        status[r, o] = -2
+        out_r[n], out_c[n], out_o[n] = r, c, o
+        n += 1
+    return out_r[:n], out_c[:n], out_o[:n]
 
 
 @njit(cache=True, error_model="numpy")
