@@ -289,10 +289,14 @@ def test_static_random_scenarios_with_dominance_match_exhaustive(seed):
 
 def test_loading_the_compiled_loop_is_not_search_time():
     from traj4d.search import core
+    from traj4d.search.heuristic import time_to_go_many
+    from traj4d.search.successors import new_moves
 
     s = load_scenario(TINY_CASES["ellipsoid"])
     plan_search(s, SearchOptions(weight=1.0))  # loaded (or compiled) in this process now
     again = plan_search(s, SearchOptions(weight=1.0))
     assert again.stats["compile_seconds"] == 0.0
     assert core.prepare(core.heap_push, core.HEAP_PUSH_TYPES) == 0.0
-    assert len(core.run.overloads) == 1  # one set of argument types: compiled once
+    # the types prepared are the types the search passes: each is compiled once
+    for kernel in (core.run, core.heap_push, time_to_go_many, new_moves):
+        assert len(kernel.overloads) == 1, kernel

@@ -76,7 +76,7 @@ from . import core
 from .heuristic import TIME_TO_GO_TYPES, Heuristic, time_to_go_many
 from .relaxed import relaxed_cost_to_go
 from .space import SearchSpace
-from .successors import SuccessorGenerator
+from .successors import NEW_MOVES_TYPES, SuccessorGenerator, new_moves
 
 PROOF_AFTER_SECONDS = 1.0  # search time before the unreachability proofs run
 PROGRESS_SECONDS = 1.0  # between progress reports (the first after this long)
@@ -214,6 +214,7 @@ def plan_search(
     # the compiled helpers' load (or first compile) is not search time
     compile_seconds = core.prepare(core.heap_push, core.HEAP_PUSH_TYPES)
     compile_seconds += core.prepare(time_to_go_many, TIME_TO_GO_TYPES)
+    compile_seconds += core.prepare(new_moves, NEW_MOVES_TYPES)
     t_start = clock()
     space = SearchSpace.from_scenario(scenario)
     gen = SuccessorGenerator(scenario, space)

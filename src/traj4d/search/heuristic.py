@@ -107,14 +107,16 @@ class Heuristic:
     @property
     def profile(self) -> tuple[float, float, float, float, int]:
         """(v_max, a_max, a_min, vg, mode): the arguments of :func:`time_to_go_one`."""
+        # floats always, so that the compiled code is compiled for one set of types
+        limits = (float(self.v_max), float(self.a_max), float(self.a_min))
         if self.goal_speed is not None:
-            return (self.v_max, self.a_max, self.a_min, min(self.goal_speed, self.v_max), EXACT)
+            return (*limits, float(min(self.goal_speed, self.v_max)), EXACT)
         cap = self.arrival_cap
         if cap is None or cap >= self.v_max:
-            return (self.v_max, self.a_max, self.a_min, 0.0, FREE)
+            return (*limits, 0.0, FREE)
         # the cap read as an upper bound of the goal speed: a vehicle below it that
         # cannot reach it within d accelerates all the way (eq. 62)
-        return (self.v_max, self.a_max, self.a_min, max(cap, 0.0), AT_MOST)
+        return (*limits, float(max(cap, 0.0)), AT_MOST)
 
     def time_to_go(self, d: np.ndarray, vc: np.ndarray) -> np.ndarray:
         """Shortest time over distance ``d`` from speed ``vc`` (eq. 61-79)."""

@@ -203,7 +203,7 @@ class SuccessorGenerator:
         status = table.data[rows, off]
         if (status < 0).any():
             # each new pair once; the ones that leave the grid are settled on the way
-            new_rows, cell, o = _new_moves(np.asarray(cells, np.int64), rows,
+            new_rows, cell, o = new_moves(np.asarray(cells, np.int64), rows,
                                            np.asarray(off, np.int64), table.data, self.di,
                                            self.dj, self.dk, self.space.shape)
             if cell.size:
@@ -432,8 +432,14 @@ def state_successors(cell, l, vc, came, t_s, offs, status, rule, limits, out, n)
     return n
 
 
+# arguments of the types static_ok passes to new_moves, for core.prepare
+NEW_MOVES_TYPES = (np.zeros(1, np.int64), np.zeros(1, np.int32), np.zeros(1, np.int64),
+                   np.zeros((1, 1), np.int8), np.zeros(1, np.int64), np.zeros(1, np.int64),
+                   np.zeros(1, np.int64), (1, 1, 1))
+
+
 @njit(cache=True)
-def _new_moves(cells, rows, off, status, di, dj, dk, shape):
+def new_moves(cells, rows, off, status, di, dj, dk, shape):
     """The (grid point, offset) pairs among these whose static status is unknown (-1),
     each once, in first-seen order, as (row, grid point, offset) arrays. They are
     marked pending (-2); a pair whose target leaves the grid is settled (0) instead."""
