@@ -71,10 +71,14 @@ IDLE, AWAIT_MOVING, READY = 0, 1, 2
 def prepare(dispatcher, args: tuple) -> float:
     """Load ``dispatcher``'s machine code for the types of ``args`` without running it
     (from numba's cache, or compiled on a machine's first use); the seconds it took,
-    0 when this process has it already. The search keeps this out of its own time."""
-    sig = tuple(numba.typeof(a) for a in args)
-    if sig in dispatcher.overloads:
+    0 when this process has it already. The search keeps this out of its own time.
+
+    Each kernel is called with one set of types (a test holds them to one
+    specialization), so a kernel with any machine code is taken as ready: typing
+    the arguments costs milliseconds, more than a short search."""
+    if dispatcher.overloads:
         return 0.0
+    sig = tuple(numba.typeof(a) for a in args)
     t0 = time.perf_counter()
     dispatcher.compile(sig)
     return time.perf_counter() - t0
