@@ -36,7 +36,9 @@ cache.
 
 from __future__ import annotations
 
+import hashlib
 import time
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -44,6 +46,37 @@ from numba import njit
 
 from .heuristic import time_to_go_one
 from .successors import L_GOAL, state_successors
+
+# files whose compiled code the loop contains: numba keys a cached function on its own
+# file only, so a loop cached before an edit of successors.py would load as current
+SOURCES = ("core.py", "successors.py", "heuristic.py")
+
+
+def drop_stale_cache(folder: Path, sources: tuple[str, ...] = SOURCES,
+                     prefix: str = "core") -> bool:
+    """Delete ``prefix``'s numba cache files in ``folder/__pycache__`` unless they were
+    written from the current ``sources`` (a digest kept beside them); True if deleted.
+    Does nothing where the folder cannot be written (an installed copy: never edited)."""
+    cache = folder / "__pycache__"
+    digest = hashlib.sha256(b"".join((folder / n).read_bytes() for n in sources)).hexdigest()
+    stamp = cache / f"{prefix}.sources"
+    try:
+        if stamp.read_text() == digest:
+            return False
+    except OSError:
+        pass  # no digest yet: whatever is cached is of unknown sources
+    try:
+        stale = list(cache.glob(f"{prefix}.*.nbi")) + list(cache.glob(f"{prefix}.*.nbc"))
+        for f in stale:
+            f.unlink(missing_ok=True)
+        cache.mkdir(exist_ok=True)
+        stamp.write_text(digest)
+    except OSError:
+        return False
+    return bool(stale)
+
+
+drop_stale_cache(Path(__file__).parent)
 
 # return codes
 GOAL, EXHAUSTED, NEED_STATIC, NEED_MOVING, GROW, YIELD, LIMIT = range(7)
