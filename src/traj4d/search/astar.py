@@ -226,8 +226,7 @@ def plan_search(
     if veh.v_max.is_constant:
         v_bound = float(veh.v_max.constant)
     else:
-        pts = space.all_points()
-        v_bound = float(np.max(veh.v_max.value(pts[:, 0], pts[:, 1], pts[:, 2])))
+        v_bound = float(np.max(gen.vmax_at))
     heur = Heuristic(
         kd=kd,
         kt=kt,
@@ -385,8 +384,7 @@ def _arrival_cap(vehicle, gen: SuccessorGenerator) -> float | None:
     """v_max at the goal grid point, where arrivals are clipped (None when constant)."""
     if vehicle.v_max.is_constant:
         return None
-    x, y, h = (np.array([c]) for c in np.ravel(gen.goal_point))
-    return float(vehicle.v_max.value(x, y, h)[0])
+    return float(gen.vmax_at[gen.goal_cell])
 
 
 def _path(tables: _Tables, rec: int, space: SearchSpace) -> dict:

@@ -63,10 +63,8 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
     # per-point speed cap: v_max read at the grid point, the start speed at the start
     if veh.v_max.is_constant:
         cap_inner = np.full(space.shape, float(veh.v_max.constant))
-    else:
-        pts = space.all_points()
-        cap_inner = np.asarray(veh.v_max.value(pts[:, 0], pts[:, 1], pts[:, 2]),
-                               float).reshape(space.shape)
+    else:  # the generator has read the field at every grid point already
+        cap_inner = gen.vmax_at.reshape(space.shape)
     cap_inner = cap_inner.copy()
     cap_inner[space.start_index] = max(cap_inner[space.start_index], scenario.start.v)
     inv_cap = np.zeros(shape)

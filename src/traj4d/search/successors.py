@@ -99,8 +99,6 @@ class SuccessorGenerator:
         self.static_world = World(static) if static else None
         self.moving_world = World(moving) if moving else None
         veh = scenario.vehicle
-        self.v_min_field = veh.v_min
-        self.v_max_field = veh.v_max
         self.a_min = veh.a_min
         self.a_max = veh.a_max
         self.yaw_rate_max = veh.yaw_rate_max
@@ -167,8 +165,7 @@ class SuccessorGenerator:
             if self.static_world is None:
                 self._point_state[fresh] = 1
             else:
-                pts = self.space.to_world(*self.space.unravel(fresh))
-                self._point_state[fresh] = self.static_world.points_free(pts, 0.0)
+                self._point_state[fresh] = self.static_world.points_free(self.points[fresh], 0.0)
             known = self._point_state[cells]
         return known > 0
 
@@ -360,12 +357,12 @@ def state_successors(cell, l, vc, came, t_s, offs, status, rule, limits, out, n)
             turn = abs((heading[o] - heading[came] + math.pi) % (2 * math.pi) - math.pi)
             if not (turn <= limit * (1 + TOL) + TOL):
                 continue
-        vmin = limits[L_VMIN] if vmin_at.size == 0 else vmin_at[target]
-        vmax = limits[L_VMAX] if vmax_at.size == 0 else vmax_at[target]
-        two_d = 2 * dd
         if has_goal_speed and target == goal_cell:
             into = o  # arrivals at the goal only at exactly the goal speed, after the rest
             continue
+        vmin = limits[L_VMIN] if vmin_at.size == 0 else vmin_at[target]
+        vmax = limits[L_VMAX] if vmax_at.size == 0 else vmax_at[target]
+        two_d = 2 * dd
         # eq. 48-49: shortest step time (accelerate at a_max, then hold v_max)
         v_acc = math.sqrt(vc2 + (2 * amax) * dd)
         d_t1 = (vmax * vmax - vc2) / (2 * amax)
