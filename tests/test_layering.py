@@ -30,7 +30,7 @@ DESIGN_LAYERS = [
     "scenario",
     "result",
     "geometry | vehicle | trajectory",
-    "expressions",
+    "expressions | options",
     "errors",
 ]
 

@@ -13,7 +13,10 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 __all__ = [
+    "Planner",
     "Result",
+    "Status",
+    "StopCondition",
     "Scenario",
     "Trajectory",
     "builtin_scenarios",
@@ -28,6 +31,9 @@ __version__ = "0.1.0"
 
 _LAZY = {
     "plan": ("api", "plan"),
+    "Planner": ("api", "Planner"),
+    "Status": ("result", "Status"),
+    "StopCondition": ("options", "StopCondition"),
     "load_scenario": ("scenario", "load_scenario"),
     "builtin_scenarios": ("scenario", "builtin_scenarios"),
     "Scenario": ("scenario", "Scenario"),
@@ -39,9 +45,10 @@ _LAZY = {
 }
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .api import plan
+    from .api import Planner, plan
     from .io import read_result, write_result
-    from .result import Result
+    from .options import StopCondition
+    from .result import Result, Status
     from .scenario import Scenario, builtin_scenarios, load_scenario
     from .trajectory import Trajectory
     from .verification import verify

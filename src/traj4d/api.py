@@ -1,8 +1,16 @@
-"""The facade: ``plan(scenario) -> Result``.
+"""The facade: ``plan(scenario) -> Result``, and the :class:`Planner` behind it.
 
-Loads the scenario when given a path or a built-in name, runs the search,
-verifies the coarse path against the exact geometry before calling it ``ok``,
-refines it (CasADi) when asked, and fills the metrics of RESULT-FORMAT.md.
+A Planner sets a scenario up once and solves it as often as asked; ``plan`` is
+the one-line form. Each solve runs the search, verifies the coarse path against
+the exact geometry before calling it ``ok``, refines it (CasADi) when asked, and
+fills the metrics of docs/result-format.md.
+
+One ``time_limit`` bounds the whole solve (docs/architecture.md, "Stopping"):
+the search may spend all of it, and the refinement gets what the search left;
+time spent loading or first compiling the search code does not count. A
+failure inside a stage (an exception, the search's own path failing
+verification) is a bug: the Result says ``error`` with what failed, never
+``no_path``.
 """
 
 from __future__ import annotations
@@ -12,11 +20,105 @@ import time
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from .result import Result
+from .errors import InputError
+from .options import (
+    StopCondition,
+    Stopwatch,
+    check_flag,
+    check_max_expansions,
+    check_time_limit,
+    check_weight,
+)
+from .result import Result, Status
 from .scenario import Scenario, load_scenario
 from .trajectory import Trajectory
 
 DEFAULT_TIME_LIMIT = 60.0
+
+
+class Planner:
+    """Plans one scenario; set up on the first :meth:`solve`, reused by the next ones.
+
+    ``Planner(scenario).solve(weight=100)`` then ``.solve(weight=1)`` pays for
+    the grid, the successor generator and its static segment cache once.
+    """
+
+    def __init__(self, scenario: Scenario | str | os.PathLike | Mapping) -> None:
+        from .search.astar import Search
+
+        self.scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+        self._search = Search(self.scenario)
+
+    def solve(
+        self,
+        *,
+        refine: bool = True,
+        weight: float | None = None,
+        time_limit: float | None = DEFAULT_TIME_LIMIT,
+        max_expansions: int | None = None,
+        progress: Callable[[dict], None] | None = None,
+        cancel: Callable[[], bool] | None = None,
+    ) -> Result:
+        """Plan a verified trajectory (see :func:`plan` for the arguments)."""
+        from .search.astar import SearchOptions
+
+        refine = check_flag(refine, "refine")
+        weight = None if weight is None else check_weight(weight)
+        stop = StopCondition(check_time_limit(time_limit), check_max_expansions(max_expansions),
+                             cancel)
+        s = self.scenario
+        dw = s.search.dynamic_weight
+        opts = SearchOptions(
+            weight=weight if weight is not None else s.search.weight,
+            # an explicit weight replaces the scenario's dynamic weighting too
+            dynamic_weight=(dw.far, dw.near, dw.radius) if dw is not None and weight is None
+            else None,
+            time_limit=stop.time_limit,
+            max_expansions=stop.max_expansions,
+        )
+        watch = stop.start()
+        metrics: dict[str, Any] = {"coarse": _zero_metrics(), "refined": _zero_metrics(),
+                                   "expansions": 0, "search_seconds": 0.0,
+                                   "compile_seconds": 0.0, "refine_seconds": 0.0,
+                                   "successors_pushed": 0, "weight": opts.weight}
+        try:
+            return self._solve(opts, watch, metrics, refine, progress)
+        except InputError:
+            raise  # bad input found late (a file read on first use) stays bad input
+        except MemoryError:
+            return Result(s.name, Status.TIMEOUT,
+                          "stopped: the machine ran out of memory", metrics=metrics)
+        except Exception as exc:  # a bug, reported as such (the search does not raise on input)
+            return Result(s.name, Status.ERROR, _internal(f"{type(exc).__name__}: {exc}"),
+                          metrics=metrics)
+
+    def _solve(self, opts, watch: Stopwatch, metrics: dict, refine: bool,
+               progress: Callable[[dict], None] | None) -> Result:
+        from .verification import verify
+
+        s = self.scenario
+        outcome = self._search.run(opts, progress=progress, stopwatch=watch)
+        st = outcome.stats
+        metrics.update({
+            "expansions": int(st.get("expansions", 0)),
+            "search_seconds": float(st.get("seconds", 0.0)),
+            # loading the compiled search code, or compiling it on a machine's first use
+            "compile_seconds": float(st.get("compile_seconds", 0.0)),
+            "successors_pushed": int(st.get("pushed", 0)),
+        })
+        if outcome.status != Status.OK:
+            return Result(s.name, Status(outcome.status), outcome.message, metrics=metrics)
+        coarse = Trajectory.from_points(outcome.t, outcome.points, outcome.v)
+        check = verify(s, coarse, kind="coarse")
+        if not check.ok:
+            # never return an unverified path: this is a bug, reported as such
+            return Result(s.name, Status.ERROR, _internal(
+                f"the search's path failed verification ({check.violations[0].message})"),
+                metrics=metrics)
+        metrics["coarse"] = coarse.metrics(s.cost.kd, s.cost.kt)
+        if not refine:
+            return Result(s.name, Status.OK, "", coarse=coarse, metrics=metrics)
+        return _refine(s, coarse, metrics, watch)
 
 
 def plan(
@@ -27,71 +129,50 @@ def plan(
     time_limit: float | None = DEFAULT_TIME_LIMIT,
     max_expansions: int | None = None,
     progress: Callable[[dict], None] | None = None,
+    cancel: Callable[[], bool] | None = None,
 ) -> Result:
-    """Plan a verified 4-D trajectory for ``scenario``.
+    """Plan a verified 4-D trajectory for ``scenario`` (a Scenario, a file, a built-in name).
 
     ``weight`` overrides the scenario's W (and its dynamic weighting);
-    ``time_limit`` (seconds) and ``max_expansions`` bound the search, ending in
-    status ``timeout``. The returned Result is truthy only when ``status == "ok"``.
+    ``time_limit`` (seconds, the whole plan: search, then refinement with what
+    is left), ``max_expansions`` and ``cancel`` (called now and then; True
+    stops) end the search in status ``timeout``. Bad arguments raise
+    :class:`~traj4d.errors.ArgumentError` (a ``ValueError``). The returned
+    Result is truthy only when its status is ``ok``.
     """
-    from .search.astar import SearchOptions, plan_search
-    from .verification import verify
-
-    s = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-    dw = s.search.dynamic_weight
-    opts = SearchOptions(
-        weight=float(weight) if weight is not None else s.search.weight,
-        # an explicit weight replaces the scenario's dynamic weighting too
-        dynamic_weight=(dw.far, dw.near, dw.radius) if dw is not None and weight is None else None,
-        time_limit=time_limit,
-        max_expansions=max_expansions,
-    )
-    outcome = plan_search(s, opts, progress=progress)
-    st = outcome.stats
-    metrics: dict[str, Any] = {
-        "coarse": _zero_metrics(),
-        "refined": _zero_metrics(),
-        "expansions": int(st.get("expansions", 0)),
-        "search_seconds": float(st.get("seconds", 0.0)),
-        # loading the compiled search code, or compiling it on a machine's first use
-        "compile_seconds": float(st.get("compile_seconds", 0.0)),
-        "refine_seconds": 0.0,
-        "successors_pushed": int(st.get("pushed", 0)),
-        "weight": opts.weight,
-    }
-    if outcome.status != "ok":
-        return Result(s.name, outcome.status, outcome.message, metrics=metrics)
-    coarse = Trajectory.from_points(outcome.t, outcome.points, outcome.v)
-    check = verify(s, coarse, kind="coarse")
-    if not check.ok:
-        # never return an unverified path: this is a bug, reported as such
-        first = check.violations[0].message
-        return Result(
-            s.name,
-            "no_path",
-            f"internal error: the search's path failed verification ({first})",
-            metrics=metrics,
-        )
-    metrics["coarse"] = coarse.metrics(s.cost.kd, s.cost.kt)
-    if not refine:
-        return Result(s.name, "ok", "", coarse=coarse, metrics=metrics)
-    return _refine(s, coarse, metrics, time_limit)
+    # the arguments are checked before a scenario file is read
+    check_flag(refine, "refine")
+    if weight is not None:
+        check_weight(weight)
+    check_time_limit(time_limit)
+    check_max_expansions(max_expansions)
+    return Planner(scenario).solve(refine=refine, weight=weight, time_limit=time_limit,
+                                   max_expansions=max_expansions, progress=progress,
+                                   cancel=cancel)
 
 
-def _refine(s: Scenario, coarse: Trajectory, metrics: dict, time_limit: float | None) -> Result:
+def _refine(s: Scenario, coarse: Trajectory, metrics: dict, watch: Stopwatch) -> Result:
     from .refine import refine as run_refine
 
+    left = watch.remaining()
+    if left <= 0:
+        return Result(s.name, Status.REFINE_FAILED,
+                      "the search used the whole time limit: no time was left to refine",
+                      coarse=coarse, metrics=metrics)
     t0 = time.perf_counter()
-    out = run_refine(s, coarse, time_limit=time_limit)
+    out = run_refine(s, coarse, time_limit=None if left == float("inf") else left)
     metrics["refine_seconds"] = time.perf_counter() - t0
     for key, value in out.stats.items():
         metrics[f"refine_{key}"] = value
     if out.status != "ok":
-        return Result(s.name, "refine_failed", out.message, coarse=coarse, metrics=metrics)
+        return Result(s.name, Status.REFINE_FAILED, out.message, coarse=coarse, metrics=metrics)
     metrics["refined"] = out.trajectory.metrics(s.cost.kd, s.cost.kt)
-    return Result(
-        s.name, "ok", out.message, coarse=coarse, refined=out.trajectory, metrics=metrics
-    )
+    return Result(s.name, Status.OK, out.message, coarse=coarse, refined=out.trajectory,
+                  metrics=metrics)
+
+
+def _internal(what: str) -> str:
+    return f"internal error (a bug in traj4d, please report it): {what}"
 
 
 def _zero_metrics() -> dict[str, float]:

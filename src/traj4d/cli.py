@@ -1,7 +1,8 @@
 """The command line: ``traj4d plan | verify | plot | scenarios | info``.
 
-Exit codes: 0 ok, 1 no trajectory or an invalid result, 2 bad input. Errors are
-one line on stderr, never a traceback. Heavy modules are imported inside the
+Exit codes: 0 ok (or refine_failed: the coarse path is valid), 1 no trajectory
+(no_path, timeout) or an invalid result, 2 bad input, 3 an internal error (a
+bug). Errors are one line on stderr, never a traceback. Heavy modules are imported inside the
 commands so that ``traj4d --help`` and bad-input answers stay fast.
 """
 
@@ -12,9 +13,10 @@ import sys
 import time
 from collections.abc import Sequence
 
-from .errors import InputError, Traj4dError
+from .errors import ArgumentError, InputError, Traj4dError
+from .options import check_max_expansions, check_time_limit, check_weight
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
 
 class _Parser(argparse.ArgumentParser):
@@ -22,17 +24,19 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: {message} (see --help)\n")
 
 
-def _positive(kind):
-    """An argparse type: a number of ``kind`` that is > 0 (NaN refused)."""
+def _checked(kind, check):
+    """An argparse type: text read as ``kind``, then held to the Python API's own
+    rule (``options.check_*``), so both refuse the same values with the same words."""
 
     def convert(text: str):
         try:
             value = kind(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"invalid number: {text!r}") from None
-        if not value > 0:
-            raise argparse.ArgumentTypeError(f"must be > 0 (got {text})")
-        return value
+        try:
+            return check(value)
+        except ArgumentError as exc:
+            raise argparse.ArgumentTypeError(exc.rule) from None
 
     convert.__name__ = kind.__name__
     return convert
@@ -50,9 +54,13 @@ def _parser() -> argparse.ArgumentParser:
     s = sub.add_parser("plan", help="plan, verify and write a trajectory")
     s.add_argument("scenario", help="scenario file (YAML/JSON) or built-in name")
     s.add_argument("--out", help="result JSON path (default: NAME.result.json; '-' for stdout)")
-    s.add_argument("--weight", type=_positive(float), help="A* weight W (overrides the scenario)")
-    s.add_argument("--time-limit", type=_positive(float), default=60.0, help="search time limit, s")
-    s.add_argument("--max-expansions", type=_positive(int), help="search expansion limit")
+    s.add_argument("--weight", type=_checked(float, check_weight),
+                   help="A* weight W, finite and > 0 (overrides the scenario)")
+    s.add_argument("--time-limit", type=_checked(float, check_time_limit), default=60.0,
+                   help="seconds for the whole plan (default 60): the search may use all of"
+                        " it, the refinement gets what the search left; 'inf' for none")
+    s.add_argument("--max-expansions", type=_checked(int, check_max_expansions),
+                   help="search expansion limit (1 to 2**62)")
     s.add_argument("--no-refine", action="store_true", help="skip the smoothing stage")
     s.add_argument("--quiet", action="store_true", help="no summary")
 
@@ -88,6 +96,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:
         print(f"traj4d: {exc.strerror or exc}: {exc.filename or ''}".rstrip(), file=sys.stderr)
         return EXIT_BAD_INPUT
+    except MemoryError:
+        print("traj4d: the input needs more memory than this machine has", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except Exception as exc:  # a bug: one line saying so, never a traceback
+        print(f"traj4d: internal error (a bug in traj4d, please report it):"
+              f" {type(exc).__name__}: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_INTERNAL
 
 
 def _cmd_plan(args) -> int:
@@ -96,6 +111,9 @@ def _cmd_plan(args) -> int:
     from .scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
+    out = args.out or f"{scenario.name}.result.json"
+    if out != "-":
+        _refuse_input_as_output(out, scenario)
     progress = _progress_printer() if sys.stderr.isatty() else None
     result = plan(
         scenario,
@@ -107,7 +125,6 @@ def _cmd_plan(args) -> int:
     )
     if progress is not None:
         progress(None)
-    out = args.out or f"{scenario.name}.result.json"
     if out == "-":
         import json
 
@@ -117,8 +134,29 @@ def _cmd_plan(args) -> int:
         write_result(result, out)
     if not args.quiet:
         print(summarize(result, out), file=sys.stderr if out == "-" else sys.stdout)
+    if result.status == "error":
+        if args.quiet:  # the one line a bug always gets
+            print(f"traj4d: {_one_line(result.message)}", file=sys.stderr)
+        return EXIT_INTERNAL
     return EXIT_OK if result.status in ("ok", "refine_failed") else EXIT_FAILED
 
+
+def _refuse_input_as_output(out: str, scenario) -> None:
+    """Bad input: ``out`` names a file the scenario was read from (the scenario
+    itself, a mesh), which writing the result would destroy."""
+    from pathlib import Path
+
+    target = Path(out)
+    inputs = [Path(scenario.source)] if scenario.source else []
+    inputs += [Path(f) for f in scenario.input_files]
+    for path in inputs:
+        try:
+            same = target.exists() and path.exists() and target.samefile(path)
+        except OSError:
+            same = False
+        if same or target.resolve() == path.resolve():
+            raise InputError(out, "--out", f"is an input of the plan ({path}): it would be"
+                                           " overwritten; choose another file")
 
 def summarize(result, out: str | None = None) -> str:
     """One paragraph: status, flight time, distance, cost, expansions, seconds."""

@@ -1,8 +1,9 @@
 """The error tree of traj4d.
 
-The command line maps these to exit codes: ``ScenarioError`` and ``InputError``
-(bad input) give 2, ``PlanningError`` gives 1. Nothing here imports the rest of
-the package, so every module may raise them.
+The command line maps these to exit codes: ``InputError`` (bad input: a
+scenario or result file, or an argument) gives 2. A failure inside a stage is
+not an error raised to the caller but a Result with status ``error`` (exit 3).
+Nothing here imports the rest of the package, so every module may raise them.
 """
 
 from __future__ import annotations
@@ -42,5 +43,12 @@ class ExpressionError(Traj4dError):
     """
 
 
-class PlanningError(Traj4dError):
-    """The planner could not produce a trajectory for a valid input."""
+class ArgumentError(InputError, ValueError):
+    """A bad argument of ``plan()``, the Planner or the command line.
+
+    A ``ValueError`` too, as Python callers expect; ``str(error)`` names the
+    argument and the rule, e.g. ``weight: must be a finite number > 0 (got inf)``.
+    """
+
+    def __init__(self, argument: str, rule: str) -> None:
+        super().__init__(argument, "", rule)

@@ -129,6 +129,8 @@ class Scenario:
     cost: Cost
     search: SearchOptions
     obstacles: tuple[ObstacleSpec, ...] = field(default=())
+    #: the other files the scenario was read from (meshes), which no output may replace
+    input_files: tuple[str, ...] = field(default=())
 
     @cached_property
     def world(self):
@@ -902,11 +904,15 @@ def _build_track(rows: list[list[float]], path: str) -> tuple[Any, Any, Any]:
     return (track.coordinate(0), track.coordinate(1), track.coordinate(2))
 
 
+def _input_path(file: str, base_dir: Path) -> Path:
+    """Where a file named in a scenario is: relative to the scenario's folder."""
+    target = Path(file).expanduser()
+    return target if target.is_absolute() else base_dir / target
+
+
 def _load_mesh(file: str, base_dir: Path, path: str) -> Any:
     """A closed triangle mesh from ``file`` (relative to the scenario's folder)."""
-    target = Path(file).expanduser()
-    if not target.is_absolute():
-        target = base_dir / target
+    target = _input_path(file, base_dir)
     if not target.is_file():
         raise _Rule(path, f"mesh file not found: {target}")
     try:
@@ -961,6 +967,27 @@ def _build_obstacle(index: int, raw: _Obstacle, grid: _Grid, base_dir: Path) -> 
         for key in ("phi", "theta", "psi")
     )
     return ObstacleSpec(kind=kind, name=name, anchor=anchor, dims=dims, angles=angles, mesh=mesh)
+
+
+#: the largest cost a flight may reach: far below float64's ~1.8e308, so that sums
+#: of edge costs, heuristics and bounds never overflow to inf (a false "no path")
+MAX_COST = 1e300
+
+
+def _check_cost_range(doc: _Document, v_max: SpeedField) -> None:
+    """kd * distance + kt * time (eq. 1) must stay finite for every flight the horizon
+    allows: distance <= v_top * T with v_top a proven bound of v_max over the space."""
+    T, (kd, kt) = doc.grid.horizon, (doc.cost.kd, doc.cost.kt)
+    r = math.hypot(doc.space.length, doc.space.width / 2)  # the rectangle lies within r
+    lo = np.array([doc.start.x - r, doc.start.y - r, 0.0])
+    hi = np.array([doc.start.x + r, doc.start.y + r, doc.space.height])
+    v_top = max(v_max.bounds(lo, hi)[1], doc.start.v)
+    with np.errstate(over="ignore"):
+        worst = kd * v_top * T + kt * T if math.isfinite(v_top) else kt * T
+    if not worst <= MAX_COST:
+        raise _Rule("cost", f"kd = {_show(kd)} and kt = {_show(kt)} are too large: a flight of"
+                            f" up to {_show(T)} s would cost more than {MAX_COST:g} (eq. 1"
+                            " overflows); scale both down, only their ratio matters")
 
 
 def _check_clearance(obstacles: tuple[ObstacleSpec, ...], start: Start, goal: Goal) -> None:
@@ -1037,6 +1064,7 @@ def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Sc
     )
     start = Start(x=doc.start.x, y=doc.start.y, h=doc.start.h, v=doc.start.v)
     goal = Goal(x=doc.goal.x, y=doc.goal.y, h=doc.goal.h, v=doc.goal.v)
+    _check_cost_range(doc, vehicle.v_max)
     _check_clearance(tuple(obstacles), start, goal)
     dw = doc.search.dynamic_weight
     return Scenario(
@@ -1064,6 +1092,8 @@ def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Sc
             else DynamicWeight(far=dw.far, near=dw.near, radius=dw.radius),
         ),
         obstacles=tuple(obstacles),
+        input_files=tuple(str(_input_path(raw.file, base_dir)) for raw in doc.obstacles
+                          if raw.type == "mesh"),
     )
 
 

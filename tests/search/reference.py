@@ -40,7 +40,7 @@ def uniform_cost(scenario, max_states: int = 2_000_000):
         if len(closed) > max_states:
             raise RuntimeError("reference search too large")
         cell, l = key
-        if cell == gen.goal_cell:
+        if cell == gen.goal_cell and key != start:  # the start is no arrival
             return g, len(closed)
         _, v, psi, t = best[key]
         succ = gen.expand(cell, l, v, psi, t)

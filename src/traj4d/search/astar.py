@@ -71,6 +71,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..options import (
+    StopCondition,
+    Stopwatch,
+    check_max_expansions,
+    check_time_limit,
+    check_weight,
+)
 from ..scenario import Scenario
 from . import core
 from .heuristic import TIME_TO_GO_TYPES, Heuristic, time_to_go_many
@@ -100,21 +107,15 @@ class SearchOptions:
     max_expansions: int | None = None
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.weight) and self.weight > 0):
-            raise ValueError(f"weight must be a finite number > 0, got {self.weight!r}")
+        object.__setattr__(self, "weight", check_weight(self.weight))
         if self.dynamic_weight is not None:
             far, near, radius = self.dynamic_weight
-            if not all(math.isfinite(x) for x in (far, near, radius)):
-                raise ValueError(f"dynamic_weight must be finite, got {self.dynamic_weight!r}")
-            if far <= 0 or near <= 0 or radius < 0:
-                raise ValueError(
-                    "dynamic_weight needs far, near > 0 and radius >= 0,"
-                    f" got {self.dynamic_weight!r}"
-                )
-        if self.time_limit is not None and not (self.time_limit > 0):
-            raise ValueError(f"time_limit must be > 0 seconds or None, got {self.time_limit!r}")
-        if self.max_expansions is not None and self.max_expansions < 1:
-            raise ValueError(f"max_expansions must be >= 1 or None, got {self.max_expansions!r}")
+            check_weight(far, "dynamic_weight.far")
+            check_weight(near, "dynamic_weight.near")
+            if not (math.isfinite(radius) and radius >= 0):
+                raise ValueError(f"dynamic_weight.radius must be finite and >= 0, got {radius!r}")
+        object.__setattr__(self, "time_limit", check_time_limit(self.time_limit))
+        object.__setattr__(self, "max_expansions", check_max_expansions(self.max_expansions))
 
 
 @dataclass(frozen=True)
@@ -207,36 +208,91 @@ def plan_search(
     options: SearchOptions | None = None,
     *,
     progress: Callable[[dict], None] | None = None,
+    stopwatch: Stopwatch | None = None,
 ) -> SearchOutcome:
-    """Run the A* search of the paper on ``scenario``."""
-    opts = options or SearchOptions(weight=scenario.search.weight)
+    """Run the A* search of the paper on ``scenario`` (a one-off :class:`Search`)."""
+    return Search(scenario).run(options, progress=progress, stopwatch=stopwatch)
+
+
+class Search:
+    """The search for one scenario: set up once, run as often as asked.
+
+    The set-up (the grid, the successor generator with its cache of exact static
+    segment tests, the heuristic, and at W <= 1 the relaxed bound) is built on
+    the first :meth:`run` and kept, so later runs with other options (another
+    weight, a longer budget: replanning, anytime search) pay only for the search.
+    """
+
+    def __init__(self, scenario: Scenario) -> None:
+        self.scenario = scenario
+        self._ready = False
+        self._relaxed: np.ndarray | None = None
+
+    def _setup(self) -> None:
+        scenario = self.scenario
+        self.space = space = SearchSpace.from_scenario(scenario)
+        self.gen = gen = SuccessorGenerator(scenario, space)
+        veh = scenario.vehicle
+        # PAPER-NOTES 12: the heuristic flies at the highest speed any state can hold.
+        # Successor speeds are clipped to v_max read at grid points, so the maximum
+        # over the grid bounds every speed the search can produce.
+        if veh.v_max.is_constant:
+            v_bound = float(veh.v_max.constant)
+        else:
+            v_bound = float(np.max(gen.vmax_at))
+        self.heur = Heuristic(
+            kd=scenario.cost.kd,
+            kt=scenario.cost.kt,
+            v_max=v_bound,
+            a_max=veh.a_max,
+            a_min=veh.a_min,
+            goal=space.goal_point[0] if space.goal_point.ndim == 2 else space.goal_point,
+            goal_speed=scenario.goal.v,
+            arrival_cap=_arrival_cap(veh, gen),
+        )
+        self.start_cell = int(space.cell_id(*space.start_index))
+        self._ready = True
+
+    def _relaxed_bound(self, deadline: float) -> np.ndarray | None:
+        """relaxed.py's cost-to-go, computed once (None: the deadline passed first)."""
+        if self._relaxed is None:
+            self._relaxed = relaxed_cost_to_go(self.scenario, self.space, self.gen,
+                                               deadline=deadline)
+        return self._relaxed
+
+    def run(
+        self,
+        options: SearchOptions | None = None,
+        *,
+        progress: Callable[[dict], None] | None = None,
+        stopwatch: Stopwatch | None = None,
+    ) -> SearchOutcome:
+        """One search with ``options``.
+
+        ``stopwatch``: a running stop condition shared with the caller's other
+        stages; without one the options' own limits start counting now.
+        """
+        scenario = self.scenario
+        opts = options or SearchOptions(weight=scenario.search.weight)
+        watch = stopwatch or StopCondition(opts.time_limit, opts.max_expansions).start()
+        # the compiled helpers' load (or first compile) is not search time
+        compile_seconds = core.prepare(core.heap_push, core.HEAP_PUSH_TYPES)
+        compile_seconds += core.prepare(time_to_go_many, TIME_TO_GO_TYPES)
+        compile_seconds += core.prepare(new_moves, NEW_MOVES_TYPES)
+        watch.pause(compile_seconds)
+        t_start = time.perf_counter()
+        if not self._ready:
+            self._setup()
+        return _search(self, opts, watch, progress, t_start, compile_seconds)
+
+
+def _search(setup: Search, opts: SearchOptions, watch: Stopwatch,
+            progress: Callable[[dict], None] | None, t_start: float,
+            compile_seconds: float) -> SearchOutcome:
+    """The A* loop of one :meth:`Search.run`, on ``setup``'s prepared parts."""
     clock = time.perf_counter
-    # the compiled helpers' load (or first compile) is not search time
-    compile_seconds = core.prepare(core.heap_push, core.HEAP_PUSH_TYPES)
-    compile_seconds += core.prepare(time_to_go_many, TIME_TO_GO_TYPES)
-    compile_seconds += core.prepare(new_moves, NEW_MOVES_TYPES)
-    t_start = clock()
-    space = SearchSpace.from_scenario(scenario)
-    gen = SuccessorGenerator(scenario, space)
-    veh = scenario.vehicle
+    scenario, space, gen, heur = setup.scenario, setup.space, setup.gen, setup.heur
     kd, kt = scenario.cost.kd, scenario.cost.kt
-    # PAPER-NOTES 12: the heuristic flies at the highest speed any state can hold.
-    # Successor speeds are clipped to v_max read at grid points, so the maximum
-    # over the grid bounds every speed the search can produce.
-    if veh.v_max.is_constant:
-        v_bound = float(veh.v_max.constant)
-    else:
-        v_bound = float(np.max(gen.vmax_at))
-    heur = Heuristic(
-        kd=kd,
-        kt=kt,
-        v_max=v_bound,
-        a_max=veh.a_max,
-        a_min=veh.a_min,
-        goal=space.goal_point[0] if space.goal_point.ndim == 2 else space.goal_point,
-        goal_speed=scenario.goal.v,
-        arrival_cap=_arrival_cap(veh, gen),
-    )
     dyn = opts.dynamic_weight
 
     def weights(d: np.ndarray) -> np.ndarray | float:
@@ -247,7 +303,7 @@ def plan_search(
 
     stats = {"expansions": 0, "pushed": 0, "popped": 0, "stale": 0, "reopened": 0,
              "dominated": 0, "cells_cached": 0, "compile_seconds": compile_seconds}
-    start_cell = int(space.cell_id(*space.start_index))
+    start_cell = setup.start_cell
     goal_cell = gen.goal_cell
 
     def finish(status: str, message: str, **extra) -> SearchOutcome:
@@ -255,19 +311,23 @@ def plan_search(
         stats["seconds"] = clock() - t_start
         return SearchOutcome(status=status, message=message, stats=stats, **extra)
 
+    if start_cell == goal_cell and _meets_goal_speed(scenario):
+        # the nearest grid point to the goal is the start's: the coarse path is the
+        # start alone (the refinement flies the rest to the exact goal)
+        return finish("ok", "", t=np.zeros(1), points=space.start_point.reshape(1, 3),
+                      v=np.array([scenario.start.v]), grid_l=np.zeros(1, np.int64))
     # cheap proofs of unreachability before any search
     reason = _unreachable(scenario, space, gen, heur, start_cell, goal_cell)
     if reason:
         return finish("no_path", reason)
-    deadline = t_start + opts.time_limit if opts.time_limit is not None else math.inf
     # the obstacle-aware bound of relaxed.py, for states pushed with weight 1 (or
     # below), where a better bound changes only how fast the optimum is found;
     # weighted states keep eq. 60-79 as their guide, as in the paper
     relaxed = None
     if min(dyn[:2] if dyn is not None else (opts.weight,)) <= 1:
-        relaxed = relaxed_cost_to_go(scenario, space, gen, deadline=deadline)
+        relaxed = setup._relaxed_bound(watch.deadline)
         if relaxed is None:
-            return finish("timeout", f"stopped by the time limit ({opts.time_limit:g} s)")
+            return finish("timeout", watch.reason() or "stopped by the time limit")
         if not np.isfinite(relaxed[start_cell]):
             return finish("no_path", "the goal is not connected to the start through"
                                      " the free grid points")
@@ -314,7 +374,8 @@ def plan_search(
         if not loaded:  # the compiled loop's load (or first compile) is not search time
             extra = core.prepare(core.run, args)
             stats["compile_seconds"] += extra
-            t_start, deadline = t_start + extra, deadline + extra
+            watch.pause(extra)
+            t_start += extra
             next_report, proof_at = next_report + extra, proof_at + extra
             loaded = True
         t_call = clock()
@@ -338,7 +399,7 @@ def plan_search(
                 cells, heads = tables.req[0][a:b], tables.req[1][a:b]
                 wins = [gen.window(h) for h in heads.tolist()]
                 gen.static_ok(np.repeat(cells, [w.size for w in wins]), np.concatenate(wins))
-                if clock() > deadline:
+                if clock() > watch.deadline:
                     break
         elif code == core.NEED_MOVING:
             tables.buf[7][: reg[core.R_NBUF]] = _moving_free(tables, reg, gen)
@@ -346,11 +407,12 @@ def plan_search(
         if code == core.YIELD:  # size the next call to last about CALL_SECONDS
             rate = reg[core.R_BUDGET] / max(now - t_call, 1e-6)
             reg[core.R_BUDGET] = int(min(max(rate * CALL_SECONDS, MIN_BUDGET), 1 << 20))
-        if now > deadline:
-            return finish("timeout", f"stopped by the time limit ({opts.time_limit:g} s)")
+        stop = watch.reason()
+        if stop:
+            return finish("timeout", stop)
         if now > proof_at:
             proof_at = math.inf
-            reason = _disconnected(space, gen, start_cell, goal_cell)
+            reason = _disconnected(space, gen, start_cell, goal_cell, watch.deadline)
             if reason:
                 return finish("no_path", reason)
         if progress is not None and now >= next_report:
@@ -405,6 +467,12 @@ def _path(tables: _Tables, rec: int, space: SearchSpace) -> dict:
     }
 
 
+def _meets_goal_speed(scenario: Scenario) -> bool:
+    """Whether the start speed is an arrival speed the goal accepts (any, or goal.v)."""
+    vg = scenario.goal.v
+    return vg is None or math.isclose(scenario.start.v, vg, rel_tol=1e-9, abs_tol=1e-12)
+
+
 def _unreachable(scenario, space, gen, heur, start_cell, goal_cell) -> str:
     """A reason the goal cannot be reached, proven at once and cheaply, or ''."""
     if not gen.points_free(np.array([goal_cell]))[0]:
@@ -419,21 +487,24 @@ def _unreachable(scenario, space, gen, heur, start_cell, goal_cell) -> str:
     return ""
 
 
-def _disconnected(space, gen, start_cell, goal_cell) -> str:
+def _disconnected(space, gen, start_cell, goal_cell, deadline: float) -> str:
     """A proof that no path exists in a superset of the search graph, or ''.
 
     Run once a search has gone long (``PROOF_AFTER_SECONDS``): first over
-    free grid points alone, then over obstacle-free segments.
+    free grid points alone, then over obstacle-free segments. Each proof gives
+    up (no claim, the search goes on) when the ``perf_counter`` deadline passes.
     """
-    if not _connected(space, gen.point_free, space.shape, start_cell, goal_cell, gen):
+    if _connected(space, gen.point_free, space.shape, start_cell, goal_cell, gen,
+                  deadline) is False:
         return "the goal is not connected to the start through the free grid points"
-    if not _moves_connected(gen, start_cell, goal_cell):
+    if _moves_connected(gen, start_cell, goal_cell, deadline) is False:
         return "the goal is not connected to the start by obstacle-free grid segments"
     return ""
 
 
-def _connected(space, free_flat, shape, start_cell, goal_cell, gen) -> bool:
-    """Whether the goal is reachable in a superset of the search graph.
+def _connected(space, free_flat, shape, start_cell, goal_cell, gen,
+               deadline: float = math.inf) -> bool | None:
+    """Whether the goal is reachable in a superset of the search graph (None: out of time).
 
     Grid points are joined when both are free of static obstacles and within
     depth N_s on every axis (segments and dynamics ignored), so a False here
@@ -445,6 +516,8 @@ def _connected(space, free_flat, shape, start_cell, goal_cell, gen) -> bool:
     reach[np.unravel_index(start_cell, shape)] = True
     goal = np.unravel_index(goal_cell, shape)
     while True:
+        if time.perf_counter() > deadline:
+            return None
         grown = reach
         for axis in range(3):
             grown = _dilate(grown, axis, int(n))
@@ -457,8 +530,9 @@ def _connected(space, free_flat, shape, start_cell, goal_cell, gen) -> bool:
         reach = grown
 
 
-def _moves_connected(gen: SuccessorGenerator, start_cell: int, goal_cell: int) -> bool:
-    """Whether the goal is reachable through obstacle-free static segments.
+def _moves_connected(gen: SuccessorGenerator, start_cell: int, goal_cell: int,
+                     deadline: float = math.inf) -> bool | None:
+    """Whether the goal is reachable through obstacle-free static segments (None: out of time).
 
     A superset of the search graph (speed, turn, climb and time ignored, moving
     obstacles too), so False proves there is no path, including through walls
@@ -471,10 +545,14 @@ def _moves_connected(gen: SuccessorGenerator, start_cell: int, goal_cell: int) -
     seen = np.zeros(gen.space.n_cells, dtype=bool)
     seen[start_cell] = True
     heap = [(0.0, start_cell)]
+    popped = 0
     while heap:
         _, cell = heapq.heappop(heap)
         if cell == goal_cell:
             return True
+        popped += 1
+        if popped % 64 == 0 and time.perf_counter() > deadline:
+            return None
         moves = gen.moves_from(cell)
         fresh = ~seen[moves.target]
         if fresh.any():

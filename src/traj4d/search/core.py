@@ -301,7 +301,10 @@ def run(reg, fr, recs, heap, runs, store, static, rule, limits, win_ptr, win_idx
             reg[R_POPPED] += 1
             reg[R_STALE] += 1
             continue
-        if cell[r] == goal_cell:  # PAPER-NOTES 11: goal test on pop, at any l
+        # PAPER-NOTES 11: goal test on pop, at any l. The start (record 0) is not an
+        # arrival: when it already meets the goal the caller answers before the loop
+        # (astar._at_goal_already); otherwise the goal is reached by coming back
+        if cell[r] == goal_cell and r != 0:
             reg[R_HEAP] = _consume(heap, reg[R_HEAP], runs, order_f)
             reg[R_POPPED] += 1
             reg[R_RESULT] = r
@@ -322,7 +325,7 @@ def run(reg, fr, recs, heap, runs, store, static, rule, limits, win_ptr, win_idx
                 run_id = heap[2][j]
                 for p in range(run_pos[run_id], min(run_end[run_id], run_pos[run_id] + PER_RUN)):
                     q = order[p]
-                    if flags[q] & (CLOSED | SUPERSEDED) or cell[q] == goal_cell:
+                    if flags[q] & (CLOSED | SUPERSEDED) or (cell[q] == goal_cell and q != 0):
                         continue
                     if _window_known(st_row[cell[q]], st_data,
                                      _window(win_ptr, win_idx, heading[q])):

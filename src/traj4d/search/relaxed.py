@@ -97,7 +97,11 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
         tau = open_h.min()
         if not np.isfinite(tau):
             break
-        bucket = np.flatnonzero(open_h < tau + delta) if delta > 0 else np.array([open_h.argmin()])
+        # every open point within delta of the lowest is final (no edge costs less than
+        # delta); `<=` keeps the lowest itself in the bucket when tau + delta rounds to
+        # tau (tau huge against delta), which would otherwise settle nothing, for ever
+        bucket = (np.flatnonzero(open_h <= tau + delta) if delta > 0
+                  else np.array([open_h.argmin()]))
         settled[bucket] = True
         # every p with an edge p -> q into the bucket (q = p + step), a slice of the
         # bucket at a time so that a wide bucket on a large grid stays small in memory

@@ -1,0 +1,121 @@
+"""Planning options checked once, and the one stop condition every stage obeys.
+
+``plan()``, the :class:`~traj4d.api.Planner`, the search and the command line
+all validate their arguments here, so a bad weight or budget gets the same
+message in Python (an :class:`~traj4d.errors.ArgumentError`, a ``ValueError``)
+as on the command line (exit 2).
+
+:class:`StopCondition` is termination as a value (OMPL's
+PlannerTerminationCondition): a time budget, an expansion budget and a
+caller's cancel. :meth:`StopCondition.start` turns it into a running
+:class:`Stopwatch` that the search and the refinement both consult, so one
+``time_limit`` bounds the whole plan: the search may spend all of it, the
+refinement gets what the search left.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from .errors import ArgumentError
+
+MAX_EXPANSIONS = 2**62  # the compiled loop counts expansions in int64
+
+
+def check_weight(value: object, name: str = "weight") -> float:
+    """A search weight W (eq. 54): a finite real number > 0."""
+    w = _real(value, name)
+    if not (math.isfinite(w) and w > 0):
+        raise ArgumentError(name, f"must be a finite number > 0 (got {value!r})")
+    return w
+
+
+def check_time_limit(value: object, name: str = "time_limit") -> float | None:
+    """Seconds > 0, or None (``inf`` means None: no limit)."""
+    if value is None:
+        return None
+    s = _real(value, name)
+    if not s > 0:  # NaN fails too
+        raise ArgumentError(name, "must be a number of seconds > 0, or none for no limit"
+                                  f" (got {value!r})")
+    return None if math.isinf(s) else s
+
+
+def check_max_expansions(value: object, name: str = "max_expansions") -> int | None:
+    """A whole number of expansions from 1 to 2**62, or None."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise ArgumentError(name, f"must be a whole number >= 1, or None (got {value!r})")
+    n = int(value)
+    if not 1 <= n <= MAX_EXPANSIONS:
+        raise ArgumentError(name, f"must be from 1 to 2**62 (got {n})")
+    return n
+
+
+def check_flag(value: object, name: str) -> bool:
+    """A true/false switch: only a bool is taken (``refine="no"`` is not silently truthy)."""
+    if not isinstance(value, bool):
+        raise ArgumentError(name, f"must be True or False (got {value!r})")
+    return value
+
+
+def _real(value: object, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ArgumentError(name, f"must be a number (got {value!r})")
+    return float(value)
+
+
+@dataclass(frozen=True, slots=True)
+class StopCondition:
+    """When a plan stops short: ``time_limit`` seconds (the whole plan),
+    ``max_expansions`` search expansions, or ``cancel()`` returning True."""
+
+    time_limit: float | None = None
+    max_expansions: int | None = None
+    cancel: Callable[[], bool] | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "time_limit", check_time_limit(self.time_limit))
+        object.__setattr__(self, "max_expansions", check_max_expansions(self.max_expansions))
+        if self.cancel is not None and not callable(self.cancel):
+            raise ArgumentError("cancel", f"must be a function of no arguments ({self.cancel!r})")
+
+    def start(self) -> Stopwatch:
+        """A running clock for this condition, started now."""
+        return Stopwatch(self)
+
+
+@dataclass(slots=True)
+class Stopwatch:
+    """A :class:`StopCondition` running since its creation (``time.perf_counter``)."""
+
+    condition: StopCondition
+    started: float = field(default_factory=time.perf_counter)
+    paused: float = 0.0  # seconds that do not count (loading compiled code)
+
+    @property
+    def deadline(self) -> float:
+        """The ``perf_counter`` instant the time budget runs out (inf without one)."""
+        limit = self.condition.time_limit
+        return math.inf if limit is None else self.started + self.paused + limit
+
+    def pause(self, seconds: float) -> None:
+        """Do not count ``seconds`` (spent on one-time work, such as compiling)."""
+        self.paused += seconds
+
+    def remaining(self) -> float:
+        """Seconds left of the time budget (inf without one; never below 0)."""
+        return max(self.deadline - time.perf_counter(), 0.0)
+
+    def reason(self) -> str:
+        """Why the plan must stop now (a sentence), or '' to go on."""
+        if time.perf_counter() > self.deadline:
+            return f"stopped by the time limit ({self.condition.time_limit:g} s)"
+        if self.condition.cancel is not None and self.condition.cancel():
+            return "stopped: cancelled by the caller"
+        return ""
