@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DESIGN_LAYERS = [
     "__main__",
     "cli",
-    "api | io | plotting",
+    "api | io | plotting | schema",
     "refine",
     "search | verification",
     "scenario",
@@ -128,7 +128,14 @@ def test_help_is_light() -> None:
 
 @pytest.mark.parametrize(
     "module",
-    ["traj4d.scenario", "traj4d.api", "traj4d.io", "traj4d.verification", "traj4d.plotting"],
+    [
+        "traj4d.scenario",
+        "traj4d.api",
+        "traj4d.io",
+        "traj4d.verification",
+        "traj4d.plotting",
+        "traj4d.schema",
+    ],
 )
 def test_modules_defer_casadi_and_matplotlib(module: str) -> None:
     loaded = _modules_after(f"import {module}")

@@ -69,6 +69,9 @@ def _parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("info", help="validate a scenario and summarize it")
     s.add_argument("scenario")
+
+    s = sub.add_parser("schema", help="print the JSON Schema of scenario files (for editors)")
+    s.add_argument("--out", help="write it to this file (only replaces an older schema file)")
     return p
 
 
@@ -228,6 +231,17 @@ def _cmd_info(args) -> int:
     return EXIT_OK
 
 
+def _cmd_schema(args) -> int:
+    from .schema import scenario_schema_text, write_scenario_schema
+
+    if args.out is None or args.out == "-":
+        sys.stdout.write(scenario_schema_text())
+    else:
+        write_scenario_schema(args.out)
+        print(f"Schema written to {args.out}.")
+    return EXIT_OK
+
+
 _FIGURE_FORMATS = ("png", "pdf", "svg", "svgz", "jpg", "jpeg", "eps", "ps", "tif", "tiff", "webp")
 
 _COMMANDS = {
@@ -236,4 +250,5 @@ _COMMANDS = {
     "plot": _cmd_plot,
     "scenarios": _cmd_scenarios,
     "info": _cmd_info,
+    "schema": _cmd_schema,
 }
