@@ -387,3 +387,42 @@ def test_mesh_obstacles_searched_coarse_path():
     assert out.status == "ok", out.message
     assert verify(s, out.trajectory, kind="refined").ok
     assert out.trajectory.cost(s.cost.kd, s.cost.kt) <= coarse.cost(s.cost.kd, s.cost.kt)
+
+
+# --------------------------------------------------------------------------- speeds at a limit
+
+
+def _builtin_with(name: str, **fields) -> dict:
+    """A built-in scenario as a mapping, with ``section__key=value`` replaced."""
+    import yaml
+
+    from traj4d.scenario import builtin_scenarios
+
+    doc = yaml.safe_load(builtin_scenarios()[name].read_text())
+    for path, value in fields.items():
+        section, key = path.split("__")
+        doc[section][key] = value
+    return doc
+
+
+@pytest.mark.parametrize("name, fields", [
+    ("paper-fig10", {"start__v": 100}),  # cruise at v_max from the start
+    ("paper-fig10", {"vehicle__v_min": 30, "start__v": 30}),  # start at v_min > 0
+    ("paper-fig10", {"goal__v": 100}),  # arrive at v_max
+    ("paper-fig13", {"start__v": 100}),  # v_max field 100 + 200 |2y/D| is 100 at y = 0
+], ids=["start-v_max", "start-v_min", "goal-v_max", "field-start-v_max"])
+def test_boundary_speed_at_a_limit_refines(name, fields):
+    """Issue 10 item 2: the scenario fixes the start (and goal) speed; the NLP's
+    tightened speed bound must not apply there, else a start at v_max is infeasible."""
+    import traj4d
+
+    s = load_scenario(_builtin_with(name, **fields))
+    res = traj4d.plan(s)
+    assert res.status == "ok", res.message
+    traj = res.refined
+    assert len(traj) >= 2
+    check = verify(s, traj, kind="refined")
+    assert check.ok, str(check)
+    assert traj.v[0] == s.start.v
+    if s.goal.v is not None:
+        assert traj.v[-1] == pytest.approx(s.goal.v)

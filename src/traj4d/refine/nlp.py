@@ -29,7 +29,8 @@ samples:
 
 * speed ``v_min <= V <= v_max`` at the nodes (constant limits; the speed is linear
   in time) or at every output sample (speed fields, via :class:`FieldSmoother`:
-  their kinks rounded off on the safe side);
+  their kinks rounded off on the safe side), except at the start node and the goal
+  node with a goal speed: the scenario fixes those speeds, within the limits;
 * acceleration ``a_min <= a_k <= a_max``;
 * yaw rate ``|psi_k - psi_{k-1}| <= yaw_rate_max * tau_1`` with ``tau_1`` the first
   output piece after node ``k`` (the verifier divides the heading change by the
@@ -675,12 +676,18 @@ class RefineNLP:
 
     # ------------------------------------------------------------------ limits
     def _speed_limits(self, veh, shrink: float) -> None:
-        opti, P, Vn = self.opti, self.P, self.Vn
+        """``v_min <= V <= v_max``, tightened by ``shrink``, wherever the NLP chooses the
+        speed: not at the start node, nor at the goal node with a goal speed. The scenario
+        fixes those speeds (and its validation holds them within the limits); a tightened
+        bound there would make a start at ``v_max`` (or ``v_min``) infeasible."""
+        opti, P, Vn, N = self.opti, self.P, self.Vn, self.N
         vmin, vmax = veh.v_min, veh.v_max
+        end = N if self.scenario.goal.v is not None else N + 1  # past the last free node
         if vmin.is_constant and vmax.is_constant:
+            free = Vn[1:end]
             if vmin.constant > 0:
-                opti.subject_to(Vn >= vmin.constant / shrink / self.V)
-            opti.subject_to(Vn <= vmax.constant * shrink / self.V)
+                opti.subject_to(free >= vmin.constant / shrink / self.V)
+            opti.subject_to(free <= vmax.constant * shrink / self.V)
             return
         # a field: at every output sample of every segment, where the verifier reads it;
         # its kinks rounded off on the safe side (FieldSmoother)
@@ -694,7 +701,8 @@ class RefineNLP:
             taus = [first + (dt - first) * j / (pc.count - 1) for j in range(pc.count - 1)]
         else:
             taus = []
-        points = [(P[:, :-1], v0), (P[:, 1:], v1)]
+        # the nodes as segment starts and as segment ends, the fixed ones left out
+        points = [(P[:, 1:N], Vn[1:N]), (P[:, 1:end], Vn[1:end])]
         for tau in taus:
             frac = (v0 * tau + acc * tau * tau / 2) / (dt * (v0 + v1) / 2)
             points.append((P[:, :-1] + ca.repmat(frac, 3, 1) * dp, v0 + acc * tau))
