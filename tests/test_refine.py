@@ -19,16 +19,11 @@ from traj4d.expressions import parse_expression
 from traj4d.geometry.frames import rotation
 from traj4d.geometry.motion import Constant, ObstacleSpec
 from traj4d.refine import RefineOptions, RefineOutcome, refine, samples_from_nodes
-from traj4d.refine.nlp import (
-    FieldSmoother,
-    NlpOptions,
-    Pieces,
-    _rotation,
-    _Shape,
-    choose_pieces,
-    node_count,
-    solve_nlp,
-)
+from traj4d.refine.field import FieldSmoother
+from traj4d.refine.nlp import NlpOptions, solve_nlp
+from traj4d.refine.pieces import Pieces, choose_pieces, node_count
+from traj4d.refine.shapes import Shape
+from traj4d.refine.shapes import rotation as casadi_rotation
 from traj4d.refine.smoother import _accepted
 from traj4d.scenario import Goal, load_scenario
 from traj4d.trajectory import Trajectory
@@ -312,7 +307,7 @@ def test_casadi_rotation_matches_frames():
 
     phi, theta, psi = 0.3, -0.7, 1.9
     sym = ca.SX.sym("a", 3)
-    r = _rotation(sym[0], sym[1], sym[2])
+    r = casadi_rotation(sym[0], sym[1], sym[2])
     f = ca.Function("r", [sym], [ca.vertcat(*[ca.horzcat(*row) for row in r])])
     np.testing.assert_allclose(np.array(f([phi, theta, psi])), rotation(phi, theta, psi),
                                atol=1e-12)
@@ -352,7 +347,7 @@ def test_support_terms_bound_the_obstacle_tightly(spec, primitive):
         anchor, dims = kw["base"], (kw["radius_bottom"], kw["radius_top"], kw["height"])
     else:
         anchor, dims = kw["base"], (*kw["base_size"], kw["height"])
-    shape = _Shape(_spec(spec, anchor, dims, angles), np.zeros(3), 1.0)
+    shape = Shape(_spec(spec, anchor, dims, angles), np.zeros(3), 1.0)
     verts = np.asarray(prim.to_trimesh().vertices)
     rng = np.random.default_rng(1)
     n = rng.normal(size=(3, 200))

@@ -1,5 +1,6 @@
 """Smoothing stage: a CasADi NLP warm-started from the coarse path (DESIGN.md, refine/)."""
 
-from .smoother import RefineOptions, RefineOutcome, refine, samples_from_nodes
+from .pieces import samples_from_nodes
+from .smoother import RefineOptions, RefineOutcome, refine
 
 __all__ = ["RefineOptions", "RefineOutcome", "refine", "samples_from_nodes"]

@@ -21,7 +21,8 @@ import numpy as np
 
 from ..scenario import Scenario
 from ..trajectory import Trajectory
-from .nlp import NlpOptions, NlpSolution, Pieces, node_count, solve_nlp
+from .nlp import NlpOptions, NlpSolution, solve_nlp
+from .pieces import node_count, samples_from_nodes
 
 STATUSES = ("ok", "refine_failed")
 
@@ -77,39 +78,6 @@ class RefineOutcome:
 
     def __bool__(self) -> bool:
         return self.status == "ok"
-
-
-def samples_from_nodes(points: np.ndarray, speeds: np.ndarray, pieces: Pieces) -> Trajectory:
-    """RESULT-FORMAT samples from node positions ``(N+1, 3)`` and speeds ``(N+1,)``.
-
-    Each node interval is flown straight with constant acceleration in time
-    ``2 |dp| / (v0 + v1)``; it is cut at the times ``pieces.boundaries(time)``, so
-    the pieces obey the same rule exactly (the distance covered by time ``tau`` is
-    ``v0 tau + a tau^2 / 2``) and are at most 1 s long.
-    """
-    p = np.asarray(points, float)
-    v = np.maximum(np.asarray(speeds, float), 0.0)
-    ts, ps, vs = [0.0], [p[0]], [v[0]]
-    t = 0.0
-    for k in range(len(p) - 1):
-        d = p[k + 1] - p[k]
-        length = float(np.linalg.norm(d))
-        vsum = v[k] + v[k + 1]
-        if vsum <= 0:
-            raise ValueError(f"segment {k}: both end speeds are 0")
-        dt = 2.0 * length / vsum
-        acc = (v[k + 1] - v[k]) / dt if dt > 0 else 0.0
-        taus = pieces.boundaries(dt)
-        for tau in taus[1:-1]:
-            s = v[k] * tau + 0.5 * acc * tau * tau
-            ts.append(t + tau)
-            ps.append(p[k] + (s / length) * d if length > 0 else p[k])
-            vs.append(v[k] + acc * tau)
-        t += dt
-        ts.append(t)
-        ps.append(p[k + 1])
-        vs.append(v[k + 1])
-    return Trajectory.from_points(np.array(ts), np.array(ps), np.array(vs))
 
 
 def _to_trajectory(scenario: Scenario, sol: NlpSolution) -> Trajectory:

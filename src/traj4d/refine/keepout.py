@@ -1,0 +1,160 @@
+"""Keep-out terms: a separating plane per (segment, obstacle) pair near the path.
+
+For each pair (segment ``k``, obstacle ``j``) near the warm start the NLP carries
+a plane ``n . x = b`` (``n``, ``b`` decision variables) with::
+
+    n . p_k >= b + margin,   n . p_{k+1} >= b + margin,   |n|^2 <= 1,
+    support_j(n, t) <= b     for t = t_k and t = t_{k+1}
+
+``support_j(n, t) = max over the obstacle at time t of n . x`` (:mod:`.shapes`).
+Both segment ends lie at distance >= margin on the free side, the obstacle on the
+other, so by convexity the *whole segment* is outside (not only the nodes), and
+the condition is exact: a straight segment misses a convex body iff such a plane
+exists.
+
+A moving obstacle is evaluated at both ends of the segment's time interval
+(which depends on ``t_f``). For a rigid translation linear in time over the
+interval the swept body is the convex hull of those two poses, so the segment
+stays outside at every time; for other motions (track knots inside an interval,
+rotation, growth) the plane holds at the interval ends only and the margin plus
+the verifier close the gap (the smoother re-solves with larger margins).
+
+Pairs far from the warm start (further than ``NlpOptions.neighbourhood`` times
+the reference length) are left out; every moving obstacle is paired with every
+segment.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import casadi as ca
+import numpy as np
+
+from ..geometry.motion import ObstacleSpec
+from ..trajectory import Trajectory
+from .shapes import Shape, mesh_hull_vertices
+
+if TYPE_CHECKING:
+    from .nlp import RefineNLP
+
+
+def add_separating_planes(nlp: RefineNLP, paths: tuple[Trajectory, ...]) -> int:
+    """Add the planes of every obstacle to ``nlp``'s problem; return the pair count.
+
+    ``paths``: the warm start's path first, then more paths whose neighbourhoods
+    also get planes (their nodes resampled uniformly in time).
+    """
+    opti, N, P = nlp.opti, nlp.N, nlp.P
+    options = nlp.options
+    warm_times = np.linspace(0.0, nlp.warm.t_f, N + 1)
+    nodes_of = [nlp.warm.points] + [
+        q.position_at(np.linspace(0.0, q.duration, N + 1)) for q in paths[1:]
+    ]
+    scaled = (nlp.warm.points - nlp.start) / nlp.L  # the warm start's nodes
+    horizon = nlp.scenario.grid.horizon
+    pairs = 0
+    for spec in nlp.scenario.obstacles:
+        hull = mesh_hull_vertices(spec) if spec.kind == "mesh" else None
+        shape = Shape(spec, nlp.start, nlp.L, hull)
+        speed = shape.top_speed(horizon)
+        margin = options.margin + speed * options.moving_margin_time
+        ks = np.unique(np.concatenate([
+            select_segments(shape, pts, warm_times, not spec.is_static, nlp.L,
+                            options.neighbourhood, options.index_window)
+            for pts in nodes_of
+        ])).astype(int)
+        if ks.size == 0:
+            continue
+        K = ks.size
+        n = opti.variable(3, K)
+        b = opti.variable(1, K)
+        m_hat = margin / nlp.L
+        p0, p1 = P[:, ks.tolist()], P[:, (ks + 1).tolist()]
+        opti.subject_to(ca.sum1(n * p0) >= b + m_hat)
+        opti.subject_to(ca.sum1(n * p1) >= b + m_hat)
+        opti.subject_to(opti.bounded(0.25, ca.sum1(n * n), 1))
+        if spec.is_static:
+            time_sets: list[Any] = [0.0]
+        else:
+            time_sets = [nlp.Tf * nlp.T * ca.DM(ks.reshape(1, -1)) / N,
+                         nlp.Tf * nlp.T * ca.DM((ks + 1).reshape(1, -1)) / N]
+        # initial planes from the warm start
+        n0, b0 = _guess_planes(shape, ks, warm_times, m_hat, scaled, nlp.start, nlp.L)
+        opti.set_initial(n, n0)
+        opti.set_initial(b, b0)
+        warm_sets = _warm_time_sets(spec, ks, warm_times)
+        for tt, tw in zip(time_sets, warm_sets, strict=True):
+            radial = None
+            if spec.kind == "cylinder":
+                radial = opti.variable(1, K)
+                opti.subject_to(radial >= 0)
+                opti.subject_to(radial**2 >= shape.radial_sq(n, tt))
+                rho0 = np.sqrt(np.asarray(ca.evalf(shape.radial_sq(ca.DM(n0), tw))).ravel())
+                opti.set_initial(radial, rho0.reshape(1, -1))
+            for term in shape.support_terms(n, tt, radial):
+                opti.subject_to(term <= b)
+        pairs += K
+    return pairs
+
+
+def select_segments(shape: Shape, p: np.ndarray, warm_times: np.ndarray, moving: bool,
+                    length: float, neighbourhood: float | None,
+                    index_window: float) -> np.ndarray:
+    """Segments to pair with an obstacle: those whose segment of ``p`` passes within
+    ``neighbourhood * length`` of its bounding sphere, widened by ``index_window * N``
+    segments either way (the solution's nodes slide along the path as its speed profile
+    changes). ``p``: ``(N+1, 3)`` node positions of a path. Every segment for moving
+    obstacles or without a neighbourhood."""
+    N = len(p) - 1
+    if moving or neighbourhood is None:
+        return np.arange(N)
+    centres, r = shape.bounding_sphere(warm_times[:1])
+    c = centres[0]
+    a, d = p[:-1], np.diff(p, axis=0)
+    dd = np.einsum("ij,ij->i", d, d)
+    s = np.clip(np.einsum("ij,ij->i", c - a, d) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
+    dist = np.linalg.norm(a + s[:, None] * d - c, axis=1) - r
+    near = dist <= neighbourhood * length
+    if not near.any():
+        return np.flatnonzero(near)
+    w = int(math.ceil(index_window * N))
+    idx = np.flatnonzero(near)
+    keep = np.zeros(N, bool)
+    for k in idx:
+        keep[max(0, k - w):min(N, k + w + 1)] = True
+    return np.flatnonzero(keep)
+
+
+def _warm_time_sets(spec: ObstacleSpec, ks: np.ndarray, warm_times: np.ndarray) -> list[Any]:
+    """The obstacle's evaluation times of segments ``ks`` at the warm start's times."""
+    if spec.is_static:
+        return [0.0]
+    return [ca.DM(warm_times[ks].reshape(1, -1)), ca.DM(warm_times[ks + 1].reshape(1, -1))]
+
+
+def _guess_planes(shape: Shape, ks: np.ndarray, warm_times: np.ndarray, m_hat: float,
+                  p: np.ndarray, origin: np.ndarray,
+                  length: float) -> tuple[np.ndarray, np.ndarray]:
+    """Initial planes ``(n (3, K), b (1, K))``: normal from the obstacle's centre to the
+    nearest point of each warm-start segment (``p``: scaled nodes), offset between the
+    obstacle's support and the segment when they are apart."""
+    a, d = p[ks], p[ks + 1] - p[ks]
+    tm = 0.5 * (warm_times[ks] + warm_times[ks + 1])
+    centres, _ = shape.bounding_sphere(tm)
+    c = (centres - origin) / length
+    dd = np.einsum("ij,ij->i", d, d)
+    s = np.clip(np.einsum("ij,ij->i", c - a, d) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
+    dirs = a + s[:, None] * d - c
+    norm = np.linalg.norm(dirs, axis=1)
+    dirs = np.where(norm[:, None] > 1e-12, dirs / np.where(norm > 0, norm, 1)[:, None],
+                    np.array([0.0, 0.0, 1.0]))
+    n0 = ca.DM(dirs.T)
+    sup = np.full(ks.size, -np.inf)
+    for tt in _warm_time_sets(shape.spec, ks, warm_times):
+        for term in shape.support_terms(n0, tt):
+            sup = np.maximum(sup, np.asarray(ca.evalf(term)).ravel())
+    side = np.minimum(np.einsum("ij,ij->i", dirs, a), np.einsum("ij,ij->i", dirs, a + d))
+    b0 = np.where(side - m_hat > sup, 0.5 * (side - m_hat + sup), sup)
+    return dirs.T, b0.reshape(1, -1)
