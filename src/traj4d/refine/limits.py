@@ -99,8 +99,8 @@ def _speed_limits(nlp: RefineNLP, shrink: float) -> None:
         taus = [first + (dt - first) * j / (pc.count - 1) for j in range(pc.count - 1)]
     else:
         taus = []
-    # the nodes as segment starts and as segment ends, the fixed ones left out
-    points = [(P[:, 1:N], Vn[1:N]), (P[:, 1:end], Vn[1:end])]
+    # the nodes, each once and the fixed ones left out, then the inner samples
+    points = [(P[:, 1:end], Vn[1:end])]
     for tau in taus:
         frac = (v0 * tau + acc * tau * tau / 2) / (dt * (v0 + v1) / 2)
         points.append((P[:, :-1] + ca.repmat(frac, 3, 1) * dp, v0 + acc * tau))
