@@ -19,16 +19,11 @@ from traj4d.expressions import parse_expression
 from traj4d.geometry.frames import rotation
 from traj4d.geometry.motion import Constant, ObstacleSpec
 from traj4d.refine import RefineOptions, RefineOutcome, refine, samples_from_nodes
-from traj4d.refine.nlp import (
-    FieldSmoother,
-    NlpOptions,
-    Pieces,
-    _rotation,
-    _Shape,
-    choose_pieces,
-    node_count,
-    solve_nlp,
-)
+from traj4d.refine.field import FieldSmoother
+from traj4d.refine.nlp import NlpOptions, solve_nlp
+from traj4d.refine.pieces import Pieces, choose_pieces, node_count
+from traj4d.refine.shapes import Shape
+from traj4d.refine.shapes import rotation as casadi_rotation
 from traj4d.refine.smoother import _accepted
 from traj4d.scenario import Goal, load_scenario
 from traj4d.trajectory import Trajectory
@@ -312,7 +307,7 @@ def test_casadi_rotation_matches_frames():
 
     phi, theta, psi = 0.3, -0.7, 1.9
     sym = ca.SX.sym("a", 3)
-    r = _rotation(sym[0], sym[1], sym[2])
+    r = casadi_rotation(sym[0], sym[1], sym[2])
     f = ca.Function("r", [sym], [ca.vertcat(*[ca.horzcat(*row) for row in r])])
     np.testing.assert_allclose(np.array(f([phi, theta, psi])), rotation(phi, theta, psi),
                                atol=1e-12)
@@ -352,7 +347,7 @@ def test_support_terms_bound_the_obstacle_tightly(spec, primitive):
         anchor, dims = kw["base"], (kw["radius_bottom"], kw["radius_top"], kw["height"])
     else:
         anchor, dims = kw["base"], (*kw["base_size"], kw["height"])
-    shape = _Shape(_spec(spec, anchor, dims, angles), np.zeros(3), 1.0)
+    shape = Shape(_spec(spec, anchor, dims, angles), np.zeros(3), 1.0)
     verts = np.asarray(prim.to_trimesh().vertices)
     rng = np.random.default_rng(1)
     n = rng.normal(size=(3, 200))
@@ -387,3 +382,42 @@ def test_mesh_obstacles_searched_coarse_path():
     assert out.status == "ok", out.message
     assert verify(s, out.trajectory, kind="refined").ok
     assert out.trajectory.cost(s.cost.kd, s.cost.kt) <= coarse.cost(s.cost.kd, s.cost.kt)
+
+
+# --------------------------------------------------------------------------- speeds at a limit
+
+
+def _builtin_with(name: str, **fields) -> dict:
+    """A built-in scenario as a mapping, with ``section__key=value`` replaced."""
+    import yaml
+
+    from traj4d.scenario import builtin_scenarios
+
+    doc = yaml.safe_load(builtin_scenarios()[name].read_text())
+    for path, value in fields.items():
+        section, key = path.split("__")
+        doc[section][key] = value
+    return doc
+
+
+@pytest.mark.parametrize("name, fields", [
+    ("paper-fig10", {"start__v": 100}),  # cruise at v_max from the start
+    ("paper-fig10", {"vehicle__v_min": 30, "start__v": 30}),  # start at v_min > 0
+    ("paper-fig10", {"goal__v": 100}),  # arrive at v_max
+    ("paper-fig13", {"start__v": 100}),  # v_max field 100 + 200 |2y/D| is 100 at y = 0
+], ids=["start-v_max", "start-v_min", "goal-v_max", "field-start-v_max"])
+def test_boundary_speed_at_a_limit_refines(name, fields):
+    """Issue 10 item 2: the scenario fixes the start (and goal) speed; the NLP's
+    tightened speed bound must not apply there, else a start at v_max is infeasible."""
+    import traj4d
+
+    s = load_scenario(_builtin_with(name, **fields))
+    res = traj4d.plan(s)
+    assert res.status == "ok", res.message
+    traj = res.refined
+    assert len(traj) >= 2
+    check = verify(s, traj, kind="refined")
+    assert check.ok, str(check)
+    assert traj.v[0] == s.start.v
+    if s.goal.v is not None:
+        assert traj.v[-1] == pytest.approx(s.goal.v)
