@@ -21,6 +21,8 @@ ROOT = Path(__file__).resolve().parents[1]
 # DESIGN.md: `errors, expressions` <- `geometry, vehicle, trajectory` <- `scenario` <-
 # `search`, `verify` <- `refine` <- `api`, `io`, `plotting` <- `cli`; top to bottom here.
 # result.py sits with trajectory (it may import trajectory only); expressions imports errors.
+# grid.py (the search grid, issue 9) sits below geometry: scenario, search, verification,
+# refine, plotting and geometry/frames.py may all read it; it imports only numpy.
 DESIGN_LAYERS = [
     "__main__",
     "cli",
@@ -30,6 +32,7 @@ DESIGN_LAYERS = [
     "scenario",
     "result",
     "geometry | vehicle | trajectory",
+    "grid",
     "expressions",
     "errors",
 ]

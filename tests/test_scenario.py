@@ -773,7 +773,7 @@ def test_horizon_positive(tmp_path: Path) -> None:
 @pytest.mark.parametrize("value", ["1e12", 10**12, 10**30])
 def test_grid_too_large_refused_before_allocating(tmp_path: Path, value: Any) -> None:
     err = check(tmp_path, setter("grid", "nx", value), "grid", "too large for this machine",
-                "(nx+1)(ny+1)(nh+1)", "20,000,000")
+                "(nx+1) x (Y lines) x (altitude levels)", "20,000,000")
     assert "spatial points" in err.rule
     doc = base()
     doc["grid"]["nx"] = value
@@ -790,7 +790,8 @@ def test_grid_depth_too_large(tmp_path: Path) -> None:
 
 def test_grid_states_too_many(tmp_path: Path) -> None:
     # 31^3 spatial points are fine, 31^3 * 100,001 states are not
-    check(tmp_path, setter("grid", "nt", 100_000), "grid", "(nx+1)(ny+1)(nh+1)(nt+1)",
+    check(tmp_path, setter("grid", "nt", 100_000), "grid",
+          "(nx+1) x (Y lines) x (altitude levels) x (nt+1)",
           "2,979,129,791", "2,000,000,000")
 
 

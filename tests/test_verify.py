@@ -19,7 +19,7 @@ from traj4d.result import Result
 from traj4d.scenario import Cost, Goal, Grid, Scenario, SearchOptions, Space, Start
 from traj4d.trajectory import Trajectory
 from traj4d.vehicle import SpeedField, VehicleLimits
-from traj4d.verification import check_metrics, grid_goal, grid_goals, verify, verify_result
+from traj4d.verification import check_metrics, grid_goal, verify, verify_result
 
 # --------------------------------------------------------------------------- helpers
 
@@ -183,11 +183,12 @@ def test_odd_ny_keeps_the_start_on_the_grid():
     np.testing.assert_allclose(grid_goal(s), [1000.0, 0.0, 50.0])
 
 
-def test_goal_halfway_between_levels_accepts_either():
-    # dH' = 50: goal h = 75 is as near to 50 as to 100
+def test_goal_halfway_between_levels_takes_the_higher():
+    # dH' = 50: goal h = 75 is as near to 50 as to 100; the one tie rule of
+    # traj4d.grid (round half up) makes 100 the goal grid point, as in the search
     s = make_scenario(goal=(1000.0, 0.0, 75.0))
-    assert len(grid_goals(s)) == 2
-    assert verify(s, straight(), kind="coarse").ok
+    assert grid_goal(s)[2] == 100.0
+    assert rules(verify(s, straight(), kind="coarse")) == {"goal"}
     h = [50, 50, 50, 50, 50, 50, 50, 60, 70, 80, 100]
     pts = [(x, 0.0, hk) for x, hk in zip(range(0, 1001, 100), h, strict=True)]
     assert verify(

@@ -221,16 +221,7 @@ def _convex_hull_2d(points: np.ndarray) -> np.ndarray:
 
 def _space_corners(scenario: Scenario) -> np.ndarray:
     """(4, 2) corners of the search rectangle (eq. 26-31), oriented start -> goal."""
-    s, g = scenario.start, scenario.goal
-    d = np.array([g.x - s.x, g.y - s.y], float)
-    n = float(np.hypot(*d))
-    u = d / n if n > 0 else np.array([1.0, 0.0])
-    v = np.array([-u[1], u[0]])
-    o = np.array([s.x, s.y], float)
-    L, half_w = scenario.space.length, scenario.space.width / 2
-    return np.array(
-        [o - half_w * v, o + L * u - half_w * v, o + L * u + half_w * v, o + half_w * v]
-    )
+    return scenario.search_grid.corners()
 
 
 def snapshot_times(

@@ -38,6 +38,7 @@ from pydantic_core import PydanticCustomError
 from .errors import ExpressionError, ScenarioError
 from .expressions import Expression, parse_expression
 from .geometry.motion import Constant, ObstacleSpec, TimeExpression, Track, load_mesh
+from .grid import GridError, SearchFrame, SearchGrid, check_extents, point_counts, search_frame
 from .vehicle import SpeedField, VehicleLimits
 
 __all__ = [
@@ -136,6 +137,11 @@ class Scenario:
         from .geometry.world import World
 
         return World(self.obstacles)
+
+    @cached_property
+    def search_grid(self) -> SearchGrid:
+        """The search grid (:mod:`traj4d.grid`): frame, spacings, grid points (built once)."""
+        return SearchGrid.build(self.start, self.goal, self.space, self.grid)
 
 
 # ---------------------------------------------------------------------------
@@ -668,41 +674,17 @@ def _validation_error(file: str, exc: ValidationError) -> ScenarioError:
 # -- from models to objects -------------------------------------------------------
 
 
-class _Frame:
-    """The search frame (SCENARIO-FORMAT.md): X from the start toward the goal."""
-
-    def __init__(self, start: _Start, goal: _Goal) -> None:
-        dx, dy = goal.x - start.x, goal.y - start.y
-        dist = math.hypot(dx, dy)
-        self.origin = (start.x, start.y)
-        self.distance = dist
-        self.u = (dx / dist, dy / dist) if dist > 0 else (1.0, 0.0)  # due east if they coincide
-        self.n = (-self.u[1], self.u[0])  # 90 degrees counter-clockwise, seen from above
-
-    def to_frame(self, x: float, y: float) -> tuple[float, float]:
-        rx, ry = x - self.origin[0], y - self.origin[1]
-        return rx * self.u[0] + ry * self.u[1], rx * self.n[0] + ry * self.n[1]
-
-    def to_world(self, X: np.ndarray, Y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return (
-            self.origin[0] + X * self.u[0] + Y * self.n[0],
-            self.origin[1] + X * self.u[1] + Y * self.n[1],
-        )
-
-
 def _fmt_point(*values: float) -> str:
     return "(" + ", ".join(_show(float(v)) for v in values) + ")"
 
 
-def _check_grid_memory(grid: _Grid) -> None:
-    """Refuse a grid this machine cannot hold, before anything is allocated."""
-    spatial = (grid.nx + 1) * (grid.ny + 1) * (grid.nh + 1)
-    if spatial > MAX_SPATIAL_POINTS:
-        raise _Rule(
-            "grid",
-            f"too large for this machine: (nx+1)(ny+1)(nh+1) = {spatial:,} spatial points,"
-            f" above the limit {MAX_SPATIAL_POINTS:,}",
-        )
+def _check_grid_memory(grid: _Grid, start: _Start, space: _Space) -> None:
+    """Refuse a grid this machine cannot hold, before anything is allocated.
+
+    Counts the grid points the grid lays (:func:`traj4d.grid.point_counts`): the Y
+    lines of an odd ``ny`` and the altitude levels of the altitude rule, which can be
+    far more than ``nh + 1`` for a low start altitude.
+    """
     if grid.nt > MAX_TIME_INTERVALS:
         raise _Rule(
             "grid.nt",
@@ -710,44 +692,51 @@ def _check_grid_memory(grid: _Grid) -> None:
         )
     if grid.depth > MAX_DEPTH:
         raise _Rule("grid.depth", f"must be <= {MAX_DEPTH} (got {grid.depth:,})")
+    ni, nj, nk = point_counts(grid.nx, grid.ny, grid.nh, start.h, space.height)
+    spatial = ni * nj * nk  # a float when the levels are astronomically many
+    counted = f"{ni:,} x {nj:,} x {_count(nk)} = {_count(spatial)}"
+    levels = ""
+    if nk != grid.nh + 1:
+        levels = (
+            f"; the altitude rule dH' = h0 / R(h0 / dH) (PAPER-NOTES 2) lays {_count(nk)}"
+            f" levels for start.h {_show(start.h)}, not nh + 1 = {grid.nh + 1:,}"
+        )
+    if spatial > MAX_SPATIAL_POINTS:
+        raise _Rule(
+            "grid",
+            f"too large for this machine: (nx+1) x (Y lines) x (altitude levels) = {counted}"
+            f" spatial points, above the limit {MAX_SPATIAL_POINTS:,}{levels}",
+        )
     states = spatial * (grid.nt + 1)
     if states > MAX_STATES:
         raise _Rule(
             "grid",
-            f"too large for this machine: (nx+1)(ny+1)(nh+1)(nt+1) = {states:,} states,"
-            f" above the limit {MAX_STATES:,}",
+            f"too large for this machine: (nx+1) x (Y lines) x (altitude levels) x (nt+1)"
+            f" = {counted} x {grid.nt + 1:,} = {_count(states)} states,"
+            f" above the limit {MAX_STATES:,}{levels}",
         )
 
 
-def _altitude_spacing(h0: float, height: float, nh: int) -> tuple[float, int]:
-    """(spacing, number of levels above the ground) with the start on a level (PAPER-NOTES 2)."""
-    dh = height / nh
-    if h0 > 0:
-        dh = h0 / max(1, round(h0 / dh))
-    return dh, int(math.floor(height / dh + 1e-9))
+def _count(n: float) -> str:
+    """A count for a message: with thousands separators, or in e-notation when huge."""
+    return f"{int(n):,}" if n < 1e18 else f"{n:.3g}"
 
 
 def _sample_indices(count: int, limit: int) -> np.ndarray:
-    """Indices 0..count, thinned to about ``limit`` evenly spread ones keeping both ends."""
-    if count + 1 <= limit:
-        return np.arange(count + 1, dtype=float)
-    return np.unique(np.round(np.linspace(0, count, limit)))
+    """Indices 0..count-1, thinned to about ``limit`` evenly spread ones keeping both ends."""
+    if count <= limit:
+        return np.arange(count)
+    return np.unique(np.round(np.linspace(0, count - 1, limit)).astype(np.int64))
 
 
-def _field_samples(frame: _Frame, space: _Space, grid: _Grid, h0: float) -> tuple:
-    """World (x, y, h) of the grid points (eq. 30), or a regular subset of them."""
-    dh, levels = _altitude_spacing(h0, space.height, grid.nh)
-    total = (grid.nx + 1) * (grid.ny + 1) * (levels + 1)
-    limit = 10**9 if total <= _MAX_FIELD_SAMPLES else round(_MAX_FIELD_SAMPLES ** (1 / 3))
-    X = _sample_indices(grid.nx, limit) * (space.length / grid.nx)
-    Y = (_sample_indices(grid.ny, limit) - grid.ny / 2) * (space.width / grid.ny)
-    H = _sample_indices(levels, limit) * dh
-    XX, YY, HH = np.meshgrid(X, Y, H, indexing="ij")
-    xx, yy = frame.to_world(XX.ravel(), YY.ravel())
-    return xx, yy, HH.ravel()
+def _field_samples(grid: SearchGrid) -> np.ndarray:
+    """(n, 3) world (x, y, h) of the grid points the search reads the speed fields at
+    (every one, or a regular subset of them on huge grids): from the grid itself."""
+    limit = 10**9 if grid.n_cells <= _MAX_FIELD_SAMPLES else round(_MAX_FIELD_SAMPLES ** (1 / 3))
+    return grid.points_on(*(_sample_indices(n, limit) for n in grid.shape))
 
 
-def _check_speed_fields(v: _Vehicle, frame: _Frame, space: _Space, grid: _Grid, h0: float) -> None:
+def _check_speed_fields(v: _Vehicle, grid: SearchGrid) -> None:
     """v_min >= 0, v_max > 0 and v_max >= v_min over the space (eq. 44-45).
 
     Checked where the search reads the fields, at the grid points (a regular
@@ -763,7 +752,7 @@ def _check_speed_fields(v: _Vehicle, frame: _Frame, space: _Space, grid: _Grid, 
                 f"must be > v_min {_show(vmin.constant)} (got {_show(vmax.constant)})",
             )
         return
-    x, y, h = _field_samples(frame, space, grid, h0)
+    x, y, h = _field_samples(grid).T
     a, b = vmin.value(x, y, h), vmax.value(x, y, h)
 
     def where(mask: np.ndarray) -> str:
@@ -814,9 +803,9 @@ def _check_speed_at(
         )
 
 
-def _check_in_space(what: str, p: _Start | _Goal, frame: _Frame, space: _Space) -> None:
+def _check_in_space(what: str, p: _Start | _Goal, frame: SearchFrame, space: _Space) -> None:
     """Start and goal inside the rectangle of eq. 26-31 (eq. 28-29)."""
-    X, Y = frame.to_frame(p.x, p.y)
+    X, Y = (float(c) for c in frame.xy_to_frame(p.x, p.y))
     scale = max(space.length, space.width, space.height, 1.0)
     tol = _TOL * scale
     point = _fmt_point(p.x, p.y, p.h)
@@ -1001,11 +990,16 @@ def _check_clearance(obstacles: tuple[ObstacleSpec, ...], start: Start, goal: Go
 
 def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Scenario:
     """The frozen scenario from a validated document: the cross-field rules."""
-    _check_grid_memory(doc.grid)
-    frame = _Frame(doc.start, doc.goal)
-    _check_in_space("start", doc.start, frame, doc.space)
-    _check_in_space("goal", doc.goal, frame, doc.space)
-    _check_speed_fields(doc.vehicle, frame, doc.space, doc.grid, doc.start.h)
+    try:
+        check_extents(doc.start, doc.goal, doc.space, doc.grid.horizon)
+        _check_grid_memory(doc.grid, doc.start, doc.space)
+        frame = search_frame((doc.start.x, doc.start.y), (doc.goal.x, doc.goal.y))
+        _check_in_space("start", doc.start, frame, doc.space)
+        _check_in_space("goal", doc.goal, frame, doc.space)
+        grid = SearchGrid.build(doc.start, doc.goal, doc.space, doc.grid)
+    except GridError as exc:
+        raise _Rule(exc.field, exc.rule) from None
+    _check_speed_fields(doc.vehicle, grid)
     _check_speed_at(
         "start.v", "start", doc.start.v, doc.vehicle, doc.start.x, doc.start.y, doc.start.h
     )

@@ -4,8 +4,10 @@ A result with status ``ok`` promises that both of its trajectories fly outside
 every obstacle at the times they are flown, start and end where the scenario
 says, and keep every vehicle limit. :func:`verify` checks those promises from
 the samples alone: it re-derives every quantity (segment times by eq. 57,
-accelerations, climb and yaw rates, headings, the goal grid point) and shares
-nothing with the search, so a bug there cannot hide itself here.
+accelerations, climb and yaw rates, headings) and shares nothing with the search
+but the grid's definition (:mod:`traj4d.grid`: the search frame and the goal grid
+point, with its one tie rule), so a bug in the search cannot hide itself here;
+``tests/test_grid.py`` holds that definition to hand-worked answers.
 
 Conventions (RESULT-FORMAT.md, PAPER-NOTES.md):
 
@@ -116,73 +118,16 @@ def _at(p: np.ndarray) -> str:
     return f"({_fmt(p[0])}, {_fmt(p[1])}, {_fmt(p[2])})"
 
 
-# --------------------------------------------------------------------------- frame and grid
-
-
-def search_frame(scenario: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The search frame (SCENARIO-FORMAT.md, eq. 26-31): origin, unit X and unit Y.
-
-    X runs horizontally from the start toward the goal, Y 90 deg counter-clockwise
-    from X seen from above. With the goal straight above the start, X is east.
-    """
-    s, g = scenario.start, scenario.goal
-    dx, dy = g.x - s.x, g.y - s.y
-    d = math.hypot(dx, dy)
-    ux, uy = (dx / d, dy / d) if d > 0 else (1.0, 0.0)
-    return np.array([s.x, s.y]), np.array([ux, uy]), np.array([-uy, ux])
-
-
-def altitude_spacing(scenario: Scenario) -> tuple[float, int]:
-    """PAPER-NOTES 2: ``dH' = h0 / round(h0 / dH)`` (start on a level) and the top level index.
-
-    Levels are ``k dH'`` for ``k = 0 .. floor(H / dH')``.
-    """
-    height, nh, h0 = scenario.space.height, scenario.grid.nh, scenario.start.h
-    dh = height / nh
-    if h0 > 0:
-        dh = h0 / max(1, math.floor(h0 / dh + 0.5))
-    return dh, int(math.floor(height / dh + 1e-9))
-
-
-def _nearest(q: float, lo: int, hi: int) -> list[int]:
-    """Nearest integers to ``q`` within [lo, hi]: both neighbours at a (near) tie."""
-    base = math.floor(q)
-    frac = q - base
-    if abs(frac - 0.5) < 1e-9:
-        picks = [base, base + 1]
-    else:
-        picks = [base + 1 if frac > 0.5 else base]
-    return sorted({min(max(i, lo), hi) for i in picks})
-
-
-def grid_goals(scenario: Scenario) -> np.ndarray:
-    """(m, 3) candidates for the coarse goal: the grid point nearest the goal on each axis.
-
-    Eq. 30 with PAPER-NOTES 2: X = i L/nx (0 <= i <= nx); Y a multiple of D/ny with
-    |Y| <= D/2, so the start is a grid point also for an odd ny (there SCENARIO-FORMAT's
-    ``j - ny/2`` would put it between two); H = k dH' (0 <= k <= floor(H/dH')). On an
-    exact tie between two grid points both are candidates (m > 1), since either is the
-    nearest.
-    """
-    origin, ex, ey = search_frame(scenario)
-    g, sp, gr = scenario.goal, scenario.space, scenario.grid
-    rel = np.array([g.x, g.y]) - origin
-    big_x, big_y = float(rel @ ex), float(rel @ ey)
-    dl, dd = sp.length / gr.nx, sp.width / gr.ny
-    dh, top = altitude_spacing(scenario)
-    half = gr.ny // 2
-    out = []
-    for i in _nearest(big_x / dl, 0, gr.nx):
-        for j in _nearest(big_y / dd, -half, half):
-            for k in _nearest(g.h / dh, 0, top):
-                xy = origin + (i * dl) * ex + (j * dd) * ey
-                out.append([xy[0], xy[1], k * dh])
-    return np.array(out)
+# --------------------------------------------------------------------------- grid
 
 
 def grid_goal(scenario: Scenario) -> np.ndarray:
-    """The coarse goal (3,): the grid point nearest to the goal (first of :func:`grid_goals`)."""
-    return grid_goals(scenario)[0]
+    """The coarse goal (3,): the grid point nearest to the goal on each axis (note 2).
+
+    From the one definition of the grid (:mod:`traj4d.grid`, its tie rule and its
+    odd/even ``ny`` rule), the same one the search uses.
+    """
+    return scenario.search_grid.goal_point
 
 
 # --------------------------------------------------------------------------- verify
@@ -341,7 +286,7 @@ class _Checker:
             )
         n = len(self.t) - 1
         if self.coarse:
-            targets, what = grid_goals(self.s), "goal grid point"
+            targets, what = grid_goal(self.s)[None, :], "goal grid point"
         else:
             targets, what = np.array([[g.x, g.y, g.h]]), "goal"
         offs = np.linalg.norm(self.p[-1] - targets, axis=1)
@@ -361,9 +306,8 @@ class _Checker:
 
     def _check_space(self) -> None:
         """Inside the search rectangle (eq. 26-31) and above ground; samples suffice (convex)."""
-        origin, ex, ey = search_frame(self.s)
-        rel = self.p[:, :2] - origin
-        big_x, big_y, h = rel @ ex, rel @ ey, self.p[:, 2]
+        big_x, big_y = self.s.search_grid.frame.xy_to_frame(self.p[:, 0], self.p[:, 1])
+        h = self.p[:, 2]
         sp, e = self.s.space, POSITION_TOL
         outside = (
             (big_x < -e)

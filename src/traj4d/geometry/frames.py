@@ -1,4 +1,7 @@
-"""Coordinate frames: the obstacle principal frames (eq. 2-5, 8) and the search frame.
+"""Coordinate frames: the obstacle principal frames (eq. 2-5, 8).
+
+The search frame (eq. 26-31) lives with the rest of the grid in :mod:`traj4d.grid`;
+``SearchFrame`` and ``search_frame`` are re-exported here for existing callers.
 
 World coordinates: x east, y north, h up. An obstacle's principal coordinates are
 ``X = R @ (p - c)`` with ``R = T(phi) @ T(theta) @ T(psi)`` (eq. 2); the inverse is
@@ -7,9 +10,11 @@ World coordinates: x east, y north, h up. An obstacle's principal coordinates ar
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
+
+from ..grid import SearchFrame, search_frame
+
+__all__ = ["SearchFrame", "rotation", "rotation_product", "search_frame", "to_local"]
 
 
 def _t_phi(phi: np.ndarray) -> np.ndarray:
@@ -80,41 +85,3 @@ def to_local(points: np.ndarray, center: np.ndarray, rot: np.ndarray) -> np.ndar
     ``(n, 3, 3)``, ``center`` ``(3,)`` or ``(n, 3)``."""
     d = np.asarray(points, float) - center
     return np.einsum("...ij,...j->...i", rot, d)
-
-
-@dataclass(frozen=True, slots=True)
-class SearchFrame:
-    """The search rectangle's frame (eq. 26-31 as read by SCENARIO-FORMAT.md).
-
-    ``X = rotation @ (p - origin)``: X horizontal from start toward goal, Y 90 deg
-    counter-clockwise from X seen from above, H the altitude (``origin[2] == 0``).
-    """
-
-    rotation: np.ndarray  # (3, 3)
-    origin: np.ndarray  # (3,)
-
-    def to_local(self, points: np.ndarray) -> np.ndarray:
-        """``(n, 3)`` world points -> ``(n, 3)`` search-frame (X, Y, H)."""
-        return (np.asarray(points, float) - self.origin) @ self.rotation.T
-
-    def to_world(self, local: np.ndarray) -> np.ndarray:
-        """``(n, 3)`` search-frame (X, Y, H) -> ``(n, 3)`` world (x, y, h)."""
-        return np.asarray(local, float) @ self.rotation + self.origin
-
-
-def search_frame(start_xy: np.ndarray, goal_xy: np.ndarray) -> SearchFrame:
-    """The search frame for a start and goal (only their x, y are used).
-
-    When start and goal coincide horizontally, X is east.
-    """
-    s = np.asarray(start_xy, float)[:2]
-    g = np.asarray(goal_xy, float)[:2]
-    d = g - s
-    n = float(np.hypot(d[0], d[1]))
-    ex = np.array([1.0, 0.0]) if n == 0.0 else d / n
-    ey = np.array([-ex[1], ex[0]])  # 90 deg counter-clockwise
-    rot = np.array([[ex[0], ex[1], 0.0], [ey[0], ey[1], 0.0], [0.0, 0.0, 1.0]])
-    rot.setflags(write=False)
-    origin = np.array([s[0], s[1], 0.0])
-    origin.setflags(write=False)
-    return SearchFrame(rotation=rot, origin=origin)
