@@ -348,11 +348,11 @@ def test_guard_counts_the_y_lines_of_an_odd_ny() -> None:
     assert "300 x 299 x 224" in info.value.rule
 
 
-def test_search_frame_of_the_grid_matches_the_frames_module() -> None:
-    from traj4d.geometry import frames
+def test_search_frame_of_the_grid_points_at_the_goal() -> None:
+    from traj4d.grid import search_frame
 
     s = tie_scenario("diagonal goal")
-    f = frames.search_frame([s.start.x, s.start.y], [s.goal.x, s.goal.y])
+    f = search_frame([s.start.x, s.start.y], [s.goal.x, s.goal.y])
     np.testing.assert_array_equal(f.rotation, s.search_grid.frame.rotation)
     X, Y = s.search_grid.frame.xy_to_frame(s.goal.x, s.goal.y)
     assert X == pytest.approx(math.hypot(1200, 500)) and Y == pytest.approx(0.0, abs=1e-9)

@@ -248,3 +248,16 @@ def test_cost_weights_that_overflow_are_bad_input():
         traj4d.load_scenario(fig10(cost={"kd": 0, "kt": 1e299}))
     r = traj4d.plan(fig10(cost={"kd": 1e200, "kt": 1e200}), refine=False)  # large, fine
     assert r.status is Status.OK and r.metrics["coarse"]["cost"] < float("inf")
+
+
+def test_a_start_alone_coarse_path_is_refined_into_the_hop_to_the_exact_goal():
+    # on afd3f93: refine_failed "the coarse path has fewer than 2 samples"
+    doc = small(goal={"x": 10, "y": 0, "h": 200})
+    s = traj4d.load_scenario(doc)
+    r = traj4d.plan(s)
+    assert r.status is Status.OK, r.message
+    assert len(r.coarse) == 1 and len(r.refined) >= 2
+    assert traj4d.verify(s, r.refined, kind="refined").ok
+    assert r.best is r.refined
+    end = r.refined.points[-1]
+    assert abs(end - [10, 0, 200]).max() <= 1e-3

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from traj4d.geometry.frames import rotation, rotation_product, search_frame, to_local
+from traj4d.geometry.frames import rotation, rotation_product, to_local
+from traj4d.grid import search_frame
 
 D = np.pi / 180
 NORTH, EAST, UP = np.array([0.0, 1, 0]), np.array([1.0, 0, 0]), np.array([0.0, 0, 1])

@@ -1,7 +1,6 @@
 """Coordinate frames: the obstacle principal frames (eq. 2-5, 8).
 
-The search frame (eq. 26-31) lives with the rest of the grid in :mod:`traj4d.grid`;
-``SearchFrame`` and ``search_frame`` are re-exported here for existing callers.
+The search frame (eq. 26-31) lives with the rest of the grid in :mod:`traj4d.grid`.
 
 World coordinates: x east, y north, h up. An obstacle's principal coordinates are
 ``X = R @ (p - c)`` with ``R = T(phi) @ T(theta) @ T(psi)`` (eq. 2); the inverse is
@@ -12,9 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..grid import SearchFrame, search_frame
-
-__all__ = ["SearchFrame", "rotation", "rotation_product", "search_frame", "to_local"]
+__all__ = ["rotation", "rotation_product", "to_local"]
 
 
 def _t_phi(phi: np.ndarray) -> np.ndarray:

@@ -25,7 +25,6 @@ from typing import TYPE_CHECKING
 import casadi as ca
 import numpy as np
 
-from ..geometry.frames import search_frame
 from .field import FieldSmoother
 
 if TYPE_CHECKING:
@@ -119,19 +118,17 @@ def _speed_limits(nlp: RefineNLP, shrink: float) -> None:
 
 def space_box(nlp: RefineNLP) -> tuple[np.ndarray, np.ndarray]:
     """World axis-aligned box around the search rectangle (and the start and goal)."""
-    sc, sp = nlp.scenario, nlp.scenario.space
-    frame = search_frame(np.array([sc.start.x, sc.start.y]), np.array([sc.goal.x, sc.goal.y]))
-    local = np.array([[x, y, h] for x in (0.0, sp.length)
-                      for y in (-sp.width / 2, sp.width / 2) for h in (0.0, sp.height)])
-    corners = local @ frame.rotation + frame.origin  # rotation is orthonormal
-    corners = np.vstack([corners, nlp.start, nlp.goal])
+    grid = nlp.scenario.search_grid
+    xy = grid.corners()
+    corners = np.vstack([np.column_stack([xy, np.zeros(4)]),
+                         np.column_stack([xy, np.full(4, grid.height)]), nlp.start, nlp.goal])
     return corners.min(axis=0), corners.max(axis=0)
 
 
 def _space(nlp: RefineNLP) -> None:
     """The inner nodes (N >= 2) inside the search rectangle and above ground, by 1e-9 L."""
     sc, sp = nlp.scenario, nlp.scenario.space
-    frame = search_frame(np.array([sc.start.x, sc.start.y]), np.array([sc.goal.x, sc.goal.y]))
+    frame = sc.search_grid.frame
     rot = frame.rotation
     inner = nlp.P[:, 1:-1]
     off = (nlp.start - frame.origin)  # world offset of the scaled origin

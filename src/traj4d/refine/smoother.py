@@ -122,8 +122,15 @@ def refine(
         "nodes": 0,
         "pairs": 0,
     }
+    if len(coarse) == 1:
+        # the goal's nearest grid point is the start's, so the coarse path is the start
+        # alone: the straight hop to the exact goal is the warm start and the yardstick
+        coarse = _hop_to_goal(scenario)
+        if coarse is None:
+            return RefineOutcome("refine_failed", message="the goal is the start itself:"
+                                 " there is no flight to smooth", stats=stats)
     if len(coarse) < 2:
-        return RefineOutcome("refine_failed", message="the coarse path has fewer than 2 samples",
+        return RefineOutcome("refine_failed", message="the coarse path has no samples",
                              stats=stats)
     sp = scenario.space
     margin0 = opts.margin if opts.margin is not None else 5e-5 * max(sp.length, sp.width,
@@ -199,6 +206,19 @@ def refine(
         return _accepted(scenario, coarse, *best, stats, reasons)
     return RefineOutcome("refine_failed", message="refinement failed: " + "; ".join(reasons),
                          stats=stats)
+
+
+def _hop_to_goal(scenario: Scenario) -> Trajectory | None:
+    """The straight segment from the start to the exact goal under the eq. 57 time law
+    (None when they coincide): the start speed, then the goal speed or the same again."""
+    st, gl = scenario.start, scenario.goal
+    a, b = np.array([st.x, st.y, st.h]), np.array([gl.x, gl.y, gl.h])
+    if float(np.linalg.norm(b - a)) <= 1e-9 * max(1.0, float(np.abs(a).max())):
+        return None
+    v_end = gl.v if gl.v is not None else st.v
+    if st.v + v_end <= 0:  # a hop from rest to rest: any speed between them times the guess
+        v_end = 0.5 * float(scenario.vehicle.v_max.value(gl.x, gl.y, gl.h))
+    return Trajectory.from_path(np.stack([a, b]), [st.v, v_end])
 
 
 def _cheaper(a, b, kd, kt):
