@@ -1,7 +1,8 @@
 """Build the closed building meshes used by scenarios, tests and notebooks.
 
-Writes STL files to ``meshes/`` and a copy to ``src/traj4d/scenarios/meshes/``
-(package data for the built-in ``downtown`` scenario). Every mesh has its
+Writes STL files to ``meshes/``, the one copy: ``src/traj4d/scenarios/meshes`` is a
+symbolic link to it, so the built-in ``downtown`` scenario finds them and a built
+package carries them as package data. Every mesh has its
 footprint centred on the origin and its base at h = 0, in feet, so a scenario
 places it with ``position``. Run from the repository root:
 
@@ -10,7 +11,6 @@ places it with ``position``. Run from the repository root:
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +18,6 @@ import trimesh
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "meshes"
-PACKAGE = ROOT / "src" / "traj4d" / "scenarios" / "meshes"
 
 
 def prism(polygon: list[tuple[float, float]], cap: list[tuple[int, int, int]], z0: float,
@@ -103,13 +102,11 @@ def buildings() -> dict[str, trimesh.Trimesh]:
 
 def main() -> None:
     OUT.mkdir(exist_ok=True)
-    PACKAGE.mkdir(parents=True, exist_ok=True)
     for name, mesh in buildings().items():
         if not (mesh.is_watertight and mesh.is_winding_consistent and mesh.volume > 0):
             raise SystemExit(f"{name}: mesh is not closed and outward")
         path = OUT / f"{name}.stl"
         mesh.export(path)
-        shutil.copyfile(path, PACKAGE / path.name)
         print(f"{path.relative_to(ROOT)}: {len(mesh.faces)} triangles, volume {mesh.volume:.0f}")
 
 

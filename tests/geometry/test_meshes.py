@@ -3,7 +3,6 @@ the world (static, placed by position/rotation/scale, and moving)."""
 
 from __future__ import annotations
 
-import filecmp
 from pathlib import Path
 
 import fcl
@@ -45,7 +44,9 @@ UNIONS = {
 def test_meshes_are_closed_and_packaged(name: str) -> None:
     mesh = load_mesh(str(MESHES / f"{name}.stl"))
     assert mesh.is_watertight and mesh.volume > 0
-    assert filecmp.cmp(MESHES / f"{name}.stl", PACKAGE / f"{name}.stl", shallow=False)
+    # one copy: the package's folder is a link to meshes/
+    assert PACKAGE.is_symlink() and (PACKAGE / f"{name}.stl").resolve() == (
+        MESHES / f"{name}.stl").resolve()
     assert mesh.bounds[0][2] == pytest.approx(0.0)
 
 
