@@ -198,7 +198,10 @@ class RefineNLP:
                 "print_level": 0,
                 "sb": "yes",
                 "max_iter": int(options.max_iter),
+                # the budget is wall-clock time: on a loaded machine a CPU-time cap
+                # alone let a solve run past the plan's time limit
                 "max_cpu_time": float(max(options.max_cpu_time, 1e-3)),
+                "max_wall_time": float(max(options.max_cpu_time, 1e-3)),
                 "tol": options.tol,
                 "mu_strategy": "adaptive",
                 # speed fields: keep the warm start's slacks (IPOPT's default push of
