@@ -47,7 +47,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Protocol, Self
 
 import numpy as np
 
@@ -297,7 +297,7 @@ class SearchGrid:
     goal_index: tuple[int, int, int]
 
     @classmethod
-    def build(cls, start: Position, goal: Position, space: Extent, grid: Counts) -> SearchGrid:
+    def build(cls, start: Position, goal: Position, space: Extent, grid: Counts) -> Self:
         """The grid for a start, goal, space and grid counts (a scenario's fields, or any
         objects with the same attributes); :class:`GridError` if it cannot be exact."""
         check_extents(start, goal, space, grid.horizon)

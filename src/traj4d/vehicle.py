@@ -33,18 +33,25 @@ class SpeedField:
     def is_constant(self) -> bool:
         return self.constant is not None
 
+    @property
+    def field(self) -> Expression:
+        """The expression of a field that is not constant."""
+        if self.expression is None:
+            raise ValueError("a constant speed limit has no expression")
+        return self.expression
+
     def value(self, x, y, h) -> np.ndarray:
         """Values at world points (arrays broadcast together)."""
         if self.constant is not None:
             shape = np.broadcast_shapes(np.shape(x), np.shape(y), np.shape(h))
             return np.full(shape, self.constant, dtype=float)
-        return self.expression.evaluate(x=x, y=y, h=h)
+        return self.field.evaluate(x=x, y=y, h=h)
 
     def bounds(self, lo: np.ndarray, hi: np.ndarray) -> tuple[float, float]:
         """Guaranteed (min, max) over the world box ``lo <= (x, y, h) <= hi``."""
         if self.constant is not None:
             return self.constant, self.constant
-        b_lo, b_hi = self.expression.bounds(
+        b_lo, b_hi = self.field.bounds(
             x=(lo[0], hi[0]), y=(lo[1], hi[1]), h=(lo[2], hi[2])
         )
         return float(b_lo), float(b_hi)
@@ -55,7 +62,7 @@ class SpeedField:
         return self.expression.to_casadi(x=x, y=y, h=h)
 
     def describe(self) -> str:
-        return f"{self.constant:g}" if self.constant is not None else self.expression.source
+        return f"{self.constant:g}" if self.constant is not None else self.field.source
 
 
 @dataclass(frozen=True, slots=True)

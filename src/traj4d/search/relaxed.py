@@ -55,21 +55,21 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
     shape = (ni + 2 * n, nj + 2 * n, nk + 2 * n)
     inner = (slice(n, n + ni), slice(n, n + nj), slice(n, n + nk))
 
-    free = np.zeros(shape, dtype=bool)
-    free[inner] = gen.point_free.reshape(space.shape)
-    free = free.ravel()
+    free_box = np.zeros(shape, dtype=bool)
+    free_box[inner] = gen.point_free.reshape(space.shape)
+    free = free_box.ravel()
     step = (gen.di * shape[1] + gen.dj) * shape[2] + gen.dk  # flat offset p -> q
 
     # per-point speed cap: v_max read at the grid point, the start speed at the start
-    if veh.v_max.is_constant:
-        cap_inner = np.full(space.shape, float(veh.v_max.constant))
+    v_const = veh.v_max.constant  # None for a speed field
+    if v_const is not None:
+        cap_inner = np.full(space.shape, float(v_const))
     else:  # the generator has read the field at every grid point already
-        cap_inner = gen.vmax_at.reshape(space.shape)
-    cap_inner = cap_inner.copy()
+        cap_inner = np.asarray(gen.vmax_at).reshape(space.shape).copy()
     cap_inner[space.start_index] = max(cap_inner[space.start_index], scenario.start.v)
-    inv_cap = np.zeros(shape)
-    inv_cap[inner] = 1.0 / np.maximum(cap_inner, 1e-12)
-    inv_cap = inv_cap.ravel()
+    inv_cap_box = np.zeros(shape)
+    inv_cap_box[inner] = 1.0 / np.maximum(cap_inner, 1e-12)
+    inv_cap = inv_cap_box.ravel()
     climb_time = gen.dh_abs / veh.climb_rate_max
 
     def edge_cost(p: np.ndarray, q: np.ndarray, off: np.ndarray) -> np.ndarray:
@@ -78,9 +78,8 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
         return kd * length + kt * t
 
     const_cost = None
-    if veh.v_max.is_constant and scenario.start.v <= veh.v_max.constant:
-        const_cost = kd * gen.length + kt * np.maximum(
-            gen.length / float(veh.v_max.constant), climb_time)
+    if v_const is not None and scenario.start.v <= v_const:
+        const_cost = kd * gen.length + kt * np.maximum(gen.length / float(v_const), climb_time)
     v_top = float(1.0 / inv_cap[free].min()) if free.any() else 1.0
     delta = float(np.min(kd * gen.length + kt * np.maximum(gen.length / v_top, climb_time)))
 
