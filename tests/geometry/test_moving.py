@@ -159,3 +159,95 @@ def test_moving_batch_mixes_static_and_moving() -> None:
     assert free.tolist() == [False, False, True]
     got = world.segment_collisions(p0, p1, t0, t0 + 10, 100, 100)
     assert got == [(0, "block"), (1, "mover")]
+
+
+# -- touching a moving obstacle is outside it (PAPER-NOTES 13; issue 10 item 4) -----------
+# (spec, flight start, flight end, inward unit step): every flight lies exactly on the
+# surface of an obstacle that slides along it, and the same flight moved `inward` by a
+# hair enters the obstacle.
+TOUCHES = [
+    # the top face of a wide slab drifting east at 0.1 ft/s
+    (spec("cuboid", ("1500 + 0.1*t", 0, 125), (6000, 4000, 250)),
+     (0.0, 0.0, 250.0), (3000.0, 0.0, 250.0), (0, 0, -1)),
+    # the same slab turned by psi: its top face stays horizontal
+    (spec("cuboid", ("1500 + 0.1*t", "-0.2*t", 125), (6000, 4000, 250), (0, 0, 0.7)),
+     (0.0, 300.0, 250.0), (2500.0, -400.0, 250.0), (0, 0, -1)),
+    # a side face of a block moving up and down along it
+    (spec("cuboid", (0, 0, "100*sin(0.05*t)"), (400, 400, 400)),
+     (200.0, -500.0, 0.0), (200.0, 500.0, 50.0), (-1, 0, 0)),
+    # over the top point of a moving ellipsoid
+    (spec("ellipsoid", ("-300 + 5*t", 0, 0), (400, 300, 150)),
+     (-1000.0, 0.0, 150.0), (1000.0, 0.0, 150.0), (0, 0, -1)),
+    # on the top cap of a moving cylinder
+    (spec("cylinder", ("-200 + 4*t", "3*t", 0), (300, 300, 200)),
+     (-800.0, 100.0, 200.0), (800.0, -50.0, 200.0), (0, 0, -1)),
+    # under the base of a moving pyramid
+    (spec("pyramid", ("200 - 6*t", 0, 100), (500, 500, 300)),
+     (-700.0, 20.0, 100.0), (700.0, 20.0, 100.0), (0, 0, 1)),
+]
+
+
+def _touch_flights(p0, p1, shift=0.0, step=(0, 0, 0)):
+    a = np.array([p0] * 4, float) + shift * np.asarray(step, float)
+    b = np.array([p1] * 4, float) + shift * np.asarray(step, float)
+    length = float(np.linalg.norm(b[0] - a[0]))
+    v0 = np.array([60.0, 30.0, 90.0, 60.0])  # constant speed, accelerating, slowing
+    v1 = np.array([60.0, 90.0, 30.0, 60.0])
+    t0 = np.array([0.0, 5.0, 20.0, 40.0])
+    return a, b, t0, t0 + 2 * length / (v0 + v1), v0, v1
+
+
+@pytest.mark.parametrize("index", range(len(TOUCHES)))
+def test_touching_a_moving_obstacle_is_free(index: int) -> None:
+    sp, p0, p1, inward = TOUCHES[index]
+    world = World([sp])
+    flights = _touch_flights(p0, p1)
+    assert not dense_hits(sp, flights).any()  # the ground truth: never inside
+    assert world.segments_free(*flights).all()
+    assert world.segment_collisions(*flights) == []
+    # a hair inside the surface is a collision, and the check sees it
+    deeper = _touch_flights(p0, p1, 1e-3, inward)
+    assert dense_hits(sp, deeper).all()
+    assert not world.segments_free(*deeper).any()
+
+
+def test_touching_flights_never_hide_a_collision() -> None:
+    # flights in and near the face planes of a sliding slab: whatever the check accepts
+    # never has the vehicle inside at a sampled instant. (A turning obstacle's turn is
+    # bounded the same in every direction, so a touch of a turning one counts as a hit.)
+    sp = spec("cuboid", ("-200 + 3*t", "100*sin(0.02*t)", 0), (1200, 800, 200), (0, 0, 0.4))
+    rng = np.random.default_rng(7)
+    n = 150
+    p0 = rng.uniform(-900, 900, (n, 3))
+    p1 = p0 + rng.normal(0, 400, (n, 3))
+    h = rng.choice([100.0, -100.0, 99.0, 101.0, 100.0 - 1e-6], n)  # on, inside, outside
+    p0[:, 2], p1[:, 2] = h, h
+    v0, v1 = rng.uniform(20, 100, n), rng.uniform(20, 100, n)
+    t0 = rng.uniform(0, 50, n)
+    flights = (p0, p1, t0, t0 + 2 * np.linalg.norm(p1 - p0, axis=1) / (v0 + v1), v0, v1)
+    free = World([sp]).segments_free(*flights)
+    truth = dense_hits(sp, flights)
+    assert not np.any(free & truth)
+    on_face = np.abs(h) == 100.0
+    assert free[on_face].all()  # a level flight on the top or bottom face only touches
+    assert truth[~on_face & (np.abs(h) < 100)].any()
+
+
+@pytest.mark.parametrize("kind", sorted(KINDS))
+def test_support_functions_bound_the_shape_tightly(kind: str) -> None:
+    # the support along u is the largest u . x over the shape: no sampled inside point
+    # goes further, and the densest ones come close
+    rng = np.random.default_rng(11)
+    dims = {"ellipsoid": [300, 200, 100], "cuboid": [300, 200, 100],
+            "pyramid": [300, 200, 250], "cylinder": [150, 60, 250]}[kind]
+    sp = spec(kind, (0, 0, 0), dims)
+    k = KINDS[kind]
+    p = params_at(sp, np.zeros(1))
+    pts = rng.uniform(-320, 320, (200_000, 3))
+    inside = pts[k.contains(pts, *k.args(p))]
+    u = rng.normal(size=(1, 40, 3))
+    u /= np.linalg.norm(u, axis=-1, keepdims=True)
+    h = k.support(p.dims, u)[0]
+    reach = (inside @ u[0].T).max(axis=0)
+    assert np.all(reach <= h + 1e-9)
+    assert np.all(reach >= h - 25.0)

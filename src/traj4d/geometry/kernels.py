@@ -369,3 +369,40 @@ def mesh_segments_hit(p0: np.ndarray, p1: np.ndarray, triangles: np.ndarray) -> 
     if rest.any():
         hit[rest] = mesh_contains(np.asarray(p0, float)[rest], triangles)
     return hit
+
+
+# -- support functions (how far a shape reaches along a direction) ---------------
+def ellipsoid_support(axes: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """``max over the ellipsoid of x . u`` in its principal frame: ``|diag(axes) u|``.
+
+    ``axes (n, 3)``, unit directions ``u (n, K, 3)`` -> ``(n, K)``.
+    """
+    return np.sqrt(np.einsum("nki,nki->nk", u * axes[:, None, :], u * axes[:, None, :]))
+
+
+def cuboid_support(size: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Support of a centred cuboid with full edges ``size (n, 3)``: ``(n, K)``."""
+    return np.einsum("nki,ni->nk", np.abs(u), 0.5 * size)
+
+
+def pyramid_support(dims: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Support of a pyramid ``(a, b, height)`` (base centred at the origin in H = 0,
+    apex at ``(0, 0, height)``): the larger of a base corner and the apex."""
+    half = 0.5 * dims[:, None, :2]
+    base = np.abs(u[..., 0]) * half[..., 0] + np.abs(u[..., 1]) * half[..., 1]
+    return np.maximum(base, u[..., 2] * dims[:, None, 2])
+
+
+def cone_support(dims: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Support of a truncated cone ``(r_bottom, r_top, height)`` (bottom disc centred
+    at the origin in H = 0, axis H): the larger of the bottom and the top disc."""
+    r = np.hypot(u[..., 0], u[..., 1])
+    with np.errstate(invalid="ignore"):
+        top = u[..., 2] * dims[:, None, 2] + r * dims[:, None, 1]
+    return np.maximum(r * dims[:, None, 0], top)
+
+
+def box_support(w: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """``max over c in the box [lo, hi] of w . c``: ``w (n, K, 3)``, ``lo, hi (n, 3)``
+    -> ``(n, K)``. The exact reach of a point known only to lie in the box."""
+    return np.maximum(w * lo[:, None, :], w * hi[:, None, :]).sum(-1)

@@ -11,9 +11,13 @@ Moving obstacles are tested conservatively over each segment's whole flight
 slice ``[ta, tb]`` the vehicle sweeps the straight sub-segment ``p(ta) -> p(tb)``
 and the obstacle stays inside its pose at the slice midpoint grown by ``delta``,
 a proven bound on how far any of its points moves (interval bounds of the time
-functions); missing that grown shape proves the slice clear, the vehicle inside
-the exact obstacle at the midpoint proves a hit, anything else is bisected, and
-a slice still undecided at the depth limit counts as a hit.
+functions); missing that grown shape proves the slice clear, and so does missing
+the swept box (the open half-spaces bounding every pose of the slice along the
+world axes, the obstacle's own axes and a pyramid's sides, each pushed only as far
+as the motion goes that way), which is what settles a flight touching a face the
+obstacle slides along. The vehicle inside the exact obstacle at the midpoint
+proves a hit, anything else is bisected, and a slice still undecided at the depth
+limit counts as a hit.
 """
 
 from __future__ import annotations
@@ -28,20 +32,25 @@ from .frames import rotation
 from .kernels import (
     CUBOID_NORMALS,
     apply_rotation,
+    box_support,
     clip_open,
     cone_contains,
     cone_inflate,
     cone_local_contains,
     cone_local_min,
     cone_segments_hit,
+    cone_support,
+    cuboid_support,
     ellipsoid_contains,
     ellipsoid_inflate,
     ellipsoid_segments_hit,
+    ellipsoid_support,
     mesh_contains,
     mesh_segments_hit,
     polytope_contains,
     polytope_segments_hit,
     pyramid_planes,
+    pyramid_support,
     unit_sphere_min,
 )
 from .motion import ObstacleParams, ObstacleSpec, obstacle_at, params_at
@@ -64,6 +73,8 @@ class _Kind:
     inflate: Callable[[tuple, np.ndarray], tuple]
     radius: Callable[[np.ndarray], np.ndarray]  # bounding radius about the anchor, per dims row
     envelope: Callable[[np.ndarray, np.ndarray], np.ndarray]  # (dims lo, dims hi) -> dims
+    support: Callable[[np.ndarray, np.ndarray], np.ndarray]  # (dims (n, k), u (n, K, 3)) -> (n, K)
+    faces: Callable[[np.ndarray], np.ndarray] | None = None  # dims -> local face normals (n, m, 3)
 
 
 def _rot_rows(p: ObstacleParams, rot: np.ndarray | None = None) -> np.ndarray:
@@ -118,6 +129,10 @@ def _cone_envelope(lo, hi):
     return np.stack([rb, top, L_hi], -1)
 
 
+def _pyr_faces(dims):
+    return pyramid_planes(dims[:, 0], dims[:, 1], dims[:, 2])[0][:, 1:]  # the four sides
+
+
 def _hi(lo, hi):
     return hi
 
@@ -129,14 +144,20 @@ def _abs_hi(lo, hi):
 
 KINDS: dict[str, _Kind] = {
     "ellipsoid": _Kind(_ell_args, ellipsoid_segments_hit, ellipsoid_contains, _ell_inflate,
-                       lambda d: np.abs(d).max(-1), _abs_hi),
+                       lambda d: np.abs(d).max(-1), _abs_hi, ellipsoid_support),
     "cuboid": _Kind(_cub_args, polytope_segments_hit, polytope_contains, _poly_inflate,
-                    lambda d: 0.5 * np.linalg.norm(d, axis=-1), _hi),
+                    lambda d: 0.5 * np.linalg.norm(d, axis=-1), _hi, cuboid_support),
     "pyramid": _Kind(_pyr_args, polytope_segments_hit, polytope_contains, _poly_inflate,
-                     lambda d: np.maximum(0.5 * np.hypot(d[:, 0], d[:, 1]), d[:, 2]), _hi),
+                     lambda d: np.maximum(0.5 * np.hypot(d[:, 0], d[:, 1]), d[:, 2]), _hi,
+                     pyramid_support, _pyr_faces),
     "cylinder": _Kind(_cone_args, cone_segments_hit, cone_contains, _cone_inflate,
-                      lambda d: np.maximum(d[:, 0], np.hypot(d[:, 1], d[:, 2])), _cone_envelope),
+                      lambda d: np.maximum(d[:, 0], np.hypot(d[:, 1], d[:, 2])), _cone_envelope,
+                      cone_support),
 }
+
+# directions of the swept-box test: the world axes and the obstacle's own axes, both ways
+_AXES = np.concatenate([np.eye(3), -np.eye(3)])
+_AXES.setflags(write=False)
 
 
 # -- static groups ------------------------------------------------------------------
@@ -601,7 +622,9 @@ class _MovingObstacle:
             delta = np.linalg.norm(dc, axis=-1) + rho * dang + dscale * self._vmax
             return self._mesh_clear(pa, pb, mid, delta)
         dims = self.kind.envelope(lo.dims, hi.dims)
-        delta = np.linalg.norm(dc, axis=-1) + self.kind.radius(dims) * dang
+        with np.errstate(invalid="ignore"):
+            spin = self.kind.radius(dims) * dang  # how far the turning moves any point
+        delta = np.linalg.norm(dc, axis=-1) + spin
         finite = np.isfinite(delta) & np.all(np.isfinite(dims), axis=-1)
         out = np.zeros(pa.shape[0], bool)
         if finite.any():
@@ -609,7 +632,49 @@ class _MovingObstacle:
             env = ObstacleParams(mid.anchor[f], dims[f], mid.angles[f])
             args = self.kind.inflate(self.kind.args(env, self._fixed_rot), delta[f])
             out[f] = ~self.kind.hit(pa[f], pb[f], *args)
+        rest = np.flatnonzero(~out)
+        if rest.size:
+            rot = _rot_rows(mid, self._fixed_rot)
+            out[rest] = self._swept_box_misses(
+                pa[rest], pb[rest], rot if rot.ndim == 2 else rot[rest],
+                lo.anchor[rest], hi.anchor[rest], dims[rest], spin[rest])
         return out
+
+    def _swept_box_misses(self, pa: np.ndarray, pb: np.ndarray, rot: np.ndarray,
+                          anchor_lo: np.ndarray, anchor_hi: np.ndarray, dims: np.ndarray,
+                          spin: np.ndarray, margin: float = 0.0) -> np.ndarray:
+        """Whether each sub-segment misses a polytope holding the slice's swept obstacle.
+
+        The grown shape of :meth:`_grown_misses` spreads the obstacle's motion in
+        every direction, so a flight that touches the surface (PAPER-NOTES 13) meets
+        it on every slice however thin: the bisection could never settle a touch.
+        This test bounds the motion per direction instead: along a unit direction
+        ``w`` the obstacle reaches at most ``max over the anchor box of w . c``
+        plus the shape's support ``h(R w)`` (dims at their envelope) plus ``spin``,
+        the most the turning can add. The open half-spaces ``w . x < reach(w)``
+        for the world axes, the obstacle's own axes and a pyramid's sides hold
+        every pose of the slice exactly where the motion does not push that way;
+        a flight on a face the obstacle slides along lies on a bounding plane
+        and misses the open polytope. ``margin`` raises every reach: a flight at
+        exactly ``margin`` from the surface is then accepted the same way.
+        """
+        n = pa.shape[0]
+        rot = np.broadcast_to(rot, (n, 3, 3))
+        local = [np.broadcast_to(_AXES, (n, 6, 3))]
+        if self.kind.faces is not None:
+            with np.errstate(all="ignore"):
+                local.append(self.kind.faces(dims))
+        u_local = np.concatenate(local, axis=1)
+        u = np.concatenate([np.einsum("nij,kj->nki", rot, _AXES), u_local], axis=1)  # R w
+        w = np.concatenate([np.broadcast_to(_AXES, (n, 6, 3)),
+                            np.einsum("nji,nkj->nki", rot, u_local)], axis=1)  # R^T u
+        with np.errstate(all="ignore"):
+            reach = (box_support(w, anchor_lo, anchor_hi) + self.kind.support(dims, u)
+                     + (spin + margin)[:, None])
+            reach = np.where(np.isnan(reach), np.inf, reach)  # unknown: no bound that way
+            num = reach - np.einsum("nki,ni->nk", w, pa)
+            den = np.einsum("nki,ni->nk", w, pb - pa)
+            return ~clip_open(num, den)
 
     def _mesh_clear(self, pa, pb, mid: ObstacleParams, delta: np.ndarray) -> np.ndarray:
         out = np.zeros(pa.shape[0], bool)
