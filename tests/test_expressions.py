@@ -92,3 +92,65 @@ def test_casadi_form_matches_numpy():
     f = casadi.Function("f", [x, y, h], [e.to_casadi(x=x, y=y, h=h)])
     for px, py, ph in [(0.1, -300.0, 2.0), (1.0, 1200.0, 10.0)]:
         assert float(f(px, py, ph)) == pytest.approx(float(e.evaluate(x=px, y=py, h=ph)))
+
+
+# -- proving finiteness over an interval (issue 10 item 8) ------------------------------
+@pytest.mark.parametrize(
+    "text, horizon, near, why",
+    [
+        ("1/(t - 0.37)", 200, 0.37, "pole"),  # between every sample of a 200 s horizon
+        ("(t - 0.37)**-2", 10, 0.37, "pole"),
+        ("5 + 1/(sin(t) - 0.5)", 100, math.asin(0.5), "pole"),
+        ("tan(t)", 200, math.pi / 2, "pole"),
+        ("exp(t)", 710, math.log(np.finfo(float).max), "pole"),  # overflow
+        ("sqrt(abs(t - 0.37) - 1e-6)", 200, 0.37, "domain"),  # sqrt of a negative, briefly
+        ("(t - 3)**0.5", 10, 0.0, "domain"),
+    ],
+)
+def test_unproven_finite_finds_poles_between_samples(text, horizon, near, why):
+    e = parse_expression(text, ("t",))
+    got = e.unproven_finite("t", 0.0, float(horizon))
+    assert got is not None
+    assert got[1] == why
+    assert got[0] == pytest.approx(near, abs=1e-3)
+
+
+@pytest.mark.parametrize(
+    "text, horizon",
+    [
+        ("1/(t + 1)", 200),
+        ("sqrt(t)", 200),
+        ("t**0.5 + 1/(t + 1)**0.5", 200),
+        ("-1000 + 10*t", 200),
+        ("100*sin(t/10)", 200),
+        ("tan(t/1000)", 200),
+        ("1/(2 + sin(t))", 10_000),
+        ("1/(t - 0.37)", 0.3),  # the pole lies beyond the horizon
+        ("exp(t)", 700),
+        ("max(1/(t + 1), 2) * cos(t)", 200),
+    ],
+)
+def test_unproven_finite_accepts_finite_expressions(text, horizon):
+    assert parse_expression(text, ("t",)).unproven_finite("t", 0.0, float(horizon)) is None
+
+
+def test_unproven_finite_is_for_one_variable():
+    with pytest.raises(ValueError, match="depends on x"):
+        parse_expression("x + t", ("x", "t")).unproven_finite("t", 0.0, 1.0)
+
+
+def test_negative_numbers_are_numbers():
+    # -2 is a number, so x**-2 is an integer power (defined for negative x)
+    e = parse_expression("x**-2", VARS)
+    assert e.node == ("**", ("var", "x"), ("num", -2.0))
+    lo, hi = e.bounds(x=(-2.0, -1.0))
+    assert (float(lo), float(hi)) == (0.25, 1.0)
+    assert float(parse_expression("-3 - -x", VARS).evaluate(x=1.0)) == -2.0
+
+
+def test_fractional_power_of_a_base_from_zero_is_bounded():
+    # x**0.5 on [0, 4] is [0, 2]; the log route gave no bound for a base touching 0
+    lo, hi = parse_expression("x**0.5", VARS).bounds(x=(0.0, 4.0))
+    assert (float(lo), float(hi)) == (0.0, 2.0)
+    lo, hi = parse_expression("x**0.5", VARS).bounds(x=(-1.0, 4.0))
+    assert (float(lo), float(hi)) == (-math.inf, math.inf)

@@ -85,7 +85,10 @@ def _convert(n: ast.AST, variables: frozenset[str], known: dict, counter: list) 
         raise ExpressionError(f"unknown name {n.id!r} (allowed: {allowed})")
     if isinstance(n, ast.UnaryOp) and isinstance(n.op, ast.USub | ast.UAdd):
         inner = _convert(n.operand, variables, known, counter)
-        return ("neg", inner) if isinstance(n.op, ast.USub) else inner
+        if not isinstance(n.op, ast.USub):
+            return inner
+        # a negative number is a number (so 2**-1 is an integer power)
+        return ("num", -inner[1]) if inner[0] == "num" else ("neg", inner)
     if isinstance(n, ast.BinOp) and type(n.op) in _BINARY:
         return (
             _BINARY[type(n.op)],
@@ -173,6 +176,44 @@ class Expression:
         lo = np.where(np.isnan(lo), -np.inf, lo)
         hi = np.where(np.isnan(hi), np.inf, hi)
         return np.asarray(lo, float), np.asarray(hi, float)
+
+    def unproven_finite(self, name: str, lo: float, hi: float, *, cells: int = 64,
+                        depth: int = 40, max_cells: int = 4096) -> tuple[float, str] | None:
+        """Prove the value finite and defined for every ``name`` in ``[lo, hi]``.
+
+        Interval bounds over ``cells`` equal pieces; a piece whose bound is infinite
+        (a pole, an overflow, or just a loose bound) or that may leave a function's
+        domain is halved, up to ``depth`` times. Returns ``None`` when every piece is
+        proven, else ``(t, why)``: the first piece still unproven (its midpoint) and
+        ``"pole"`` or ``"domain"``. More than ``max_cells`` unproven pieces at one
+        level also fail: the bounds are not converging. Fixed depth, so the cost is
+        bounded and the answer deterministic; a finite expression whose interval
+        bounds stay loose where it is finite can be refused (never the reverse).
+        """
+        others = [v for v in self.variables if v != name]
+        if others:
+            raise ValueError(f"expression depends on {', '.join(others)}, not only {name}")
+        frac = np.arange(cells + 1) / cells
+        edges = lo + (hi - lo) * frac
+        edges[-1] = hi
+        a, b = edges[:-1], edges[1:]
+        for level in range(depth + 1):
+            undefined: list = []
+            with np.errstate(all="ignore"):
+                blo, bhi = _eval_iv(self.node, {name: (a, b)}, undefined)
+            domain = np.zeros(a.shape, bool)
+            for mask in undefined:
+                domain |= np.broadcast_to(mask, a.shape)
+            ok = np.broadcast_to(np.isfinite(blo) & np.isfinite(bhi), a.shape) & ~domain
+            if ok.all():
+                return None
+            a, b, domain = a[~ok], b[~ok], domain[~ok]
+            if level == depth or a.size > max_cells:
+                k = int(np.argmin(a))
+                return float(0.5 * (a[k] + b[k])), "domain" if domain[k] else "pole"
+            m = 0.5 * (a + b)
+            a, b = np.concatenate([a, m]), np.concatenate([m, b])
+        return None  # pragma: no cover (the loop returns at level == depth)
 
     # -- CasADi -------------------------------------------------------------
     def to_casadi(self, **symbols: Any) -> Any:
@@ -268,7 +309,12 @@ def _eval_ca(node: Node, v: Mapping[str, Any], ca: Any) -> Any:
 _INF = np.inf
 
 
-def _eval_iv(node: Node, v: Mapping[str, tuple]) -> tuple[np.ndarray, np.ndarray]:
+def _eval_iv(node: Node, v: Mapping[str, tuple], undefined: list | None = None
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """Interval enclosure of ``node``. When ``undefined`` is a list, a mask is appended
+    to it for every argument that may leave its function's domain (sqrt of a
+    negative, a fractional power of a negative or zero base), which the enclosure
+    itself does not show (it bounds the defined values only)."""
     kind = node[0]
     if kind == "num":
         c = np.asarray(node[1], float)
@@ -276,11 +322,13 @@ def _eval_iv(node: Node, v: Mapping[str, tuple]) -> tuple[np.ndarray, np.ndarray
     if kind == "var":
         return v[node[1]]
     if kind == "neg":
-        lo, hi = _eval_iv(node[1], v)
+        lo, hi = _eval_iv(node[1], v, undefined)
         return -hi, -lo
     if kind == "call":
-        args = [_eval_iv(a, v) for a in node[2]]
+        args = [_eval_iv(a, v, undefined) for a in node[2]]
         name = node[1]
+        if name == "sqrt" and undefined is not None:
+            undefined.append(np.asarray(args[0][0]) < 0)
         if name == "min":
             return _reduce(np.minimum, [a[0] for a in args]), _reduce(
                 np.minimum, [a[1] for a in args]
@@ -290,8 +338,12 @@ def _eval_iv(node: Node, v: Mapping[str, tuple]) -> tuple[np.ndarray, np.ndarray
                 np.maximum, [a[1] for a in args]
             )
         return _IV_FUNCS[name](*args[0])
-    a = _eval_iv(node[1], v)
-    b = _eval_iv(node[2], v)
+    a = _eval_iv(node[1], v, undefined)
+    b = _eval_iv(node[2], v, undefined)
+    if kind == "**" and undefined is not None and not _integer_exponent(node[2]):
+        positive_power = node[2][0] == "num" and node[2][1] > 0
+        lo_a = np.asarray(a[0])
+        undefined.append(lo_a < 0 if positive_power else lo_a <= 0)
     if kind == "+":
         return a[0] + b[0], a[1] + b[1]
     if kind == "-":
@@ -301,6 +353,10 @@ def _eval_iv(node: Node, v: Mapping[str, tuple]) -> tuple[np.ndarray, np.ndarray
     if kind == "/":
         return _iv_div(a, b)
     return _iv_pow(a, b, node[2])
+
+
+def _integer_exponent(node: Node) -> bool:
+    return node[0] == "num" and float(node[1]).is_integer()
 
 
 def _iv_mul(a, b):
@@ -334,6 +390,12 @@ def _iv_pow(a, b, exponent_node):
         # negative integer power: x**n = 1 / x**(-n)
         inner = _iv_pow(a, b, ("num", float(-n)))
         return _iv_div((np.ones_like(lo_a), np.ones_like(lo_a)), inner)
+    if exponent_node[0] == "num" and exponent_node[1] > 0:
+        # x**e for a constant e > 0 grows with x >= 0 (0**e = 0); a negative base has none
+        e = float(exponent_node[1])
+        ok = lo_a >= 0
+        return (np.where(ok, np.maximum(lo_a, 0.0) ** e, -_INF),
+                np.where(ok, np.maximum(hi_a, 0.0) ** e, _INF))
     # general power: only proven for a positive base, via exp(b * log(a))
     positive = lo_a > 0
     log_lo = np.log(np.where(positive, lo_a, 1.0))

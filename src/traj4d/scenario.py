@@ -859,7 +859,10 @@ def _time_function(
 
     An expression is sampled at four times the grid's time resolution over the
     horizon: it must be finite there (no ``1/(t - 5)``, no ``sqrt`` of a
-    negative) and keep its sign rule (a size stays > 0).
+    negative) and keep its sign rule (a size stays > 0). Finiteness is then
+    proven for every t in [0, T], between the samples too, with the expression's
+    interval bounds (a pole at t = 0.37 falls between samples); what the bounds
+    cannot prove finite is refused.
     """
     if not isinstance(value, Expression):
         return Constant(float(value) * factor)
@@ -879,6 +882,14 @@ def _time_function(
     refuse(~np.isfinite(values), "finite")
     if op is not None:
         refuse(values <= 0 if op == ">" else values < 0, f"{op} 0")
+    unproven = value.unproven_finite("t", 0.0, float(T))
+    if unproven is not None:
+        where, why = unproven
+        cause = "a pole or overflow" if why == "pole" else "a value outside a function's domain"
+        raise _Rule(
+            path,
+            f"must be finite for every t in [0, {_show(T)}] s ({cause} near t = {where:.6g})",
+        )
     expr = value.scaled(factor) if factor != 1.0 else value
     return TimeExpression(expr)
 
