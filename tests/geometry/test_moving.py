@@ -100,6 +100,10 @@ CASES = [
     track_spec("cuboid", [10, 50, 120], [[600, 600, 0], [-200, 0, 100], [-600, -600, 0]],
                (250, 150, 300), (0, 0, "0.02*t")),
     spec("ellipsoid", ("-3000 + 100*t", 0, 0), (250, 250, 250)),  # fast
+    # turning fast about all three axes: the swept box's per-angle turn bound
+    spec("cuboid", ("10*t", 0, 0), (500, 300, 200), ("0.2*t", "-0.15*t", "0.3*t")),
+    spec("pyramid", (0, "-5*t", -100), (400, 300, 350), ("0.1*t", "0.25*t", "-0.2*t")),
+    spec("cylinder", (0, 0, "-300 + 3*t"), (200, 80, 500), ("0.3*t", "0.2*t", 0)),
 ]
 
 
@@ -172,6 +176,12 @@ TOUCHES = [
     # the same slab turned by psi: its top face stays horizontal
     (spec("cuboid", ("1500 + 0.1*t", "-0.2*t", 125), (6000, 4000, 250), (0, 0, 0.7)),
      (0.0, 300.0, 250.0), (2500.0, -400.0, 250.0), (0, 0, -1)),
+    # the top face of a slab turning about the vertical while it drifts
+    (spec("cuboid", ("1500 + 0.1*t", 0, 125), (6000, 4000, 250), (0, 0, "0.3 + 0.002*t")),
+     (0.0, 0.0, 250.0), (2500.0, 100.0, 250.0), (0, 0, -1)),
+    # a block turning in phi (about its second axis) keeps the faces across that axis
+    (spec("cuboid", (0, 0, 0), (400, 400, 400), ("0.01*t", 0, 0)),
+     (-500.0, 200.0, 0.0), (500.0, 200.0, 0.0), (0, -1, 0)),
     # a side face of a block moving up and down along it
     (spec("cuboid", (0, 0, "100*sin(0.05*t)"), (400, 400, 400)),
      (200.0, -500.0, 0.0), (200.0, 500.0, 50.0), (-1, 0, 0)),
@@ -212,10 +222,10 @@ def test_touching_a_moving_obstacle_is_free(index: int) -> None:
 
 
 def test_touching_flights_never_hide_a_collision() -> None:
-    # flights in and near the face planes of a sliding slab: whatever the check accepts
-    # never has the vehicle inside at a sampled instant. (A turning obstacle's turn is
-    # bounded the same in every direction, so a touch of a turning one counts as a hit.)
-    sp = spec("cuboid", ("-200 + 3*t", "100*sin(0.02*t)", 0), (1200, 800, 200), (0, 0, 0.4))
+    # flights in and near the face planes of a sliding slab turning about the vertical:
+    # whatever the check accepts never has the vehicle inside at a sampled instant
+    sp = spec("cuboid", ("-200 + 3*t", "100*sin(0.02*t)", 0), (1200, 800, 200),
+              (0, 0, "0.4 + 0.01*t"))
     rng = np.random.default_rng(7)
     n = 150
     p0 = rng.uniform(-900, 900, (n, 3))
@@ -251,3 +261,35 @@ def test_support_functions_bound_the_shape_tightly(kind: str) -> None:
     reach = (inside @ u[0].T).max(axis=0)
     assert np.all(reach <= h + 1e-9)
     assert np.all(reach >= h - 25.0)
+
+
+@pytest.mark.parametrize("index", range(len(CASES)))
+def test_swept_reach_holds_every_pose_of_the_slice(index: int) -> None:
+    # the swept-box bound directly: no point inside the obstacle at any instant of a
+    # slice goes further along a direction than the reach computed for that slice
+    from traj4d.geometry.motion import ObstacleParams
+    from traj4d.geometry.world import _MovingObstacle
+
+    sp = CASES[index]
+    mv = _MovingObstacle(0, sp)
+    k = KINDS[sp.kind]
+    rng = np.random.default_rng(300 + index)
+    for width in (0.05, 1.0, 12.0):
+        ta = rng.uniform(0, 80, 4)
+        tb = ta + width
+        tm = 0.5 * (ta + tb)
+        mid = mv.params_at(tm)
+        lo, hi = mv.params_bounds(ta, tb)
+        turn = np.maximum(hi.angles - mid.angles, mid.angles - lo.angles)
+        env = ObstacleParams(mid.anchor, k.envelope(lo.dims, hi.dims), mid.angles)
+        w, reach = mv.swept_reach(env, lo.anchor, hi.anchor, turn)
+        for s in range(4):
+            ts = np.linspace(ta[s], tb[s], 25)
+            p = params_at(sp, ts)
+            r = float(k.radius(p.dims).max())
+            for j in range(ts.size):
+                pts = p.anchor[j] + rng.uniform(-r, r, (4000, 3))
+                one = params_at(sp, ts[j : j + 1])
+                inside = pts[k.contains(pts, *k.args(one))]
+                if inside.size:
+                    assert np.all(inside @ w[s].T <= reach[s] + 1e-9)

@@ -627,54 +627,90 @@ class _MovingObstacle:
         delta = np.linalg.norm(dc, axis=-1) + spin
         finite = np.isfinite(delta) & np.all(np.isfinite(dims), axis=-1)
         out = np.zeros(pa.shape[0], bool)
-        if finite.any():
-            f = np.nonzero(finite)[0]
-            env = ObstacleParams(mid.anchor[f], dims[f], mid.angles[f])
-            args = self.kind.inflate(self.kind.args(env, self._fixed_rot), delta[f])
-            out[f] = ~self.kind.hit(pa[f], pb[f], *args)
-        rest = np.flatnonzero(~out)
+        if not finite.any():
+            return out
+        f = np.nonzero(finite)[0]
+        env = ObstacleParams(mid.anchor[f], dims[f], mid.angles[f])
+        args = self.kind.inflate(self.kind.args(env, self._fixed_rot), delta[f])
+        out[f] = ~self.kind.hit(pa[f], pb[f], *args)
+        # the rest near the surface (missing the envelope at the midpoint pose, which the
+        # swept box holds) may be a touch: settle it with the per-direction bound
+        near = np.flatnonzero(~out[f])
+        if near.size:
+            at_mid = ObstacleParams(env.anchor[near], env.dims[near], env.angles[near])
+            args = self.kind.args(at_mid, self._fixed_rot)
+            near = near[~self.kind.hit(pa[f[near]], pb[f[near]], *args)]
+        rest = f[near]
         if rest.size:
-            rot = _rot_rows(mid, self._fixed_rot)
-            out[rest] = self._swept_box_misses(
-                pa[rest], pb[rest], rot if rot.ndim == 2 else rot[rest],
-                lo.anchor[rest], hi.anchor[rest], dims[rest], spin[rest])
+            turn = np.maximum(hi.angles - mid.angles, mid.angles - lo.angles)[rest]
+            sub = ObstacleParams(mid.anchor[rest], dims[rest], mid.angles[rest])
+            out[rest] = self._swept_box_misses(pa[rest], pb[rest], sub, lo.anchor[rest],
+                                               hi.anchor[rest], turn)
         return out
 
-    def _swept_box_misses(self, pa: np.ndarray, pb: np.ndarray, rot: np.ndarray,
-                          anchor_lo: np.ndarray, anchor_hi: np.ndarray, dims: np.ndarray,
-                          spin: np.ndarray, margin: float = 0.0) -> np.ndarray:
+    def _swept_box_misses(self, pa: np.ndarray, pb: np.ndarray, mid: ObstacleParams,
+                          anchor_lo: np.ndarray, anchor_hi: np.ndarray, turn: np.ndarray,
+                          margin: float = 0.0) -> np.ndarray:
         """Whether each sub-segment misses a polytope holding the slice's swept obstacle.
 
         The grown shape of :meth:`_grown_misses` spreads the obstacle's motion in
         every direction, so a flight that touches the surface (PAPER-NOTES 13) meets
         it on every slice however thin: the bisection could never settle a touch.
-        This test bounds the motion per direction instead: along a unit direction
-        ``w`` the obstacle reaches at most ``max over the anchor box of w . c``
-        plus the shape's support ``h(R w)`` (dims at their envelope) plus ``spin``,
-        the most the turning can add. The open half-spaces ``w . x < reach(w)``
-        for the world axes, the obstacle's own axes and a pyramid's sides hold
-        every pose of the slice exactly where the motion does not push that way;
-        a flight on a face the obstacle slides along lies on a bounding plane
+        This test bounds the motion per direction instead. Along a unit direction
+        ``w`` every pose of the slice reaches at most ``max over the anchor box of
+        w . c`` plus the shape's support ``h(R_mid w)`` (``mid.dims``: the dims
+        envelope) plus what the turning can add, ``radius * |R(t) w - R_mid w|``,
+        bounded angle by angle (``turn``: the largest change of phi, theta, psi
+        from ``mid.angles``): a turn about an axis does not move a direction along
+        it, so a slab turning about the vertical keeps its top face. The open
+        half-spaces ``w . x < reach(w)`` for the world axes, the obstacle's own axes
+        and a pyramid's sides hold every pose exactly where nothing pushes that
+        way; a flight on a face the obstacle slides along lies on a bounding plane
         and misses the open polytope. ``margin`` raises every reach: a flight at
         exactly ``margin`` from the surface is then accepted the same way.
         """
-        n = pa.shape[0]
-        rot = np.broadcast_to(rot, (n, 3, 3))
+        w, reach = self.swept_reach(mid, anchor_lo, anchor_hi, turn, margin)
+        with np.errstate(all="ignore"):
+            num = reach - np.einsum("nki,ni->nk", w, pa)
+            den = np.einsum("nki,ni->nk", w, pb - pa)
+            return ~clip_open(num, den)
+
+    def swept_reach(self, mid: ObstacleParams, anchor_lo: np.ndarray, anchor_hi: np.ndarray,
+                    turn: np.ndarray, margin: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """Unit directions ``w (n, K, 3)`` and how far along each every pose of the
+        slice reaches, ``(n, K)`` (see :meth:`_swept_box_misses`; inf: unknown)."""
+        n = mid.anchor.shape[0]
+        rot = np.broadcast_to(_rot_rows(mid, self._fixed_rot), (n, 3, 3))
         local = [np.broadcast_to(_AXES, (n, 6, 3))]
         if self.kind.faces is not None:
             with np.errstate(all="ignore"):
-                local.append(self.kind.faces(dims))
+                local.append(self.kind.faces(mid.dims))
         u_local = np.concatenate(local, axis=1)
         u = np.concatenate([np.einsum("nij,kj->nki", rot, _AXES), u_local], axis=1)  # R w
         w = np.concatenate([np.broadcast_to(_AXES, (n, 6, 3)),
                             np.einsum("nji,nkj->nki", rot, u_local)], axis=1)  # R^T u
         with np.errstate(all="ignore"):
-            reach = (box_support(w, anchor_lo, anchor_hi) + self.kind.support(dims, u)
-                     + (spin + margin)[:, None])
-            reach = np.where(np.isnan(reach), np.inf, reach)  # unknown: no bound that way
-            num = reach - np.einsum("nki,ni->nk", w, pa)
-            den = np.einsum("nki,ni->nk", w, pb - pa)
-            return ~clip_open(num, den)
+            reach = (box_support(w, anchor_lo, anchor_hi) + self.kind.support(mid.dims, u)
+                     + self._turn_reach(w, mid, turn) + margin)
+        return w, np.where(np.isnan(reach), np.inf, reach)  # unknown: no bound that way
+
+    def _turn_reach(self, w: np.ndarray, mid: ObstacleParams, turn: np.ndarray) -> np.ndarray:
+        """``radius * |R(t) w - R_mid w|`` bounded for directions ``w (n, K, 3)``.
+
+        With ``R = T(phi) T(theta) T(psi)`` (eq. 2) and the telescoped difference,
+        ``|R(t) w - R_mid w| <= dpsi |w_xy| + dtheta |(T_psi w)_yz| + dphi
+        |(T_theta T_psi w)_xz|`` (each ``T`` at the midpoint): a rotation by ``d``
+        moves a vector by at most ``d`` times its part across the rotation axis.
+        """
+        if not turn.any():
+            return np.zeros(w.shape[:2])
+        ang = mid.angles
+        v1 = np.einsum("nij,nkj->nki", rotation(0.0, 0.0, ang[:, 2]), w)
+        v2 = np.einsum("nij,nkj->nki", rotation(0.0, ang[:, 1], 0.0), v1)
+        moved = (turn[:, None, 2] * np.hypot(w[..., 0], w[..., 1])
+                 + turn[:, None, 1] * np.hypot(v1[..., 1], v1[..., 2])
+                 + turn[:, None, 0] * np.hypot(v2[..., 0], v2[..., 2]))
+        return self.kind.radius(mid.dims)[:, None] * moved
 
     def _mesh_clear(self, pa, pb, mid: ObstacleParams, delta: np.ndarray) -> np.ndarray:
         out = np.zeros(pa.shape[0], bool)
