@@ -293,3 +293,21 @@ def test_swept_reach_holds_every_pose_of_the_slice(index: int) -> None:
                 inside = pts[k.contains(pts, *k.args(one))]
                 if inside.size:
                     assert np.all(inside @ w[s].T <= reach[s] + 1e-9)
+
+
+def test_swept_box_allows_exactly_the_margin() -> None:
+    # the settle-a-touch rule with a threshold: a flight at exactly `margin` above the
+    # sliding slab's top face is clear of the slab grown by the margin, a hair less is not
+    from traj4d.geometry.world import _MovingObstacle
+
+    sp = spec("cuboid", ("1500 + 0.1*t", 0, 125), (6000, 4000, 250))
+    mv = _MovingObstacle(0, sp)
+    ta, tb = np.array([10.0, 10.0]), np.array([30.0, 30.0])
+    mid = mv.params_at(0.5 * (ta + tb))
+    lo, hi = mv.params_bounds(ta, tb)
+    m = 40.0
+    pa = np.array([[0.0, 0.0, 250.0 + m], [0.0, 0.0, 250.0 + m - 1e-3]])
+    pb = pa + [2000.0, 300.0, 0.0]
+    misses = mv._swept_box_misses(pa, pb, mid, lo.anchor, hi.anchor, np.zeros((2, 3)), m)
+    assert misses.tolist() == [True, False]
+    assert mv._swept_box_misses(pa, pb, mid, lo.anchor, hi.anchor, np.zeros((2, 3))).all()

@@ -458,7 +458,12 @@ class World:
         normalized so it reaches ``p1`` at ``t1`` exactly. Static obstacles
         exactly; moving obstacles conservatively (a collision between samples is
         never missed; a flight grazing one within the motion of a
-        ``2**-MAX_DEPTH``-th of its duration may be reported as a hit). Sizes of
+        ``2**-MAX_DEPTH``-th of its duration may be reported as a hit). A flight
+        that only touches a moving obstacle is free (PAPER-NOTES 13) where the touch
+        is on a plane across the world axes, the obstacle's own axes or a pyramid's
+        side that the motion does not push into it (a slab's top face as it slides
+        or turns about the vertical, an ellipsoid's top point); a tangent touch of a
+        curved surface in another direction may still count as a hit. Sizes of
         moving obstacles are assumed to stay positive.
         """
         p0 = np.atleast_2d(np.asarray(p0, float))
