@@ -56,15 +56,12 @@ def unit_sphere_min(q0: np.ndarray, dq: np.ndarray, axis: int = -1) -> np.ndarra
     return unit_sphere_min_xyz(*_components(q0, axis), *_components(dq, axis))
 
 
-def _components(a: np.ndarray, axis: int):
+def _components(a: np.ndarray, axis: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The three components of ``a`` along ``axis`` (views for the last axis)."""
     if axis in (-1, a.ndim - 1):
         return a[..., 0], a[..., 1], a[..., 2]
-    idx = [slice(None)] * a.ndim
-    out = []
-    for k in range(3):
-        idx[axis] = k
-        out.append(a[tuple(idx)])
-    return out
+    x, y, z = (np.take(a, k, axis=axis) for k in range(3))
+    return x, y, z
 
 
 def unit_sphere_min_xyz(qx, qy, qz, dx, dy, dz) -> np.ndarray:

@@ -186,15 +186,20 @@ def params_bounds(spec: ObstacleSpec, t0: np.ndarray, t1: np.ndarray
     return ObstacleParams(al, dl, gl), ObstacleParams(ah, dh, gh)
 
 
+def _three(items) -> tuple[Any, Any, Any]:
+    a, b, c = items
+    return a, b, c
+
+
 def constant_spec(kind: str, name: str, anchor, dims, angles=(0.0, 0.0, 0.0),
                   mesh: Any = None) -> ObstacleSpec:
     """An :class:`ObstacleSpec` with constant parameters (angles in radians)."""
     return ObstacleSpec(
         kind=kind,
         name=name,
-        anchor=tuple(Constant(float(v)) for v in anchor),
+        anchor=_three(Constant(float(v)) for v in anchor),
         dims=tuple(Constant(float(v)) for v in dims),
-        angles=tuple(Constant(float(v)) for v in angles),
+        angles=_three(Constant(float(v)) for v in angles),
         mesh=mesh,
     )
 

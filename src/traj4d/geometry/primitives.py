@@ -123,6 +123,16 @@ class _Rigid:
     """Shared pieces of the analytic primitives (anchor + orientation)."""
 
     __slots__ = ()
+    phi: float
+    theta: float
+
+    def _hull_points(self) -> np.ndarray:
+        """``(n, 3)`` world points whose convex hull holds the shape."""
+        raise NotImplementedError
+
+    def fcl_geometry(self) -> tuple[Any, fcl.Transform]:
+        """The FCL geometry and its transform."""
+        raise NotImplementedError
 
     @property
     def rot(self) -> np.ndarray:
@@ -417,7 +427,8 @@ class Cylinder(_Rigid):
         k = 1.0 / np.cos(np.pi / sides) if circumscribed else 1.0
         ang = 2 * np.pi * np.arange(sides) / sides
         ring = np.stack([np.cos(ang), np.sin(ang), np.zeros(sides)], 1)
-        verts, faces = [], []
+        verts: list[Any] = []  # rings (arrays) and apex points (lists)
+        faces: list[list[int]] = []
         rb, rt, L = self.radius_bottom * k, self.radius_top * k, self.height
         if rb > 0:
             verts.extend(ring * rb)
