@@ -179,24 +179,6 @@ def clip_open(num: np.ndarray, den: np.ndarray, axis: int = -1) -> np.ndarray:
     return inside_parallel & (lower < upper) & (lower < 1.0) & (upper > 0.0)
 
 
-def polytope_max_depth(p0, p1, center, rot, normals, offsets) -> np.ndarray:
-    """``max over alpha in [0, 1] of min_i (b_i - n_i . X(alpha))``: ``> 0`` iff the
-    segment hits (unit normals make it a distance-like depth). ``(n,) float``."""
-    x0, d = _local_segment(p0, p1, center, rot)
-    num, den = _plane_terms(x0, d, normals, offsets)
-    m = num.shape[-1]
-    cands = [np.zeros(num.shape[0]), np.ones(num.shape[0])]
-    for i in range(m):
-        for j in range(i + 1, m):
-            dd = den[:, i] - den[:, j]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                a = np.where(dd != 0, (num[:, i] - num[:, j]) / np.where(dd != 0, dd, 1.0), 0.0)
-            cands.append(np.clip(a, 0.0, 1.0))
-    alphas = np.stack(cands, -1)  # (n, k)
-    g = (num[:, None, :] - alphas[:, :, None] * den[:, None, :]).min(-1)
-    return g.max(-1)
-
-
 # -- truncated cone (eq. 8-9, 18-21) -----------------------------------------
 def cone_contains(points, base, rot, r_bottom, r_top, height) -> np.ndarray:
     """Eq. 9 negated: ``0 < H < L`` and ``X^2 + Y^2 < r(H)^2``."""

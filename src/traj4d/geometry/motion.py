@@ -116,8 +116,6 @@ class TrackCoordinate:
         return lo, hi
 
 
-OBSTACLE_KINDS = ("ellipsoid", "cuboid", "cylinder", "pyramid", "mesh")
-
 
 @dataclass(frozen=True, slots=True)
 class ObstacleSpec:

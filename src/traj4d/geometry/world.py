@@ -361,10 +361,6 @@ class World:
     def moving_obstacles(self) -> tuple[ObstacleSpec, ...]:
         return tuple(self.specs[i] for i in self._moving_ids)
 
-    def static_primitive(self, index: int):
-        """The primitive of static obstacle ``index`` (a world index)."""
-        return self._static[index]
-
     # -- points --------------------------------------------------------------------
     def points_free(self, points: np.ndarray, t: float | np.ndarray = 0.0) -> np.ndarray:
         """``(n, 3)`` points, time ``t`` scalar or ``(n,)`` -> ``(n,) bool``, True when
