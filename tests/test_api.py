@@ -42,3 +42,21 @@ def test_from_path_times_follow_the_constant_acceleration_rule():
 
     traj = traj4d.Trajectory.from_path([[0, 0, 0], [300, 0, 0], [300, 400, 0]], [60, 90, 70])
     np.testing.assert_allclose(traj.t, [0.0, 600 / 150, 600 / 150 + 800 / 160])
+
+
+def test_a_planner_reuses_its_set_up_and_answers_as_a_fresh_plan():
+    import numpy as np
+
+    planner = traj4d.Planner("paper-fig13")
+    first = planner.solve(weight=100, refine=False)
+    again = planner.solve(weight=1, refine=False)
+    fresh = traj4d.plan("paper-fig13", weight=1, refine=False)
+    assert first.status == again.status == fresh.status == "ok"
+    assert again.metrics["expansions"] == fresh.metrics["expansions"]
+    for key in ("t", "x", "y", "h", "v"):
+        np.testing.assert_array_equal(getattr(again.coarse, key), getattr(fresh.coarse, key))
+    # the exact static segment tests are kept: the same solve again computes none
+    cached = planner._search.gen.cells_cached
+    assert cached > 0
+    planner.solve(weight=1, refine=False)
+    assert planner._search.gen.cells_cached == cached
