@@ -2,7 +2,7 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: demo test venv clean bench
+.PHONY: demo test venv clean bench fuzz
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -24,6 +24,12 @@ test: venv
 
 bench: venv
 	$(BIN)/python bench/paper.py
+
+# the fuzzer's long run (issue 10): a table of outcomes; failures, shrunk, in out/fuzz-found/
+FUZZ_EXAMPLES ?= 300
+FUZZ_SEED ?= 1
+fuzz: venv
+	$(BIN)/python bench/fuzz.py --examples $(FUZZ_EXAMPLES) --seed $(FUZZ_SEED)
 
 clean:
 	rm -rf $(VENV) out

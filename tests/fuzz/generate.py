@@ -155,7 +155,12 @@ class _Gen:
             goal["v"] = v_min if self.chance(0.2) else self.uniform(v_min, v_field_lo)
             goal["v"] = _r(min(max(goal["v"], v_min), v_field_lo), 2)
 
-        span = dist / max(v0, 0.3 * v_max)
+        # rounding moved the goal: the length covers it (eq. 28), whatever the digits did
+        L = max(L, math.ceil(math.hypot(goal["x"] - _r(x0, 2), goal["y"] - _r(y0, 2)) * 100
+                             + 1) / 100)
+        # time to fly there: the distance, the climb (a short hop takes a turn or two)
+        span = max(dist / max(v0, 0.3 * v_max), abs(hg - h0) / vehicle["climb_rate_max"],
+                   0.3 * L / v_max)
         doc: dict[str, Any] = {
             "format": 1,
             "name": f"fuzz-{seed}-{index}",
