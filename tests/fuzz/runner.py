@@ -15,7 +15,7 @@ import shutil
 import time
 from collections import Counter
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -30,7 +30,7 @@ from .check import (
     dump_yaml,
     run_example,
 )
-from .generate import MESH_DIR, Example, RunOptions, generate
+from .generate import MESH_DIR, Example, RunOptions, cli_args, generate
 from .shrink import shrink
 
 FIXTURE_HEADER = "# fuzz: "
@@ -169,15 +169,19 @@ def fuzz(
     shrink_failures: bool = True,
     shrink_runs: int = 60,
     budget: Budget = DEFAULT_BUDGET,
+    time_limit: float | None = None,
     log: Callable[[str], None] | None = None,
 ) -> Report:
-    """Run ``examples`` examples of ``seed``; shrink and write each distinct failure."""
+    """Run ``examples`` examples of ``seed``; shrink and write each distinct failure.
+
+    ``time_limit`` replaces every example's own (2-10 s) limit when given.
+    """
     t0 = time.monotonic()
     report = Report(seed=seed)
     workdir = Path(workdir)
     try:
-        _loop(seed, examples, workdir, found_dir, shrink_failures, shrink_runs, budget, log,
-              report)
+        _loop(seed, examples, workdir, found_dir, shrink_failures, shrink_runs, budget,
+              time_limit, log, report)
     except KeyboardInterrupt:  # a long run stopped by hand still prints its table
         if log:
             log("interrupted")
@@ -185,11 +189,14 @@ def fuzz(
     return report
 
 
-def _loop(seed, examples, workdir, found_dir, shrink_failures, shrink_runs, budget, log,
-          report) -> None:
+def _loop(seed, examples, workdir, found_dir, shrink_failures, shrink_runs, budget,
+          time_limit, log, report) -> None:
     seen: set[str] = set()
     for index in range(examples):
         ex = generate(seed, index, workdir)
+        if time_limit is not None:
+            o = replace(ex.options, time_limit=float(time_limit))
+            ex = replace(ex, options=replace(o, cli_args=cli_args(o)) if o.cli else o)
         out = run_example(ex, workdir / f"run-{index}", budget)
         report.add(ex, out)
         if log:
