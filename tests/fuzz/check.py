@@ -21,6 +21,8 @@ The properties (``Outcome.failures`` names the broken ones, by kind):
 * ``cost``: an ``ok`` cost below the reference optimum, or above W times it;
 * ``overrun``: the run took longer than 1.5 x its time limit + 1 s (compile time apart);
 * ``hang`` / ``crash``: the child had to be killed, or died without an answer;
+* ``refine``: a ``refine_failed`` whose every IPOPT attempt stopped after 0 iterations (an
+  NLP infeasible by construction, not a hard problem);
 * ``cli``: ``traj4d plan`` exited with a code outside 0-3, printed a traceback, or wrote a
   result whose trajectories do not verify.
 """
@@ -30,6 +32,7 @@ from __future__ import annotations
 import math
 import multiprocessing as mp
 import os
+import re
 import resource
 import subprocess
 import sys
@@ -47,7 +50,7 @@ from .generate import Example, RunOptions
 KNOWN_STATUSES = ("ok", "no_path", "timeout", "refine_failed", "error")
 FAILURE_KINDS = (
     "exception", "status", "internal", "verify_coarse", "verify_refined", "sampled",
-    "no_path", "cost", "overrun", "hang", "crash", "cli",
+    "no_path", "cost", "overrun", "hang", "crash", "cli", "refine",
 )
 
 @dataclass(frozen=True)
@@ -135,6 +138,18 @@ def _sampled_collisions(scenario, traj) -> str | None:
     return f"t {times[k]:.3f} s at ({p[0]:.2f}, {p[1]:.2f}, {p[2]:.2f}) is inside an obstacle"
 
 
+def _never_started(message: str) -> bool:
+    """True when every IPOPT attempt named in ``message`` stopped after 0 iterations.
+
+    The NLP is then infeasible by construction (issue 10, item 2: a start speed
+    fixed at v_max above the bound every node keeps); a real failure to converge
+    takes at least one step.
+    """
+    counts = re.findall(r"attempt \d+: IPOPT did not converge \([^,()]+, (\d+) iterations\)",
+                        message)
+    return bool(counts) and all(c == "0" for c in counts)
+
+
 def _check_result(scenario, result, options: RunOptions, out: Outcome, send,
                   budget: Budget) -> None:
     from traj4d.verification import verify
@@ -159,6 +174,8 @@ def _check_result(scenario, result, options: RunOptions, out: Outcome, send,
             hit = _sampled_collisions(scenario, traj)
             if hit is not None:
                 out.fail("sampled", f"{kind}: {hit}")
+        if result.status == "refine_failed" and _never_started(result.message):
+            out.fail("refine", f"every attempt stopped after 0 iterations: {result.message}")
         if result.status == "ok" and options.refine and result.refined.is_empty:
             out.fail("verify_refined", "ok after refinement without a refined trajectory")
     needs_reference = result.status == "no_path" or (
@@ -282,8 +299,13 @@ def _child(ex: Example, workdir: Path, conn, budget: Budget) -> None:
         seconds -= float(result.metrics.get("compile_seconds", 0.0))
         out.seconds = seconds
         if seconds > time_allowed(o.time_limit):
+            m = result.metrics
+            search, refine = m.get("search_seconds", 0.0), m.get("refine_seconds", 0.0)
+            where = "the search" if search > time_allowed(o.time_limit) else (
+                "search + refinement")
             out.fail("overrun", f"{result.status} after {seconds:.1f} s with time limit"
-                     f" {o.time_limit:g} s (allowed {time_allowed(o.time_limit):.1f} s)")
+                     f" {o.time_limit:g} s (allowed {time_allowed(o.time_limit):.1f} s) in"
+                     f" {where} (search {search:.1f} s, refinement {refine:.1f} s)")
         send(("phase", "check"))
         _check_result(scenario, result, o, out, send, budget)
         if o.cli:

@@ -101,6 +101,7 @@ class Report:
             "crash": "crashes",
             "status": "unknown or error statuses",
             "cli": "CLI failures",
+            "refine": "refinements infeasible from the start",
         }
         for kind in FAILURE_KINDS:
             rows.append((f"  {labels[kind]}", str(self.failures.get(kind, 0))))

@@ -225,3 +225,13 @@ def test_a_fixture_round_trips(tmp_path):
     assert back.doc["obstacles"][-1]["file"] == "../../../src/traj4d/scenarios/meshes/tower.stl"
     assert {k: v for k, v in back.doc.items() if k != "obstacles"} == {
         k: v for k, v in ex.doc.items() if k != "obstacles"}
+
+
+def test_a_refinement_that_never_started_is_told_from_a_hard_one():
+    from .check import _never_started
+
+    zero = "attempt {k}: IPOPT did not converge (Infeasible_Problem_Detected, 0 iterations)"
+    assert _never_started("refinement failed: " + "; ".join(zero.format(k=k) for k in (1, 2, 3)))
+    assert not _never_started(zero.format(k=1) + "; attempt 2: IPOPT did not converge"
+                              " (Maximum_CpuTime_Exceeded, 337 iterations)")
+    assert not _never_started("the coarse path has fewer than 2 samples")
