@@ -127,7 +127,7 @@ def candidates(doc: dict[str, Any], opts: RunOptions, kind: str) -> Iterator[Can
     grid = doc["grid"]
     for key in ("nx", "ny", "nh", "nt", "depth"):
         n = int(grid[key])
-        for m in sorted({n // 2, n - 1}, reverse=True):
+        for m in sorted({1, n // 2, (3 * n) // 4, n - 1}):  # big steps first
             if 1 <= m < n:
                 d = copy.deepcopy(doc)
                 d["grid"][key] = m
