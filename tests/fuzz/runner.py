@@ -35,6 +35,7 @@ from .shrink import shrink
 
 FIXTURE_HEADER = "# fuzz: "
 XFAIL_HEADER = "# xfail: "
+XFAIL_LOAD_HEADER = "# xfail-load: "  # fails on main only when the machine is loaded
 
 
 @dataclass
@@ -146,7 +147,11 @@ def write_fixture(ex: Example, out: Outcome, kind: str, path: Path) -> Path:
 
 
 def read_fixture(path: Path) -> tuple[Example, str, str | None]:
-    """(example, the kind it failed with, the xfail reason if the file carries one)."""
+    """(example, the kind it failed with, the xfail reason if the file carries one).
+
+    A reason from an ``# xfail-load:`` line starts with ``load: `` (a failure that
+    shows only on a loaded machine: not strict).
+    """
     text = Path(path).read_text()
     meta: dict[str, Any] = {}
     reason = None
@@ -155,6 +160,8 @@ def read_fixture(path: Path) -> tuple[Example, str, str | None]:
             meta = json.loads(line[len(FIXTURE_HEADER):])
         elif line.startswith(XFAIL_HEADER):
             reason = line[len(XFAIL_HEADER):].strip()
+        elif line.startswith(XFAIL_LOAD_HEADER):
+            reason = "load: " + line[len(XFAIL_LOAD_HEADER):].strip()
     doc = yaml.safe_load(text)
     ex = Example(doc, RunOptions.from_dict(meta.get("options", {})), int(meta.get("seed", 0)),
                  int(meta.get("index", 0)), base_dir=str(Path(path).parent.resolve()))

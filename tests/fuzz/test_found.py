@@ -3,7 +3,9 @@
 Each file's first line says what went wrong, its ``# fuzz:`` line holds the run
 (options, and the kind of failure). A file with an ``# xfail:`` line still fails
 on main: it is expected to fail (strictly, so the fix that mends it shows up
-as XPASS and the line must go).
+as XPASS and the line must go). An ``# xfail-load:`` line marks a failure that
+shows only when the machine is loaded (a time limit kept in CPU time, not wall
+time): expected to fail, not strictly.
 """
 
 from __future__ import annotations
@@ -22,7 +24,8 @@ FILES = sorted(FOUND.glob("*.yaml"))
 def _params():
     for path in FILES:
         _, _, reason = read_fixture(path)
-        marks = [pytest.mark.xfail(strict=True, reason=reason)] if reason else []
+        strict = not (reason or "").startswith("load: ")
+        marks = [pytest.mark.xfail(strict=strict, reason=reason)] if reason else []
         yield pytest.param(path, id=path.stem, marks=marks)
 
 
