@@ -31,7 +31,8 @@ from .runner import fuzz, read_fixture, write_fixture
 # limit depending on the machine's load; the long run (make fuzz) keeps the tight limits
 # and reports those overruns. Seeds 2, 3 and 20261215 meet known bugs within 10-16
 # examples (item 7, and item 1: the goal in the start's cell with a goal speed).
-# About 20 s of CPU; 45 s of wall time on the shared 2-core machine.
+# About 25 s of CPU: under a minute on the idle 2-core machine, about 3 minutes while
+# six agents share it (load 7).
 SHORT_SEED = 4
 SHORT_EXAMPLES = 10
 SHORT_TIME_LIMIT = 20.0
