@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 import tempfile
 from pathlib import Path
@@ -40,6 +41,12 @@ def main(argv: list[str] | None = None) -> int:
                    help="do not check ok costs against the reference (faster)")
     p.add_argument("--verbose", action="store_true", help="one line per example")
     args = p.parse_args(argv)
+
+    def stop(signum, frame):  # SIGTERM too ends the run with its table (nohup ignores SIGINT)
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, stop)
 
     import traj4d
 

@@ -86,7 +86,7 @@ class Report:
             rows.append((f"status {status}", str(self.statuses.get(status, 0))))
         rows += [
             ("no_path confirmed by the reference", str(self.no_path_confirmed)),
-            ("reference search skipped (too large)", str(self.reference_skipped)),
+            ("reference search skipped (too large or slow)", str(self.reference_skipped)),
             ("examples with a failure", str(self.failing_examples)),
         ]
         labels = {
