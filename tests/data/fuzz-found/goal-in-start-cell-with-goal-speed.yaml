@@ -1,6 +1,5 @@
 # internal: the goal lies in the start's grid cell and has a goal speed: no_path "internal error: the search's path failed verification (sample 0: speed 48.1 != goal speed 57.5)"
 # fuzz: {"kind": "internal", "seed": 20261215, "index": 1, "options": {"refine": false, "weight": null, "time_limit": 5.0, "max_expansions": null, "cli": false, "cli_args": []}}
-# xfail: issue 10 item 1: the search takes the start state for the goal without the goal-speed test
 format: 1
 name: fuzz-20261215-1
 units: ft

@@ -1,6 +1,5 @@
 # overrun: with time limit 2 s the refinement runs 10-12 s on a loaded machine (allowed 4 s): IPOPT's max_cpu_time is CPU time (3 s), not wall time
 # fuzz: {"kind": "overrun", "seed": 1, "index": 41, "options": {"refine": true, "weight": null, "time_limit": 2.0, "max_expansions": null, "cli": false, "cli_args": []}}
-# xfail-load: issue 10 item 7: the refinement's time limit is IPOPT CPU time; wall time overruns under load
 format: 1
 name: fuzz-1-41
 units: ft
