@@ -261,3 +261,24 @@ def test_a_start_alone_coarse_path_is_refined_into_the_hop_to_the_exact_goal():
     assert r.best is r.refined
     end = r.refined.points[-1]
     assert abs(end - [10, 0, 200]).max() <= 1e-3
+
+
+def test_a_cancel_after_the_search_stops_the_refinement(monkeypatch):
+    state = {"searched": False}
+
+    def cancel() -> bool:  # never during the search; always once it has returned
+        return state["searched"]
+
+    from traj4d.search import astar
+
+    real = astar.Search.run
+
+    def run(self, *args, **kwargs):
+        out = real(self, *args, **kwargs)
+        state["searched"] = True
+        return out
+
+    monkeypatch.setattr(astar.Search, "run", run)
+    r = traj4d.plan("paper-fig10", cancel=cancel)
+    assert r.status is Status.REFINE_FAILED and "cancelled" in r.message
+    assert not r.coarse.is_empty

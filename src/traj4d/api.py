@@ -160,7 +160,8 @@ def _refine(s: Scenario, coarse: Trajectory, metrics: dict, watch: Stopwatch) ->
                       "the search used the whole time limit: no time was left to refine",
                       coarse=coarse, metrics=metrics)
     t0 = time.perf_counter()
-    out = run_refine(s, coarse, time_limit=None if left == float("inf") else left)
+    out = run_refine(s, coarse, time_limit=None if left == float("inf") else left,
+                     stopwatch=watch)
     metrics["refine_seconds"] = time.perf_counter() - t0
     for key, value in out.stats.items():
         metrics[f"refine_{key}"] = value

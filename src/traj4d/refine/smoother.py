@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from ..options import Stopwatch
 from ..scenario import Scenario
 from ..trajectory import Trajectory
 from .nlp import NlpOptions, NlpSolution, solve_nlp
@@ -103,11 +104,13 @@ def refine(
     *,
     time_limit: float | None = None,
     options: RefineOptions | None = None,
+    stopwatch: Stopwatch | None = None,
 ) -> RefineOutcome:
     """Smooth ``coarse`` into a verified refined trajectory (or say why not).
 
-    ``time_limit`` (seconds) bounds the whole refinement, IPOPT's CPU time
-    included; no new attempt starts after it.
+    ``time_limit`` (seconds) bounds the whole refinement, IPOPT's time
+    included; no new attempt starts after it. ``stopwatch``: the plan's running
+    stop condition, whose cancel is honoured between attempts too.
     """
     from ..verification import verify
 
@@ -143,6 +146,10 @@ def refine(
     best: tuple[Trajectory, int] | None = None  # a verified result costlier than the coarse
     kd, kt = scenario.cost.kd, scenario.cost.kt
     for attempt in range(1, opts.attempts + 1):
+        stop = stopwatch.reason() if stopwatch is not None else ""
+        if stop:
+            reasons.append(stop)
+            break
         if time_limit is not None:
             left = time_limit - (time.perf_counter() - t_start)
             if left <= 0:
