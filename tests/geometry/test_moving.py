@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from traj4d.expressions import parse_expression
+from traj4d.geometry.kinds import KINDS
 from traj4d.geometry.motion import (
     Constant,
     ObstacleSpec,
@@ -20,7 +21,7 @@ from traj4d.geometry.motion import (
     obstacle_at,
     params_at,
 )
-from traj4d.geometry.world import KINDS, World
+from traj4d.geometry.world import World
 from traj4d.trajectory import Trajectory
 
 SAMPLES = 2000
@@ -268,10 +269,10 @@ def test_swept_reach_holds_every_pose_of_the_slice(index: int) -> None:
     # the swept-box bound directly: no point inside the obstacle at any instant of a
     # slice goes further along a direction than the reach computed for that slice
     from traj4d.geometry.motion import ObstacleParams
-    from traj4d.geometry.world import _MovingObstacle
+    from traj4d.geometry.moving import MovingObstacle
 
     sp = CASES[index]
-    mv = _MovingObstacle(0, sp)
+    mv = MovingObstacle(0, sp)
     k = KINDS[sp.kind]
     rng = np.random.default_rng(300 + index)
     for width in (0.05, 1.0, 12.0):
@@ -298,10 +299,10 @@ def test_swept_reach_holds_every_pose_of_the_slice(index: int) -> None:
 def test_swept_box_allows_exactly_the_margin() -> None:
     # the settle-a-touch rule with a threshold: a flight at exactly `margin` above the
     # sliding slab's top face is clear of the slab grown by the margin, a hair less is not
-    from traj4d.geometry.world import _MovingObstacle
+    from traj4d.geometry.moving import MovingObstacle
 
     sp = spec("cuboid", ("1500 + 0.1*t", 0, 125), (6000, 4000, 250))
-    mv = _MovingObstacle(0, sp)
+    mv = MovingObstacle(0, sp)
     ta, tb = np.array([10.0, 10.0]), np.array([30.0, 30.0])
     mid = mv.params_at(0.5 * (ta + tb))
     lo, hi = mv.params_bounds(ta, tb)

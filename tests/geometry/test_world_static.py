@@ -105,14 +105,14 @@ def test_search_sized_batches_are_fast() -> None:
 
 
 def test_broadphase_numpy_and_fcl_tree_agree(monkeypatch):
-    from traj4d.geometry import world as w
+    from traj4d.geometry.broadphase import Broadphase
 
     rng = np.random.default_rng(5)
     lo = rng.uniform(-1000, 1000, (40, 3))
     boxes = {i: np.stack([lo[i], lo[i] + rng.uniform(1, 300, 3)]) for i in range(40)}
-    small = w._Broadphase(boxes)  # 40 >= TREE_FROM: the FCL tree
-    monkeypatch.setattr(w._Broadphase, "TREE_FROM", 1000)
-    numpy_boxes = w._Broadphase(boxes)
+    small = Broadphase(boxes)  # 40 >= TREE_FROM: the FCL tree
+    monkeypatch.setattr(Broadphase, "TREE_FROM", 1000)
+    numpy_boxes = Broadphase(boxes)
     assert small._boxes is None and numpy_boxes._boxes is not None
     for _ in range(300):
         q0 = rng.uniform(-1200, 1200, 3)

@@ -1,0 +1,284 @@
+"""The conservative test of a flight against one moving obstacle (sec. V.B).
+
+Adaptive bisection in time: on a slice ``[ta, tb]`` the vehicle sweeps the
+straight sub-segment ``p(ta) -> p(tb)`` and the obstacle stays inside its pose at
+the slice midpoint grown by ``delta``, a proven bound on how far any of its
+points moves (interval bounds of the time functions); missing that grown shape
+proves the slice clear, and so does missing the swept box (the open half-spaces
+bounding every pose of the slice along the world axes, the obstacle's own axes
+and a pyramid's sides, each pushed only as far as the motion goes that way),
+which is what settles a flight touching a face the obstacle slides along. The
+vehicle inside the exact obstacle at the midpoint proves a hit, anything else is
+bisected, and a slice still undecided at the depth limit counts as a hit.
+"""
+
+from __future__ import annotations
+
+import fcl
+import numpy as np
+
+from .flight import Flight
+from .frames import rotation
+from .kernels import apply_rotation, box_support, clip_open, mesh_contains
+from .kinds import KINDS, rot_rows
+from .motion import ObstacleParams, ObstacleSpec
+from .primitives import fcl_segment
+
+MAX_DEPTH = 18  # bisection levels for a moving obstacle (slices of 2**-18 of a flight)
+MAX_SLICES = 50_000  # undecided slices per obstacle per call beyond which segments count as hit
+INITIAL_LEVELS = 3  # each flight starts as 2**3 equal slices
+INITIAL_SLICES = 2**INITIAL_LEVELS
+
+# directions of the swept-box test: the world axes and the obstacle's own axes, both ways
+_AXES = np.concatenate([np.eye(3), -np.eye(3)])
+_AXES.setflags(write=False)
+
+class MovingObstacle:
+    """Conservative swept checks for one obstacle whose parameters depend on time."""
+
+    def __init__(self, index: int, spec: ObstacleSpec) -> None:
+        self.index = index
+        self.spec = spec
+        self.is_mesh = spec.kind == "mesh"
+        if self.is_mesh:
+            v = np.asarray(spec.mesh.vertices, float)
+            self._tri = np.asarray(spec.mesh.triangles, float)
+            self._vmax = float(np.linalg.norm(v, axis=1).max())
+            self._bvh_cache: dict[float, fcl.BVHModel] = {}
+        else:
+            self.kind = KINDS[spec.kind]
+        self._funcs = (*spec.anchor, *spec.dims, *spec.angles)
+        self._nd = len(spec.dims)
+        self._const = np.array([f.is_constant for f in self._funcs])
+        self._const_vals = np.array([float(np.asarray(f.value(np.zeros(1)))[0]) if c else 0.0
+                                     for f, c in zip(self._funcs, self._const, strict=True)])
+        self._varying = [j for j, c in enumerate(self._const) if not c]
+        # a constant orientation is computed once
+        self._fixed_rot = (rotation(*self._const_vals[-3:]) if self._const[-3:].all() and
+                           not self.is_mesh else None)
+
+    def _split(self, a: np.ndarray) -> ObstacleParams:
+        return ObstacleParams(a[:, :3], a[:, 3 : 3 + self._nd], a[:, 3 + self._nd :])
+
+    def params_at(self, t: np.ndarray) -> ObstacleParams:
+        """Parameters at times ``t`` ``(n,)`` (constants filled without evaluation)."""
+        out = np.tile(self._const_vals, (t.shape[0], 1))
+        for j in self._varying:
+            out[:, j] = self._funcs[j].value(t)
+        return self._split(out)
+
+    def params_bounds(self, t0: np.ndarray, t1: np.ndarray
+                      ) -> tuple[ObstacleParams, ObstacleParams]:
+        """Guaranteed (lo, hi) of the parameters over each ``[t0, t1]``."""
+        lo = np.tile(self._const_vals, (t0.shape[0], 1))
+        hi = lo.copy()
+        for j in self._varying:
+            lo[:, j], hi[:, j] = self._funcs[j].bounds(t0, t1)
+        return self._split(lo), self._split(hi)
+
+    def _radius(self, dims: np.ndarray) -> np.ndarray:
+        if self.is_mesh:
+            return np.abs(dims[:, 0]) * self._vmax
+        return self.kind.radius(dims)
+
+    # exact tests at given times, one time per row
+    def contains(self, pts: np.ndarray, t: np.ndarray) -> np.ndarray:
+        return self._contains_at(pts, self.params_at(np.asarray(t, float)))
+
+    def _contains_at(self, pts: np.ndarray, p: ObstacleParams) -> np.ndarray:
+        if self.is_mesh:
+            return mesh_contains(self._mesh_local(pts, p), self._tri)
+        return self.kind.contains(pts, *self.kind.args(p, self._fixed_rot))
+
+    def _mesh_local(self, pts: np.ndarray, p: ObstacleParams) -> np.ndarray:
+        rot = rot_rows(p)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return apply_rotation(rot, pts - p.anchor) / p.dims[:, :1]
+
+    def _bvh(self, scale: float) -> fcl.BVHModel:
+        m = self._bvh_cache.get(scale)
+        if m is None:
+            if len(self._bvh_cache) > 64:
+                self._bvh_cache.clear()
+            m = fcl.BVHModel()
+            v = np.asarray(self.spec.mesh.vertices, float) * scale
+            f = np.asarray(self.spec.mesh.faces, np.int32)
+            m.beginModel(len(v), len(f))
+            m.addSubModel(v, f)
+            m.endModel()
+            self._bvh_cache[scale] = m
+        return m
+
+    def _grown_misses(self, pa, pb, mid: ObstacleParams, lo: ObstacleParams,
+                      hi: ObstacleParams) -> np.ndarray:
+        """Whether each sub-segment misses the slice's whole swept obstacle."""
+        dc = np.maximum(hi.anchor - mid.anchor, mid.anchor - lo.anchor)
+        dang = np.maximum(hi.angles - mid.angles, mid.angles - lo.angles).sum(-1)
+        if self.is_mesh:
+            dscale = np.maximum(hi.dims[:, 0] - mid.dims[:, 0], mid.dims[:, 0] - lo.dims[:, 0])
+            rho = np.maximum(np.abs(hi.dims[:, 0]), np.abs(lo.dims[:, 0])) * self._vmax
+            delta = np.linalg.norm(dc, axis=-1) + rho * dang + dscale * self._vmax
+            return self._mesh_clear(pa, pb, mid, delta)
+        dims = self.kind.envelope(lo.dims, hi.dims)
+        with np.errstate(invalid="ignore"):
+            spin = self.kind.radius(dims) * dang  # how far the turning moves any point
+        delta = np.linalg.norm(dc, axis=-1) + spin
+        finite = np.isfinite(delta) & np.all(np.isfinite(dims), axis=-1)
+        out = np.zeros(pa.shape[0], bool)
+        if not finite.any():
+            return out
+        f = np.nonzero(finite)[0]
+        env = ObstacleParams(mid.anchor[f], dims[f], mid.angles[f])
+        args = self.kind.inflate(self.kind.args(env, self._fixed_rot), delta[f])
+        out[f] = ~self.kind.hit(pa[f], pb[f], *args)
+        # the rest near the surface (missing the envelope at the midpoint pose, which the
+        # swept box holds) may be a touch: settle it with the per-direction bound
+        near = np.flatnonzero(~out[f])
+        if near.size:
+            at_mid = ObstacleParams(env.anchor[near], env.dims[near], env.angles[near])
+            args = self.kind.args(at_mid, self._fixed_rot)
+            near = near[~self.kind.hit(pa[f[near]], pb[f[near]], *args)]
+        rest = f[near]
+        if rest.size:
+            turn = np.maximum(hi.angles - mid.angles, mid.angles - lo.angles)[rest]
+            sub = ObstacleParams(mid.anchor[rest], dims[rest], mid.angles[rest])
+            out[rest] = self._swept_box_misses(pa[rest], pb[rest], sub, lo.anchor[rest],
+                                               hi.anchor[rest], turn)
+        return out
+
+    def _swept_box_misses(self, pa: np.ndarray, pb: np.ndarray, mid: ObstacleParams,
+                          anchor_lo: np.ndarray, anchor_hi: np.ndarray, turn: np.ndarray,
+                          margin: float = 0.0) -> np.ndarray:
+        """Whether each sub-segment misses a polytope holding the slice's swept obstacle.
+
+        The grown shape of :meth:`_grown_misses` spreads the obstacle's motion in
+        every direction, so a flight that touches the surface (PAPER-NOTES 13) meets
+        it on every slice however thin: the bisection could never settle a touch.
+        This test bounds the motion per direction instead. Along a unit direction
+        ``w`` every pose of the slice reaches at most ``max over the anchor box of
+        w . c`` plus the shape's support ``h(R_mid w)`` (``mid.dims``: the dims
+        envelope) plus what the turning can add, ``radius * |R(t) w - R_mid w|``,
+        bounded angle by angle (``turn``: the largest change of phi, theta, psi
+        from ``mid.angles``): a turn about an axis does not move a direction along
+        it, so a slab turning about the vertical keeps its top face. The open
+        half-spaces ``w . x < reach(w)`` for the world axes, the obstacle's own axes
+        and a pyramid's sides hold every pose exactly where nothing pushes that
+        way; a flight on a face the obstacle slides along lies on a bounding plane
+        and misses the open polytope. ``margin`` raises every reach: a flight at
+        exactly ``margin`` from the surface is then accepted the same way.
+        """
+        w, reach = self.swept_reach(mid, anchor_lo, anchor_hi, turn, margin)
+        with np.errstate(all="ignore"):
+            num = reach - np.einsum("nki,ni->nk", w, pa)
+            den = np.einsum("nki,ni->nk", w, pb - pa)
+            return ~clip_open(num, den)
+
+    def swept_reach(self, mid: ObstacleParams, anchor_lo: np.ndarray, anchor_hi: np.ndarray,
+                    turn: np.ndarray, margin: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """Unit directions ``w (n, K, 3)`` and how far along each every pose of the
+        slice reaches, ``(n, K)`` (see :meth:`_swept_box_misses`; inf: unknown)."""
+        n = mid.anchor.shape[0]
+        rot = np.broadcast_to(rot_rows(mid, self._fixed_rot), (n, 3, 3))
+        local = [np.broadcast_to(_AXES, (n, 6, 3))]
+        if self.kind.faces is not None:
+            with np.errstate(all="ignore"):
+                local.append(self.kind.faces(mid.dims))
+        u_local = np.concatenate(local, axis=1)
+        u = np.concatenate([np.einsum("nij,kj->nki", rot, _AXES), u_local], axis=1)  # R w
+        w = np.concatenate([np.broadcast_to(_AXES, (n, 6, 3)),
+                            np.einsum("nji,nkj->nki", rot, u_local)], axis=1)  # R^T u
+        with np.errstate(all="ignore"):
+            reach = (box_support(w, anchor_lo, anchor_hi) + self.kind.support(mid.dims, u)
+                     + self._turn_reach(w, mid, turn) + margin)
+        return w, np.where(np.isnan(reach), np.inf, reach)  # unknown: no bound that way
+
+    def _turn_reach(self, w: np.ndarray, mid: ObstacleParams, turn: np.ndarray) -> np.ndarray:
+        """``radius * |R(t) w - R_mid w|`` bounded for directions ``w (n, K, 3)``.
+
+        With ``R = T(phi) T(theta) T(psi)`` (eq. 2) and the telescoped difference,
+        ``|R(t) w - R_mid w| <= dpsi |w_xy| + dtheta |(T_psi w)_yz| + dphi
+        |(T_theta T_psi w)_xz|`` (each ``T`` at the midpoint): a rotation by ``d``
+        moves a vector by at most ``d`` times its part across the rotation axis.
+        """
+        if not turn.any():
+            return np.zeros(w.shape[:2])
+        ang = mid.angles
+        v1 = np.einsum("nij,nkj->nki", rotation(0.0, 0.0, ang[:, 2]), w)
+        v2 = np.einsum("nij,nkj->nki", rotation(0.0, ang[:, 1], 0.0), v1)
+        moved = (turn[:, None, 2] * np.hypot(w[..., 0], w[..., 1])
+                 + turn[:, None, 1] * np.hypot(v1[..., 1], v1[..., 2])
+                 + turn[:, None, 0] * np.hypot(v2[..., 0], v2[..., 2]))
+        return self.kind.radius(mid.dims)[:, None] * moved
+
+    def _mesh_clear(self, pa, pb, mid: ObstacleParams, delta: np.ndarray) -> np.ndarray:
+        out = np.zeros(pa.shape[0], bool)
+        rot = rot_rows(mid)
+        for k in range(pa.shape[0]):
+            if not np.isfinite(delta[k]) or mid.dims[k, 0] <= 0:
+                continue
+            tf = fcl.Transform(np.ascontiguousarray(rot[k].T), mid.anchor[k])
+            obj = fcl.CollisionObject(self._bvh(float(mid.dims[k, 0])), tf)
+            d = fcl.distance(obj, fcl_segment(pa[k], pb[k]), fcl.DistanceRequest(),
+                             fcl.DistanceResult())
+            out[k] = d > delta[k]
+        if out.any():
+            # far from the surface and one point outside: the whole sub-segment is outside
+            o = np.nonzero(out)[0]
+            sub = ObstacleParams(mid.anchor[o], mid.dims[o], mid.angles[o])
+            out[o[mesh_contains(self._mesh_local(pa[o], sub), self._tri)]] = False
+        return out
+
+    def _broadphase(self, fl: Flight) -> np.ndarray:
+        """Segments whose box meets the box of everything the obstacle sweeps in flight."""
+        lo, hi = self.params_bounds(fl.t0, np.maximum(fl.t0, fl.t1))
+        if self.is_mesh:
+            rho = np.maximum(np.abs(lo.dims[:, 0]), np.abs(hi.dims[:, 0])) * self._vmax
+        else:
+            rho = self.kind.radius(self.kind.envelope(lo.dims, hi.dims))
+        blo = lo.anchor - rho[:, None]
+        bhi = hi.anchor + rho[:, None]
+        slo = np.minimum(fl.p0, fl.p1)
+        shi = np.maximum(fl.p0, fl.p1)
+        near = np.all((slo <= bhi) & (shi >= blo), axis=1)
+        return near | ~np.isfinite(rho)
+
+    def segments_hit(self, fl: Flight) -> np.ndarray:
+        """``(n,) bool``: conservatively, the obstacle may meet the vehicle in flight."""
+        n = fl.p0.shape[0]
+        hit = np.zeros(n, bool)
+        seg = np.nonzero(self._broadphase(fl))[0]
+        # start from INITIAL_SLICES equal slices per flight (fewer, larger array passes)
+        t0 = fl.t0[seg]
+        dur = np.maximum(fl.t1[seg], t0) - t0
+        frac = np.arange(INITIAL_SLICES) / INITIAL_SLICES
+        ta = (t0[:, None] + dur[:, None] * frac).ravel()
+        tb = (t0[:, None] + dur[:, None] * (frac + 1.0 / INITIAL_SLICES)).ravel()
+        tb[INITIAL_SLICES - 1 :: INITIAL_SLICES] = t0 + dur  # the last slice ends exactly at t1
+        seg = np.repeat(seg, INITIAL_SLICES)
+        for _depth in range(MAX_DEPTH - INITIAL_LEVELS + 1):
+            if seg.size == 0:
+                return hit
+            if seg.size > MAX_SLICES:
+                hit[seg] = True
+                return hit
+            tm = 0.5 * (ta + tb)
+            k = seg.size
+            pos = fl.position(np.concatenate([seg, seg, seg]), np.concatenate([tm, ta, tb]))
+            pm, pa, pb = pos[:k], pos[k : 2 * k], pos[2 * k :]
+            mid = self.params_at(tm)
+            inside = self._contains_at(pm, mid)
+            hit[seg[inside]] = True
+            keep = ~hit[seg]
+            if not keep.all():
+                seg, ta, tb, tm, pa, pb = (a[keep] for a in (seg, ta, tb, tm, pa, pb))
+                mid = ObstacleParams(mid.anchor[keep], mid.dims[keep], mid.angles[keep])
+            if seg.size == 0:
+                return hit
+            lo, hi = self.params_bounds(ta, tb)
+            keep = ~self._grown_misses(pa, pb, mid, lo, hi)
+            seg, ta, tb, tm = seg[keep], ta[keep], tb[keep], tm[keep]
+            # bisect the undecided slices
+            seg = np.concatenate([seg, seg])
+            ta, tb = np.concatenate([ta, tm]), np.concatenate([tm, tb])
+        hit[np.unique(seg)] = True  # undecided at the depth limit: conservative
+        return hit
