@@ -42,7 +42,7 @@ DESIGN_EXTERNAL = {
     "casadi": {"traj4d.refine.**", "traj4d.expressions"},
     "fcl": {"traj4d.geometry.**"},
     "trimesh": {"traj4d.geometry.**"},
-    "matplotlib": {"traj4d.plotting"},
+    "matplotlib": {"traj4d.plotting.**"},
 }
 
 HEAVY = ("numpy", "casadi", "matplotlib", "fcl", "trimesh", "pydantic", "yaml")

@@ -17,6 +17,7 @@ matplotlib.use("Agg")
 from traj4d import plotting  # noqa: E402
 from traj4d.expressions import parse_expression  # noqa: E402
 from traj4d.geometry.motion import Constant, ObstacleSpec, TimeExpression  # noqa: E402
+from traj4d.plotting import layout, snapshots  # noqa: E402
 from traj4d.result import Result  # noqa: E402
 from traj4d.scenario import (  # noqa: E402
     Cost,
@@ -393,7 +394,7 @@ def test_moving_obstacle_drawn_at_each_snapshot_time_with_labels(full_figure):
     vehicle_labels = [t for t in top.texts if (t.get_gid() or "").startswith("vehicle-label:")]
     assert len(obstacle_labels) == k and len(vehicle_labels) == k
     for t, text in zip(times, vehicle_labels, strict=True):
-        assert text.get_text() == f"t = {plotting._fmt_t(t)}"
+        assert text.get_text() == f"t = {snapshots.fmt_t(t)}"
     # the vehicle's markers sit at Trajectory.position_at(times)
     pos = res.best.position_at(times)
     markers = [ln for ln in top.get_lines() if (ln.get_gid() or "").startswith("vehicle:")]
@@ -533,7 +534,7 @@ def test_search_rectangle_follows_start_goal_direction():
     scen = dataclasses.replace(
         base, goal=Goal(3000.0, 4000.0, 250.0), space=Space(5000.0, 1000.0, 1000.0)
     )
-    c = plotting._space_corners(scen)
+    c = layout.space_corners(scen)
     assert np.allclose(c[0], [400, -300]) and np.allclose(c[1], [3400, 3700])
 
 

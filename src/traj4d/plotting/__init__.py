@@ -1,0 +1,45 @@
+"""Pictures of scenarios and results, in the style of the paper's Fig. 10-14.
+
+:func:`plot_result` draws one figure with four panels: a 3-D view, a top view
+(x east, y north, equal aspect), altitude against time and speed against time.
+Obstacles are drawn as surfaces (3-D) and filled footprints (top view); the
+coarse A* path with markers and a dashed line, the refined one as a solid line.
+Moving obstacles are drawn at a few *snapshot* times, lighter, each beside the
+vehicle's position at the same time (:meth:`Trajectory.position_at`) and
+labelled with that time. :func:`plot_scenario` draws the problem alone.
+
+matplotlib is imported inside the functions only (never at module import), no
+function calls ``show()``, and the figures are plain
+:class:`matplotlib.figure.Figure` objects not registered with pyplot: save them
+with ``fig.savefig(...)`` or display them in a notebook.
+
+The obstacle surfaces are built here from the :class:`ObstacleSpec` at a time
+``t`` (pure numpy, coarse enough to draw fast), with the paper's rotation
+``R = T(phi) T(theta) T(psi)`` (eq. 2-5) mapping world offsets to the principal
+frame, so ``world = anchor + R.T @ local``. Artists carry gids so tests and
+callers can find them: ``"coarse"``, ``"refined"``, ``"start"``, ``"goal"``,
+``"obstacle:NAME"``, ``"snapshot:NAME:t=T"``, ``"vehicle:t=T"``, and the axes
+labels ``"3d"``, ``"top"``, ``"altitude"``, ``"speed"``.
+
+The package, one idea a module: :mod:`.surfaces` (obstacle surfaces as world
+polygons, pure numpy), :mod:`.obstacles` (drawing them, static once and moving
+at each snapshot), :mod:`.snapshots` (when snapshots are taken, their colours
+and labels, the vehicle at them), :mod:`.layout` (axes, limits, search space,
+endpoints, speed limits, title) and :mod:`.figures` (the two figures).
+"""
+
+from __future__ import annotations
+
+from .figures import LABEL_COARSE, LABEL_REFINED, plot_result, plot_scenario
+from .snapshots import snapshot_times
+from .surfaces import obstacle_surface, rotation_matrix
+
+__all__ = [
+    "LABEL_COARSE",
+    "LABEL_REFINED",
+    "obstacle_surface",
+    "plot_result",
+    "plot_scenario",
+    "rotation_matrix",
+    "snapshot_times",
+]
