@@ -4,7 +4,7 @@ Every numeric obstacle parameter is a *time function*: a :class:`Constant`, a
 :class:`TimeExpression` (an expression string in ``t``), or, for the anchor
 point only, a piecewise-linear :class:`Track`. Each gives its value at many
 times at once and a guaranteed enclosure of its values over time intervals,
-which the conservative moving-obstacle checks in ``world.py`` are built on.
+which the conservative moving-obstacle checks in ``moving.py`` are built on.
 """
 
 from __future__ import annotations

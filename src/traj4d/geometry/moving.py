@@ -33,6 +33,7 @@ INITIAL_SLICES = 2**INITIAL_LEVELS
 _AXES = np.concatenate([np.eye(3), -np.eye(3)])
 _AXES.setflags(write=False)
 
+
 class MovingObstacle:
     """Conservative swept checks for one obstacle whose parameters depend on time."""
 
