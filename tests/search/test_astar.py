@@ -289,8 +289,6 @@ def test_static_random_scenarios_with_dominance_match_exhaustive(seed):
 
 def test_loading_the_compiled_loop_is_not_search_time():
     from traj4d.search import core
-    from traj4d.search.heuristic import time_to_go_many
-    from traj4d.search.successors import new_moves
 
     s = load_scenario(TINY_CASES["ellipsoid"])
     plan_search(s, SearchOptions(weight=1.0))  # loaded (or compiled) in this process now
@@ -298,31 +296,5 @@ def test_loading_the_compiled_loop_is_not_search_time():
     assert again.stats["compile_seconds"] == 0.0
     assert core.prepare(core.heap_push, core.HEAP_PUSH_TYPES) == 0.0
     # the types prepared are the types the search passes: each is compiled once
-    for kernel in (core.run, core.heap_push, time_to_go_many, new_moves):
+    for kernel in (core.run, core.heap_push, core.time_to_go_many, core.new_moves):
         assert len(kernel.overloads) == 1, kernel
-
-
-def test_a_cached_loop_compiled_from_older_sources_is_dropped(tmp_path):
-    # numba keys a cached function on its own file: an edit of successors.py alone
-    # must still retire the cached loop, which has the old rule compiled into it
-    from traj4d.search.core import drop_stale_cache
-
-    for name in ("core.py", "successors.py"):
-        (tmp_path / name).write_text(f"# {name}\n")
-    cache = tmp_path / "__pycache__"
-    cache.mkdir()
-
-    def cached(*names):
-        for n in names:
-            (cache / n).write_text("machine code")
-
-    sources = ("core.py", "successors.py")
-    cached("core.run-1.py311.nbi", "core.run-1.py311.1.nbc", "successors.f-2.py311.nbi")
-    assert drop_stale_cache(tmp_path, sources)  # no digest yet: of unknown sources
-    assert sorted(p.name for p in cache.iterdir()) == ["core.sources", "successors.f-2.py311.nbi"]
-    cached("core.run-1.py311.nbi")
-    assert not drop_stale_cache(tmp_path, sources)  # same sources: kept
-    assert (cache / "core.run-1.py311.nbi").exists()
-    (tmp_path / "successors.py").write_text("# successors.py, edited\n")
-    assert drop_stale_cache(tmp_path, sources)
-    assert not (cache / "core.run-1.py311.nbi").exists()

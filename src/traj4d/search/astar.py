@@ -68,6 +68,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 import numpy as np
 
@@ -80,10 +81,11 @@ from ..options import (
 )
 from ..scenario import Scenario
 from . import core
-from .heuristic import TIME_TO_GO_TYPES, Heuristic, time_to_go_many
+from .core import Code, Par, Reg
+from .heuristic import TIME_TO_GO_TYPES, Heuristic
 from .relaxed import relaxed_cost_to_go
 from .space import SearchSpace
-from .successors import NEW_MOVES_TYPES, SuccessorGenerator, new_moves
+from .successors import NEW_MOVES_TYPES, SuccessorGenerator
 
 PROOF_AFTER_SECONDS = 1.0  # search time before the unreachability proofs run
 PROGRESS_SECONDS = 1.0  # between progress reports (the first after this long)
@@ -132,11 +134,11 @@ class SearchOutcome:
 
 
 class _Tables:
-    """The arrays the compiled loop works on (``core.run``), doubled when one is full.
+    """The tables the compiled loop works on (``core.run``; their layout is in
+    ``core.py``), doubled when one is full.
 
     Records are arrivals, append-only (a record never changes once written, but
-    for its flags): past cost, speed, real time, arriving offset, parent record,
-    grid point, time index. ``slots`` holds the current record (plus one, 0 for
+    for its flags). ``store.slots`` holds the current record (plus one, 0 for
     none) of each (grid point, time index) for the grid points reached only: a
     dense map from grid point to a row, rows handed out on first reach (not
     arrays over the 4-D grid).
@@ -144,51 +146,41 @@ class _Tables:
 
     def __init__(self, n_cells: int, nt: int, buffer: int) -> None:
         cap = INITIAL_CAPACITY
-        self.recs = [np.zeros(cap), np.zeros(cap), np.zeros(cap)] + [
-            np.zeros(cap, np.int64) for _ in range(4)] + [
-            np.zeros(cap, np.uint8), np.full(cap, -1, np.int64), np.zeros(cap, np.int64),
-            np.zeros(cap)]
+        self.recs = core.allocate(core.Records, cap)
         runs = max(cap // 16, 1)  # one per expansion that pushed anything
-        self.heap = [np.zeros(runs), np.zeros(runs, np.int64), np.zeros(runs, np.int64)]
-        self.runs = [np.zeros(runs, np.int64) for _ in range(3)]
-        self.row_of_cell = np.full(n_cells, -1, np.int64)
+        self.heap = core.allocate(core.Heap, runs)
+        self.runs = core.allocate(core.Runs, runs)
         rows = max(cap // 16, 1)  # a row is a whole grid time axis
-        self.slots = np.zeros((rows, nt + 1), np.int64)  # record + 1, 0: none
-        self.dom_head = np.full(rows, -1, np.int64)
-        self.buf = (np.empty(buffer, np.int64), np.empty(buffer, np.int64),
-                    np.empty(buffer, np.int64), np.empty(buffer), np.empty(buffer),
-                    np.empty(buffer), np.empty(buffer, np.int64), np.empty(buffer, bool))
-        n = max(PREFETCH_ASTAR, PREFETCH_WEIGHTED)
-        self.req = (np.zeros(n, np.int64), np.zeros(n, np.int64))
-
-    @property
-    def store(self) -> tuple:
-        return (self.row_of_cell, self.slots, self.dom_head)
-
-    def record(self, name: str) -> np.ndarray:
-        """One record column: g, v, t, heading, parent, cell, l, flags, dom_next, order
-        or order_f (``core.run``)."""
-        return self.recs[("g", "v", "t", "heading", "parent", "cell", "l", "flags",
-                          "dom_next", "order", "order_f").index(name)]
+        self.store = core.Store(row_of_cell=np.full(n_cells, -1, np.int64),
+                                slots=np.zeros((rows, nt + 1), np.int64),  # record + 1
+                                dom_head=np.full(rows, -1, np.int64))
+        self.buf = core.allocate(core.Buffer, buffer, filled=False)
+        self.req = core.allocate(core.Requests, max(PREFETCH_ASTAR, PREFETCH_WEIGHTED))
 
     def grow(self, reg: np.ndarray) -> None:
-        """Room for the ``reg[R_NBUF]`` successors waiting to be pushed."""
-        k = int(reg[core.R_NBUF])
+        """Room for the ``reg[Reg.NBUF]`` successors waiting to be pushed."""
+        k = int(reg[Reg.NBUF])
         # records and heap entries are written before they are read: the new halves
         # stay unwritten (np.empty), and only the part in use is copied
-        self.recs = _doubled(self.recs, int(reg[core.R_NREC]), k)
+        self.recs = _doubled(self.recs, int(reg[Reg.NREC]), k)
         # a run per expansion that pushed; the heap holds at most one entry per run
-        n_runs, in_heap = int(reg[core.R_NRUNS]), int(reg[core.R_HEAP])
+        n_runs, in_heap = int(reg[Reg.NRUNS]), int(reg[Reg.HEAP])
         self.runs = _doubled(self.runs, n_runs, 1)
         self.heap = _doubled(self.heap, in_heap, n_runs + 1 - in_heap)
-        while reg[core.R_NROWS] + k > self.slots.shape[0]:
-            bigger = np.zeros((2 * self.slots.shape[0], self.slots.shape[1]), np.int64)
-            bigger[: reg[core.R_NROWS]] = self.slots[: reg[core.R_NROWS]]
-            self.slots = bigger
-            self.dom_head = np.concatenate([self.dom_head, np.full_like(self.dom_head, -1)])
+        n_rows = int(reg[Reg.NROWS])
+        slots, dom_head = self.store.slots, self.store.dom_head
+        while n_rows + k > slots.shape[0]:
+            bigger = np.zeros((2 * slots.shape[0], slots.shape[1]), np.int64)
+            bigger[:n_rows] = slots[:n_rows]
+            slots = bigger
+            dom_head = np.concatenate([dom_head, np.full_like(dom_head, -1)])
+        self.store = self.store._replace(slots=slots, dom_head=dom_head)
 
 
-def _doubled(arrays: list[np.ndarray], used: int, more: int) -> list[np.ndarray]:
+_Columns = TypeVar("_Columns", core.Records, core.Heap, core.Runs)
+
+
+def _doubled(arrays: _Columns, used: int, more: int) -> _Columns:
     """``arrays`` with room for ``more`` beyond ``used``, doubling their size as needed."""
     size = arrays[0].size
     if used + more <= size:
@@ -200,7 +192,7 @@ def _doubled(arrays: list[np.ndarray], used: int, more: int) -> list[np.ndarray]
         b = np.empty(size, a.dtype)
         b[:used] = a[:used]
         out.append(b)
-    return out
+    return arrays._make(out)
 
 
 def plan_search(
@@ -277,8 +269,8 @@ class Search:
         watch = stopwatch or StopCondition(opts.time_limit, opts.max_expansions).start()
         # the compiled helpers' load (or first compile) is not search time
         compile_seconds = core.prepare(core.heap_push, core.HEAP_PUSH_TYPES)
-        compile_seconds += core.prepare(time_to_go_many, TIME_TO_GO_TYPES)
-        compile_seconds += core.prepare(new_moves, NEW_MOVES_TYPES)
+        compile_seconds += core.prepare(core.time_to_go_many, TIME_TO_GO_TYPES)
+        compile_seconds += core.prepare(core.new_moves, NEW_MOVES_TYPES)
         watch.pause(compile_seconds)
         t_start = time.perf_counter()
         if not self._ready:
@@ -340,26 +332,28 @@ def _search(setup: Search, opts: SearchOptions, watch: Stopwatch,
     reg = np.zeros(core.N_REG, np.int64)
     fr = np.zeros(1)
     # the start: record 0, its own grid point's row 0, the first heap entry
-    for name, value in (("v", scenario.start.v), ("heading", -1), ("parent", -1),
-                        ("cell", start_cell), ("order", 0), ("order_f", f0)):
-        tables.record(name)[0] = value
-    tables.row_of_cell[start_cell] = 0
-    tables.slots[0, 0] = 1  # record 0
-    for run_array, value in zip(tables.runs, (0, 1, 0), strict=True):  # run 0: record 0
-        run_array[0] = value
-    reg[core.R_HEAP] = core.heap_push(tuple(tables.heap), 0, f0, 0, 0)
-    reg[core.R_NREC], reg[core.R_NROWS], reg[core.R_SEQ], reg[core.R_NRUNS] = 1, 1, 1, 1
-    reg[core.R_BUDGET] = FIRST_BUDGET
-    reg[core.R_PREFETCH] = PREFETCH_ASTAR if relaxed is not None else PREFETCH_WEIGHTED
-    reg[core.R_MAX_EXP] = opts.max_expansions if opts.max_expansions is not None else 2**62
+    recs = tables.recs
+    recs.v[0], recs.heading[0], recs.parent[0] = scenario.start.v, -1, -1
+    recs.cell[0], recs.order[0], recs.order_f[0] = start_cell, 0, f0
+    tables.store.row_of_cell[start_cell] = 0
+    tables.store.slots[0, 0] = 1  # record 0
+    tables.runs.pos[0], tables.runs.end[0], tables.runs.base[0] = 0, 1, 0  # run 0: record 0
+    reg[Reg.HEAP] = core.heap_push(tables.heap, 0, f0, 0, 0)
+    reg[Reg.NREC], reg[Reg.NROWS], reg[Reg.SEQ], reg[Reg.NRUNS] = 1, 1, 1, 1
+    reg[Reg.BUDGET] = FIRST_BUDGET
+    reg[Reg.PREFETCH] = PREFETCH_ASTAR if relaxed is not None else PREFETCH_WEIGHTED
+    reg[Reg.MAX_EXP] = opts.max_expansions if opts.max_expansions is not None else 2**62
+    par = np.zeros(len(Par))
+    par[Par.KD], par[Par.KT] = kd, kt
     if dyn is None:
-        w_far = w_near = opts.weight
-        radius = math.inf
+        par[Par.W_FAR] = par[Par.W_NEAR] = opts.weight
+        par[Par.RADIUS] = math.inf
     else:
-        w_far, w_near, radius = dyn
+        par[Par.W_FAR], par[Par.W_NEAR], par[Par.RADIUS] = dyn
     moving = gen.moving_world
-    par = np.array([kd, kt, w_far, w_near, radius, relaxed is not None,
-                    moving is None, moving is not None], dtype=float)
+    par[Par.RELAXED] = relaxed is not None
+    par[Par.DOMINANCE], par[Par.MOVING] = moving is None, moving is not None
+    static = core.Static(gen.static_table.row_of_cell, gen.static_table.data)
     relaxed_arr = relaxed if relaxed is not None else np.zeros(0)
     rule, limits, profile = gen.rule, gen.limits, heur.profile
     next_report = t_start + PROGRESS_SECONDS
@@ -367,8 +361,8 @@ def _search(setup: Search, opts: SearchOptions, watch: Stopwatch,
 
     loaded = False
     while True:
-        args = (reg, fr, tuple(tables.recs), tuple(tables.heap), tuple(tables.runs),
-                tables.store, (gen.static_table.row_of_cell, gen.static_table.data), rule,
+        static = static._replace(status=gen.static_table.data)  # a CellTable doubles too
+        args = (reg, fr, tables.recs, tables.heap, tables.runs, tables.store, static, rule,
                 limits, gen.win_ptr, gen.win_idx, gen.goal_distance_at, relaxed_arr, par,
                 profile, tables.buf, tables.req)
         if not loaded:  # the compiled loop's load (or first compile) is not search time
@@ -379,34 +373,34 @@ def _search(setup: Search, opts: SearchOptions, watch: Stopwatch,
             next_report, proof_at = next_report + extra, proof_at + extra
             loaded = True
         t_call = clock()
-        code = core.run(*args)
+        code = Code(core.run(*args))
         _copy_stats(reg, stats)
-        if code == core.GOAL:
-            return finish("ok", "", **_path(tables, int(reg[core.R_RESULT]), space))
-        if code == core.EXHAUSTED:
+        if code == Code.GOAL:
+            return finish("ok", "", **_path(tables, int(reg[Reg.RESULT]), space))
+        if code == Code.EXHAUSTED:
             return finish("no_path",
                           "the search space holds no feasible trajectory (search exhausted)")
-        if code == core.LIMIT:
+        if code == Code.LIMIT:
             return finish("timeout", f"stopped by the expansion limit ({opts.max_expansions})")
-        if code == core.GROW:
+        if code == Code.GROW:
             tables.grow(reg)
-        elif code == core.NEED_STATIC:
+        elif code == Code.NEED_STATIC:
             # the state at the top first (request 0), then the prefetch, a chunk at a
             # time so that a time limit is honoured within a chunk's exact tests
-            n = int(reg[core.R_NREQ])
+            n = int(reg[Reg.NREQ])
             for a in range(0, n, STATIC_CHUNK):
                 b = min(a + STATIC_CHUNK, n)
-                cells, heads = tables.req[0][a:b], tables.req[1][a:b]
+                cells, heads = tables.req.cell[a:b], tables.req.heading[a:b]
                 wins = [gen.window(h) for h in heads.tolist()]
                 gen.static_ok(np.repeat(cells, [w.size for w in wins]), np.concatenate(wins))
                 if clock() > watch.deadline:
                     break
-        elif code == core.NEED_MOVING:
-            tables.buf[7][: reg[core.R_NBUF]] = _moving_free(tables, reg, gen)
+        elif code == Code.NEED_MOVING:
+            tables.buf.free[: reg[Reg.NBUF]] = _moving_free(tables, reg, gen)
         now = clock()
-        if code == core.YIELD:  # size the next call to last about CALL_SECONDS
-            rate = reg[core.R_BUDGET] / max(now - t_call, 1e-6)
-            reg[core.R_BUDGET] = int(min(max(rate * CALL_SECONDS, MIN_BUDGET), 1 << 20))
+        if code == Code.YIELD:  # size the next call to last about CALL_SECONDS
+            rate = reg[Reg.BUDGET] / max(now - t_call, 1e-6)
+            reg[Reg.BUDGET] = int(min(max(rate * CALL_SECONDS, MIN_BUDGET), 1 << 20))
         stop = watch.reason()
         if stop:
             return finish("timeout", stop)
@@ -421,9 +415,9 @@ def _search(setup: Search, opts: SearchOptions, watch: Stopwatch,
             next_report = now + PROGRESS_SECONDS
 
 
-_STAT_REGISTERS = {"expansions": core.R_EXPANSIONS, "pushed": core.R_PUSHED,
-                   "popped": core.R_POPPED, "stale": core.R_STALE,
-                   "reopened": core.R_REOPENED, "dominated": core.R_DOMINATED}
+_STAT_REGISTERS = {"expansions": Reg.EXPANSIONS, "pushed": Reg.PUSHED,
+                   "popped": Reg.POPPED, "stale": Reg.STALE,
+                   "reopened": Reg.REOPENED, "dominated": Reg.DOMINATED}
 
 
 def _copy_stats(reg: np.ndarray, stats: dict) -> None:
@@ -434,12 +428,13 @@ def _copy_stats(reg: np.ndarray, stats: dict) -> None:
 def _moving_free(tables: _Tables, reg: np.ndarray, gen: SuccessorGenerator) -> np.ndarray:
     """Whether each waiting successor's step misses every moving obstacle, flown
     from the parent's real time and speed (eq. 56-57)."""
-    k, r = int(reg[core.R_NBUF]), int(reg[core.R_PARENT])
-    off, _, _, vs, step_time = (a[:k] for a in tables.buf[:5])
-    p0 = np.repeat(gen.points[tables.record("cell")[r]][None, :], k, axis=0)
-    t0 = float(tables.record("t")[r])
+    k, r = int(reg[Reg.NBUF]), int(reg[Reg.PARENT])
+    buf, recs = tables.buf, tables.recs
+    off, vs, step_time = buf.offset[:k], buf.v[:k], buf.step_time[:k]
+    p0 = np.repeat(gen.points[recs.cell[r]][None, :], k, axis=0)
+    t0 = float(recs.t[r])
     return gen.moving_world.segments_free(p0, p0 + gen.disp[off], np.full(k, t0),
-                                          t0 + step_time, np.full(k, tables.record("v")[r]), vs)
+                                          t0 + step_time, np.full(k, recs.v[r]), vs)
 
 
 def _arrival_cap(vehicle, gen: SuccessorGenerator) -> float | None:
@@ -451,19 +446,20 @@ def _arrival_cap(vehicle, gen: SuccessorGenerator) -> float | None:
 
 def _path(tables: _Tables, rec: int, space: SearchSpace) -> dict:
     """The path to record ``rec``, read back through parent records."""
-    parent = tables.record("parent")
+    recs = tables.recs
+    parent = recs.parent
     chain = []
     s = rec
     while s >= 0:
         chain.append(s)
         s = int(parent[s])
     chain = np.array(chain[::-1])
-    i, j, k = space.unravel(tables.record("cell")[chain])
+    i, j, k = space.unravel(recs.cell[chain])
     return {
-        "t": tables.record("t")[chain].copy(),
+        "t": recs.t[chain].copy(),
         "points": space.to_world(i, j, k),
-        "v": tables.record("v")[chain].copy(),
-        "grid_l": tables.record("l")[chain].copy(),
+        "v": recs.v[chain].copy(),
+        "grid_l": recs.l[chain].copy(),
     }
 
 

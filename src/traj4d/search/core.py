@@ -1,19 +1,36 @@
-"""The A* loop of ``astar.py``, compiled: pop, test, expand, push, one state at a time.
+"""The search's compiled code: the A* loop of ``astar.py``, the successor rule, the heuristic.
+
+Every ``@njit`` function of the search lives in this one file, with every
+constant and structure they read. numba keys a cached function on the file it
+is defined in (its modification time and size) and freezes the globals it
+reads into the machine code, so a cached loop that had compiled into it a rule
+or a constant from another file would load as current after an edit of that
+file. With the compiled code in one file, an edit anywhere in it retires the
+whole cache, and numba's own invalidation is all that is needed
+(``test_astar.py`` holds the search to that). The Python around the kernels
+(``successors.py``, ``heuristic.py``, ``astar.py``) imports them from here.
+
+The protocol between ``astar.py`` and the loop is named here once: the return
+codes (:class:`Code`), the registers (:class:`Reg`), the search's numbers
+(:class:`Par`), the rule's numbers (:class:`Limit`), and the layout of every
+table (a ``NamedTuple`` per table whose fields carry their dtype and fill,
+:func:`allocate`). numba compiles ``IntEnum`` members as constants and reads
+a ``NamedTuple`` of arrays field by field, so the names cost nothing at run time.
 
 ``astar.py`` owns the search (what a state is, the heuristics, the statuses,
-the proofs, the time limit); this module is its inner loop, in numba, because a
+the proofs, the time limit); :func:`run` is its inner loop, in numba, because a
 loop in Python with numpy calls per state costs several hundred microseconds of
 call overhead per expansion, far more than the arithmetic. The loop returns to
 Python whenever it needs something only Python has:
 
 * ``NEED_STATIC``: the static move status of the next state's turn window is
-  not known yet. The loop asks for it, and for up to ``reg[R_PREFETCH]``
+  not known yet. The loop asks for it, and for up to ``reg[Reg.PREFETCH]``
   unknown windows of the states next in line (the next ``PER_RUN`` entries of
   the runs at the top of the heap array: a prefetch that only fills a cache),
   without popping anything; ``astar.py`` runs the exact segment tests and
   calls again.
 * ``NEED_MOVING``: the candidate successors of the state just expanded wait
-  for the moving-obstacle test (``b_free``), which runs in Python.
+  for the moving-obstacle test (``Buffer.free``), which runs in Python.
 * ``GROW``: a table is full; ``astar.py`` doubles it and calls again.
 * ``YIELD``: ``budget`` expansions are done; the caller checks its clock.
 * ``GOAL``, ``EXHAUSTED``, ``LIMIT``: the search ends.
@@ -36,69 +53,225 @@ cache.
 
 from __future__ import annotations
 
-import hashlib
+import math
 import time
-from pathlib import Path
+from enum import IntEnum
+from typing import Annotated, NamedTuple, TypeVar, get_type_hints
 
 import numba
 import numpy as np
 from numba import njit
 
-from .heuristic import time_to_go_one
-from .successors import L_GOAL, state_successors
-
-# files whose compiled code the loop contains: numba keys a cached function on its own
-# file only, so a loop cached before an edit of successors.py would load as current
-SOURCES = ("core.py", "successors.py", "heuristic.py")
+TOL = 1e-9  # relative and absolute slack of the successor rule's comparisons
 
 
-def drop_stale_cache(folder: Path, sources: tuple[str, ...] = SOURCES,
-                     prefix: str = "core") -> bool:
-    """Delete ``prefix``'s numba cache files in ``folder/__pycache__`` unless they were
-    written from the current ``sources`` (a digest kept beside them); True if deleted.
-    Does nothing where the folder cannot be written (an installed copy: never edited)."""
-    cache = folder / "__pycache__"
-    digest = hashlib.sha256(b"".join((folder / n).read_bytes() for n in sources)).hexdigest()
-    stamp = cache / f"{prefix}.sources"
-    try:
-        if stamp.read_text() == digest:
-            return False
-    except OSError:
-        pass  # no digest yet: whatever is cached is of unknown sources
-    try:
-        stale = list(cache.glob(f"{prefix}.*.nbi")) + list(cache.glob(f"{prefix}.*.nbc"))
-        for f in stale:
-            f.unlink(missing_ok=True)
-        cache.mkdir(exist_ok=True)
-        stamp.write_text(digest)
-    except OSError:
-        return False
-    return bool(stale)
+class Code(IntEnum):
+    """What :func:`run` returns (module docstring)."""
+
+    GOAL = 0
+    EXHAUSTED = 1
+    NEED_STATIC = 2
+    NEED_MOVING = 3
+    GROW = 4
+    YIELD = 5
+    LIMIT = 6
 
 
-drop_stale_cache(Path(__file__).parent)
+class Reg(IntEnum):
+    """The integer registers ``reg`` of :func:`run`: counters, sizes, its position."""
 
-# return codes
-GOAL, EXHAUSTED, NEED_STATIC, NEED_MOVING, GROW, YIELD, LIMIT = range(7)
+    NREC = 0  # records written
+    HEAP = 1  # heap entries
+    SEQ = 2  # insertion numbers handed out
+    EXPANSIONS = 3
+    PUSHED = 4
+    POPPED = 5
+    STALE = 6  # popped closed or superseded
+    REOPENED = 7
+    DOMINATED = 8
+    PHASE = 9  # IDLE, AWAIT_MOVING or READY
+    PARENT = 10  # the record whose successors wait in the buffer
+    NBUF = 11  # successors waiting in the buffer
+    RESULT = 12  # the goal record, on GOAL
+    NROWS = 13  # rows of ``Store.slots`` handed out
+    NREQ = 14  # requests written, on NEED_STATIC
+    BUDGET = 15  # expansions per call
+    MAX_EXP = 16  # the expansion limit
+    PREFETCH = 17  # most requests per NEED_STATIC
+    NRUNS = 18  # runs written
 
-# integer registers, ``reg``
-(R_NREC, R_HEAP, R_SEQ, R_EXPANSIONS, R_PUSHED, R_POPPED, R_STALE, R_REOPENED,
- R_DOMINATED, R_PHASE, R_PARENT, R_NBUF, R_RESULT, R_NROWS, R_NREQ, R_BUDGET,
- R_MAX_EXP, R_PREFETCH, R_NRUNS) = range(19)
-N_REG = 19
-# float registers, ``fr``: the f of the last state expanded
-F_BEST = 0
 
-# ``par``: the search's numbers
-P_KD, P_KT, P_W_FAR, P_W_NEAR, P_RADIUS, P_RELAXED, P_DOMINANCE, P_MOVING = range(8)
+N_REG = len(Reg)
+F_BEST = 0  # float register ``fr``: the f of the last state expanded
+
+
+class Par(IntEnum):
+    """The search's numbers ``par`` (float64) of :func:`run`."""
+
+    KD = 0
+    KT = 1
+    W_FAR = 2  # eq. 54's weight beyond RADIUS of the goal
+    W_NEAR = 3  # and within
+    RADIUS = 4
+    RELAXED = 5  # > 0: the relaxed bound is in use for unit-weight states
+    DOMINANCE = 6  # > 0: the dominance rule is on (static worlds)
+    MOVING = 7  # > 0: successors wait for the moving-obstacle test
+
+
+class Limit(IntEnum):
+    """The vehicle and grid numbers ``limits`` (float64) the successor rule reads."""
+
+    VMIN = 0  # NaN when v_min varies (``Rule.vmin_at``)
+    VMAX = 1  # NaN when v_max varies (``Rule.vmax_at``)
+    AMAX = 2
+    AMIN = 3
+    YAW = 4
+    CLIMB = 5
+    TURN = 6
+    DT = 7
+    HORIZON = 8
+    NT = 9
+    GOAL = 10  # the goal grid point
+    GOAL_SPEED = 11  # NaN: any arrival speed
+
+
+class Arrival(IntEnum):
+    """How the heuristic's speed profile arrives (``Profile.mode``)."""
+
+    FREE = 0  # at any speed
+    EXACT = 1  # at exactly vg
+    AT_MOST = 2  # at vg or below
+
 
 PER_RUN = 4  # entries of one run looked at by the static prefetch
 
 # record flags
 CLOSED, SUPERSEDED, UNIT_WEIGHT = 1, 2, 4
 
-# phases of ``reg[R_PHASE]``
+# phases of ``reg[Reg.PHASE]``
 IDLE, AWAIT_MOVING, READY = 0, 1, 2
+
+
+# -- the tables: one NamedTuple of arrays each, a field's dtype and fill beside it --
+I64 = Annotated[np.ndarray, np.int64, 0]
+F64 = Annotated[np.ndarray, np.float64, 0.0]
+
+
+class Records(NamedTuple):
+    """One entry per arrival, append-only but for ``flags``; the last two columns hold
+    the runs: each run's records sorted by f, and their f."""
+
+    g: F64  # past cost
+    v: F64  # speed
+    t: F64  # real time
+    heading: I64  # arriving offset (-1: the start)
+    parent: I64  # parent record (-1: the start)
+    cell: I64  # grid point
+    l: I64  # grid time index
+    flags: Annotated[np.ndarray, np.uint8, 0]  # CLOSED | SUPERSEDED | UNIT_WEIGHT
+    dom_next: Annotated[np.ndarray, np.int64, -1]  # next expanded arrival, same grid point
+    order: I64  # records in run order
+    order_f: F64  # their f
+
+
+class Heap(NamedTuple):
+    """A binary heap of the unfinished runs' next entries, by (f, seq)."""
+
+    f: F64
+    seq: I64  # insertion number
+    run: I64
+
+
+class Runs(NamedTuple):
+    """Per run: its next entry and its end in ``Records.order``; insertion number
+    minus position."""
+
+    pos: I64
+    end: I64
+    base: I64
+
+
+class Store(NamedTuple):
+    """The current record of each (grid point, time index), for the grid points reached."""
+
+    row_of_cell: np.ndarray  # (n_cells,) int64: the grid point's row, -1: none yet
+    slots: np.ndarray  # (rows, nt + 1) int64: record + 1 (0: none, so zeros are empty)
+    dom_head: np.ndarray  # (rows,) int64: the last expanded arrival (dominance chains)
+
+
+class Static(NamedTuple):
+    """The static move table (``table.CellTable``): per grid point and offset,
+    1 allowed, 0 not, -1 unknown."""
+
+    row_of_cell: np.ndarray  # (n_cells,) int32
+    status: np.ndarray  # (rows, n_offsets) int8
+
+
+class Moves(NamedTuple):
+    """Successors written by :func:`state_successors`, one per entry."""
+
+    offset: I64
+    target: I64  # grid point
+    l: I64  # grid time index
+    v: F64
+    step_time: F64
+
+
+class Buffer(NamedTuple):
+    """The successors of the state just expanded, waiting to be pushed
+    (the first five fields as :class:`Moves`)."""
+
+    offset: I64
+    target: I64
+    l: I64
+    v: F64
+    step_time: F64
+    g: F64  # past cost
+    replaced: I64  # the record this arrival supersedes (-1: none)
+    free: Annotated[np.ndarray, np.bool_, False]  # passes the moving-obstacle test
+
+
+class Requests(NamedTuple):
+    """The states whose static moves :func:`run` asks for on NEED_STATIC."""
+
+    cell: I64
+    heading: I64
+
+
+class Rule(NamedTuple):
+    """The per-offset and per-grid-point tables of the successor rule."""
+
+    cell_step: np.ndarray  # int64: target grid point minus the grid point
+    length: np.ndarray  # step length
+    dh_abs: np.ndarray  # |altitude step|
+    heading: np.ndarray  # heading (rad), offsets sorted by it
+    vmin_at: np.ndarray  # v_min per grid point, empty when constant
+    vmax_at: np.ndarray  # v_max per grid point, empty when constant
+
+
+class Profile(NamedTuple):
+    """The heuristic's speed profile: the numbers of :func:`time_to_go_one`."""
+
+    v_max: float
+    a_max: float
+    a_min: float
+    vg: float
+    mode: int  # an Arrival
+
+
+T = TypeVar("T", bound=tuple)
+
+
+def allocate(table: type[T], size: int, *, filled: bool = True) -> T:
+    """A ``table`` (one of the NamedTuples of 1-D columns above) of ``size`` entries,
+    each column of its declared dtype and, when ``filled``, its declared fill
+    (else unwritten, for columns always written before they are read)."""
+    hints = get_type_hints(table, include_extras=True)
+    columns = []
+    for name in table._fields:  # type: ignore[attr-defined]
+        dtype, fill = hints[name].__metadata__
+        columns.append(np.full(size, fill, dtype) if filled else np.empty(size, dtype))
+    return table(*columns)
 
 
 def prepare(dispatcher, args: tuple) -> float:
@@ -130,13 +303,13 @@ def _swap(hf, hs, hr, a, b):
 
 
 # arguments of the types the search passes to heap_push, for prepare()
-HEAP_PUSH_TYPES = ((np.zeros(1), np.zeros(1, np.int64), np.zeros(1, np.int64)), 0, 0.0, 0, 0)
+HEAP_PUSH_TYPES = (allocate(Heap, 1), 0, 0.0, 0, 0)
 
 
 @njit(cache=True)
 def heap_push(heap, n, f, seq, run):
-    """Push (f, seq, run) onto the heap of ``n`` entries; return the new size."""
-    hf, hs, hr = heap
+    """Push (f, seq, run) onto the :class:`Heap` of ``n`` entries; return the new size."""
+    hf, hs, hr = heap.f, heap.seq, heap.run
     i = n
     hf[i], hs[i], hr[i] = f, seq, run
     while i > 0:
@@ -151,8 +324,8 @@ def heap_push(heap, n, f, seq, run):
 @njit(cache=True)
 def _consume(heap, n, runs, order_f):
     """Move the top run of the heap of ``n`` entries past its head; return the new size."""
-    hf, hs, hr = heap
-    run_pos, run_end, run_base = runs
+    hf, hs, hr = heap.f, heap.seq, heap.run
+    run_pos, run_end, run_base = runs.pos, runs.end, runs.base
     top = hr[0]
     p = run_pos[top] + 1
     run_pos[top] = p
@@ -167,7 +340,7 @@ def _consume(heap, n, runs, order_f):
 
 @njit(cache=True)
 def _sift_down(heap, n):
-    hf, hs, hr = heap
+    hf, hs, hr = heap.f, heap.seq, heap.run
     i = 0
     while True:
         left = 2 * i + 1
@@ -185,7 +358,7 @@ def _sift_down(heap, n):
 @njit(cache=True)
 def _weight(d, par):
     """The weight of eq. 54 (dynamic weighting, section VII: far beyond the radius)."""
-    return par[P_W_FAR] if d > par[P_RADIUS] else par[P_W_NEAR]
+    return par[Par.W_FAR] if d > par[Par.RADIUS] else par[Par.W_NEAR]
 
 
 @njit(cache=True)
@@ -207,55 +380,57 @@ def _window(win_ptr, win_idx, heading):
 @njit(cache=True, error_model="numpy")
 def run(reg, fr, recs, heap, runs, store, static, rule, limits, win_ptr, win_idx, goal_dist,
         relaxed, par, profile, buf, req):
-    """Run the search until it needs Python or ends; return a code (module docstring).
+    """Run the search until it needs Python or ends; return a :class:`Code`.
 
-    ``recs``: (g, v, t, heading, parent, cell, l, flags, dom_next, order, order_f)
-    per arrival, the last two the runs' records sorted by f and their f; ``heap``:
-    (f, insertion number, run); ``runs``: (position of the next entry, end, insertion
-    number minus position) per run; ``store``: (row_of_cell, slots,
-    dom_head), the record + 1 of each (grid point, time index) (0: none, so a
-    new table is zeros, which costs nothing until touched) and the last expanded
-    arrival per grid point (dominance chains); ``static``: (row_of_cell, status)
-    of the static move table; ``buf``: (offset, target, l, v, step_time, g,
-    replaced record, free); ``req``: (cells, headings) asked for on NEED_STATIC.
+    ``reg``: the :class:`Reg` registers; ``fr``: the float registers (``F_BEST``);
+    ``recs``, ``heap``, ``runs``, ``store``, ``static``, ``buf``, ``req``: the
+    tables of those names above; ``rule``, ``limits`` (by :class:`Limit`): the
+    successor rule's; ``win_ptr``, ``win_idx``: the turn windows of the offsets
+    (the last: every offset); ``goal_dist``, ``relaxed``: per grid point, the
+    distance to the goal and the relaxed cost-to-go (empty: none); ``par``: the
+    :class:`Par` numbers; ``profile``: the heuristic's :class:`Profile`.
     """
-    g, v, t, heading, parent, cell, l, flags, dom_next, order, order_f = recs
-    run_pos, run_end, run_base = runs
-    row_of_cell, slots, dom_head = store
-    st_row, st_data = static
-    b_off, b_target, b_l, b_v, b_time, b_g, b_ex, b_free = buf
-    out = (b_off, b_target, b_l, b_v, b_time)
-    length = rule[1]
-    kd, kt = par[P_KD], par[P_KT]
-    v_max, a_max, a_min, vg, mode = profile
-    goal_cell = int(limits[L_GOAL])
-    use_relaxed = par[P_RELAXED] > 0
+    g, v, t, heading, parent, cell, l, flags = (recs.g, recs.v, recs.t, recs.heading,
+                                                recs.parent, recs.cell, recs.l, recs.flags)
+    dom_next, order, order_f = recs.dom_next, recs.order, recs.order_f
+    run_pos, run_end, run_base = runs.pos, runs.end, runs.base
+    row_of_cell, slots, dom_head = store.row_of_cell, store.slots, store.dom_head
+    st_row, st_data = static.row_of_cell, static.status
+    b_off, b_target, b_l, b_v, b_time = buf.offset, buf.target, buf.l, buf.v, buf.step_time
+    b_g, b_ex, b_free = buf.g, buf.replaced, buf.free
+    out = Moves(b_off, b_target, b_l, b_v, b_time)
+    length = rule.length
+    kd, kt = par[Par.KD], par[Par.KT]
+    v_max, a_max, a_min, vg, mode = (profile.v_max, profile.a_max, profile.a_min, profile.vg,
+                                     profile.mode)
+    goal_cell = int(limits[Limit.GOAL])
+    use_relaxed = par[Par.RELAXED] > 0
     done = 0
     while True:
-        phase = reg[R_PHASE]
+        phase = reg[Reg.PHASE]
         if phase == AWAIT_MOVING:  # keep the successors the moving-obstacle test let through
             k = 0
-            for i in range(reg[R_NBUF]):
+            for i in range(reg[Reg.NBUF]):
                 if b_free[i]:
                     b_off[k], b_target[k], b_l[k], b_v[k] = b_off[i], b_target[i], b_l[i], b_v[i]
                     b_time[k], b_g[k], b_ex[k] = b_time[i], b_g[i], b_ex[i]
                     k += 1
-            reg[R_NBUF] = k
-            reg[R_PHASE] = READY if k > 0 else IDLE  # no run for an empty push
+            reg[Reg.NBUF] = k
+            reg[Reg.PHASE] = READY if k > 0 else IDLE  # no run for an empty push
             continue
         if phase == READY:  # push the waiting successors
-            k = reg[R_NBUF]
-            if (reg[R_NREC] + k > g.size or reg[R_NRUNS] + 1 > run_pos.size
-                    or reg[R_NROWS] + k > slots.shape[0]):
-                return GROW
-            r = reg[R_PARENT]
+            k = reg[Reg.NBUF]
+            if (reg[Reg.NREC] + k > g.size or reg[Reg.NRUNS] + 1 > run_pos.size
+                    or reg[Reg.NROWS] + k > slots.shape[0]):
+                return Code.GROW
+            r = reg[Reg.PARENT]
             f_new = np.empty(k)
-            first = reg[R_NREC]
+            first = reg[Reg.NREC]
             for i in range(k):
                 ex = b_ex[i]
                 if ex >= 0:
                     if flags[ex] & CLOSED:
-                        reg[R_REOPENED] += 1
+                        reg[Reg.REOPENED] += 1
                     flags[ex] |= SUPERSEDED
                 s = first + i
                 tg = b_target[i]
@@ -267,62 +442,62 @@ def run(reg, fr, recs, heap, runs, store, static, rule, limits, win_ptr, win_idx
                 dom_next[s] = -1
                 row = row_of_cell[tg]
                 if row < 0:
-                    row = reg[R_NROWS]
+                    row = reg[Reg.NROWS]
                     row_of_cell[tg] = row
-                    reg[R_NROWS] += 1
+                    reg[Reg.NROWS] += 1
                 slots[row, b_l[i]] = s + 1
                 h = kd * d + kt * max(time_to_go_one(d, b_v[i], v_max, a_max, a_min, vg, mode),
                                       0.0)
                 if use_relaxed and w <= 1:
                     h = max(h, relaxed[tg])
                 f_new[i] = b_g[i] + w * h  # eq. 54
-            reg[R_NREC] = first + k
+            reg[Reg.NREC] = first + k
             # one run: the new records sorted by f (stable), numbered in that order
             j = first
             for i in np.argsort(f_new, kind="mergesort"):
                 order[j], order_f[j] = first + i, f_new[i]
                 j += 1
-            seq, run_id = reg[R_SEQ], reg[R_NRUNS]
+            seq, run_id = reg[Reg.SEQ], reg[Reg.NRUNS]
             run_pos[run_id], run_end[run_id], run_base[run_id] = first, first + k, seq - first
-            reg[R_HEAP] = heap_push(heap, reg[R_HEAP], order_f[first], seq, run_id)
-            reg[R_SEQ], reg[R_NRUNS] = seq + k, run_id + 1
-            reg[R_PUSHED] += k
-            reg[R_PHASE] = IDLE
+            reg[Reg.HEAP] = heap_push(heap, reg[Reg.HEAP], order_f[first], seq, run_id)
+            reg[Reg.SEQ], reg[Reg.NRUNS] = seq + k, run_id + 1
+            reg[Reg.PUSHED] += k
+            reg[Reg.PHASE] = IDLE
             continue
         # -- pop the best open state
-        if reg[R_HEAP] == 0:
-            return EXHAUSTED
-        if done >= reg[R_BUDGET]:
-            return YIELD
-        r = order[run_pos[heap[2][0]]]
-        f = heap[0][0]
+        if reg[Reg.HEAP] == 0:
+            return Code.EXHAUSTED
+        if done >= reg[Reg.BUDGET]:
+            return Code.YIELD
+        r = order[run_pos[heap.run[0]]]
+        f = heap.f[0]
         if flags[r] & (CLOSED | SUPERSEDED):
-            reg[R_HEAP] = _consume(heap, reg[R_HEAP], runs, order_f)
-            reg[R_POPPED] += 1
-            reg[R_STALE] += 1
+            reg[Reg.HEAP] = _consume(heap, reg[Reg.HEAP], runs, order_f)
+            reg[Reg.POPPED] += 1
+            reg[Reg.STALE] += 1
             continue
         # PAPER-NOTES 11: goal test on pop, at any l. The start (record 0) is not an
         # arrival: when it already meets the goal the caller answers before the loop
         # (astar._at_goal_already); otherwise the goal is reached by coming back
         if cell[r] == goal_cell and r != 0:
-            reg[R_HEAP] = _consume(heap, reg[R_HEAP], runs, order_f)
-            reg[R_POPPED] += 1
-            reg[R_RESULT] = r
-            return GOAL
-        if reg[R_EXPANSIONS] >= reg[R_MAX_EXP]:
-            reg[R_HEAP] = _consume(heap, reg[R_HEAP], runs, order_f)
-            reg[R_POPPED] += 1
-            return LIMIT
+            reg[Reg.HEAP] = _consume(heap, reg[Reg.HEAP], runs, order_f)
+            reg[Reg.POPPED] += 1
+            reg[Reg.RESULT] = r
+            return Code.GOAL
+        if reg[Reg.EXPANSIONS] >= reg[Reg.MAX_EXP]:
+            reg[Reg.HEAP] = _consume(heap, reg[Reg.HEAP], runs, order_f)
+            reg[Reg.POPPED] += 1
+            return Code.LIMIT
         c = cell[r]
         offs = _window(win_ptr, win_idx, heading[r])
         srow = st_row[c]
         if not _window_known(srow, st_data, offs):
             # ask for this window and for the unknown ones of the states next in line
             # (the next PER_RUN entries of the runs at the top of the heap array)
-            req_cell, req_heading = req
-            n_req, cap = 0, min(reg[R_PREFETCH], req_cell.size)
-            for j in range(reg[R_HEAP]):
-                run_id = heap[2][j]
+            req_cell, req_heading = req.cell, req.heading
+            n_req, cap = 0, min(reg[Reg.PREFETCH], req_cell.size)
+            for j in range(reg[Reg.HEAP]):
+                run_id = heap.run[j]
                 for p in range(run_pos[run_id], min(run_end[run_id], run_pos[run_id] + PER_RUN)):
                     q = order[p]
                     if flags[q] & (CLOSED | SUPERSEDED) or (cell[q] == goal_cell and q != 0):
@@ -336,11 +511,11 @@ def run(reg, fr, recs, heap, runs, store, static, rule, limits, win_ptr, win_idx
                         break
                 if n_req >= cap or j + 1 >= cap:
                     break
-            reg[R_NREQ] = n_req
-            return NEED_STATIC
-        reg[R_HEAP] = _consume(heap, reg[R_HEAP], runs, order_f)
-        reg[R_POPPED] += 1
-        if par[P_DOMINANCE] > 0 and flags[r] & UNIT_WEIGHT:
+            reg[Reg.NREQ] = n_req
+            return Code.NEED_STATIC
+        reg[Reg.HEAP] = _consume(heap, reg[Reg.HEAP], runs, order_f)
+        reg[Reg.POPPED] += 1
+        if par[Par.DOMINANCE] > 0 and flags[r] & UNIT_WEIGHT:
             # an expanded arrival at this grid point, same speed and arriving offset,
             # earlier and no costlier, flies all this one can (astar.py)
             row = row_of_cell[c]
@@ -354,12 +529,12 @@ def run(reg, fr, recs, heap, runs, store, static, rule, limits, win_ptr, win_idx
                 e = dom_next[e]
             if dominated:
                 flags[r] |= CLOSED
-                reg[R_DOMINATED] += 1
+                reg[Reg.DOMINATED] += 1
                 continue
             dom_next[r] = dom_head[row]
             dom_head[row] = r
         flags[r] |= CLOSED
-        reg[R_EXPANSIONS] += 1
+        reg[Reg.EXPANSIONS] += 1
         done += 1
         fr[F_BEST] = f
         n = state_successors(c, l[r], v[r], heading[r], t[r], offs, st_data[srow], rule,
@@ -384,8 +559,237 @@ def run(reg, fr, recs, heap, runs, store, static, rule, limits, win_ptr, win_idx
             k += 1
         if k == 0:
             continue
-        reg[R_PARENT], reg[R_NBUF] = r, k
-        if par[P_MOVING] > 0:
-            reg[R_PHASE] = AWAIT_MOVING
-            return NEED_MOVING
-        reg[R_PHASE] = READY
+        reg[Reg.PARENT], reg[Reg.NBUF] = r, k
+        if par[Par.MOVING] > 0:
+            reg[Reg.PHASE] = AWAIT_MOVING
+            return Code.NEED_MOVING
+        reg[Reg.PHASE] = READY
+
+
+# -- the successor rule (successors.py): one state's successors, eq. 36-53 -------
+
+
+@njit(cache=True, error_model="numpy")
+def _fmax(a: float, b: float) -> float:
+    """np.maximum for two floats (NaN in, NaN out)."""
+    if a != a or b != b:
+        return math.nan
+    return a if a >= b else b
+
+
+@njit(cache=True, error_model="numpy")
+def _fmin(a: float, b: float) -> float:
+    """np.minimum for two floats (NaN in, NaN out)."""
+    if a != a or b != b:
+        return math.nan
+    return a if a <= b else b
+
+
+@njit(cache=True, error_model="numpy")
+def state_successors(cell, l, vc, came, t_s, offs, status, rule, limits, out, n):
+    """Append the successors of one state (eq. 36-53) to ``out`` from row ``n`` on;
+    return the new row count.
+
+    ``offs``: the offsets of the state's turn window; ``status``: the static move
+    status of its grid point per offset (1: allowed, all of ``offs`` known);
+    ``rule``: the :class:`Rule`; ``limits``: by :class:`Limit`; ``out``: the
+    :class:`Moves` written.
+    Every constraint on a step is a bound on the successor speed V_s, and V_s falls
+    as the time increment m grows (eq. 52), so the feasible increments of an offset
+    form at most three runs: the first increment when it clips to v_max, the
+    unclipped increments, and the first increment that clips to v_min.
+    """
+    cell_step, length, dh_abs, heading = rule.cell_step, rule.length, rule.dh_abs, rule.heading
+    vmin_at, vmax_at = rule.vmin_at, rule.vmax_at
+    o_off, o_target, o_l, o_v, o_time = out.offset, out.target, out.l, out.v, out.step_time
+    amax, amin = limits[Limit.AMAX], limits[Limit.AMIN]
+    climb, dt, horizon = limits[Limit.CLIMB], limits[Limit.DT], limits[Limit.HORIZON]
+    nt, goal_cell = int(limits[Limit.NT]), int(limits[Limit.GOAL])
+    goal_speed = limits[Limit.GOAL_SPEED]
+    has_goal_speed = goal_speed == goal_speed
+    vc2 = vc * vc
+    t_left = horizon - l * dt  # eq. 50's cap uses the grid time
+    into = -1
+    for o in offs:
+        if status[o] != 1:
+            continue
+        target = cell + cell_step[o]
+        dd, dh = length[o], dh_abs[o]
+        if vc > 0:
+            if not (dh * vc <= climb * dd * (1 + TOL)):  # eq. 39
+                continue
+            limit = _fmin(limits[Limit.TURN], (limits[Limit.YAW] / vc) * dd)  # eq. 43
+        else:
+            limit = limits[Limit.TURN]  # no rate bound when V_c = 0
+        if came >= 0:
+            turn = abs((heading[o] - heading[came] + math.pi) % (2 * math.pi) - math.pi)
+            if not (turn <= limit * (1 + TOL) + TOL):
+                continue
+        if has_goal_speed and target == goal_cell:
+            into = o  # arrivals at the goal only at exactly the goal speed, after the rest
+            continue
+        vmin = limits[Limit.VMIN] if vmin_at.size == 0 else vmin_at[target]
+        vmax = limits[Limit.VMAX] if vmax_at.size == 0 else vmax_at[target]
+        two_d = 2 * dd
+        # eq. 48-49: shortest step time (accelerate at a_max, then hold v_max)
+        v_acc = math.sqrt(vc2 + (2 * amax) * dd)
+        d_t1 = (vmax * vmax - vc2) / (2 * amax)
+        if dd <= d_t1:
+            tau_min = (v_acc - vc) / amax
+        else:
+            tau_min = (vmax - vc) / amax + (dd - d_t1) / vmax
+        # eq. 50-51: longest step time (decelerate at a_min, then hold v_min)
+        v_dec = math.sqrt(max(vc2 + (2 * amin) * dd, 0.0))
+        d_t2 = (vmin * vmin - vc2) / (2 * amin)
+        if dd <= d_t2:
+            tau_max = (v_dec - vc) / amin
+        else:
+            tau_max = (vmin - vc) / amin + (dd - d_t2) / vmin  # inf when v_min = 0
+        m_lo = _fmax(1.0, np.ceil(tau_min / dt - TOL))
+        m_hi = _fmin(np.floor(_fmin(tau_max, t_left) / dt + TOL), float(nt - l))
+        # bounds on V_s: eq. 44-45, the real climb rate (PAPER-NOTES 8), the horizon
+        v_up = v_acc * (1 + TOL) + TOL
+        v_up = _fmin(v_up, two_d * climb / dh * (1 + TOL) + TOL - vc)
+        v_low = _fmax(v_dec, two_d / (horizon - t_s) - vc)
+        v_low = v_low * (1 - TOL) - TOL
+        if vc <= 0:
+            v_low = _fmax(v_low, 1e-12)  # V_s + V_c > 0
+        # runs of m: raw V_s > v_max below m_he, < v_min from m_le on (eq. 52-53)
+        step_dt = two_d / dt
+        m_he = np.ceil(step_dt / (vmax + vc) - TOL)
+        m_le = np.floor(step_dt / (vmin + vc) + TOL) + 1
+        lead = (m_lo < m_he) and (m_lo <= m_hi) and (vmax >= v_low) and (vmax <= v_up)
+        a = _fmax(_fmax(m_lo, m_he), np.ceil(step_dt / (v_up + vc) - TOL))
+        b = _fmin(_fmin(m_hi, m_le - 1), np.floor(step_dt / (v_low + vc) + TOL))
+        tail_m = _fmax(m_le, m_lo)
+        tail = (tail_m <= m_hi) and (vmin >= v_low) and (vmin <= v_up)
+        n_mid = _fmax(b - a + 1, 0.0)
+        if not math.isfinite(n_mid):
+            n_mid = 0.0
+        # each offset's increments, in order: [m_lo if lead], a, a + 1, .., b, [tail_m]
+        k_end = int(lead) + int(n_mid) + int(tail)
+        for k in range(k_end):
+            if k == 0 and lead:
+                m = m_lo
+            elif k == k_end - 1 and tail:
+                m = tail_m
+            else:
+                m = a + (k - int(lead))
+            vs = _fmin(_fmax(step_dt / m - vc, vmin), vmax)  # eq. 52-53
+            o_off[n], o_target[n], o_l[n], o_v[n] = o, target, l + int(m), vs
+            o_time[n] = two_d / (vc + vs)  # eq. 56-57
+            n += 1
+    if into >= 0:  # the step into the goal grid point at exactly the goal speed
+        o, vg, dd = into, goal_speed, length[into]
+        vmin = limits[Limit.VMIN] if vmin_at.size == 0 else vmin_at[goal_cell]
+        vmax = limits[Limit.VMAX] if vmax_at.size == 0 else vmax_at[goal_cell]
+        ok = (vg >= vmin * (1 - TOL)) and (vg <= vmax * (1 + TOL)) and (vg + vc > 0)
+        ok = ok and vg * vg >= (vc2 + 2 * amin * dd) * (1 - TOL) - TOL  # eq. 44
+        ok = ok and vg * vg <= (vc2 + 2 * amax * dd) * (1 + TOL) + TOL  # eq. 45
+        step = 2 * dd / max(vg + vc, 1e-300)
+        ok = ok and dh_abs[o] <= climb * step * (1 + TOL) + TOL
+        ok = ok and t_s + step <= horizon * (1 + TOL)
+        if ok:
+            m = max(1, int(np.rint(step / dt)))
+            if l + m <= nt:
+                o_off[n], o_target[n], o_l[n], o_v[n], o_time[n] = o, goal_cell, l + m, vg, step
+                n += 1
+    return n
+
+
+@njit(cache=True)
+def new_moves(cells, rows, off, status, di, dj, dk, shape):
+    """The (grid point, offset) pairs among these whose static status is unknown (-1),
+    each once, in first-seen order, as (row, grid point, offset) arrays. They are
+    marked pending (-2); a pair whose target leaves the grid is settled (0) instead."""
+    ni, nj, nk = shape
+    out_r = np.empty(cells.size, np.int64)
+    out_c = np.empty(cells.size, np.int64)
+    out_o = np.empty(cells.size, np.int64)
+    n = 0
+    for i in range(cells.size):
+        r, o = rows[i], off[i]
+        if status[r, o] != -1:
+            continue
+        c = cells[i]
+        ti, tj, tk = c // (nj * nk) + di[o], (c // nk) % nj + dj[o], c % nk + dk[o]
+        if ti < 0 or ti >= ni or tj < 0 or tj >= nj or tk < 0 or tk >= nk:
+            status[r, o] = 0
+            continue
+        status[r, o] = -2
+        out_r[n], out_c[n], out_o[n] = r, c, o
+        n += 1
+    return out_r[:n], out_c[:n], out_o[:n]
+
+
+@njit(cache=True, error_model="numpy")
+def expand_states(cells, ls, vcs, headings, ts, rows, status, win_ptr, win_idx, rule, limits,
+                   out, parent):
+    """:func:`state_successors` of each state in turn; ``parent`` gets the state index."""
+    n = 0
+    for i in range(cells.size):
+        h = headings[i]
+        w = h if h >= 0 else win_ptr.size - 2
+        offs = win_idx[win_ptr[w]:win_ptr[w + 1]]
+        m = state_successors(cells[i], ls[i], vcs[i], h, ts[i], offs, status[rows[i]], rule,
+                             limits, out, n)
+        parent[n:m] = i
+        n = m
+    return n
+
+
+# -- the heuristic (heuristic.py): shortest time to go, eq. 61-79 ---------------
+@njit(cache=True, error_model="numpy")
+def time_to_go_one(d: float, vc: float, v_max: float, a_max: float, a_min: float,
+                   vg: float, mode: int) -> float:
+    """Shortest time over distance ``d`` from speed ``vc`` (eq. 61-79), one state.
+
+    ``mode``: an :class:`Arrival`, FREE (eq. 61-63, any arrival speed), EXACT (eq.
+    64-79, arrive at ``vg``) or AT_MOST (eq. 64-79 with ``vg`` an upper bound of the arrival
+    speed). Compiled, because the search calls it for every successor it pushes.
+    """
+    if vc > v_max:
+        vc = v_max
+    if mode == Arrival.FREE:
+        d_cr0 = (v_max * v_max - vc * vc) / (2 * a_max)  # eq. 61
+        if d < d_cr0:
+            return (math.sqrt(max(vc * vc + 2 * a_max * d, 0.0)) - vc) / a_max  # eq. 62
+        return (v_max - vc) / a_max + (d - d_cr0) / v_max  # eq. 63
+    # eq. 64: distance needed to change speed from vc to vg
+    faster = vg > vc
+    if vg == vc:
+        d_cr1 = 0.0
+    elif faster:
+        d_cr1 = (vg * vg - vc * vc) / (2 * a_max)
+    else:
+        d_cr1 = (vg * vg - vc * vc) / (2 * a_min)
+    if d < d_cr1:
+        # eq. 66: one phase; below an upper-bound goal speed, accelerating all the
+        # way over d (eq. 62) is as fast as it gets
+        if not faster:
+            return (vg - vc) / a_min
+        if mode == Arrival.AT_MOST:
+            return (math.sqrt(max(vc * vc + 2 * a_max * d, 0.0)) - vc) / a_max
+        return (vg - vc) / a_max
+    # eq. 65: accelerate to v_max, then decelerate to vg
+    d_cr2 = (v_max * v_max - vc * vc) / (2 * a_max) + (vg * vg - v_max * v_max) / (2 * a_min)
+    if d < d_cr2:
+        # eq. 67-72: accelerate to vm, decelerate to vg
+        vm_sq = (2 * d * a_max * a_min + vc * vc * a_min - vg * vg * a_max) / (a_min - a_max)
+        vm = math.sqrt(max(vm_sq, 0.0))
+        vm = min(max(vm, max(vc, vg)), v_max)
+        return (vm - vc) / a_max + (vg - vm) / a_min
+    # eq. 73-79: accelerate, cruise at v_max, decelerate
+    t1 = (v_max - vc) / a_max
+    d1 = vc * t1 + 0.5 * a_max * (t1 * t1)
+    t3 = (vg - v_max) / a_min
+    d3 = v_max * t3 + 0.5 * a_min * (t3 * t3)
+    return t1 + (d - d1 - d3) / v_max + t3
+
+
+@njit(cache=True)
+def time_to_go_many(d, vc, v_max, a_max, a_min, vg, mode):
+    out = np.empty(d.size)
+    for i in range(d.size):
+        out[i] = time_to_go_one(d[i], vc[i], v_max, a_max, a_min, vg, mode)
+    return out

@@ -22,8 +22,9 @@ V_c, heading psi_pc, real time t_c) it returns every successor S that passes:
   moves of the states next in line in one call) and, in ``astar.py``, outside
   every moving obstacle at the times it is flown.
 
-Compiled (numba): :func:`state_successors` is the rule for one state, called by
-the search loop (``core.py``) and, through :meth:`SuccessorGenerator.expand`,
+Compiled (numba, in ``core.py`` with all of the search's compiled code):
+``core.state_successors`` is the rule for one state, called by the search
+loop and, through :meth:`SuccessorGenerator.expand`,
 by anything else that needs a state's successors; a loop over one state's
 offsets and increments costs far less than the numpy calls it replaces.
 
@@ -52,14 +53,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from ..geometry.world import World
 from ..scenario import Scenario
+from .core import TOL, Limit, Moves, Rule, allocate, expand_states, new_moves
 from .space import SearchSpace
 from .table import CellTable
-
-TOL = 1e-9
 
 
 @dataclass(frozen=True, slots=True)
@@ -238,25 +237,29 @@ class SuccessorGenerator:
         return self.win_idx[self.win_ptr[h]:self.win_ptr[h + 1]]
 
     @property
-    def rule(self) -> tuple:
-        """The tables :func:`state_successors` reads (per offset, per grid point)."""
+    def rule(self) -> Rule:
+        """The tables ``core.state_successors`` reads (per offset, per grid point)."""
         empty = np.zeros(0)
-        return (self.cell_step, self.length, self.dh_abs, self.heading,
-                empty if self.vmin_at is None else self.vmin_at,
-                empty if self.vmax_at is None else self.vmax_at)
+        return Rule(cell_step=self.cell_step, length=self.length, dh_abs=self.dh_abs,
+                    heading=self.heading,
+                    vmin_at=empty if self.vmin_at is None else self.vmin_at,
+                    vmax_at=empty if self.vmax_at is None else self.vmax_at)
 
     @property
     def limits(self) -> np.ndarray:
-        """The numbers :func:`state_successors` reads, by its ``L_*`` indices."""
+        """The numbers ``core.state_successors`` reads, by :class:`core.Limit`."""
         sp = self.space
         nan = math.nan
-        return np.array([
-            nan if self.vmin_const is None else self.vmin_const,
-            nan if self.vmax_const is None else self.vmax_const,
-            self.a_max, self.a_min, self.yaw_rate_max, self.climb_rate_max,
-            self.max_heading_change, sp.dt, sp.horizon, sp.nt, self.goal_cell,
-            nan if self.goal_speed is None else self.goal_speed,
-        ], dtype=float)
+        limits = np.full(len(Limit), nan)
+        limits[Limit.VMIN] = nan if self.vmin_const is None else self.vmin_const
+        limits[Limit.VMAX] = nan if self.vmax_const is None else self.vmax_const
+        limits[Limit.AMAX], limits[Limit.AMIN] = self.a_max, self.a_min
+        limits[Limit.YAW], limits[Limit.CLIMB] = self.yaw_rate_max, self.climb_rate_max
+        limits[Limit.TURN] = self.max_heading_change
+        limits[Limit.DT], limits[Limit.HORIZON], limits[Limit.NT] = sp.dt, sp.horizon, sp.nt
+        limits[Limit.GOAL] = self.goal_cell
+        limits[Limit.GOAL_SPEED] = nan if self.goal_speed is None else self.goal_speed
+        return limits
 
     def max_successors(self) -> int:
         """An upper bound of one state's successors: per offset, at most the lead and
@@ -272,7 +275,7 @@ class SuccessorGenerator:
         )
 
     def expand_many(self, cells, ls, vcs, headings, ts) -> Successors:
-        """Successors of a batch of states (:func:`state_successors` for each, in turn).
+        """Successors of a batch of states (``core.state_successors`` for each, in turn).
 
         ``Successors.parent`` says which state of the batch each comes from.
         """
@@ -283,10 +286,9 @@ class SuccessorGenerator:
             self.static_ok(np.full(off.size, c, dtype=np.int64), off)
         rows = self.static_table.rows(cells)
         cap = cells.size * self.max_successors()
-        out = (np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap, np.int64),
-               np.empty(cap), np.empty(cap))
+        out = allocate(Moves, cap, filled=False)
         parent = np.empty(cap, np.int64)
-        n = _expand_states(cells, np.asarray(ls, np.int64), np.asarray(vcs, float), headings,
+        n = expand_states(cells, np.asarray(ls, np.int64), np.asarray(vcs, float), headings,
                            np.asarray(ts, float), rows, self.static_table.data, self.win_ptr,
                            self.win_idx, self.rule, self.limits, out, parent)
         if n == 0:
@@ -297,183 +299,10 @@ class SuccessorGenerator:
                           step_time=step_time.copy(), step_length=self.length[offset])
 
 
-# -- the motion rule, compiled: one state's successors ---------------------------
-# ``limits`` (float64): the vehicle and grid numbers the rule reads, by these indices
-L_VMIN, L_VMAX, L_AMAX, L_AMIN, L_YAW, L_CLIMB, L_TURN, L_DT, L_HORIZON, L_NT, L_GOAL, \
-    L_GOAL_SPEED = range(12)
-
-
-@njit(cache=True, error_model="numpy")
-def _fmax(a: float, b: float) -> float:
-    """np.maximum for two floats (NaN in, NaN out)."""
-    if a != a or b != b:
-        return math.nan
-    return a if a >= b else b
-
-
-@njit(cache=True, error_model="numpy")
-def _fmin(a: float, b: float) -> float:
-    """np.minimum for two floats (NaN in, NaN out)."""
-    if a != a or b != b:
-        return math.nan
-    return a if a <= b else b
-
-
-@njit(cache=True, error_model="numpy")
-def state_successors(cell, l, vc, came, t_s, offs, status, rule, limits, out, n):
-    """Append the successors of one state (eq. 36-53) to ``out`` from row ``n`` on;
-    return the new row count.
-
-    ``offs``: the offsets of the state's turn window; ``status``: the static move
-    status of its grid point per offset (1: allowed, all of ``offs`` known);
-    ``rule``: (cell_step, length, dh_abs, heading, vmin_at, vmax_at), the per-cell
-    speed limits empty when constant; ``out``: (offset, target, l, v, step_time).
-    Every constraint on a step is a bound on the successor speed V_s, and V_s falls
-    as the time increment m grows (eq. 52), so the feasible increments of an offset
-    form at most three runs: the first increment when it clips to v_max, the
-    unclipped increments, and the first increment that clips to v_min.
-    """
-    cell_step, length, dh_abs, heading, vmin_at, vmax_at = rule
-    o_off, o_target, o_l, o_v, o_time = out
-    amax, amin = limits[L_AMAX], limits[L_AMIN]
-    climb, dt, horizon = limits[L_CLIMB], limits[L_DT], limits[L_HORIZON]
-    nt, goal_cell, goal_speed = int(limits[L_NT]), int(limits[L_GOAL]), limits[L_GOAL_SPEED]
-    has_goal_speed = goal_speed == goal_speed
-    vc2 = vc * vc
-    t_left = horizon - l * dt  # eq. 50's cap uses the grid time
-    into = -1
-    for o in offs:
-        if status[o] != 1:
-            continue
-        target = cell + cell_step[o]
-        dd, dh = length[o], dh_abs[o]
-        if vc > 0:
-            if not (dh * vc <= climb * dd * (1 + TOL)):  # eq. 39
-                continue
-            limit = _fmin(limits[L_TURN], (limits[L_YAW] / vc) * dd)  # eq. 43
-        else:
-            limit = limits[L_TURN]  # no rate bound when V_c = 0
-        if came >= 0:
-            turn = abs((heading[o] - heading[came] + math.pi) % (2 * math.pi) - math.pi)
-            if not (turn <= limit * (1 + TOL) + TOL):
-                continue
-        if has_goal_speed and target == goal_cell:
-            into = o  # arrivals at the goal only at exactly the goal speed, after the rest
-            continue
-        vmin = limits[L_VMIN] if vmin_at.size == 0 else vmin_at[target]
-        vmax = limits[L_VMAX] if vmax_at.size == 0 else vmax_at[target]
-        two_d = 2 * dd
-        # eq. 48-49: shortest step time (accelerate at a_max, then hold v_max)
-        v_acc = math.sqrt(vc2 + (2 * amax) * dd)
-        d_t1 = (vmax * vmax - vc2) / (2 * amax)
-        if dd <= d_t1:
-            tau_min = (v_acc - vc) / amax
-        else:
-            tau_min = (vmax - vc) / amax + (dd - d_t1) / vmax
-        # eq. 50-51: longest step time (decelerate at a_min, then hold v_min)
-        v_dec = math.sqrt(max(vc2 + (2 * amin) * dd, 0.0))
-        d_t2 = (vmin * vmin - vc2) / (2 * amin)
-        if dd <= d_t2:
-            tau_max = (v_dec - vc) / amin
-        else:
-            tau_max = (vmin - vc) / amin + (dd - d_t2) / vmin  # inf when v_min = 0
-        m_lo = _fmax(1.0, np.ceil(tau_min / dt - TOL))
-        m_hi = _fmin(np.floor(_fmin(tau_max, t_left) / dt + TOL), float(nt - l))
-        # bounds on V_s: eq. 44-45, the real climb rate (PAPER-NOTES 8), the horizon
-        v_up = v_acc * (1 + TOL) + TOL
-        v_up = _fmin(v_up, two_d * climb / dh * (1 + TOL) + TOL - vc)
-        v_low = _fmax(v_dec, two_d / (horizon - t_s) - vc)
-        v_low = v_low * (1 - TOL) - TOL
-        if vc <= 0:
-            v_low = _fmax(v_low, 1e-12)  # V_s + V_c > 0
-        # runs of m: raw V_s > v_max below m_he, < v_min from m_le on (eq. 52-53)
-        step_dt = two_d / dt
-        m_he = np.ceil(step_dt / (vmax + vc) - TOL)
-        m_le = np.floor(step_dt / (vmin + vc) + TOL) + 1
-        lead = (m_lo < m_he) and (m_lo <= m_hi) and (vmax >= v_low) and (vmax <= v_up)
-        a = _fmax(_fmax(m_lo, m_he), np.ceil(step_dt / (v_up + vc) - TOL))
-        b = _fmin(_fmin(m_hi, m_le - 1), np.floor(step_dt / (v_low + vc) + TOL))
-        tail_m = _fmax(m_le, m_lo)
-        tail = (tail_m <= m_hi) and (vmin >= v_low) and (vmin <= v_up)
-        n_mid = _fmax(b - a + 1, 0.0)
-        if not math.isfinite(n_mid):
-            n_mid = 0.0
-        # each offset's increments, in order: [m_lo if lead], a, a + 1, .., b, [tail_m]
-        k_end = int(lead) + int(n_mid) + int(tail)
-        for k in range(k_end):
-            if k == 0 and lead:
-                m = m_lo
-            elif k == k_end - 1 and tail:
-                m = tail_m
-            else:
-                m = a + (k - int(lead))
-            vs = _fmin(_fmax(step_dt / m - vc, vmin), vmax)  # eq. 52-53
-            o_off[n], o_target[n], o_l[n], o_v[n] = o, target, l + int(m), vs
-            o_time[n] = two_d / (vc + vs)  # eq. 56-57
-            n += 1
-    if into >= 0:  # the step into the goal grid point at exactly the goal speed
-        o, vg, dd = into, goal_speed, length[into]
-        vmin = limits[L_VMIN] if vmin_at.size == 0 else vmin_at[goal_cell]
-        vmax = limits[L_VMAX] if vmax_at.size == 0 else vmax_at[goal_cell]
-        ok = (vg >= vmin * (1 - TOL)) and (vg <= vmax * (1 + TOL)) and (vg + vc > 0)
-        ok = ok and vg * vg >= (vc2 + 2 * amin * dd) * (1 - TOL) - TOL  # eq. 44
-        ok = ok and vg * vg <= (vc2 + 2 * amax * dd) * (1 + TOL) + TOL  # eq. 45
-        step = 2 * dd / max(vg + vc, 1e-300)
-        ok = ok and dh_abs[o] <= climb * step * (1 + TOL) + TOL
-        ok = ok and t_s + step <= horizon * (1 + TOL)
-        if ok:
-            m = max(1, int(np.rint(step / dt)))
-            if l + m <= nt:
-                o_off[n], o_target[n], o_l[n], o_v[n], o_time[n] = o, goal_cell, l + m, vg, step
-                n += 1
-    return n
-
-
-# arguments of the types static_ok passes to new_moves, for core.prepare
+# arguments of the types static_ok passes to core.new_moves, for core.prepare
 NEW_MOVES_TYPES = (np.zeros(1, np.int64), np.zeros(1, np.int32), np.zeros(1, np.int64),
                    np.zeros((1, 1), np.int8), np.zeros(1, np.int64), np.zeros(1, np.int64),
                    np.zeros(1, np.int64), (1, 1, 1))
-
-
-@njit(cache=True)
-def new_moves(cells, rows, off, status, di, dj, dk, shape):
-    """The (grid point, offset) pairs among these whose static status is unknown (-1),
-    each once, in first-seen order, as (row, grid point, offset) arrays. They are
-    marked pending (-2); a pair whose target leaves the grid is settled (0) instead."""
-    ni, nj, nk = shape
-    out_r = np.empty(cells.size, np.int64)
-    out_c = np.empty(cells.size, np.int64)
-    out_o = np.empty(cells.size, np.int64)
-    n = 0
-    for i in range(cells.size):
-        r, o = rows[i], off[i]
-        if status[r, o] != -1:
-            continue
-        c = cells[i]
-        ti, tj, tk = c // (nj * nk) + di[o], (c // nk) % nj + dj[o], c % nk + dk[o]
-        if ti < 0 or ti >= ni or tj < 0 or tj >= nj or tk < 0 or tk >= nk:
-            status[r, o] = 0
-            continue
-        status[r, o] = -2
-        out_r[n], out_c[n], out_o[n] = r, c, o
-        n += 1
-    return out_r[:n], out_c[:n], out_o[:n]
-
-
-@njit(cache=True, error_model="numpy")
-def _expand_states(cells, ls, vcs, headings, ts, rows, status, win_ptr, win_idx, rule, limits,
-                   out, parent):
-    """:func:`state_successors` of each state in turn; ``parent`` gets the state index."""
-    n = 0
-    for i in range(cells.size):
-        h = headings[i]
-        w = h if h >= 0 else win_ptr.size - 2
-        offs = win_idx[win_ptr[w]:win_ptr[w + 1]]
-        m = state_successors(cells[i], ls[i], vcs[i], h, ts[i], offs, status[rows[i]], rule,
-                             limits, out, n)
-        parent[n:m] = i
-        n = m
-    return n
 
 
 _EMPTY = Successors(
