@@ -1,0 +1,154 @@
+"""The compiled loop's protocol (codes, registers, table layouts) and its numba cache."""
+
+from __future__ import annotations
+
+import ast
+import importlib
+import os
+import pkgutil
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numba.core.registry import CPUDispatcher
+
+import traj4d.search
+from traj4d.scenario import load_scenario
+from traj4d.search import core
+from traj4d.search.astar import Search, SearchOptions, _Tables
+
+from .conftest import tiny
+
+
+def _search_modules():
+    for info in pkgutil.iter_modules(traj4d.search.__path__):
+        yield importlib.import_module(f"traj4d.search.{info.name}")
+
+
+def test_every_compiled_function_of_the_search_is_defined_in_core():
+    # numba keys a cached function on its own file: a kernel elsewhere, compiled
+    # into the loop, would leave a cached loop current after an edit of that file
+    defined_elsewhere = set()
+    for module in _search_modules():
+        for name, obj in vars(module).items():
+            if isinstance(obj, CPUDispatcher) and obj.py_func.__module__ != core.__name__:
+                defined_elsewhere.add(f"{obj.py_func.__module__}.{name}")
+    assert not defined_elsewhere
+    kernels = [o for o in vars(core).values() if isinstance(o, CPUDispatcher)]
+    assert {k.__name__ for k in kernels} >= {"run", "state_successors", "time_to_go_one"}
+
+
+def test_the_compiled_code_reads_no_global_of_another_traj4d_module():
+    # numba freezes a global into the machine code; one imported from another file
+    # of the project would not retire the cache when that file changes
+    tree = ast.parse(Path(core.__file__).read_text())
+    imported = [
+        node.module or "." for node in ast.walk(tree)
+        if isinstance(node, ast.ImportFrom) and (node.level > 0 or
+                                                  (node.module or "").startswith("traj4d"))
+    ] + [
+        alias.name for node in ast.walk(tree) if isinstance(node, ast.Import)
+        for alias in node.names if alias.name.startswith("traj4d")
+    ]
+    assert imported == []
+
+
+def test_numba_retires_a_cached_kernel_when_its_file_changes(tmp_path):
+    # what the search relies on instead of a digest of its sources: an edit of the
+    # one file also retires a cached caller of an edited callee in the same file
+    (tmp_path / "kern.py").write_text(textwrap.dedent("""
+        from numba import njit
+        K = 1
+        @njit(cache=True)
+        def inner():
+            return K
+        @njit(cache=True)
+        def outer():
+            return inner() + 0
+    """))
+    script = "import kern; print(kern.outer(), sum(kern.outer.stats.cache_hits.values()))"
+    env = {**os.environ, "PYTHONPATH": str(tmp_path)}
+    env.pop("NUMBA_CACHE_DIR", None)
+    env.pop("NUMBA_DISABLE_JIT", None)
+
+    def call() -> tuple[int, int]:
+        out = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, env=env,
+                             capture_output=True, text=True, check=True).stdout.split()
+        return int(out[0]), int(out[1])
+
+    assert call() == (1, 0)  # compiled and cached
+    assert call() == (1, 1)  # loaded from the cache
+    src = (tmp_path / "kern.py").read_text().replace("K = 1", "K = 20")
+    (tmp_path / "kern.py").write_text(src)
+    assert call() == (20, 0)  # the edit retired the cache: compiled again
+
+
+@pytest.mark.parametrize("enum", [core.Code, core.Reg, core.Par, core.Limit, core.Arrival])
+def test_the_protocol_enums_number_their_slots_from_zero(enum):
+    # registers, numbers and limits index arrays of len(enum)
+    assert sorted(m.value for m in enum) == list(range(len(enum)))
+
+
+def test_tables_are_allocated_with_their_declared_dtypes_and_fills():
+    recs = core.allocate(core.Records, 5)
+    assert recs.g.dtype == np.float64 and recs.flags.dtype == np.uint8
+    assert recs.cell.dtype == np.int64 and (recs.dom_next == -1).all()
+    assert (recs.order == 0).all() and all(c.size == 5 for c in recs)
+    buf = core.allocate(core.Buffer, 3, filled=False)
+    assert buf.free.dtype == np.bool_ and buf.replaced.dtype == np.int64
+    # the buffer's first fields are the moves state_successors writes
+    assert buf._fields[: len(core.Moves._fields)] == core.Moves._fields
+
+
+def test_the_heap_pops_in_f_then_insertion_order():
+    heap = core.allocate(core.Heap, 16)
+    rng = np.random.default_rng(3)
+    fs = rng.integers(0, 4, 12).astype(float)  # many ties
+    n = 0
+    for seq, f in enumerate(fs):
+        n = core.heap_push(heap, n, f, seq, seq)
+    # a run of one entry each: consuming the top pops it
+    runs = core.Runs(pos=np.arange(16), end=np.arange(16) + 1, base=np.zeros(16, np.int64))
+    popped = []
+    while n:
+        popped.append((heap.f[0], heap.seq[0]))
+        n = core._consume(heap, n, runs, np.zeros(32))
+    assert popped == sorted(zip(fs.tolist(), range(fs.size), strict=True))
+
+
+def test_the_loop_returns_named_codes_and_grows_its_tables(monkeypatch):
+    from traj4d.search import astar
+
+    monkeypatch.setattr(astar, "INITIAL_CAPACITY", 1)  # every table grows
+    seen = []
+    real_run = core.run
+
+    def spy(*args):
+        code = real_run(*args)
+        seen.append(code)
+        return code
+
+    monkeypatch.setattr(core, "run", spy)
+    monkeypatch.setattr(core, "prepare", lambda dispatcher, args: 0.0)
+    out = Search(load_scenario(tiny())).run(SearchOptions(weight=1.0))
+    assert out.status == "ok"
+    assert all(isinstance(c, core.Code) for c in seen)
+    assert core.Code.GROW in seen and seen[-1] is core.Code.GOAL
+
+
+def test_tables_grow_keep_what_was_written():
+    tables = _Tables(n_cells=10, nt=4, buffer=8)
+    tables.recs.g[:3] = [1.0, 2.0, 3.0]
+    size = tables.recs.g.size
+    reg = np.zeros(core.N_REG, np.int64)
+    reg[core.Reg.NREC], reg[core.Reg.NBUF] = size, 5
+    reg[core.Reg.NROWS] = tables.store.slots.shape[0]
+    tables.store.slots[0, 1] = 7
+    tables.grow(reg)
+    assert isinstance(tables.recs, core.Records) and tables.recs.g.size >= size + 5
+    assert tables.recs.g[:3].tolist() == [1.0, 2.0, 3.0]
+    assert isinstance(tables.store, core.Store) and tables.store.slots[0, 1] == 7
+    assert tables.store.slots.shape[0] == tables.store.dom_head.size
