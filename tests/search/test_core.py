@@ -124,15 +124,18 @@ def test_the_loop_returns_named_codes_and_grows_its_tables(monkeypatch):
 
     monkeypatch.setattr(astar, "INITIAL_CAPACITY", 1)  # every table grows
     seen = []
-    real_run = core.run
+    real_entry_point = core.entry_point
 
-    def spy(*args):
-        code = real_run(*args)
-        seen.append(code)
-        return code
+    def spying(dispatcher, args):
+        loop = real_entry_point(dispatcher, args)
 
-    monkeypatch.setattr(core, "run", spy)
-    monkeypatch.setattr(core, "prepare", lambda dispatcher, args: 0.0)
+        def spy(*call_args):
+            code = loop(*call_args)
+            seen.append(code)
+            return code
+        return spy
+
+    monkeypatch.setattr(core, "entry_point", spying)
     out = Search(load_scenario(tiny())).run(SearchOptions(weight=1.0))
     assert out.status == "ok"
     assert all(isinstance(c, core.Code) for c in seen)
@@ -152,3 +155,12 @@ def test_tables_grow_keep_what_was_written():
     assert tables.recs.g[:3].tolist() == [1.0, 2.0, 3.0]
     assert isinstance(tables.store, core.Store) and tables.store.slots[0, 1] == 7
     assert tables.store.slots.shape[0] == tables.store.dom_head.size
+
+
+def test_the_entry_point_is_the_machine_code_of_the_one_specialization():
+    loop = core.entry_point(core.heap_push, core.HEAP_PUSH_TYPES)
+    assert len(core.heap_push.overloads) == 1  # the types the search passes
+    heap = core.allocate(core.Heap, 4)
+    assert loop(heap, 0, 2.0, 0, 0) == 1
+    assert loop(heap, 1, 1.0, 1, 5) == 2
+    assert (heap.f[0], heap.seq[0], heap.run[0]) == (1.0, 1, 5)  # the smaller f on top

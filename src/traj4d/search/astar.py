@@ -359,21 +359,21 @@ def _search(setup: Search, opts: SearchOptions, watch: Stopwatch,
     next_report = t_start + PROGRESS_SECONDS
     proof_at = t_start + PROOF_AFTER_SECONDS
 
-    loaded = False
+    loop = None  # core.run's machine code, called directly (core.entry_point)
     while True:
         static = static._replace(status=gen.static_table.data)  # a CellTable doubles too
         args = (reg, fr, tables.recs, tables.heap, tables.runs, tables.store, static, rule,
                 limits, gen.win_ptr, gen.win_idx, gen.goal_distance_at, relaxed_arr, par,
                 profile, tables.buf, tables.req)
-        if not loaded:  # the compiled loop's load (or first compile) is not search time
+        if loop is None:  # the compiled loop's load (or first compile) is not search time
             extra = core.prepare(core.run, args)
             stats["compile_seconds"] += extra
             watch.pause(extra)
             t_start += extra
             next_report, proof_at = next_report + extra, proof_at + extra
-            loaded = True
+            loop = core.entry_point(core.run, args)
         t_call = clock()
-        code = Code(core.run(*args))
+        code = Code(loop(*args))
         _copy_stats(reg, stats)
         if code == Code.GOAL:
             return finish("ok", "", **_path(tables, int(reg[Reg.RESULT]), space))

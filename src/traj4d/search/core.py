@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from enum import IntEnum
 from typing import Annotated, NamedTuple, TypeVar, get_type_hints
 
@@ -288,6 +289,22 @@ def prepare(dispatcher, args: tuple) -> float:
     t0 = time.perf_counter()
     dispatcher.compile(sig)
     return time.perf_counter() - t0
+
+
+def entry_point(dispatcher, args: tuple) -> Callable[..., Code]:
+    """``dispatcher``'s machine code for the types of ``args`` (compiled if need be),
+    called without numba's type dispatch: only with arguments of these types.
+
+    numba types the arguments of every call of a dispatcher, and a NamedTuple of
+    arrays costs it far more than a tuple: about 40 us per call of :func:`run`
+    with its tables, against 5 us for the machine code's own unboxing. The loop
+    returns to Python once per expansion when obstacles move, so the search
+    looks its code up once per search and calls it directly; the tables' types
+    never change within a search (a table grows with its own dtypes)."""
+    sig = tuple(numba.typeof(a) for a in args)
+    if sig not in dispatcher.overloads:
+        dispatcher.compile(sig)
+    return dispatcher.overloads[sig].entry_point
 
 
 @njit(cache=True)
