@@ -7,7 +7,7 @@ reads into the machine code, so a cached loop that had compiled into it a rule
 or a constant from another file would load as current after an edit of that
 file. With the compiled code in one file, an edit anywhere in it retires the
 whole cache, and numba's own invalidation is all that is needed
-(``test_astar.py`` holds the search to that). The Python around the kernels
+(``tests/search/test_core.py`` holds the search to that). The Python around the kernels
 (``successors.py``, ``heuristic.py``, ``astar.py``) imports them from here.
 
 The protocol between ``astar.py`` and the loop is named here once: the return
