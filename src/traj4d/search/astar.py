@@ -192,7 +192,7 @@ def _doubled(arrays: _Columns, used: int, more: int) -> _Columns:
         b = np.empty(size, a.dtype)
         b[:used] = a[:used]
         out.append(b)
-    return arrays._make(out)
+    return type(arrays)(*out)
 
 
 def plan_search(
@@ -228,10 +228,8 @@ class Search:
         # PAPER-NOTES 12: the heuristic flies at the highest speed any state can hold.
         # Successor speeds are clipped to v_max read at grid points, so the maximum
         # over the grid bounds every speed the search can produce.
-        if veh.v_max.is_constant:
-            v_bound = float(veh.v_max.constant)
-        else:
-            v_bound = float(np.max(gen.vmax_at))
+        v_const = veh.v_max.constant  # None for a speed field, read at every grid point
+        v_bound = float(v_const) if v_const is not None else float(np.max(_field(gen)))
         self.heur = Heuristic(
             kd=scenario.cost.kd,
             kt=scenario.cost.kt,
@@ -433,27 +431,36 @@ def _moving_free(tables: _Tables, reg: np.ndarray, gen: SuccessorGenerator) -> n
     off, vs, step_time = buf.offset[:k], buf.v[:k], buf.step_time[:k]
     p0 = np.repeat(gen.points[recs.cell[r]][None, :], k, axis=0)
     t0 = float(recs.t[r])
-    return gen.moving_world.segments_free(p0, p0 + gen.disp[off], np.full(k, t0),
-                                          t0 + step_time, np.full(k, recs.v[r]), vs)
+    world = gen.moving_world
+    assert world is not None, "the loop asks for moving tests only when obstacles move"
+    return world.segments_free(p0, p0 + gen.disp[off], np.full(k, t0), t0 + step_time,
+                               np.full(k, recs.v[r]), vs)
 
 
 def _arrival_cap(vehicle, gen: SuccessorGenerator) -> float | None:
     """v_max at the goal grid point, where arrivals are clipped (None when constant)."""
     if vehicle.v_max.is_constant:
         return None
-    return float(gen.vmax_at[gen.goal_cell])
+    return float(_field(gen)[gen.goal_cell])
+
+
+def _field(gen: SuccessorGenerator) -> np.ndarray:
+    """v_max read at every grid point (a speed field's scenario only)."""
+    if gen.vmax_at is None:
+        raise ValueError("a constant v_max is not read at the grid points")
+    return gen.vmax_at
 
 
 def _path(tables: _Tables, rec: int, space: SearchSpace) -> dict:
     """The path to record ``rec``, read back through parent records."""
     recs = tables.recs
     parent = recs.parent
-    chain = []
+    back: list[int] = []
     s = rec
     while s >= 0:
-        chain.append(s)
+        back.append(s)
         s = int(parent[s])
-    chain = np.array(chain[::-1])
+    chain = np.array(back[::-1])
     i, j, k = space.unravel(recs.cell[chain])
     return {
         "t": recs.t[chain].copy(),
