@@ -35,11 +35,11 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
-from .errors import ExpressionError, ScenarioError
-from .expressions import Expression, parse_expression
-from .geometry.motion import Constant, ObstacleSpec, TimeExpression, Track, load_mesh
-from .grid import GridError, SearchFrame, SearchGrid, check_extents, point_counts, search_frame
-from .vehicle import SpeedField, VehicleLimits
+from ..errors import ExpressionError, ScenarioError
+from ..expressions import Expression, parse_expression
+from ..geometry.motion import Constant, ObstacleSpec, TimeExpression, Track, load_mesh
+from ..grid import GridError, SearchFrame, SearchGrid, check_extents, point_counts, search_frame
+from ..vehicle import SpeedField, VehicleLimits
 
 __all__ = [
     "Cost",
@@ -136,7 +136,7 @@ class Scenario:
     @cached_property
     def world(self):
         """The obstacles as a :class:`traj4d.geometry.world.World` (built once)."""
-        from .geometry.world import World
+        from ..geometry.world import World
 
         return World(self.obstacles)
 
@@ -994,7 +994,7 @@ def _check_clearance(obstacles: tuple[ObstacleSpec, ...], start: Start, goal: Go
     """The start is free at t = 0 and the goal is free of every static obstacle."""
     if not obstacles:
         return
-    from .geometry.world import World  # builds FCL objects: imported only when needed
+    from ..geometry.world import World  # builds FCL objects: imported only when needed
 
     def offender(candidates: tuple[tuple[int, ObstacleSpec], ...], p: np.ndarray) -> int | None:
         free = np.asarray(World(tuple(o for _, o in candidates)).points_free(p, 0.0)).reshape(-1)
@@ -1265,7 +1265,7 @@ def _from_mapping(doc: Any, file: str, default_name: str, base_dir: Path) -> Sce
 
 
 def _builtin_dir() -> Any:
-    return resources.files(__package__) / "scenarios"
+    return resources.files("traj4d") / "scenarios"
 
 
 def builtin_scenarios() -> dict[str, Path]:
