@@ -20,7 +20,6 @@ import pytest
 import yaml
 
 import traj4d
-from traj4d import scenario as scenario_mod
 from traj4d.errors import ScenarioError
 from traj4d.grid import (
     MAX_COORDINATE,
@@ -30,6 +29,7 @@ from traj4d.grid import (
     round_half_up,
 )
 from traj4d.scenario import Goal, Grid, Space, Start, builtin_scenarios, load_scenario
+from traj4d.scenario import rules as scenario_mod  # the cross-field rules and limits
 from traj4d.search.space import SearchSpace
 from traj4d.trajectory import Trajectory
 from traj4d.verification import grid_goal, verify

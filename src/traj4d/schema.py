@@ -2,7 +2,7 @@
 
 ``traj4d schema`` prints it, so that an editor can check a scenario while it is
 typed (docs/scenario-format.md, "Checking a file in an editor"). It is derived
-from the pydantic models of :mod:`traj4d.scenario` with
+from the pydantic models of :mod:`traj4d.scenario.document` with
 ``model_json_schema``, so a key added to or removed from a model appears here
 without a second definition.
 
@@ -41,6 +41,7 @@ from pydantic_core import core_schema
 
 from . import scenario as _scenario
 from .errors import InputError
+from .scenario import document as _document
 
 __all__ = [
     "SCHEMA_DIALECT",
@@ -103,17 +104,17 @@ def _resolve_refs(value: Any) -> Any:
     return value
 
 
-#: What each plain validator of scenario.py accepts, as JSON Schema.
+#: What each plain validator of scenario/document.py accepts, as JSON Schema.
 _PLAIN: dict[Callable[..., Any], JsonSchemaValue] = {
-    _scenario._to_number: {"anyOf": [_NUMBER, _ref("NumericText")]},
-    _scenario._to_count: {"anyOf": [{"type": "integer", "minimum": 1}, _ref("NumericText")]},
-    _scenario._to_text: {"type": ["string", "number"]},
-    _scenario._speed_value: {"anyOf": [_NUMBER, _ref("ExpressionInXYH")]},
-    _scenario._time_value: {"anyOf": [_NUMBER, _ref("ExpressionInT")]},
+    _document._to_number: {"anyOf": [_NUMBER, _ref("NumericText")]},
+    _document._to_count: {"anyOf": [{"type": "integer", "minimum": 1}, _ref("NumericText")]},
+    _document._to_text: {"type": ["string", "number"]},
+    _document._speed_value: {"anyOf": [_NUMBER, _ref("ExpressionInXYH")]},
+    _document._time_value: {"anyOf": [_NUMBER, _ref("ExpressionInT")]},
 }
 
-#: Before-validators of scenario.py that let a key be written as null.
-_NULL_IS_DEFAULT = (_scenario._none_is_default, _scenario._none_is_empty)
+#: Before-validators of scenario/document.py that let a key be written as null.
+_NULL_IS_DEFAULT = (_document._none_is_default, _document._none_is_empty)
 
 
 def _plain_number(value: Any) -> Any:
@@ -131,7 +132,7 @@ def _bound_keywords(check: Callable[..., Any]) -> dict[str, float]:
     """The JSON Schema range keywords of an after-validator built by ``_compare``/``_between``.
 
     The bound is read from the check's own closure, so it is defined once, in
-    scenario.py. Any other after-validator (a model's cross-field rule) adds
+    scenario/document.py. Any other after-validator (a model's cross-field rule) adds
     nothing: those rules are the loader's.
     """
     owner = check.__qualname__.split(".<locals>", 1)[0]
@@ -174,7 +175,7 @@ class _ScenarioJsonSchema(GenerateJsonSchema):
     ) -> JsonSchemaValue:
         function = schema["function"]["function"]
         if function not in _PLAIN:
-            # a new validator in scenario.py: say what it accepts here, or the
+            # a new validator in scenario/document.py: say what it accepts here, or the
             # schema would silently accept anything in that field
             raise TypeError(f"traj4d.schema: no JSON Schema for validator {function.__qualname__}")
         return copy.deepcopy(_PLAIN[function])
@@ -208,7 +209,7 @@ class _ScenarioJsonSchema(GenerateJsonSchema):
 
 
 def _header_fields(schema: JsonSchemaValue) -> None:
-    """``format`` and ``units`` are read before the models (scenario._check_header)."""
+    """``format`` and ``units`` are read before the models (scenario.files._check_header)."""
     schema["properties"]["format"] = {
         "description": f"the format version; this version reads {_scenario.FORMAT_VERSION}",
         "anyOf": [{"const": _scenario.FORMAT_VERSION}, _ref("NumericText")],
@@ -232,7 +233,7 @@ def _definitions(schema: JsonSchemaValue) -> None:
 
 def scenario_schema() -> dict[str, Any]:
     """The JSON Schema (Draft 2020-12) of a scenario file, as a new dict."""
-    body = _scenario._Document.model_json_schema(
+    body = _document._Document.model_json_schema(
         mode="validation", schema_generator=_ScenarioJsonSchema
     )
     _header_fields(body)

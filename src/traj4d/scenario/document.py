@@ -1,0 +1,320 @@
+"""The raw scenario document as pydantic models: keys, types, numbers, per-field ranges.
+
+Pass 2 of loading (see :mod:`traj4d.scenario`): a mapping is validated into
+these frozen models field by field; each field validator raises one
+``PydanticCustomError`` whose text is the rule (``must be > 0 (got -1)``).
+:mod:`traj4d.schema` generates the JSON Schema from these models and reads the
+validators below (and the bounds held by ``_compare``/``_between``) by name.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Annotated, Any, Literal
+
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    PlainValidator,
+    ValidationInfo,
+    model_validator,
+)
+from pydantic_core import PydanticCustomError
+
+from ..errors import ExpressionError
+from ..expressions import parse_expression
+from .limits import GRAVITY
+from .quoting import _show, _type_name
+
+
+def _fail(rule: str) -> PydanticCustomError:
+    return PydanticCustomError("traj4d", "{rule}", {"rule": rule})
+
+
+def _to_number(value: Any) -> float:
+    """A finite float from a number or a numeric string; booleans are not numbers."""
+    if isinstance(value, bool):
+        raise _fail(f"must be a number, not a boolean (got {_show(value)})")
+    if isinstance(value, int):
+        try:
+            out = float(value)
+        except OverflowError:
+            raise _fail("must be a finite number (got a number too large)") from None
+    elif isinstance(value, float):
+        out = value
+    elif isinstance(value, str):
+        try:
+            out = float(value.strip())
+        except ValueError:
+            raise _fail(f"must be a number (got {_show(value)})") from None
+    else:
+        raise _fail(f"must be a number (got {_type_name(value)})")
+    if not math.isfinite(out):
+        raise _fail(f"must be a finite number (got {_show(value)})")
+    return out
+
+
+def _to_count(value: Any) -> int:
+    """A positive integer (an integral float or numeric string is accepted)."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        out = value
+    else:
+        try:
+            number = _to_number(value)
+        except PydanticCustomError:
+            raise _fail(f"must be a positive integer (got {_show(value)})") from None
+        if not number.is_integer():
+            raise _fail(f"must be a positive integer (got {_show(number)})")
+        out = int(number)
+    if out < 1:
+        raise _fail(f"must be a positive integer (got {out})")
+    return out
+
+
+def _to_text(value: Any) -> str:
+    if isinstance(value, str):
+        return value
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return _show(value)
+    raise _fail(f"must be text (got {_type_name(value)})")
+
+
+def _constants(info: ValidationInfo) -> dict[str, float]:
+    g = (info.context or {}).get("g", GRAVITY["ft"])
+    return {"pi": math.pi, "g": g}
+
+
+def _number_or_expression(value: Any, info: ValidationInfo, variables: tuple[str, ...]) -> Any:
+    """A float, or an :class:`Expression` in ``variables`` for a non-numeric string."""
+    if isinstance(value, str):
+        try:
+            return _to_number(value)
+        except PydanticCustomError:
+            pass
+        try:
+            expr = parse_expression(value, variables, _constants(info))
+        except ExpressionError as exc:
+            raise _fail(str(exc)) from None
+        if expr.is_constant:
+            out = float(expr.evaluate())
+            if not math.isfinite(out):
+                raise _fail(f"must be a finite number (got {_show(out)} from {_show(value)})")
+            return out
+        return expr
+    if isinstance(value, int | float):  # booleans and non-finite numbers: _to_number says why
+        return _to_number(value)
+    names = ", ".join(variables)
+    raise _fail(f"must be a number or an expression in {names} (got {_type_name(value)})")
+
+
+def _time_value(value: Any, info: ValidationInfo) -> Any:
+    return _number_or_expression(value, info, ("t",))
+
+
+def _speed_value(value: Any, info: ValidationInfo) -> Any:
+    return _number_or_expression(value, info, ("x", "y", "h"))
+
+
+def _compare(op: str, bound: float) -> Callable[[Any], Any]:
+    """A check ``value op bound`` for numbers (expressions are checked later)."""
+    test = {
+        ">": lambda v: v > bound,
+        ">=": lambda v: v >= bound,
+        "<": lambda v: v < bound,
+        "<=": lambda v: v <= bound,
+    }[op]
+
+    def check(value: Any) -> Any:
+        if isinstance(value, float) and not test(value):
+            raise _fail(f"must be {op} {_show(float(bound))} (got {_show(value)})")
+        return value
+
+    return check
+
+
+def _between(lo: float, hi: float, *, hi_closed: bool = False) -> Callable[[float], float]:
+    def check(value: float) -> float:
+        ok = lo < value and (value <= hi if hi_closed else value < hi)
+        if not ok:
+            right = "<=" if hi_closed else "<"
+            raise _fail(f"must be > {_show(lo)} and {right} {_show(hi)} (got {_show(value)})")
+        return value
+
+    return check
+
+
+Num = Annotated[float, PlainValidator(_to_number)]
+PosNum = Annotated[float, PlainValidator(_to_number), AfterValidator(_compare(">", 0))]
+NonNegNum = Annotated[float, PlainValidator(_to_number), AfterValidator(_compare(">=", 0))]
+Count = Annotated[int, PlainValidator(_to_count)]
+Text = Annotated[str, PlainValidator(_to_text)]
+SpeedValue = Annotated[Any, PlainValidator(_speed_value)]
+TimeValue = Annotated[Any, PlainValidator(_time_value)]
+TimePos = Annotated[Any, PlainValidator(_time_value), AfterValidator(_compare(">", 0))]
+TimeNonNeg = Annotated[Any, PlainValidator(_time_value), AfterValidator(_compare(">=", 0))]
+Vec3 = Annotated[list[TimeValue], Field(min_length=3, max_length=3)]
+Pos3 = Annotated[list[TimePos], Field(min_length=3, max_length=3)]
+Pos2 = Annotated[list[TimePos], Field(min_length=2, max_length=2)]
+TrackRow = Annotated[list[Num], Field(min_length=4, max_length=4)]
+TrackRows = Annotated[list[TrackRow], Field(min_length=1)]
+
+
+# -- the raw document -----------------------------------------------------------
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, arbitrary_types_allowed=True)
+
+
+class _Vehicle(_Model):
+    v_min: Annotated[Any, PlainValidator(_speed_value), AfterValidator(_compare(">=", 0))]
+    v_max: Annotated[Any, PlainValidator(_speed_value), AfterValidator(_compare(">", 0))]
+    a_min: Annotated[float, PlainValidator(_to_number), AfterValidator(_compare("<", 0))]
+    a_max: PosNum
+    yaw_rate_max: PosNum
+    climb_rate_max: PosNum
+    max_path_angle: Annotated[float, PlainValidator(_to_number), AfterValidator(_between(0, 90))]
+    max_heading_change: Annotated[
+        float, PlainValidator(_to_number), AfterValidator(_between(0, 180, hi_closed=True))
+    ]
+
+
+class _Start(_Model):
+    x: Num
+    y: Num
+    h: Num
+    v: NonNegNum
+
+
+class _Goal(_Model):
+    x: Num
+    y: Num
+    h: Num
+    v: NonNegNum | None = None
+
+
+class _Space(_Model):
+    length: PosNum
+    width: PosNum
+    height: PosNum
+
+
+class _Grid(_Model):
+    nx: Count
+    ny: Count
+    nh: Count
+    nt: Count
+    horizon: PosNum
+    depth: Count
+
+
+class _Cost(_Model):
+    kd: NonNegNum
+    kt: NonNegNum
+
+    @model_validator(mode="after")
+    def _not_both_zero(self) -> _Cost:
+        if self.kd == 0 and self.kt == 0:
+            raise _fail("kd and kt must not both be 0 (eq. 1 would cost nothing)")
+        return self
+
+
+class _DynamicWeight(_Model):
+    far: PosNum
+    near: PosNum
+    radius: PosNum
+
+
+class _Search(_Model):
+    weight: PosNum = 1.0
+    dynamic_weight: _DynamicWeight | None = None
+
+
+class _Obstacle(_Model):
+    name: Text | None = None
+    track: TrackRows | None = None
+    phi: TimeValue = 0.0
+    theta: TimeValue = 0.0
+
+
+class _Ellipsoid(_Obstacle):
+    type: Literal["ellipsoid"]
+    center: Vec3 | None = None
+    semi_axes: Pos3
+    psi: TimeValue = 0.0
+
+
+class _Cuboid(_Obstacle):
+    type: Literal["cuboid"]
+    center: Vec3 | None = None
+    size: Pos3
+    psi: TimeValue = 0.0
+
+
+class _Cylinder(_Obstacle):
+    type: Literal["cylinder"]
+    base: Vec3 | None = None
+    radius_bottom: TimePos
+    radius_top: TimeNonNeg
+    height: TimePos
+
+
+class _Pyramid(_Obstacle):
+    type: Literal["pyramid"]
+    base: Vec3 | None = None
+    base_size: Pos2
+    height: TimePos
+    psi: TimeValue = 0.0
+
+
+class _Mesh(_Obstacle):
+    type: Literal["mesh"]
+    file: Text
+    position: Vec3 | None = None
+    psi: TimeValue = 0.0
+    scale: PosNum = 1.0
+
+
+_OBSTACLE_MODELS: dict[str, type[_Obstacle]] = {
+    "ellipsoid": _Ellipsoid,
+    "cuboid": _Cuboid,
+    "cylinder": _Cylinder,
+    "pyramid": _Pyramid,
+    "mesh": _Mesh,
+}
+_ANCHOR_FIELD = {
+    "ellipsoid": "center",
+    "cuboid": "center",
+    "cylinder": "base",
+    "pyramid": "base",
+    "mesh": "position",
+}
+_ObstacleModel = Annotated[
+    _Ellipsoid | _Cuboid | _Cylinder | _Pyramid | _Mesh, Field(discriminator="type")
+]
+
+
+def _none_is_empty(value: Any) -> Any:
+    return [] if value is None else value
+
+
+def _none_is_default(value: Any) -> Any:
+    return {} if value is None else value
+
+
+class _Document(_Model):
+    format: Any = None  # checked before validation (it decides how to read the rest)
+    name: Text | None = None
+    units: Literal["ft", "m"] = "ft"
+    vehicle: _Vehicle
+    start: _Start
+    goal: _Goal
+    space: _Space
+    grid: _Grid
+    cost: _Cost
+    search: Annotated[_Search, BeforeValidator(_none_is_default)] = _Search()
+    obstacles: Annotated[list[_ObstacleModel], BeforeValidator(_none_is_empty)] = []

@@ -1,0 +1,242 @@
+"""Reading scenario files: YAML/JSON text, size guards, the header, built-in scenarios.
+
+Pass 1 of loading (see :mod:`traj4d.scenario`), and :func:`load_scenario`,
+which runs the three passes. The built-in scenarios are package data in
+``traj4d/scenarios/`` (a folder beside this package).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Mapping
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import ValidationError
+from pydantic_core import PydanticCustomError
+
+from ..errors import ScenarioError
+from .document import _Document, _to_number
+from .limits import FORMAT_VERSION, GRAVITY, MAX_DOCUMENT_NODES, MAX_FILE_BYTES
+from .messages import _validation_error
+from .model import Scenario
+from .quoting import _show, _type_name
+from .rules import _build, _Rule
+
+
+class _YamlLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignore[misc]
+    """Safe YAML (no Python objects) that refuses duplicate keys."""
+
+
+def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bool = False):
+    loader.flatten_mapping(node)
+    seen: set[Any] = set()
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=True)
+        try:
+            duplicate = key in seen
+        except TypeError:
+            raise yaml.constructor.ConstructorError(
+                None, None, "a key must be a plain value", key_node.start_mark
+            ) from None
+        if duplicate:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {_show(key)}", key_node.start_mark
+            )
+        seen.add(key)
+    return loader.construct_mapping(node, deep=deep)
+
+
+_YamlLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+def _json_pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise ValueError(f"duplicate key {_show(key)}")
+        out[key] = value
+    return out
+
+
+def _parse_text(text: str, file: str, is_json: bool) -> Any:
+    """The document in ``text``; any syntax problem is one ScenarioError."""
+    try:
+        if is_json:
+            return json.loads(text, object_pairs_hook=_json_pairs)
+        return yaml.load(text, Loader=_YamlLoader)  # noqa: S506 - a safe loader
+    except json.JSONDecodeError as exc:
+        raise ScenarioError(
+            file, "", f"not valid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})"
+        ) from None
+    except yaml.MarkedYAMLError as exc:
+        problem = exc.problem or exc.context or "syntax error"
+        mark = exc.problem_mark or exc.context_mark
+        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
+        raise ScenarioError(file, "", f"not valid YAML: {problem}{where}") from None
+    except yaml.YAMLError as exc:
+        raise ScenarioError(file, "", f"not valid YAML: {exc}") from None
+    except ValueError as exc:  # json duplicate keys
+        raise ScenarioError(file, "", f"not valid JSON: {exc}") from None
+    except RecursionError:
+        raise ScenarioError(file, "", "document is nested too deeply") from None
+
+
+def _check_size(doc: Any, file: str) -> None:
+    """Refuse documents with too many values, in time linear in the distinct nodes.
+
+    YAML aliases let a small file expand into billions of values (an "alias
+    bomb"); sizes are memoized per shared node, so counting never expands them.
+    """
+    sizes: dict[int, int] = {}
+    open_nodes: set[int] = set()
+    stack: list[tuple[Any, bool]] = [(doc, False)]
+    while stack:
+        item, children_done = stack.pop()
+        if id(item) in sizes:
+            continue
+        if not children_done and id(item) in open_nodes:
+            raise ScenarioError(file, "", "document refers to itself (recursive YAML alias)")
+        if isinstance(item, Mapping):
+            children = list(item.values())
+        elif isinstance(item, list | tuple):
+            children = list(item)
+        else:
+            continue
+        if children_done:
+            total = 1 + sum(sizes.get(id(c), 1) for c in children)
+            if total > MAX_DOCUMENT_NODES:
+                raise ScenarioError(
+                    file, "", f"document holds more than {MAX_DOCUMENT_NODES:,} values"
+                )
+            sizes[id(item)] = total
+            open_nodes.discard(id(item))
+        else:
+            open_nodes.add(id(item))
+            stack.append((item, True))
+            stack.extend((c, False) for c in children if isinstance(c, Mapping | list | tuple))
+
+
+def _read_file(path: Path, file: str) -> Any:
+    try:
+        size = path.stat().st_size
+    except FileNotFoundError:
+        names = ", ".join(builtin_scenarios())
+        raise ScenarioError(file, "", f"file not found (built-in scenarios: {names})") from None
+    except OSError as exc:
+        raise ScenarioError(file, "", f"cannot read file: {exc.strerror or exc}") from None
+    if path.is_dir():
+        raise ScenarioError(file, "", "is a directory, not a scenario file")
+    if size > MAX_FILE_BYTES:
+        raise ScenarioError(file, "", f"file is larger than {MAX_FILE_BYTES // 2**20} MiB")
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ScenarioError(file, "", f"cannot read file: {exc.strerror or exc}") from None
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise ScenarioError(file, "", "not a text file (not UTF-8)") from None
+    if not text.strip():
+        raise ScenarioError(file, "", "file is empty")
+    return _parse_text(text, file, path.suffix.lower() == ".json")
+
+
+def _check_header(doc: Any, file: str) -> str:
+    """Top level, ``format`` and ``units``: what decides how to read the rest."""
+    if doc is None:
+        raise ScenarioError(file, "", "file is empty (no document)")
+    if not isinstance(doc, Mapping):
+        raise ScenarioError(file, "", f"top level must be a mapping (got {_type_name(doc)})")
+    if "format" not in doc:
+        raise ScenarioError(
+            file, "format", f"is required (this version reads format {FORMAT_VERSION})"
+        )
+    fmt = doc["format"]
+    try:
+        number = _to_number(fmt)
+    except PydanticCustomError:
+        number = None
+    if number != FORMAT_VERSION:
+        shown = _show(number) if number is not None else _show(fmt)
+        raise ScenarioError(
+            file,
+            "format",
+            f"unsupported format {shown}, this version reads format {FORMAT_VERSION}",
+        )
+    units = doc.get("units", "ft")
+    if not isinstance(units, str) or units not in GRAVITY:
+        raise ScenarioError(file, "units", f"must be ft or m (got {_show(units)})")
+    return units
+
+
+def _from_mapping(doc: Any, file: str, default_name: str, base_dir: Path) -> Scenario:
+    _check_size(doc, file)
+    units = _check_header(doc, file)
+    try:
+        model = _Document.model_validate(doc, context={"g": GRAVITY[units]})
+    except ValidationError as exc:
+        raise _validation_error(file, exc) from None
+    try:
+        return _build(model, file, default_name, base_dir)
+    except _Rule as exc:
+        raise ScenarioError(file, exc.field, exc.rule) from None
+
+
+def _builtin_dir() -> Any:
+    return resources.files("traj4d") / "scenarios"
+
+
+def builtin_scenarios() -> dict[str, Path]:
+    """The built-in scenarios (the paper's examples), by name -> file, sorted by name."""
+    folder = _builtin_dir()
+    found = {
+        entry.name[: -len(".yaml")]: Path(str(entry))
+        for entry in folder.iterdir()
+        if entry.is_file() and entry.name.endswith(".yaml")
+    }
+    return dict(sorted(found.items()))
+
+
+def load_scenario(
+    scenario: str | os.PathLike[str] | Mapping[str, Any],
+    /,
+    *,
+    source: str | None = None,
+    base_dir: str | os.PathLike[str] | None = None,
+) -> Scenario:
+    """Read and validate a scenario (SCENARIO-FORMAT.md) into a frozen :class:`Scenario`.
+
+    ``scenario`` is a path to a ``.yaml``/``.yml``/``.json`` file, the name of a
+    built-in scenario (``paper-fig10``, see :func:`builtin_scenarios`), or an
+    already-parsed mapping. ``source`` labels a mapping in messages (default
+    ``<dict>``); ``base_dir`` is where a mapping's mesh files are looked up
+    (default: the current directory). Any broken rule raises one
+    :class:`ScenarioError` whose text names the file, the field and the rule.
+    """
+    if isinstance(scenario, Mapping):
+        label = source if source is not None else "<dict>"
+        folder = Path(base_dir) if base_dir is not None else Path.cwd()
+        return _from_mapping(scenario, label, "unnamed", folder)
+    if not isinstance(scenario, str | os.PathLike):
+        raise ScenarioError(
+            source or "<input>",
+            "",
+            f"expected a path, a built-in name or a mapping (got {_type_name(scenario)})",
+        )
+    text = os.fspath(scenario)
+    path = Path(text)
+    builtins = builtin_scenarios()
+    is_name = isinstance(scenario, str) and os.sep not in text and path.suffix == ""
+    if is_name and text in builtins and not path.is_file():
+        file = builtins[text]
+        label = source if source is not None else f"<builtin:{text}>"
+        doc = _read_file(file, label)
+        return _from_mapping(doc, label, text, file.parent)
+    label = source if source is not None else text
+    doc = _read_file(path, label)
+    folder = Path(base_dir) if base_dir is not None else path.parent
+    return _from_mapping(doc, label, path.stem, folder)

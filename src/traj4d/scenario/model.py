@@ -1,0 +1,115 @@
+"""The frozen shape of a loaded scenario: the dataclasses :func:`load_scenario` fills.
+
+Plain values only (the vehicle's speed fields, the obstacles' specs); nothing
+here reads a file or checks a rule, so every layer above may hold them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+from ..geometry.motion import ObstacleSpec
+from ..grid import SearchGrid
+from ..vehicle import VehicleLimits
+
+__all__ = [
+    "Cost",
+    "DynamicWeight",
+    "Goal",
+    "Grid",
+    "Point",
+    "Scenario",
+    "SearchOptions",
+    "Space",
+    "Start",
+]
+
+
+@dataclass(frozen=True, slots=True)
+class Point:
+    x: float
+    y: float
+    h: float
+
+
+@dataclass(frozen=True, slots=True)
+class Start:
+    x: float
+    y: float
+    h: float
+    v: float
+
+
+@dataclass(frozen=True, slots=True)
+class Goal:
+    x: float
+    y: float
+    h: float
+    v: float | None = None  # required arrival speed; None = free
+
+
+@dataclass(frozen=True, slots=True)
+class Space:
+    length: float
+    width: float
+    height: float
+
+
+@dataclass(frozen=True, slots=True)
+class Grid:
+    nx: int
+    ny: int
+    nh: int
+    nt: int
+    horizon: float
+    depth: int
+
+
+@dataclass(frozen=True, slots=True)
+class Cost:
+    kd: float
+    kt: float
+
+
+@dataclass(frozen=True, slots=True)
+class DynamicWeight:
+    far: float
+    near: float
+    radius: float
+
+
+@dataclass(frozen=True, slots=True)
+class SearchOptions:
+    weight: float = 1.0
+    dynamic_weight: DynamicWeight | None = None
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    source: str  # the file it came from (or "<builtin:NAME>", "<dict>")
+    units: str  # "ft" | "m"
+    g: float
+    vehicle: VehicleLimits
+    start: Start
+    goal: Goal
+    space: Space
+    grid: Grid
+    cost: Cost
+    search: SearchOptions
+    obstacles: tuple[ObstacleSpec, ...] = field(default=())
+    #: the other files the scenario was read from (meshes), which no output may replace
+    input_files: tuple[str, ...] = field(default=())
+
+    @cached_property
+    def world(self):
+        """The obstacles as a :class:`traj4d.geometry.world.World` (built once)."""
+        from ..geometry.world import World
+
+        return World(self.obstacles)
+
+    @cached_property
+    def search_grid(self) -> SearchGrid:
+        """The search grid (:mod:`traj4d.grid`): frame, spacings, grid points (built once)."""
+        return SearchGrid.build(self.start, self.goal, self.space, self.grid)

@@ -1,0 +1,461 @@
+"""Pass 3 of loading: the validated document -> the frozen :class:`Scenario`.
+
+The rules that need several fields at once: the grid's extents and memory, start
+and goal inside the space (eq. 28-29), the speed fields over the grid points
+(eq. 44-45), moving sizes and angles over the horizon, tracks, meshes, unique
+names, the cost's range and start/goal clearance. Each broken rule is a
+:class:`_Rule` with the field path; the loader turns it into a ScenarioError.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..expressions import Expression
+from ..geometry.motion import Constant, ObstacleSpec, TimeExpression, Track, load_mesh
+from ..grid import GridError, SearchFrame, SearchGrid, check_extents, point_counts, search_frame
+from ..vehicle import SpeedField, VehicleLimits
+from .document import _ANCHOR_FIELD, _Document, _Goal, _Grid, _Obstacle, _Space, _Start, _Vehicle
+from .limits import (
+    _DEG,
+    _MAX_FIELD_SAMPLES,
+    _MAX_TIME_SAMPLES,
+    _TOL,
+    GRAVITY,
+    MAX_DEPTH,
+    MAX_SPATIAL_POINTS,
+    MAX_STATES,
+    MAX_TIME_INTERVALS,
+)
+from .model import Cost, DynamicWeight, Goal, Grid, Scenario, SearchOptions, Space, Start
+from .quoting import _count, _fmt_point, _show
+
+
+class _Rule(Exception):
+    """A rule broken inside the builder; carries the field path."""
+
+    def __init__(self, field: str, rule: str) -> None:
+        super().__init__(f"{field}: {rule}")
+        self.field = field
+        self.rule = rule
+
+
+def _check_grid_memory(grid: _Grid, start: _Start, space: _Space) -> None:
+    """Refuse a grid this machine cannot hold, before anything is allocated.
+
+    Counts the grid points the grid lays (:func:`traj4d.grid.point_counts`): the Y
+    lines of an odd ``ny`` and the altitude levels of the altitude rule, which can be
+    far more than ``nh + 1`` for a low start altitude.
+    """
+    if grid.nt > MAX_TIME_INTERVALS:
+        raise _Rule(
+            "grid.nt",
+            f"too large for this machine: must be <= {MAX_TIME_INTERVALS:,} (got {grid.nt:,})",
+        )
+    if grid.depth > MAX_DEPTH:
+        raise _Rule("grid.depth", f"must be <= {MAX_DEPTH} (got {grid.depth:,})")
+    ni, nj, nk = point_counts(grid.nx, grid.ny, grid.nh, start.h, space.height)
+    spatial = ni * nj * nk  # a float when the levels are astronomically many
+    counted = f"{ni:,} x {nj:,} x {_count(nk)} = {_count(spatial)}"
+    levels = ""
+    if nk != grid.nh + 1:
+        levels = (
+            f"; the altitude rule dH' = h0 / R(h0 / dH) (PAPER-NOTES 2) lays {_count(nk)}"
+            f" levels for start.h {_show(start.h)}, not nh + 1 = {grid.nh + 1:,}"
+        )
+    if spatial > MAX_SPATIAL_POINTS:
+        raise _Rule(
+            "grid",
+            f"too large for this machine: (nx+1) x (Y lines) x (altitude levels) = {counted}"
+            f" spatial points, above the limit {MAX_SPATIAL_POINTS:,}{levels}",
+        )
+    states = spatial * (grid.nt + 1)
+    if states > MAX_STATES:
+        raise _Rule(
+            "grid",
+            f"too large for this machine: (nx+1) x (Y lines) x (altitude levels) x (nt+1)"
+            f" = {counted} x {grid.nt + 1:,} = {_count(states)} states,"
+            f" above the limit {MAX_STATES:,}{levels}",
+        )
+
+
+def _sample_indices(count: int, limit: int) -> np.ndarray:
+    """Indices 0..count-1, thinned to about ``limit`` evenly spread ones keeping both ends."""
+    if count <= limit:
+        return np.arange(count)
+    return np.unique(np.round(np.linspace(0, count - 1, limit)).astype(np.int64))
+
+
+def _field_samples(grid: SearchGrid) -> np.ndarray:
+    """(n, 3) world (x, y, h) of the grid points the search reads the speed fields at
+    (every one, or a regular subset of them on huge grids): from the grid itself."""
+    limit = 10**9 if grid.n_cells <= _MAX_FIELD_SAMPLES else round(_MAX_FIELD_SAMPLES ** (1 / 3))
+    return grid.points_on(*(_sample_indices(n, limit) for n in grid.shape))
+
+
+def _check_speed_fields(v: _Vehicle, grid: SearchGrid) -> None:
+    """v_min >= 0, v_max > 0 and v_max >= v_min over the space (eq. 44-45).
+
+    Checked where the search reads the fields, at the grid points (a regular
+    subset of them on huge grids). Interval bounds (``Expression.bounds``) are
+    not used to decide: they are conservative (they would refuse good fields
+    such as ``y - y + 100``) and blind to domain errors (``sqrt`` of a negative).
+    """
+    vmin, vmax = SpeedField.of(v.v_min), SpeedField.of(v.v_max)
+    if vmin.is_constant and vmax.is_constant:
+        if not vmax.constant > vmin.constant:
+            raise _Rule(
+                "vehicle.v_max",
+                f"must be > v_min {_show(vmin.constant)} (got {_show(vmax.constant)})",
+            )
+        return
+    x, y, h = _field_samples(grid).T
+    a, b = vmin.value(x, y, h), vmax.value(x, y, h)
+
+    def where(mask: np.ndarray) -> str:
+        k = int(np.argmax(mask))
+        return f"at (x, y, h) = {_fmt_point(x[k], y[k], h[k])}"
+
+    for name, values in (("v_min", a), ("v_max", b)):
+        bad = ~np.isfinite(values)
+        if bad.any():
+            k = int(np.argmax(bad))
+            raise _Rule(
+                f"vehicle.{name}",
+                f"must be finite everywhere in the space"
+                f" (got {_show(float(values[k]))} {where(bad)})",
+            )
+    bad = a < 0
+    if bad.any():
+        raise _Rule(
+            "vehicle.v_min",
+            f"must be >= 0 everywhere in the space (got {_show(float(a[bad][0]))} {where(bad)})",
+        )
+    bad = b <= 0
+    if bad.any():
+        raise _Rule(
+            "vehicle.v_max",
+            f"must be > 0 everywhere in the space (got {_show(float(b[bad][0]))} {where(bad)})",
+        )
+    bad = b < a
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise _Rule(
+            "vehicle.v_max",
+            f"must be >= v_min everywhere in the space (got {_show(float(b[k]))}"
+            f" < v_min {_show(float(a[k]))} {where(bad)})",
+        )
+
+
+def _check_speed_at(
+    path: str, what: str, speed: float, v: _Vehicle, x: float, y: float, h: float
+) -> None:
+    lo = float(SpeedField.of(v.v_min).value(x, y, h))
+    hi = float(SpeedField.of(v.v_max).value(x, y, h))
+    if not (lo - _TOL * max(1.0, abs(lo)) <= speed <= hi + _TOL * max(1.0, abs(hi))):
+        raise _Rule(
+            path,
+            f"must be within [v_min, v_max] = [{_show(lo)}, {_show(hi)}] at the {what}"
+            f" (got {_show(speed)})",
+        )
+
+
+def _check_in_space(what: str, p: _Start | _Goal, frame: SearchFrame, space: _Space) -> None:
+    """Start and goal inside the rectangle of eq. 26-31 (eq. 28-29)."""
+    X, Y = (float(c) for c in frame.xy_to_frame(p.x, p.y))
+    scale = max(space.length, space.width, space.height, 1.0)
+    tol = _TOL * scale
+    point = _fmt_point(p.x, p.y, p.h)
+    if p.h < -tol:
+        raise _Rule(f"{what}.h", f"is below the ground: must be >= 0 (got {_show(p.h)})")
+    if p.h > space.height + tol:
+        raise _Rule(
+            f"{what}.h",
+            f"is outside the space: must be <= space.height {_show(space.height)} (eq. 29)"
+            f" (got {_show(p.h)})",
+        )
+    if X > space.length + tol or X < -tol:
+        raise _Rule(
+            what,
+            f"{point} is outside the space: it lies {_show(X)} from the start along the"
+            f" start-goal line, beyond space.length {_show(space.length)} (eq. 28)",
+        )
+    if abs(Y) > space.width / 2 + tol:
+        raise _Rule(
+            what,
+            f"{point} is outside the space: |Y| = {_show(abs(Y))} > space.width / 2"
+            f" = {_show(space.width / 2)}",
+        )
+
+
+def _time_samples(grid: _Grid) -> np.ndarray:
+    count = min(4 * grid.nt, _MAX_TIME_SAMPLES - 1)
+    return np.linspace(0.0, grid.horizon, count + 1)
+
+
+def _time_function(
+    value: float | Expression,
+    path: str,
+    grid: _Grid,
+    *,
+    op: str | None = None,
+    factor: float = 1.0,
+) -> Any:
+    """A :class:`Constant` or :class:`TimeExpression`; checks ``value op 0`` over [0, T].
+
+    An expression is sampled at four times the grid's time resolution over the
+    horizon: it must be finite there (no ``1/(t - 5)``, no ``sqrt`` of a
+    negative) and keep its sign rule (a size stays > 0). Finiteness is then
+    proven for every t in [0, T], between the samples too, with the expression's
+    interval bounds (a pole at t = 0.37 falls between samples); what the bounds
+    cannot prove finite is refused.
+    """
+    if not isinstance(value, Expression):
+        return Constant(float(value) * factor)
+    T = grid.horizon
+    t = _time_samples(grid)
+    values = value.evaluate(t=t)
+
+    def refuse(bad: np.ndarray, rule: str) -> None:
+        if bad.any():
+            k = int(np.argmax(bad))
+            raise _Rule(
+                path,
+                f"must be {rule} for 0 <= t <= {_show(T)} (got {_show(float(values[k]))}"
+                f" at t = {_show(float(t[k]))})",
+            )
+
+    refuse(~np.isfinite(values), "finite")
+    if op is not None:
+        refuse(values <= 0 if op == ">" else values < 0, f"{op} 0")
+    unproven = value.unproven_finite("t", 0.0, float(T))
+    if unproven is not None:
+        where, why = unproven
+        cause = "a pole or overflow" if why == "pole" else "a value outside a function's domain"
+        raise _Rule(
+            path,
+            f"must be finite for every t in [0, {_show(T)}] s ({cause} near t = {where:.6g})",
+        )
+    expr = value.scaled(factor) if factor != 1.0 else value
+    return TimeExpression(expr)
+
+
+def _readonly(a: Any) -> np.ndarray:
+    out = np.array(a, dtype=float, copy=True)
+    out.setflags(write=False)
+    return out
+
+
+def _build_track(rows: list[list[float]], path: str) -> tuple[Any, Any, Any]:
+    times = [r[0] for r in rows]
+    for k in range(1, len(times)):
+        if not times[k] > times[k - 1]:
+            raise _Rule(
+                f"{path}[{k}][0]",
+                f"track times must strictly increase (row {k}: {_show(times[k])}"
+                f" after {_show(times[k - 1])})",
+            )
+    track = Track(times=_readonly(times), points=_readonly([r[1:] for r in rows]))
+    return (track.coordinate(0), track.coordinate(1), track.coordinate(2))
+
+
+def _input_path(file: str, base_dir: Path) -> Path:
+    """Where a file named in a scenario is: relative to the scenario's folder."""
+    target = Path(file).expanduser()
+    return target if target.is_absolute() else base_dir / target
+
+
+def _load_mesh(file: str, base_dir: Path, path: str) -> Any:
+    """A closed triangle mesh from ``file`` (relative to the scenario's folder)."""
+    target = _input_path(file, base_dir)
+    if not target.is_file():
+        raise _Rule(path, f"mesh file not found: {target}")
+    try:
+        return load_mesh(str(target))  # trimesh stays under geometry/ (DESIGN.md)
+    except ValueError as exc:  # no triangles, or not closed
+        raise _Rule(path, f"{exc}: {target.name}") from None
+    except Exception as exc:  # trimesh raises many kinds for files it cannot read
+        raise _Rule(path, f"cannot read mesh {target.name}: {exc}") from None
+
+
+def _build_obstacle(index: int, raw: _Obstacle, grid: _Grid, base_dir: Path) -> ObstacleSpec:
+    kind = raw.type  # type: ignore[attr-defined]
+    path = f"obstacles[{index}]"
+    name = raw.name if raw.name is not None else f"{kind}-{index}"
+    anchor_key = _ANCHOR_FIELD[kind]
+    anchor_raw = getattr(raw, anchor_key)
+    if raw.track is not None and anchor_raw is not None:
+        raise _Rule(f"{path}.track", f"give either track or {anchor_key}, not both")
+    if raw.track is not None:
+        anchor = _build_track(raw.track, f"{path}.track")
+    elif anchor_raw is not None:
+        anchor = tuple(
+            _time_function(v, f"{path}.{anchor_key}[{i}]", grid) for i, v in enumerate(anchor_raw)
+        )
+    else:
+        raise _Rule(f"{path}.{anchor_key}", "is required (or give a track)")
+
+    def tf(key: str, value: Any, op: str | None) -> Any:
+        return _time_function(value, f"{path}.{key}", grid, op=op)
+
+    mesh = None
+    if kind == "ellipsoid":
+        dims = tuple(tf(f"semi_axes[{i}]", v, ">") for i, v in enumerate(raw.semi_axes))
+    elif kind == "cuboid":
+        dims = tuple(tf(f"size[{i}]", v, ">") for i, v in enumerate(raw.size))
+    elif kind == "cylinder":
+        dims = (
+            tf("radius_bottom", raw.radius_bottom, ">"),
+            tf("radius_top", raw.radius_top, ">="),
+            tf("height", raw.height, ">"),
+        )
+    elif kind == "pyramid":
+        dims = (
+            *(tf(f"base_size[{i}]", v, ">") for i, v in enumerate(raw.base_size)),
+            tf("height", raw.height, ">"),
+        )
+    else:
+        dims = (Constant(float(raw.scale)),)
+        mesh = _load_mesh(raw.file, base_dir, f"{path}.file")
+    angles = tuple(
+        _time_function(getattr(raw, key, 0.0), f"{path}.{key}", grid, factor=_DEG)
+        for key in ("phi", "theta", "psi")
+    )
+    return ObstacleSpec(kind=kind, name=name, anchor=anchor, dims=dims, angles=angles, mesh=mesh)
+
+
+#: the largest cost a flight may reach: far below float64's ~1.8e308, so that sums
+#: of edge costs, heuristics and bounds never overflow to inf (a false "no path")
+MAX_COST = 1e300
+
+
+def _check_cost_range(doc: _Document, v_max: SpeedField) -> None:
+    """kd * distance + kt * time (eq. 1) must stay finite for every flight the horizon
+    allows: distance <= v_top * T with v_top a proven bound of v_max over the space."""
+    T, (kd, kt) = doc.grid.horizon, (doc.cost.kd, doc.cost.kt)
+    r = math.hypot(doc.space.length, doc.space.width / 2)  # the rectangle lies within r
+    lo = np.array([doc.start.x - r, doc.start.y - r, 0.0])
+    hi = np.array([doc.start.x + r, doc.start.y + r, doc.space.height])
+    v_top = max(v_max.bounds(lo, hi)[1], doc.start.v)
+    with np.errstate(over="ignore"):
+        worst = kd * v_top * T + kt * T if math.isfinite(v_top) else kt * T
+    if not worst <= MAX_COST:
+        raise _Rule("cost", f"kd = {_show(kd)} and kt = {_show(kt)} are too large: a flight of"
+                            f" up to {_show(T)} s would cost more than {MAX_COST:g} (eq. 1"
+                            " overflows); scale both down, only their ratio matters")
+
+
+def _check_clearance(obstacles: tuple[ObstacleSpec, ...], start: Start, goal: Goal) -> None:
+    """The start is free at t = 0 and the goal is free of every static obstacle."""
+    if not obstacles:
+        return
+    from ..geometry.world import World  # builds FCL objects: imported only when needed
+
+    def offender(candidates: tuple[tuple[int, ObstacleSpec], ...], p: np.ndarray) -> int | None:
+        free = np.asarray(World(tuple(o for _, o in candidates)).points_free(p, 0.0)).reshape(-1)
+        if bool(free[0]):
+            return None
+        for i, o in candidates:  # name the first obstacle that holds the point
+            if not bool(np.asarray(World((o,)).points_free(p, 0.0)).reshape(-1)[0]):
+                return i
+        return candidates[0][0]
+
+    indexed = tuple(enumerate(obstacles))
+    p = np.array([[start.x, start.y, start.h]], dtype=float)
+    i = offender(indexed, p)
+    if i is not None:
+        raise _Rule(
+            "start",
+            f"start {_fmt_point(start.x, start.y, start.h)} is inside obstacle"
+            f" {obstacles[i].name!r} (obstacles[{i}]) at t = 0",
+        )
+    static = tuple((i, o) for i, o in indexed if o.is_static)
+    if static:
+        p = np.array([[goal.x, goal.y, goal.h]], dtype=float)
+        i = offender(static, p)
+        if i is not None:
+            raise _Rule(
+                "goal",
+                f"goal {_fmt_point(goal.x, goal.y, goal.h)} is inside static obstacle"
+                f" {obstacles[i].name!r} (obstacles[{i}])",
+            )
+
+
+def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Scenario:
+    """The frozen scenario from a validated document: the cross-field rules."""
+    try:
+        check_extents(doc.start, doc.goal, doc.space, doc.grid.horizon)
+        _check_grid_memory(doc.grid, doc.start, doc.space)
+        frame = search_frame((doc.start.x, doc.start.y), (doc.goal.x, doc.goal.y))
+        _check_in_space("start", doc.start, frame, doc.space)
+        _check_in_space("goal", doc.goal, frame, doc.space)
+        grid = SearchGrid.build(doc.start, doc.goal, doc.space, doc.grid)
+    except GridError as exc:
+        raise _Rule(exc.field, exc.rule) from None
+    _check_speed_fields(doc.vehicle, grid)
+    _check_speed_at(
+        "start.v", "start", doc.start.v, doc.vehicle, doc.start.x, doc.start.y, doc.start.h
+    )
+    if doc.goal.v is not None:
+        _check_speed_at(
+            "goal.v", "goal", doc.goal.v, doc.vehicle, doc.goal.x, doc.goal.y, doc.goal.h
+        )
+    obstacles: list[ObstacleSpec] = []
+    seen: dict[str, int] = {}
+    for i, raw in enumerate(doc.obstacles):
+        spec = _build_obstacle(i, raw, doc.grid, base_dir)
+        if spec.name in seen:
+            raise _Rule(
+                f"obstacles[{i}].name",
+                f"name {spec.name!r} is already used by obstacles[{seen[spec.name]}]",
+            )
+        seen[spec.name] = i
+        obstacles.append(spec)
+    v = doc.vehicle
+    vehicle = VehicleLimits(
+        v_min=SpeedField.of(v.v_min),
+        v_max=SpeedField.of(v.v_max),
+        a_min=v.a_min,
+        a_max=v.a_max,
+        yaw_rate_max=v.yaw_rate_max * _DEG,
+        climb_rate_max=v.climb_rate_max,
+        max_path_angle=v.max_path_angle * _DEG,
+        max_heading_change=v.max_heading_change * _DEG,
+    )
+    start = Start(x=doc.start.x, y=doc.start.y, h=doc.start.h, v=doc.start.v)
+    goal = Goal(x=doc.goal.x, y=doc.goal.y, h=doc.goal.h, v=doc.goal.v)
+    _check_cost_range(doc, vehicle.v_max)
+    _check_clearance(tuple(obstacles), start, goal)
+    dw = doc.search.dynamic_weight
+    return Scenario(
+        name=doc.name if doc.name is not None else default_name,
+        source=source,
+        units=doc.units,
+        g=GRAVITY[doc.units],
+        vehicle=vehicle,
+        start=start,
+        goal=goal,
+        space=Space(length=doc.space.length, width=doc.space.width, height=doc.space.height),
+        grid=Grid(
+            nx=doc.grid.nx,
+            ny=doc.grid.ny,
+            nh=doc.grid.nh,
+            nt=doc.grid.nt,
+            horizon=doc.grid.horizon,
+            depth=doc.grid.depth,
+        ),
+        cost=Cost(kd=doc.cost.kd, kt=doc.cost.kt),
+        search=SearchOptions(
+            weight=doc.search.weight,
+            dynamic_weight=None
+            if dw is None
+            else DynamicWeight(far=dw.far, near=dw.near, radius=dw.radius),
+        ),
+        obstacles=tuple(obstacles),
+        input_files=tuple(str(_input_path(raw.file, base_dir)) for raw in doc.obstacles
+                          if raw.type == "mesh"),
+    )

@@ -1,0 +1,49 @@
+"""A loaded scenario in a few lines, for ``traj4d info`` and ``traj4d plan``."""
+
+from __future__ import annotations
+
+import math
+
+from .model import Scenario
+from .quoting import _fmt_point, _show
+
+
+def format_scenario_summary(s: Scenario) -> str:
+    """A few lines describing a loaded scenario, for the command line."""
+    u = s.units
+    v = s.vehicle
+    kinds: dict[str, int] = {}
+    for o in s.obstacles:
+        kinds[o.kind] = kinds.get(o.kind, 0) + 1
+    moving = sum(1 for o in s.obstacles if not o.is_static)
+    by_kind = ", ".join(f"{n} {k}" for k, n in kinds.items())
+    goal_v = "free" if s.goal.v is None else f"{_show(s.goal.v)} {u}/s"
+    if s.search.dynamic_weight is not None:
+        dw = s.search.dynamic_weight
+        weight = (
+            f"W = {_show(dw.far)} beyond {_show(dw.radius)} {u} of the goal,"
+            f" {_show(dw.near)} within"
+        )
+    else:
+        weight = f"W = {_show(s.search.weight)}"
+    g = s.grid
+    lines = [
+        f"scenario {s.name} ({s.source}), units {u}",
+        f"start {_fmt_point(s.start.x, s.start.y, s.start.h)} at {_show(s.start.v)} {u}/s;"
+        f" goal {_fmt_point(s.goal.x, s.goal.y, s.goal.h)}, arrival speed {goal_v}",
+        f"vehicle: v {v.v_min.describe()} .. {v.v_max.describe()} {u}/s,"
+        f" a {_show(v.a_min)} .. {_show(v.a_max)} {u}/s^2,"
+        f" yaw rate {_show(round(math.degrees(v.yaw_rate_max), 9))} deg/s,"
+        f" climb {_show(v.climb_rate_max)} {u}/s",
+        f"space {_show(s.space.length)} x {_show(s.space.width)} x {_show(s.space.height)} {u};"
+        f" grid {g.nx} x {g.ny} x {g.nh}, {g.nt} time steps over {_show(g.horizon)} s,"
+        f" depth {g.depth}",
+        f"cost kd {_show(s.cost.kd)}, kt {_show(s.cost.kt)}; search {weight}",
+        f"obstacles: {len(s.obstacles)}"
+        + (
+            f" ({by_kind}); {len(s.obstacles) - moving} static, {moving} moving"
+            if s.obstacles
+            else ""
+        ),
+    ]
+    return "\n".join(lines)
