@@ -1,4 +1,4 @@
-"""Result files (RESULT-FORMAT.md): round trip, deterministic text, each bad-file rule."""
+"""Result files (docs/result-format.md): round trip, deterministic text, each bad-file rule."""
 
 from __future__ import annotations
 

@@ -1,8 +1,8 @@
-"""The import layering of DESIGN.md, checked mechanically.
+"""The import layering of docs/architecture.md, checked mechanically.
 
 ``lint-imports`` checks the contracts in pyproject.toml's ``[tool.importlinter]``:
 the one-way layer order, and which modules may import casadi, fcl, trimesh and
-matplotlib. The other tests hold the contracts themselves to DESIGN.md (so that
+matplotlib. The other tests hold the contracts themselves to docs/architecture.md (so that
 they are not weakened silently) and check that the light entry points stay light.
 """
 
@@ -18,7 +18,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
-# DESIGN.md: `errors, expressions` <- `geometry, vehicle, trajectory` <- `scenario` <-
+# docs/architecture.md: `errors, expressions` <- `geometry, vehicle, trajectory` <- `scenario` <-
 # `search`, `verify` <- `refine` <- `api`, `io`, `plotting` <- `cli`; top to bottom here.
 # result.py sits with trajectory (it may import trajectory only); expressions imports errors.
 # grid.py (the search grid, issue 9) sits below geometry: scenario, search, verification,

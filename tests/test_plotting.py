@@ -52,7 +52,7 @@ def spec(kind, name, anchor, dims, angles=(0, 0, 0), mesh=None) -> ObstacleSpec:
 
 
 def fig12_obstacles(moving: bool = True) -> tuple[ObstacleSpec, ...]:
-    """The obstacles of the paper's Fig. 12 (SCENARIO-FORMAT.md units: ft, radians)."""
+    """The obstacles of the paper's Fig. 12 (docs/scenario-format.md units: ft, radians)."""
     obs = [
         spec("ellipsoid", "E1", (2000, 0, 0), (200, 1000, 200)),
         spec("ellipsoid", "E2-dome", (3000, 100, 250), (500, 500, 200)),

@@ -85,7 +85,7 @@ def assert_refined(scenario, coarse, out: RefineOutcome):
     traj = out.trajectory
     check = verify(scenario, traj, kind="refined")
     assert check.ok, str(check)
-    # RESULT-FORMAT: samples at most 1 s apart, eq. 57 times, the goal itself
+    # docs/result-format.md: samples at most 1 s apart, eq. 57 times, the goal itself
     dt = np.diff(traj.t)
     assert np.all(dt > 0) and dt.max() <= 1.0 + 1e-9
     expected = 2 * traj.segment_lengths / (traj.v[:-1] + traj.v[1:])

@@ -1,4 +1,4 @@
-"""Scenario loading and validation (SCENARIO-FORMAT.md).
+"""Scenario loading and validation (docs/scenario-format.md).
 
 Every rule of the format gets a test that a breaking file is refused with one
 ``ScenarioError`` whose text names the file, the field path and the rule. The

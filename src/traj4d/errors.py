@@ -29,11 +29,11 @@ class InputError(Traj4dError):
 
 
 class ScenarioError(InputError):
-    """A scenario file breaks a rule of SCENARIO-FORMAT.md."""
+    """A scenario file breaks a rule of docs/scenario-format.md."""
 
 
 class ResultFormatError(InputError):
-    """A result file breaks a rule of RESULT-FORMAT.md."""
+    """A result file breaks a rule of docs/result-format.md."""
 
 
 class ExpressionError(Traj4dError):

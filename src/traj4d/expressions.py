@@ -1,6 +1,6 @@
 """Safe arithmetic expressions for scenario fields.
 
-An expression string (SCENARIO-FORMAT.md, "Expressions") is parsed with
+An expression string (docs/scenario-format.md, "Expressions") is parsed with
 :mod:`ast` into a small tree, checked against a whitelist, and never passed to
 ``eval``. The tree can then be evaluated three ways:
 

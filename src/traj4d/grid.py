@@ -4,7 +4,7 @@ Scenario validation, the search, the verifier, the refinement and the plots all
 read the grid from here, so that they agree on every grid point, on the goal's
 grid point and on which grid points exist.
 
-**The search frame** (eq. 26-31, SCENARIO-FORMAT.md "The search frame", PAPER-NOTES 1):
+**The search frame** (eq. 26-31, docs/scenario-format.md "The search frame", PAPER-NOTES 1):
 X runs horizontally from the start toward the goal, starting at the start; Y is
 horizontal, 90 degrees counter-clockwise from X seen from above; H is altitude.
 When start and goal coincide horizontally, X is east.

@@ -1,6 +1,6 @@
-"""Result files (RESULT-FORMAT.md, format 1) and simple exports.
+"""Result files (docs/result-format.md, format 1) and simple exports.
 
-Writing is deterministic: keys in the order of RESULT-FORMAT.md (unknown metrics
+Writing is deterministic: keys in the order of docs/result-format.md (unknown metrics
 keys after the known ones, sorted), floats as Python ``repr`` (shortest exact
 round trip), each sample array on one line. Reading validates every field and
 raises one :class:`~traj4d.errors.ResultFormatError` naming the file, the field
@@ -76,7 +76,7 @@ def _trajectory_metrics(stored: Any, traj: Trajectory, kind: str) -> dict[str, A
 
 
 def result_to_json(result: Result) -> dict[str, Any]:
-    """The result as the JSON document of RESULT-FORMAT.md, keys in the format's order.
+    """The result as the JSON document of docs/result-format.md, keys in the format's order.
 
     ``metrics.coarse``/``metrics.refined`` must carry distance, time and cost unless
     that trajectory is empty (then they default to 0); expansions and the two
@@ -128,7 +128,7 @@ def dumps_result(result: Result) -> str:
 
 
 def write_result(result: Result, path: str | os.PathLike[str]) -> None:
-    """Write ``result`` to ``path`` (RESULT-FORMAT.md); replaces the file atomically."""
+    """Write ``result`` to ``path`` (docs/result-format.md); replaces the file atomically."""
     path = Path(path)
     text = dumps_result(result)
     tmp = path.with_name(path.name + ".tmp")
@@ -251,7 +251,7 @@ def _reject_constant(name: str) -> float:
 
 
 def result_from_json(doc: Any, file: str = "<result>") -> Result:
-    """Build a :class:`Result` from a parsed document, validating it (RESULT-FORMAT.md)."""
+    """Build a :class:`Result` from a parsed document, validating it (docs/result-format.md)."""
     return _Reader(file).result(doc)
 
 

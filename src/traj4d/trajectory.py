@@ -1,6 +1,6 @@
 """A trajectory: samples (t, x, y, h, v) flown with constant acceleration between them.
 
-RESULT-FORMAT.md fixes the motion between two samples: the straight segment,
+docs/result-format.md fixes the motion between two samples: the straight segment,
 speed changing linearly in time, so ``t[k+1] - t[k] = 2 |p[k+1] - p[k]| /
 (v[k] + v[k+1])`` (eq. 56-57). This module owns that rule: interpolation at any
 time, per-segment quantities and the metrics.

@@ -1,4 +1,4 @@
-"""The project's own checker of a trajectory against a scenario (RESULT-FORMAT.md).
+"""The project's own checker of a trajectory against a scenario (docs/result-format.md).
 
 A result with status ``ok`` promises that both of its trajectories fly outside
 every obstacle at the times they are flown, start and end where the scenario
@@ -9,7 +9,7 @@ but the grid's definition (:mod:`traj4d.grid`: the search frame and the goal gri
 point, with its one tie rule), so a bug in the search cannot hide itself here;
 ``tests/test_grid.py`` holds that definition to hand-worked answers.
 
-Conventions (RESULT-FORMAT.md, PAPER-NOTES.md):
+Conventions (docs/result-format.md, PAPER-NOTES.md):
 
 * between samples the vehicle flies the straight segment with constant
   acceleration, ``t[k+1] - t[k] = 2 |p[k+1] - p[k]| / (v[k] + v[k+1])``
@@ -48,7 +48,7 @@ from .trajectory import Trajectory
 Kind = Literal["coarse", "refined"]
 
 TOLERANCES: dict[str, float] = {"coarse": 1e-6, "refined": 1e-4}
-"""Relative tolerance on every vehicle limit, by trajectory kind (RESULT-FORMAT.md)."""
+"""Relative tolerance on every vehicle limit, by trajectory kind (docs/result-format.md)."""
 
 POSITION_TOL = 1e-3
 """Start, goal, space and ground are checked to within this many length units."""
@@ -136,7 +136,7 @@ def grid_goal(scenario: Scenario) -> np.ndarray:
 def verify(
     scenario: Scenario, trajectory: Trajectory, *, kind: Kind = "coarse", world: Any = None
 ) -> Verification:
-    """Check ``trajectory`` against every promise RESULT-FORMAT.md makes for status ``ok``.
+    """Check ``trajectory`` against every promise docs/result-format.md makes for status ``ok``.
 
     ``kind`` selects the goal rule, the tolerance and the coarse-only rules (path
     angle, heading change per step, eq. 43 yaw form). ``world`` overrides

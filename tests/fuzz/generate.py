@@ -1,4 +1,4 @@
-"""Random, valid, small scenarios for the fuzzer: plain documents (SCENARIO-FORMAT.md).
+"""Random, valid, small scenarios for the fuzzer: plain documents (docs/scenario-format.md).
 
 Example ``index`` of run ``seed`` is drawn from ``numpy.random.default_rng([seed, index])``
 alone, so any example is reproduced from the two numbers, whatever ran before it.

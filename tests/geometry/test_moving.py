@@ -1,7 +1,7 @@
 """Moving obstacles: the conservative swept check against dense sampling in time.
 
 Ground truth is dense sampling of each flight (2,000 instants, constant
-acceleration as in RESULT-FORMAT.md, positions from ``Trajectory.position_at``):
+acceleration as in docs/result-format.md, positions from ``Trajectory.position_at``):
 the vehicle strictly inside the exact obstacle at the same instant is a real
 collision, which ``segments_free`` must never miss.
 """

@@ -1,4 +1,4 @@
-"""The vehicle's flight along a batch of straight segments (RESULT-FORMAT.md).
+"""The vehicle's flight along a batch of straight segments (docs/result-format.md).
 
 Each segment is flown from ``t0`` to ``t1`` with speed linear in time from ``v0``
 to ``v1`` (constant acceleration); :meth:`Flight.position` gives where the

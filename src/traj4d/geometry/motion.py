@@ -53,7 +53,7 @@ class Constant:
 
 @dataclass(frozen=True, slots=True)
 class TimeExpression:
-    """A parameter given as an expression in ``t`` (SCENARIO-FORMAT.md)."""
+    """A parameter given as an expression in ``t`` (docs/scenario-format.md)."""
 
     expression: Expression
 

@@ -249,7 +249,7 @@ class World:
         """``(n, 3), (n, 3)``, times and speeds scalar or ``(n,)`` -> ``(n,) bool``.
 
         The vehicle flies each segment from ``t0`` to ``t1`` with speed linear in
-        time from ``v0 >= 0`` to ``v1 >= 0`` (RESULT-FORMAT.md); the position is
+        time from ``v0 >= 0`` to ``v1 >= 0`` (docs/result-format.md); the position is
         normalized so it reaches ``p1`` at ``t1`` exactly. Static obstacles
         exactly; moving obstacles conservatively (a collision between samples is
         never missed; a flight grazing one within the motion of a

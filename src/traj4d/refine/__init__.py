@@ -1,4 +1,4 @@
-"""Smoothing stage: a CasADi NLP warm-started from the coarse path (DESIGN.md, refine/)."""
+"""Smoothing stage: a CasADi NLP warm-started from the coarse path (docs/architecture.md)."""
 
 from .pieces import samples_from_nodes
 from .smoother import RefineOptions, RefineOutcome, refine

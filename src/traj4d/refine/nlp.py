@@ -19,7 +19,7 @@ integration of that zero-order hold gives, per interval ``k``::
     p_{k+1} = p_k + dt (V_k + V_{k+1}) / 2 * u(psi_k, gamma_k)
 
 which is precisely the straight, constant-acceleration segment of
-RESULT-FORMAT.md (``t[k+1] - t[k] = 2 |dp| / (v_k + v_{k+1})``). So the solver's
+docs/result-format.md (``t[k+1] - t[k] = 2 |dp| / (v_k + v_{k+1})``). So the solver's
 model and the verifier's model are the same one; nothing is lost in translation
 except IPOPT's residuals. Each interval is later cut into output samples at most
 1 s apart (:class:`.Pieces`: normally a first piece of exactly 1 s, then equal

@@ -16,7 +16,7 @@ import numpy as np
 from ..trajectory import Trajectory
 
 SAMPLE_SPACING = 1.0
-"""Seconds: the refined samples are at most this far apart (RESULT-FORMAT.md)."""
+"""Seconds: the refined samples are at most this far apart (docs/result-format.md)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -72,7 +72,7 @@ def node_count(t_f: float, preferred: int) -> int:
 
 
 def samples_from_nodes(points: np.ndarray, speeds: np.ndarray, pieces: Pieces) -> Trajectory:
-    """RESULT-FORMAT samples from node positions ``(N+1, 3)`` and speeds ``(N+1,)``.
+    """docs/result-format.md samples from node positions ``(N+1, 3)`` and speeds ``(N+1,)``.
 
     Each node interval is flown straight with constant acceleration in time
     ``2 |dp| / (v0 + v1)``; it is cut at the times ``pieces.boundaries(time)``, so

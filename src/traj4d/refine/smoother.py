@@ -1,7 +1,7 @@
 """Solve, verify, tighten and re-solve: never an unverified refined trajectory.
 
 :func:`refine` runs the NLP of :mod:`.nlp` warm-started from the coarse path,
-turns its node solution into RESULT-FORMAT samples (at most 1 s apart, each
+turns its node solution into docs/result-format.md samples (at most 1 s apart, each
 interval a straight constant-acceleration segment with
 ``t[k+1] - t[k] = 2 |dp| / (v[k] + v[k+1])`` exactly), and checks them with
 :func:`traj4d.verification.verify` (kind ``refined``). When verification fails it

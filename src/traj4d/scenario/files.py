@@ -208,7 +208,7 @@ def load_scenario(
     source: str | None = None,
     base_dir: str | os.PathLike[str] | None = None,
 ) -> Scenario:
-    """Read and validate a scenario (SCENARIO-FORMAT.md) into a frozen :class:`Scenario`.
+    """Read and validate a scenario (docs/scenario-format.md) into a frozen :class:`Scenario`.
 
     ``scenario`` is a path to a ``.yaml``/``.yml``/``.json`` file, the name of a
     built-in scenario (``paper-fig10``, see :func:`builtin_scenarios`), or an

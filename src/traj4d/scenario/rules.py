@@ -275,7 +275,7 @@ def _load_mesh(file: str, base_dir: Path, path: str) -> Any:
     if not target.is_file():
         raise _Rule(path, f"mesh file not found: {target}")
     try:
-        return load_mesh(str(target))  # trimesh stays under geometry/ (DESIGN.md)
+        return load_mesh(str(target))  # trimesh stays under geometry/ (docs/architecture.md)
     except ValueError as exc:  # no triangles, or not closed
         raise _Rule(path, f"{exc}: {target.name}") from None
     except Exception as exc:  # trimesh raises many kinds for files it cannot read

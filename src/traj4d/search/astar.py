@@ -101,7 +101,7 @@ STATIC_CHUNK = 128  # prefetched windows whose exact tests run between two looks
 
 @dataclass(frozen=True, slots=True)
 class SearchOptions:
-    """How the search runs and when it stops (termination as values, DESIGN 7)."""
+    """How the search runs and when it stops (termination as values, docs/architecture.md)."""
 
     weight: float = 1.0
     dynamic_weight: tuple[float, float, float] | None = None  # (far, near, radius)

@@ -1,6 +1,6 @@
 """Candidate successors and the dynamic constraints of eq. 36-53, vectorized.
 
-This module is the one place the search's motion rule lives (DESIGN.md
+This module is the one place the search's motion rule lives (docs/architecture.md
 principle 2). For a current state C = (grid point, grid time index l, speed
 V_c, heading psi_pc, real time t_c) it returns every successor S that passes:
 
