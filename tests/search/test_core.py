@@ -164,3 +164,20 @@ def test_the_entry_point_is_the_machine_code_of_the_one_specialization():
     assert loop(heap, 0, 2.0, 0, 0) == 1
     assert loop(heap, 1, 1.0, 1, 5) == 2
     assert (heap.f[0], heap.seq[0], heap.run[0]) == (1.0, 1, 5)  # the smaller f on top
+
+
+def test_an_entry_point_is_looked_up_once_per_argument_types():
+    import numpy as np
+
+    from traj4d.search import core
+
+    a = np.zeros(4)
+    key = core._type_key((a, (a, a)))
+    assert key == core._type_key((np.ones(4), (np.ones(9), np.zeros(2))))
+    # what numba's array type depends on changes the key
+    assert key != core._type_key((np.zeros(4, np.int64), (a, a)))
+    assert key != core._type_key((np.zeros((2, 2)), (a, a)))
+    assert key != core._type_key((np.zeros(8)[::2], (a, a)))
+    frozen = np.zeros(4)
+    frozen.flags.writeable = False
+    assert key != core._type_key((frozen, (a, a)))

@@ -300,11 +300,34 @@ def entry_point(dispatcher, args: tuple) -> Callable[..., Code]:
     with its tables, against 5 us for the machine code's own unboxing. The loop
     returns to Python once per expansion when obstacles move, so the search
     looks its code up once per search and calls it directly; the tables' types
-    never change within a search (a table grows with its own dtypes)."""
-    sig = tuple(numba.typeof(a) for a in args)
-    if sig not in dispatcher.overloads:
-        dispatcher.compile(sig)
-    return dispatcher.overloads[sig].entry_point
+    never change within a search (a table grows with its own dtypes).
+
+    numba's own typing of the arguments costs about 4 ms for :func:`run`'s tables,
+    a sixth of a short weighted search, so the entry point is kept per
+    ``_type_key`` of the arguments: the facts numba's type of an array depends on
+    (dtype, dimensions, layout, writability, alignment), structure for tuples,
+    the Python type for scalars."""
+    key = (id(dispatcher), _type_key(args))
+    found = _ENTRY_POINTS.get(key)
+    if found is None:
+        sig = tuple(numba.typeof(a) for a in args)
+        if sig not in dispatcher.overloads:
+            dispatcher.compile(sig)
+        found = _ENTRY_POINTS[key] = dispatcher.overloads[sig].entry_point
+    return found
+
+
+_ENTRY_POINTS: dict[tuple, Callable[..., Code]] = {}
+
+
+def _type_key(a: object) -> object:
+    """What numba's type of ``a`` depends on, cheaply (see :func:`entry_point`)."""
+    if isinstance(a, np.ndarray):
+        f = a.flags
+        return (a.dtype.str, a.ndim, f.c_contiguous, f.f_contiguous, f.writeable, f.aligned)
+    if isinstance(a, tuple):
+        return (type(a), tuple(_type_key(x) for x in a))
+    return type(a)
 
 
 @njit(cache=True)
