@@ -20,7 +20,7 @@ demo: venv
 	$(BIN)/traj4d plot out/paper-fig10.json --scenario paper-fig10 --out out/paper-fig10.png
 
 test: venv
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n 2  # two workers: the machines have 2 cores (the suite is about 11 min on one)
 
 bench: venv
 	$(BIN)/python bench/paper.py
