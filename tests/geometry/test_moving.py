@@ -244,7 +244,7 @@ def test_touching_flights_never_hide_a_collision() -> None:
     assert truth[~on_face & (np.abs(h) < 100)].any()
 
 
-@pytest.mark.parametrize("kind", sorted(KINDS))
+@pytest.mark.parametrize("kind", sorted(k for k in KINDS if KINDS[k].convex))
 def test_support_functions_bound_the_shape_tightly(kind: str) -> None:
     # the support along u is the largest u . x over the shape: no sampled inside point
     # goes further, and the densest ones come close

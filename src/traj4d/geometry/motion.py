@@ -203,32 +203,12 @@ def constant_spec(kind: str, name: str, anchor, dims, angles=(0.0, 0.0, 0.0),
 
 
 def obstacle_at(spec: ObstacleSpec, t: float = 0.0):
-    """The static primitive (``primitives.Ellipsoid`` ... ``MeshObstacle``) at time ``t``.
-
-    A mesh is placed as ``p = position + R.T @ (scale * v)`` with ``R`` of eq. 2,
-    the same convention as the other primitives' principal frames.
-    """
-    from . import primitives as P
+    """The static primitive (``primitives.Ellipsoid`` ... ``MeshObstacle``) at time ``t``,
+    as the spec's kind (:mod:`.kinds`) places it."""
+    from .kinds import kind_of
 
     p = params_at(spec, t)
-    c, d, (phi, theta, psi) = p.anchor[0], p.dims[0], p.angles[0]
-    if spec.kind == "ellipsoid":
-        return P.Ellipsoid(tuple(c), tuple(d), phi, theta, psi)
-    if spec.kind == "cuboid":
-        return P.Cuboid(tuple(c), tuple(d), phi, theta, psi)
-    if spec.kind == "cylinder":
-        return P.Cylinder(tuple(c), d[0], d[1], d[2], phi, theta)
-    if spec.kind == "pyramid":
-        return P.Pyramid(tuple(c), (d[0], d[1]), d[2], phi, theta, psi)
-    if spec.kind == "mesh":
-        import trimesh
-
-        from .frames import rotation
-
-        rot = rotation(phi, theta, psi)
-        v = np.asarray(spec.mesh.vertices, float) * d[0] @ rot + c
-        return P.MeshObstacle(trimesh.Trimesh(v, np.asarray(spec.mesh.faces), process=False))
-    raise ValueError(f"unknown obstacle kind {spec.kind!r}")
+    return kind_of(spec.kind).primitive(p.anchor[0], p.dims[0], p.angles[0], spec.mesh)
 
 
 def load_mesh(path: str) -> Any:

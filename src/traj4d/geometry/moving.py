@@ -20,7 +20,7 @@ import numpy as np
 from .flight import Flight
 from .frames import rotation
 from .kernels import apply_rotation, box_support, clip_open, mesh_contains
-from .kinds import KINDS, rot_rows
+from .kinds import kind_of, rot_rows
 from .motion import ObstacleParams, ObstacleSpec
 from .primitives import fcl_segment
 
@@ -40,14 +40,13 @@ class MovingObstacle:
     def __init__(self, index: int, spec: ObstacleSpec) -> None:
         self.index = index
         self.spec = spec
-        self.is_mesh = spec.kind == "mesh"
+        self.kind = kind_of(spec.kind)
+        self.is_mesh = not self.kind.convex  # tested through its triangles
         if self.is_mesh:
             v = np.asarray(spec.mesh.vertices, float)
             self._tri = np.asarray(spec.mesh.triangles, float)
             self._vmax = float(np.linalg.norm(v, axis=1).max())
             self._bvh_cache: dict[float, fcl.BVHModel] = {}
-        else:
-            self.kind = KINDS[spec.kind]
         self._funcs = (*spec.anchor, *spec.dims, *spec.angles)
         self._nd = len(spec.dims)
         self._const = np.array([f.is_constant for f in self._funcs])
@@ -181,9 +180,10 @@ class MovingObstacle:
         n = mid.anchor.shape[0]
         rot = np.broadcast_to(rot_rows(mid, self._fixed_rot), (n, 3, 3))
         local = [np.broadcast_to(_AXES, (n, 6, 3))]
-        if self.kind.faces is not None:
-            with np.errstate(all="ignore"):
-                local.append(self.kind.faces(mid.dims))
+        with np.errstate(all="ignore"):
+            sides = self.kind.faces(mid.dims)
+        if sides is not None:
+            local.append(sides)
         u_local = np.concatenate(local, axis=1)
         u = np.concatenate([np.einsum("nij,kj->nki", rot, _AXES), u_local], axis=1)  # R w
         w = np.concatenate([np.broadcast_to(_AXES, (n, 6, 3)),

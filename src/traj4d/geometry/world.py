@@ -19,14 +19,8 @@ import numpy as np
 
 from .broadphase import Broadphase, boxes_meeting
 from .flight import Flight
-from .kernels import (
-    clip_open,
-    cone_local_contains,
-    cone_local_min,
-    mesh_segments_hit,
-    unit_sphere_min,
-)
-from .kinds import KINDS, rot_rows
+from .kernels import mesh_segments_hit
+from .kinds import Family, ObstacleKind, kind_of
 from .motion import ObstacleParams, ObstacleSpec, obstacle_at, params_at
 from .moving import MovingObstacle
 from .primitives import MeshObstacle
@@ -34,42 +28,28 @@ from .primitives import MeshObstacle
 
 # -- static groups ------------------------------------------------------------------
 class _Group:
-    """Static obstacles sharing one kernel, evaluated densely (rows x obstacles).
+    """Static obstacles sharing one kernel family, evaluated densely (rows x obstacles).
 
-    The world -> principal transforms of all members are folded into one matrix,
-    so a batch of segments costs two matrix products and a few array operations.
+    The world -> test-coordinate transforms of all members (each kind's
+    ``group_rows``) are folded into one matrix, so a batch of segments costs two
+    matrix products and the family's few array operations.
     """
 
-    def __init__(self, kind: str, ids: list[int], kinds: list[str],
+    def __init__(self, family: Family, ids: list[int], kinds: list[ObstacleKind],
                  params: list[ObstacleParams], aabb: np.ndarray) -> None:
-        self.kind = kind
+        self.family = family
         self.ids = np.array(ids)
         self.aabb = aabb  # (m, 2, 3)
         self.m = len(ids)
+        rows = [kd.group_rows(p) for kd, p in zip(kinds, params, strict=True)]
+        self.k = max(g.shape[0] for g, _, _ in rows)
         mats, offs = [], []
-        if kind == "polytope":
-            planes = []
-            for p, kd in zip(params, kinds, strict=True):
-                args = KINDS[kd].args(p)
-                nrm = args[2] if args[2].ndim == 2 else args[2][0]
-                planes.append((args[1][0], nrm, args[3][0], p.anchor[0]))
-            self.k = max(pl[1].shape[0] for pl in planes)
-            for rot, nrm, off, c in planes:
-                nrm = np.concatenate([nrm, np.zeros((self.k - nrm.shape[0], 3))])
-                off = np.concatenate([off, np.ones(self.k - off.shape[0])])
-                g = nrm @ rot  # (k, 3): n_i . R (p - c)
-                mats.append(g.T)
-                offs.append(off + g @ c)
-        else:
-            for p in params:
-                rot = rot_rows(p)[0]
-                if kind == "ellipsoid":
-                    rot = rot / p.dims[0][:, None]
-                mats.append(rot.T)
-                offs.append(rot @ p.anchor[0])
-            if kind == "cylinder":
-                d = np.stack([p.dims[0] for p in params])
-                self.rb, self.rt, self.L = d[:, :1], d[:, 1:2], d[:, 2:]  # (m, 1)
+        for g, off, _ in rows:
+            pad = self.k - g.shape[0]
+            mats.append(np.concatenate([g, np.zeros((pad, 3))]).T)
+            offs.append(np.concatenate([off, np.full(pad, family.pad_offset)]))
+        extras = [e for _, _, e in rows if e is not None]
+        self.extra = np.stack(extras) if extras else None  # (m, e)
         self.matT = np.ascontiguousarray(np.concatenate(mats, axis=1).T)  # (m * k, 3)
         self.off = np.concatenate(offs)  # (m * k,)
 
@@ -80,31 +60,20 @@ class _Group:
         self, p0: np.ndarray, p1: np.ndarray, members: np.ndarray | None = None
     ) -> np.ndarray:
         """``(r, 3), (r, 3) -> (m, r) bool`` (only the rows of ``members`` when given)."""
-        mat, off, m = self.matT, self.off, self.m
+        mat, off, m, extra = self.matT, self.off, self.m, self.extra
         if members is not None:
             k = mat.shape[0] // self.m
             rows = (members[:, None] * k + np.arange(k)).ravel()
             mat, off, m = mat[rows], off[rows], members.size
+            extra = None if extra is None else extra[members]
         a = (mat @ p0.T - off[:, None]).reshape(m, -1, p0.shape[0])
         d = (mat @ (p1 - p0).T).reshape(m, -1, p0.shape[0])
-        if self.kind == "polytope":
-            return clip_open(-a, d, axis=1)
-        if self.kind == "ellipsoid":
-            return unit_sphere_min(a, d, axis=1) < 1.0
-        rb, rt, L = self.rb, self.rt, self.L
-        if members is not None:
-            rb, rt, L = rb[members], rt[members], L[members]
-        in_slab, dmin = cone_local_min(a, d, rb, rt, L, axis=1)
-        return in_slab & (dmin < 0.0)
+        return self.family.hit(a, d, extra)
 
     def contains(self, pts: np.ndarray) -> np.ndarray:
         """``(r, 3) -> (m, r) bool``."""
-        a = self._shape(self.matT @ pts.T - self.off[:, None])
-        if self.kind == "polytope":
-            return np.all(a < 0.0, axis=1)
-        if self.kind == "ellipsoid":
-            return (a * a).sum(1) < 1.0
-        return cone_local_contains(a, self.rb, self.rt, self.L, axis=1)
+        return self.family.contains(self._shape(self.matT @ pts.T - self.off[:, None]),
+                                    self.extra)
 
 
 class World:
@@ -131,21 +100,21 @@ class World:
 
     # -- construction ------------------------------------------------------------
     def _build_static(self) -> None:
-        by_kernel: dict[str, list[int]] = {"ellipsoid": [], "polytope": [], "cylinder": []}
+        by_family: dict[str, list[int]] = {}
+        families: dict[str, Family] = {}
         for i in self._static_ids:
-            kind = self.specs[i].kind
-            if kind == "mesh":
+            kind = kind_of(self.specs[i].kind)
+            if kind.family is None:  # tested alone, through its primitive (meshes)
                 prim = self._static[i]
                 self._static_meshes.append((i, prim, prim.aabb()))
             else:
-                by_kernel["polytope" if kind in ("cuboid", "pyramid") else kind].append(i)
-        for key, ids in by_kernel.items():
-            if not ids:
-                continue
+                by_family.setdefault(kind.family.name, []).append(i)
+                families[kind.family.name] = kind.family
+        for key, ids in by_family.items():
             params = [params_at(self.specs[i], 0.0) for i in ids]
             aabb = np.stack([self._static[i].aabb() for i in ids])
-            kinds = [self.specs[i].kind for i in ids]
-            self._groups.append(_Group(key, ids, kinds, params, aabb))
+            kinds = [kind_of(self.specs[i].kind) for i in ids]
+            self._groups.append(_Group(families[key], ids, kinds, params, aabb))
 
     # -- properties ----------------------------------------------------------------
     @property

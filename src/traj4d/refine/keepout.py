@@ -34,7 +34,7 @@ import numpy as np
 
 from ..geometry.motion import ObstacleSpec
 from ..trajectory import Trajectory
-from .shapes import Shape, mesh_hull_vertices
+from .shapes import Shape, shape_of
 
 if TYPE_CHECKING:
     from .nlp import RefineNLP
@@ -56,8 +56,7 @@ def add_separating_planes(nlp: RefineNLP, paths: tuple[Trajectory, ...]) -> int:
     horizon = nlp.scenario.grid.horizon
     pairs = 0
     for spec in nlp.scenario.obstacles:
-        hull = mesh_hull_vertices(spec) if spec.kind == "mesh" else None
-        shape = Shape(spec, nlp.start, nlp.L, hull)
+        shape = shape_of(spec, nlp.start, nlp.L)
         speed = shape.top_speed(horizon)
         margin = options.margin + speed * options.moving_margin_time
         ks = np.unique(np.concatenate([
@@ -87,7 +86,7 @@ def add_separating_planes(nlp: RefineNLP, paths: tuple[Trajectory, ...]) -> int:
         warm_sets = _warm_time_sets(spec, ks, warm_times)
         for tt, tw in zip(time_sets, warm_sets, strict=True):
             radial = None
-            if spec.kind == "cylinder":
+            if shape.kind.needs_radial:
                 radial = opti.variable(1, K)
                 opti.subject_to(radial >= 0)
                 opti.subject_to(radial**2 >= shape.radial_sq(n, tt))

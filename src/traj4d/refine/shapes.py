@@ -3,7 +3,8 @@
 A scenario obstacle (``ObstacleSpec``, possibly moving) becomes a :class:`Shape`
 whose pose is a CasADi expression of time and whose support function
 ``max over the obstacle of n . x`` is a smooth closed form or a finite family of
-smooth terms (see :mod:`.keepout` for how the separating planes use them):
+smooth terms, which each kind's module in :mod:`traj4d.geometry.kinds` writes
+(see :mod:`.keepout` for how the separating planes use them):
 
 * ellipsoid ``{X: |X / (a,b,c)| <= 1}``: ``n.c + |diag(a,b,c) R n|`` (exact);
 * cuboid and pyramid: one term per vertex, ``n.c + q_v . (R n)`` (exact);
@@ -15,7 +16,6 @@ smooth terms (see :mod:`.keepout` for how the separating planes use them):
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -23,10 +23,8 @@ import casadi as ca
 import numpy as np
 
 from ..geometry.frames import rotation as np_rotation
+from ..geometry.kinds import ObstacleKind, kind_of
 from ..geometry.motion import Constant, ObstacleSpec, TimeExpression, TrackCoordinate
-
-_SUPPORT_EPS = 1e-9  # keeps the ellipsoid's support norm differentiable (reference lengths)
-_MAX_HULL_VERTICES = 48
 
 
 def time_function(f: Any, t: Any) -> Any:
@@ -72,6 +70,13 @@ def rotation(phi: Any, theta: Any, psi: Any) -> list[list[Any]]:
 
 
 
+def kind_angles(spec: ObstacleSpec, values: list[Any]) -> list[Any]:
+    """The angles ``(phi, theta, psi)`` with those the kind does not take set to 0."""
+    taken = kind_of(spec.kind).angles
+    return [v if name in taken else 0.0 for name, v in zip(("phi", "theta", "psi"), values,
+                                                              strict=True)]
+
+
 @dataclass(frozen=True)
 class Shape:
     """One obstacle in the NLP's scaled coordinates ``(x - start) / L``."""
@@ -79,19 +84,19 @@ class Shape:
     spec: ObstacleSpec
     origin: np.ndarray  # (3,) world start point
     scale: float  # reference length L
-    hull: np.ndarray | None = None  # (V, 3) mesh hull vertices in file coordinates
+    hull: np.ndarray | None = None  # (V, 3) a non-convex kind's outer hull, file coordinates
+
+    @property
+    def kind(self) -> ObstacleKind:
+        return kind_of(self.spec.kind)
 
     def pose(self, t: Any) -> tuple[list[Any], list[list[Any]], list[Any]]:
-        """Scaled anchor, rotation and scaled dims at time(s) ``t``."""
+        """Scaled anchor, rotation and scaled dims at time(s) ``t`` (a factor such as a
+        mesh's scale is divided by ``L`` too: it multiplies file lengths)."""
         s = self.spec
         c = [(time_function(f, t) - self.origin[i]) / self.scale for i, f in enumerate(s.anchor)]
-        ang = [time_function(f, t) for f in s.angles]
-        if s.kind == "cylinder":
-            ang[2] = 0.0
-        rot = rotation(*ang)
-        dims = [time_function(f, t) for f in s.dims]
-        if s.kind != "mesh":
-            dims = [d / self.scale for d in dims]
+        rot = rotation(*kind_angles(s, [time_function(f, t) for f in s.angles]))
+        dims = [time_function(f, t) / self.scale for f in s.dims]
         return c, rot, dims
 
     def _frame(self, n: Any, t: Any) -> tuple[Any, list[Any], list[Any]]:
@@ -102,7 +107,7 @@ class Shape:
         return nc, w, dims
 
     def radial_sq(self, n: Any, t: Any) -> Any:
-        """Cylinder: ``|(R n)_XY|^2``, the square of the end circles' support factor."""
+        """``|(R n)_XY|^2``, the square of the radial variable of a kind that needs one."""
         _, w, _ = self._frame(n, t)
         return w[0] ** 2 + w[1] ** 2
 
@@ -110,37 +115,13 @@ class Shape:
         """Terms whose maximum bounds ``n . x`` over the obstacle at time ``t``.
 
         ``n`` is ``(3, K)`` (CasADi or numeric), ``t`` a number or ``(1, K)``.
-        ``radial`` (cylinder only): a quantity ``>= |(R n)_XY|``, e.g. an auxiliary
-        variable ``rho`` with ``rho >= 0, rho^2 >= radial_sq``, which keeps the
-        constraint smooth where the plane is perpendicular to the axis (the norm's
-        kink); without it the norm itself is used (numeric evaluation).
+        ``radial`` (kinds with ``needs_radial``): a quantity ``>= |(R n)_XY|``, e.g. an
+        auxiliary variable ``rho`` with ``rho >= 0, rho^2 >= radial_sq``, which keeps
+        the constraint smooth where the norm has its kink; without it the norm itself
+        is used (numeric evaluation).
         """
         nc, w, dims = self._frame(n, t)
-        kind = self.spec.kind
-        if kind == "ellipsoid":
-            a, b, cc = dims
-            return [nc + ca.sqrt((a * w[0]) ** 2 + (b * w[1]) ** 2 + (cc * w[2]) ** 2
-                                 + _SUPPORT_EPS**2)]
-        if kind == "cuboid":
-            hx, hy, hz = (d / 2 for d in dims)
-            return [
-                nc + sx * hx * w[0] + sy * hy * w[1] + sz * hz * w[2]
-                for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)
-            ]
-        if kind == "pyramid":
-            hx, hy, height = dims[0] / 2, dims[1] / 2, dims[2]
-            terms = [nc + sx * hx * w[0] + sy * hy * w[1] for sx in (-1, 1) for sy in (-1, 1)]
-            return [*terms, nc + height * w[2]]
-        if kind == "cylinder":
-            rb, rt, height = dims
-            rho = ca.sqrt(w[0] ** 2 + w[1] ** 2) if radial is None else radial
-            return [nc + rb * rho, nc + height * w[2] + rt * rho]
-        if kind == "mesh":
-            k = dims[0] / self.scale
-            q = self.hull
-            return [nc + k * (q[v, 0] * w[0] + q[v, 1] * w[1] + q[v, 2] * w[2])
-                    for v in range(q.shape[0])]
-        raise ValueError(f"unknown obstacle kind {kind!r}")
+        return self.kind.support_terms(nc, w, dims, ca.sqrt, radial, self.hull)
 
     def bounding_sphere(self, t: np.ndarray) -> tuple[np.ndarray, float]:
         """World centres ``(len(t), 3)`` (the anchor) and one radius around them."""
@@ -148,17 +129,7 @@ class Shape:
         t = np.asarray(t, float)
         centres = np.stack([np.broadcast_to(f.value(t), t.shape) for f in s.anchor], axis=1)
         dims = [float(np.max(np.abs(f.value(t)))) for f in s.dims]
-        if s.kind == "ellipsoid":
-            r = max(dims)
-        elif s.kind == "cuboid":
-            r = 0.5 * math.sqrt(sum(d * d for d in dims))
-        elif s.kind == "cylinder":
-            r = math.hypot(max(dims[0], dims[1]), dims[2])
-        elif s.kind == "pyramid":
-            r = max(0.5 * math.hypot(dims[0], dims[1]), dims[2])
-        else:
-            r = dims[0] * float(np.max(np.linalg.norm(self.hull, axis=1)))
-        return centres, r
+        return centres, self.kind.keepout_radius(dims, self.hull)
 
     def top_speed(self, horizon: float) -> float:
         """Largest anchor speed seen over [0, horizon] (sampled), length units / s."""
@@ -169,25 +140,7 @@ class Shape:
         return float(np.max(np.linalg.norm(np.diff(p, axis=0), axis=1) / np.diff(t)))
 
 
-def mesh_hull_vertices(spec: ObstacleSpec) -> np.ndarray:
-    """Vertices ``(V, 3)`` (file coordinates) of a convex outer bound of a mesh obstacle.
-
-    The convex hull when it has at most ``_MAX_HULL_VERTICES`` vertices, else the
-    8 corners of a box on the principal axes of the vertices (it holds them all,
-    hence the hull).
-    """
-    mesh = spec.mesh
-    verts = np.asarray(mesh.vertices, float)
-    try:
-        hull = np.asarray(mesh.convex_hull.vertices, float)
-    except Exception:  # noqa: BLE001 - any failure of the hull: fall back to the box
-        hull = verts
-    if hull.shape[0] <= _MAX_HULL_VERTICES:
-        return hull
-    mean = verts.mean(axis=0)
-    _, _, axes = np.linalg.svd(verts - mean, full_matrices=False)
-    local = (verts - mean) @ axes.T
-    lo, hi = local.min(axis=0), local.max(axis=0)
-    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
-                        for z in (lo[2], hi[2])])
-    return corners @ axes + mean
+def shape_of(spec: ObstacleSpec, origin: np.ndarray, scale: float) -> Shape:
+    """The :class:`Shape` of ``spec``, with its kind's outer hull when it has one."""
+    hull = None if spec.mesh is None else kind_of(spec.kind).outer_hull(spec.mesh)
+    return Shape(spec, origin, scale, hull)

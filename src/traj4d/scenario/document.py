@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, Union
 
 from pydantic import (
     AfterValidator,
@@ -21,12 +21,14 @@ from pydantic import (
     Field,
     PlainValidator,
     ValidationInfo,
+    create_model,
     model_validator,
 )
 from pydantic_core import PydanticCustomError
 
 from ..errors import ExpressionError
 from ..expressions import parse_expression
+from ..geometry.kinds import KINDS, ObstacleKind
 from .limits import GRAVITY
 from .quoting import _show, _type_name
 
@@ -241,60 +243,33 @@ class _Obstacle(_Model):
     theta: TimeValue = 0.0
 
 
-class _Ellipsoid(_Obstacle):
-    type: Literal["ellipsoid"]
-    center: Vec3 | None = None
-    semi_axes: Pos3
-    psi: TimeValue = 0.0
-
-
-class _Cuboid(_Obstacle):
-    type: Literal["cuboid"]
-    center: Vec3 | None = None
-    size: Pos3
-    psi: TimeValue = 0.0
-
-
-class _Cylinder(_Obstacle):
-    type: Literal["cylinder"]
-    base: Vec3 | None = None
-    radius_bottom: TimePos
-    radius_top: TimeNonNeg
-    height: TimePos
-
-
-class _Pyramid(_Obstacle):
-    type: Literal["pyramid"]
-    base: Vec3 | None = None
-    base_size: Pos2
-    height: TimePos
-    psi: TimeValue = 0.0
-
-
-class _Mesh(_Obstacle):
-    type: Literal["mesh"]
-    file: Text
-    position: Vec3 | None = None
-    psi: TimeValue = 0.0
-    scale: PosNum = 1.0
-
-
-_OBSTACLE_MODELS: dict[str, type[_Obstacle]] = {
-    "ellipsoid": _Ellipsoid,
-    "cuboid": _Cuboid,
-    "cylinder": _Cylinder,
-    "pyramid": _Pyramid,
-    "mesh": _Mesh,
+_SIZE_TYPES: dict[tuple[int, str, bool], Any] = {
+    (3, ">", True): Pos3,
+    (2, ">", True): Pos2,
+    (0, ">", True): TimePos,
+    (0, ">=", True): TimeNonNeg,
+    (0, ">", False): PosNum,
 }
-_ANCHOR_FIELD = {
-    "ellipsoid": "center",
-    "cuboid": "center",
-    "cylinder": "base",
-    "pyramid": "base",
-    "mesh": "position",
-}
+
+
+def _kind_model(kind: ObstacleKind) -> type[_Obstacle]:
+    """The validation model of one obstacle kind, from the fields the kind declares."""
+    fields: dict[str, Any] = {"type": (Literal[kind.name], ...)}  # type: ignore[valid-type]
+    if kind.file is not None:
+        fields[kind.file] = (Text, ...)
+    fields[kind.anchor] = (Vec3 | None, None)
+    for param in kind.sizes:
+        annotation = _SIZE_TYPES[(param.count, param.rule, param.varies)]
+        fields[param.name] = (annotation, ... if param.default is None else param.default)
+    if "psi" in kind.angles:
+        fields["psi"] = (TimeValue, 0.0)
+    return create_model(f"_{kind.name.capitalize()}", __base__=_Obstacle, **fields)
+
+
+_OBSTACLE_MODELS: dict[str, type[_Obstacle]] = {name: _kind_model(k) for name, k in KINDS.items()}
+_ANCHOR_FIELD = {name: k.anchor for name, k in KINDS.items()}
 _ObstacleModel = Annotated[
-    _Ellipsoid | _Cuboid | _Cylinder | _Pyramid | _Mesh, Field(discriminator="type")
+    Union[tuple(_OBSTACLE_MODELS.values())], Field(discriminator="type")  # noqa: UP007
 ]
 
 

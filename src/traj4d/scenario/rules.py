@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from ..expressions import Expression
+from ..geometry.kinds import kind_of
 from ..geometry.motion import Constant, ObstacleSpec, TimeExpression, Track, load_mesh
 from ..grid import GridError, SearchFrame, SearchGrid, check_extents, point_counts, search_frame
 from ..vehicle import SpeedField, VehicleLimits
@@ -299,33 +300,25 @@ def _build_obstacle(index: int, raw: _Obstacle, grid: _Grid, base_dir: Path) -> 
     else:
         raise _Rule(f"{path}.{anchor_key}", "is required (or give a track)")
 
-    def tf(key: str, value: Any, op: str | None) -> Any:
-        return _time_function(value, f"{path}.{key}", grid, op=op)
-
+    definition = kind_of(kind)
+    dims: list[Any] = []
+    for param in definition.sizes:
+        value = getattr(raw, param.name)
+        values = [value] if param.count == 0 else list(value)
+        for key, v in zip(param.keys(), values, strict=True):
+            if param.varies:
+                dims.append(_time_function(v, f"{path}.{key}", grid, op=param.rule))
+            else:
+                dims.append(Constant(float(v)))
     mesh = None
-    if kind == "ellipsoid":
-        dims = tuple(tf(f"semi_axes[{i}]", v, ">") for i, v in enumerate(raw.semi_axes))
-    elif kind == "cuboid":
-        dims = tuple(tf(f"size[{i}]", v, ">") for i, v in enumerate(raw.size))
-    elif kind == "cylinder":
-        dims = (
-            tf("radius_bottom", raw.radius_bottom, ">"),
-            tf("radius_top", raw.radius_top, ">="),
-            tf("height", raw.height, ">"),
-        )
-    elif kind == "pyramid":
-        dims = (
-            *(tf(f"base_size[{i}]", v, ">") for i, v in enumerate(raw.base_size)),
-            tf("height", raw.height, ">"),
-        )
-    else:
-        dims = (Constant(float(raw.scale)),)
-        mesh = _load_mesh(raw.file, base_dir, f"{path}.file")
+    if definition.file is not None:
+        mesh = _load_mesh(getattr(raw, definition.file), base_dir, f"{path}.{definition.file}")
     angles = tuple(
         _time_function(getattr(raw, key, 0.0), f"{path}.{key}", grid, factor=_DEG)
         for key in ("phi", "theta", "psi")
     )
-    return ObstacleSpec(kind=kind, name=name, anchor=anchor, dims=dims, angles=angles, mesh=mesh)
+    return ObstacleSpec(kind=kind, name=name, anchor=anchor, dims=tuple(dims), angles=angles,
+                        mesh=mesh)
 
 
 #: the largest cost a flight may reach: far below float64's ~1.8e308, so that sums
@@ -456,6 +449,7 @@ def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Sc
             else DynamicWeight(far=dw.far, near=dw.near, radius=dw.radius),
         ),
         obstacles=tuple(obstacles),
-        input_files=tuple(str(_input_path(raw.file, base_dir)) for raw in doc.obstacles
-                          if raw.type == "mesh"),
+        input_files=tuple(str(_input_path(getattr(raw, file), base_dir))
+                          for raw in doc.obstacles
+                          if (file := kind_of(raw.type).file) is not None),  # type: ignore[attr-defined]
     )

@@ -1,0 +1,30 @@
+"""The obstacle kinds: one module each (:mod:`.base` says what a kind owns).
+
+``KINDS`` maps a scenario's ``type`` to its kind. To add a kind, write its module
+here (a subclass of :class:`ObstacleKind`) and register it in ``_ALL``.
+"""
+
+from __future__ import annotations
+
+from .base import Family, ObstacleKind, Param, rot_rows
+from .cuboid import CuboidKind
+from .cylinder import CylinderKind
+from .ellipsoid import EllipsoidKind
+from .mesh import MeshKind
+from .pyramid import PyramidKind
+
+_ALL: tuple[ObstacleKind, ...] = (EllipsoidKind(), CuboidKind(), CylinderKind(), PyramidKind(),
+                                  MeshKind())
+
+KINDS: dict[str, ObstacleKind] = {k.name: k for k in _ALL}
+
+
+def kind_of(name: str) -> ObstacleKind:
+    """The kind called ``name`` (a scenario's obstacle ``type``)."""
+    try:
+        return KINDS[name]
+    except KeyError:
+        raise ValueError(f"unknown obstacle kind {name!r}") from None
+
+
+__all__ = ["KINDS", "Family", "ObstacleKind", "Param", "kind_of", "rot_rows"]
