@@ -23,6 +23,8 @@ ROOT = Path(__file__).resolve().parents[1]
 # result.py sits with trajectory (it may import trajectory only); expressions imports errors.
 # grid.py (the search grid, issue 9) sits below geometry: scenario, search, verification,
 # refine, plotting and geometry/frames.py may all read it; it imports only numpy.
+# kinematics.py (the constant-acceleration flight law, issue 9) sits beside it, below
+# trajectory, geometry and refine, which all fly by it; it imports only numpy.
 DESIGN_LAYERS = [
     "__main__",
     "cli",
@@ -32,7 +34,7 @@ DESIGN_LAYERS = [
     "scenario",
     "result",
     "geometry | vehicle | trajectory",
-    "grid",
+    "grid | kinematics",
     "expressions | options",
     "errors",
 ]

@@ -2,8 +2,10 @@
 
 docs/result-format.md fixes the motion between two samples: the straight segment,
 speed changing linearly in time, so ``t[k+1] - t[k] = 2 |p[k+1] - p[k]| /
-(v[k] + v[k+1])`` (eq. 56-57). This module owns that rule: interpolation at any
-time, per-segment quantities and the metrics.
+(v[k] + v[k+1])`` (eq. 56-57); :mod:`traj4d.kinematics` owns that law. This module
+applies it to samples: timing them from their positions, interpolation at any
+time (normalized by each segment's straight length), per-segment quantities and
+the metrics.
 """
 
 from __future__ import annotations
@@ -11,6 +13,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from . import kinematics
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -54,7 +58,7 @@ class Trajectory:
         p = np.asarray(points, float)
         v = np.asarray(speeds, float)
         lengths = np.linalg.norm(np.diff(p, axis=0), axis=1)
-        t = np.concatenate([[0.0], np.cumsum(2 * lengths / (v[:-1] + v[1:]))])
+        t = np.concatenate([[0.0], np.cumsum(kinematics.duration(lengths, v[:-1], v[1:]))])
         return cls.from_points(t, p, v)
 
     def __len__(self) -> int:
@@ -90,18 +94,20 @@ class Trajectory:
         return {"distance": self.distance, "time": self.duration, "cost": self.cost(kd, kt)}
 
     def position_at(self, times: np.ndarray) -> np.ndarray:
-        """(m, 3) positions at ``times`` under constant acceleration per segment."""
+        """(m, 3) positions at ``times`` under constant acceleration per segment.
+
+        Times outside the samples are clamped to the first or last segment's ends;
+        the distance flown is normalized by the segment's straight length (0 for
+        a segment of no length) and clipped to the segment."""
         times = np.asarray(times, float)
         k = np.clip(np.searchsorted(self.t, times, side="right") - 1, 0, max(len(self) - 2, 0))
         if len(self) < 2:
             return np.repeat(self.points[:1], times.size, axis=0)
         dt = self.t[k + 1] - self.t[k]
         tau = np.clip(times - self.t[k], 0.0, dt)
-        v0, v1 = self.v[k], self.v[k + 1]
-        acc = np.where(dt > 0, (v1 - v0) / np.where(dt > 0, dt, 1.0), 0.0)
-        s = v0 * tau + 0.5 * acc * tau**2
-        length = self.segment_lengths[k]
-        frac = np.where(length > 0, s / np.where(length > 0, length, 1.0), 0.0)
-        frac = np.clip(frac, 0.0, 1.0)
+        v0 = self.v[k]
+        acc = kinematics.acceleration(v0, self.v[k + 1], dt)
+        s = kinematics.distance(v0, acc, tau, square_first=True)
+        frac = kinematics.fraction(s, self.segment_lengths[k])
         p = self.points
-        return p[k] + frac[:, None] * (p[k + 1] - p[k])
+        return kinematics.along(p[k], p[k + 1], frac)

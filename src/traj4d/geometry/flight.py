@@ -1,8 +1,9 @@
 """The vehicle's flight along a batch of straight segments (docs/result-format.md).
 
 Each segment is flown from ``t0`` to ``t1`` with speed linear in time from ``v0``
-to ``v1`` (constant acceleration); :meth:`Flight.position` gives where the
-vehicle is at any time, normalized to reach ``p1`` at ``t1`` exactly.
+to ``v1`` (constant acceleration, the law of :mod:`traj4d.kinematics`);
+:meth:`Flight.position` gives where the vehicle is at any time, normalized by the
+distance the speed profile covers so that it reaches ``p1`` at ``t1`` exactly.
 """
 
 from __future__ import annotations
@@ -10,6 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from .. import kinematics
 
 
 @dataclass(frozen=True)
@@ -30,8 +33,8 @@ class Flight:
         t0, t1, v0, v1 = (np.broadcast_to(np.asarray(a, float), (n,)).copy()
                           for a in (t0, t1, v0, v1))
         dt = t1 - t0
-        acc = np.where(dt > 0, (v1 - v0) / np.where(dt > 0, dt, 1.0), 0.0)
-        s_total = 0.5 * (v0 + v1) * np.maximum(dt, 0.0)
+        acc = kinematics.acceleration(v0, v1, dt)
+        s_total = kinematics.profile_distance(v0, v1, dt)
         return Flight(p0, p1, t0, t1, v0, acc, s_total)
 
     def subset(self, idx: np.ndarray) -> Flight:
@@ -39,16 +42,15 @@ class Flight:
                          ("p0", "p1", "t0", "t1", "v0", "acc", "s_total")))
 
     def position(self, seg: np.ndarray, t: np.ndarray) -> np.ndarray:
-        """``(k, 3)`` positions of segments ``seg`` at times ``t`` (clipped to the flight)."""
+        """``(k, 3)`` positions of segments ``seg`` at times ``t`` (clipped to the flight).
+
+        A segment whose speed profile covers no distance (both speeds 0) moves
+        linearly in time instead."""
         t0, t1 = self.t0[seg], self.t1[seg]
         dt = t1 - t0
         tau = np.clip(t - t0, 0.0, np.maximum(dt, 0.0))
-        s = self.v0[seg] * tau + 0.5 * self.acc[seg] * tau * tau
-        st = self.s_total[seg]
+        s = kinematics.distance(self.v0[seg], self.acc[seg], tau)
         with np.errstate(divide="ignore", invalid="ignore"):
-            frac = np.where(st > 0, s / np.where(st > 0, st, 1.0),
-                            np.where(dt > 0, tau / np.where(dt > 0, dt, 1.0), 0.0))
-        frac = np.clip(frac, 0.0, 1.0)
-        a = self.p0[seg]
-        return a + frac[:, None] * (self.p1[seg] - a)
+            frac = kinematics.fraction(s, self.s_total[seg], fallback=kinematics.fraction(tau, dt))
+        return kinematics.along(self.p0[seg], self.p1[seg], frac)
 

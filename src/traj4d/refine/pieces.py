@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import kinematics
 from ..trajectory import Trajectory
 
 SAMPLE_SPACING = 1.0
@@ -74,31 +75,41 @@ def node_count(t_f: float, preferred: int) -> int:
 def samples_from_nodes(points: np.ndarray, speeds: np.ndarray, pieces: Pieces) -> Trajectory:
     """docs/result-format.md samples from node positions ``(N+1, 3)`` and speeds ``(N+1,)``.
 
-    Each node interval is flown straight with constant acceleration in time
-    ``2 |dp| / (v0 + v1)``; it is cut at the times ``pieces.boundaries(time)``, so
-    the pieces obey the same rule exactly (the distance covered by time ``tau`` is
-    ``v0 tau + a tau^2 / 2``) and are at most 1 s long.
+    Each node interval is flown straight with constant acceleration
+    (:mod:`traj4d.kinematics`) in time ``2 |dp| / (v0 + v1)``; it is cut at the times
+    ``pieces.boundaries(time)``, so the pieces obey the same law exactly (the
+    distance covered by time ``tau`` is ``v0 tau + a tau^2 / 2``, its share of the
+    interval normalized by the interval's length) and are at most 1 s long.
     """
     p = np.asarray(points, float)
     v = np.maximum(np.asarray(speeds, float), 0.0)
-    ts, ps, vs = [0.0], [p[0]], [v[0]]
-    t = 0.0
-    for k in range(len(p) - 1):
-        d = p[k + 1] - p[k]
-        length = float(np.linalg.norm(d))
-        vsum = v[k] + v[k + 1]
-        if vsum <= 0:
-            raise ValueError(f"segment {k}: both end speeds are 0")
-        dt = 2.0 * length / vsum
-        acc = (v[k + 1] - v[k]) / dt if dt > 0 else 0.0
-        taus = pieces.boundaries(dt)
-        for tau in taus[1:-1]:
-            s = v[k] * tau + 0.5 * acc * tau * tau
-            ts.append(t + tau)
-            ps.append(p[k] + (s / length) * d if length > 0 else p[k])
-            vs.append(v[k] + acc * tau)
-        t += dt
-        ts.append(t)
-        ps.append(p[k + 1])
-        vs.append(v[k + 1])
-    return Trajectory.from_points(np.array(ts), np.array(ps), np.array(vs))
+    d = p[1:] - p[:-1]
+    # one row at a time, as the 1-D norm rounds (a (m, 3) norm sums in its own way)
+    length = np.array([np.linalg.norm(row) for row in d], dtype=float)
+    v0, v1 = v[:-1], v[1:]
+    stopped = np.flatnonzero(v0 + v1 <= 0)
+    if stopped.size:
+        raise ValueError(f"segment {stopped[0]}: both end speeds are 0")
+    dt = kinematics.duration(length, v0, v1)
+    acc = kinematics.acceleration(v0, v1, dt)
+    t_node = np.concatenate([[0.0], np.cumsum(dt)])
+    # the inner cut times of each interval, and the interval each belongs to
+    inner = [pieces.boundaries(x)[1:-1] for x in dt]
+    counts = np.array([a.size for a in inner], dtype=int)
+    seg = np.repeat(np.arange(dt.size), counts)
+    tau = np.concatenate(inner) if inner else np.zeros(0)
+    s = kinematics.distance(v0[seg], acc[seg], tau)
+    moved = length[seg] > 0
+    frac = kinematics.fraction(s, length[seg], clip=False)
+    p_in = np.where(moved[:, None], kinematics.along(p[:-1][seg], p[1:][seg], frac), p[:-1][seg])
+    # interleave: node 0, the inner samples of interval 0, node 1, ...
+    is_node = np.zeros(1 + counts.sum() + counts.size, dtype=bool)
+    is_node[np.concatenate([[0], np.cumsum(counts + 1)])] = True
+    ts = np.empty(is_node.size)
+    ps = np.empty((is_node.size, 3))
+    vs = np.empty(is_node.size)
+    ts[is_node], ps[is_node], vs[is_node] = t_node, p, v
+    ts[~is_node] = t_node[seg] + tau
+    ps[~is_node] = p_in
+    vs[~is_node] = kinematics.speed(v0[seg], acc[seg], tau)
+    return Trajectory.from_points(ts, ps, vs)
