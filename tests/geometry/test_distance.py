@@ -39,6 +39,8 @@ import trimesh
 
 from traj4d.geometry import distance as dist_mod
 from traj4d.geometry.distance import (
+    POINT_DISTANCE,
+    SEGMENT_DISTANCE,
     cone_point_distance,
     cone_segment_distance,
     ellipsoid_point_distance,
@@ -50,6 +52,8 @@ from traj4d.geometry.distance import (
 )
 from traj4d.geometry.frames import rotation
 from traj4d.geometry.kernels import cuboid_planes, mesh_contains
+from traj4d.geometry.kinds import KINDS
+from traj4d.geometry.motion import ObstacleParams
 from traj4d.geometry.primitives import (
     Cuboid,
     Cylinder,
@@ -404,6 +408,8 @@ def _fields(prim) -> dict:
 
 
 def test_cone_caps_apex_and_axis() -> None:
+    """Points on the axis beyond either end, segments across the axis beyond them
+    (over an apex the apex is nearest), segments through the apex."""
     rng = np.random.default_rng(4)
     for _ in range(5):
         phi, theta, _ = random_angles(rng)
@@ -422,16 +428,15 @@ def test_cone_caps_apex_and_axis() -> None:
             np.testing.assert_allclose(tgt.pt(below), m, atol=1e-12 * L)
             np.testing.assert_allclose(tgt.pt(above), m, atol=1e-12 * L)
             assert np.all(tgt.pt(_world(prim, [[0, 0, 0.5 * L]])) == 0)
-            # horizontal segments across the axis just above the top / below the bottom
-            # (over an apex the apex is the closest point)
+            # horizontal segments across the axis above the top and below the bottom
             half = 200.0
             for h in (L + m, -m):
                 a = _world(prim, np.stack([z - half, z, h], 1))
                 b = _world(prim, np.stack([z + half, z, h], 1))
                 got, alpha = tgt.seg(a, b)
                 np.testing.assert_allclose(got, m, atol=1e-12 * L)
-                if prim.radius_top == 0 and h[0] > L:
-                    np.testing.assert_allclose(alpha, 0.5, atol=1e-9)
+                if (prim.radius_top == 0 and h[0] > L) or (prim.radius_bottom == 0 and h[0] < 0):
+                    np.testing.assert_allclose(alpha, 0.5, atol=1e-9)  # the apex is nearest
         # through the apex from outside to outside: touching only there
         d = np.array([1.0, 0, 0.2])  # flatter than the side (slope 150 / 80)
         a = _world(cone, np.array([[0, 0, 150.0]]) - 100 * d)
@@ -451,11 +456,11 @@ def test_segments_inside_or_through_are_zero() -> None:
         box = tgt.aabb()
         p0, p1 = random_segments(tgt.prim, 3000, rng)
         d, a = tgt.seg(p0, p1)
-        if isinstance(tgt.prim, MeshObstacle):
-            hit = tgt.prim.segments_hit(p0, p1)
-        else:
-            hit = tgt.prim.segments_hit(p0, p1)  # open interior met: exactly 0
-        assert np.all(d[hit] == 0), kind
+        hit = tgt.prim.segments_hit(p0, p1)
+        if isinstance(tgt.prim, MeshObstacle):  # conservative: touching within 1e-9 counts
+            assert np.all(d[hit] <= 1e-9 * tgt.size), kind
+        else:  # the open interior is met: exactly 0
+            assert np.all(d[hit] == 0), kind
         at = tgt.pt(p0[hit] + a[hit, None] * (p1 - p0)[hit])
         assert np.all(at <= 1e-12 * tgt.size), kind
         assert np.all(d[~hit] >= 0) and 0.05 < hit.mean() < 0.9
@@ -561,6 +566,46 @@ def test_per_row_parameters_match_one_at_a_time(kind: str) -> None:
         np.testing.assert_allclose(pd[sl], fns[1](p0[sl], *r), rtol=0, atol=1e-12 * 300)
         pa = fns[1](p0[sl] + a[sl, None] * (p1 - p0)[sl], *r)
         np.testing.assert_allclose(pa, d[sl], rtol=0, atol=1e-11 * prims[i].bounding_radius)
+
+
+def _params_row(prim) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(anchor, dims, angles)`` of a primitive as :mod:`.kinds` reads them."""
+    if isinstance(prim, Ellipsoid):
+        return np.array(prim.center), np.array(prim.semi_axes), np.array(
+            [prim.phi, prim.theta, prim.psi])
+    if isinstance(prim, Cuboid):
+        return np.array(prim.center), np.array(prim.size), np.array(
+            [prim.phi, prim.theta, prim.psi])
+    if isinstance(prim, Pyramid):
+        return np.array(prim.base), np.array([*prim.base_size, prim.height]), np.array(
+            [prim.phi, prim.theta, prim.psi])
+    return np.array(prim.base), np.array([prim.radius_bottom, prim.radius_top, prim.height]), \
+        np.array([prim.phi, prim.theta, 0.0])
+
+
+@pytest.mark.parametrize("kind", ["ellipsoid", "cuboid", "pyramid", "cylinder"])
+def test_kind_tables_take_the_kinds_kernel_arguments(kind: str) -> None:
+    """``SEGMENT_DISTANCE[kind](p0, p1, *KINDS[kind].args(params))``: one obstacle per
+    row (a moving obstacle at many times), as the world calls the hit kernels."""
+    rng = np.random.default_rng(len(kind) + 40)
+    src = {"cylinder": "frustum"}.get(kind, kind)
+    prims = [make_target(src, rng).prim for _ in range(4)]
+    segs = [random_segments(p, 40, rng) for p in prims]
+    p0 = np.concatenate([s[0] for s in segs])
+    p1 = np.concatenate([s[1] for s in segs])
+    cols = [np.repeat(np.stack([_params_row(p)[j] for p in prims]), 40, axis=0)
+            for j in range(3)]
+    args = KINDS[kind].args(ObstacleParams(*cols))
+    d, a = SEGMENT_DISTANCE[kind](p0, p1, *args)
+    pd = POINT_DISTANCE[kind](p0, *args)
+    for i, prim in enumerate(prims):
+        sl = slice(40 * i, 40 * (i + 1))
+        tgt = Target(prim)
+        di, _ = tgt.seg(p0[sl], p1[sl])
+        np.testing.assert_allclose(d[sl], di, rtol=0, atol=1e-11 * tgt.size)
+        np.testing.assert_allclose(pd[sl], tgt.pt(p0[sl]), rtol=0, atol=1e-11 * tgt.size)
+        at = tgt.pt(p0[sl] + a[sl, None] * (p1 - p0)[sl])
+        np.testing.assert_allclose(at, d[sl], rtol=0, atol=1e-11 * tgt.size)
 
 
 def test_chunking_does_not_change_results(monkeypatch) -> None:
