@@ -61,7 +61,7 @@ _BISECT_ROOT = 44  # bisections of the ellipsoid root bracket (then Newton polis
 _NEWTON_ROOT = 3
 _BISECT_CONE = 48  # bisections of alpha for the cone: 2^-48 of the segment
 _CHUNK_ELEMS = 150_000  # rows x triangles per mesh chunk: ~1.2 MB per temporary
-_ROWS = 32768  # rows per chunk for the convex kinds: bounded temporaries, cache-sized
+_ROWS = 16384  # rows per chunk for the convex kinds: temporaries under ~60 MB
 
 Comps = tuple[np.ndarray, np.ndarray, np.ndarray]
 
