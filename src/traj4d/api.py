@@ -115,7 +115,7 @@ class Planner:
             return Result(s.name, Status.ERROR, _internal(
                 f"the search's path failed verification ({check.violations[0].message})"),
                 metrics=metrics)
-        metrics["coarse"] = coarse.metrics(s.cost.kd, s.cost.kt)
+        metrics["coarse"] = trajectory_metrics(s, coarse)
         if not refine:
             return Result(s.name, Status.OK, "", coarse=coarse, metrics=metrics)
         return _refine(s, coarse, metrics, watch)
@@ -167,9 +167,17 @@ def _refine(s: Scenario, coarse: Trajectory, metrics: dict, watch: Stopwatch) ->
         metrics[f"refine_{key}"] = value
     if out.status != "ok":
         return Result(s.name, Status.REFINE_FAILED, out.message, coarse=coarse, metrics=metrics)
-    metrics["refined"] = out.trajectory.metrics(s.cost.kd, s.cost.kt)
+    metrics["refined"] = trajectory_metrics(s, out.trajectory)
     return Result(s.name, Status.OK, out.message, coarse=coarse, refined=out.trajectory,
                   metrics=metrics)
+
+
+def trajectory_metrics(s: Scenario, traj: Trajectory) -> dict[str, Any]:
+    """Distance, time, cost (eq. 1) and the closest approach to any obstacle."""
+    from .geometry.clearance import clearance_metrics
+
+    return {**traj.metrics(s.cost.kd, s.cost.kt),
+            **clearance_metrics(s.world, traj.t, traj.points, traj.v)}
 
 
 def _internal(what: str) -> str:

@@ -179,6 +179,12 @@ def summarize(result, out: str | None = None) -> str:
             f"Refined: flight {r['time']:.1f} s over {r['distance']:.1f}, cost {r['cost']:.1f}"
             f" ({m.get('refine_seconds', 0.0):.2f} s)."
         )
+    best = m.get("refined" if not result.refined.is_empty else "coarse", {})
+    if best.get("clearance") is not None:
+        parts.append(
+            f"Closest approach: {best['clearance']:.1f} from {best['clearance_obstacle']!r}"
+            f" at t {best['clearance_time']:.1f} s."
+        )
     parts.append(
         f"Search: {m.get('expansions', 0)} expansions, {m.get('search_seconds', 0.0):.3f} s."
     )

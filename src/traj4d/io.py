@@ -25,6 +25,9 @@ from .trajectory import Trajectory
 FORMAT = 1
 COLUMNS = ("t", "x", "y", "h", "v")
 TRAJECTORY_METRICS = ("distance", "time", "cost")
+#: the closest approach (optional: results written before margins lack it; null without
+#: obstacles)
+CLEARANCE_METRICS = ("clearance", "clearance_obstacle", "clearance_time")
 SEARCH_METRICS = ("expansions", "search_seconds", "refine_seconds")
 INLINE = ("coarse", "refined")  # written on one line each, at any level
 TOP_KEYS = ("format", "scenario", "status", "message", "coarse", "refined", "metrics")
@@ -72,7 +75,7 @@ def _trajectory_metrics(stored: Any, traj: Trajectory, kind: str) -> dict[str, A
     missing = [k for k in TRAJECTORY_METRICS if k not in stored]
     if missing:
         raise ValueError(f"result metrics.{kind} lacks {', '.join(missing)}")
-    return _ordered(stored, TRAJECTORY_METRICS)
+    return _ordered(stored, TRAJECTORY_METRICS + CLEARANCE_METRICS)
 
 
 def result_to_json(result: Result) -> dict[str, Any]:
@@ -200,7 +203,16 @@ class _Reader:
             sub = self.obj(self.get(d, kind, "metrics."), f"metrics.{kind}")
             for key in TRAJECTORY_METRICS:
                 self.number(self.get(sub, key, f"metrics.{kind}."), f"metrics.{kind}.{key}")
-            out[kind] = _ordered(sub, TRAJECTORY_METRICS)
+            for key in ("clearance", "clearance_time"):
+                if sub.get(key) is not None:
+                    value = self.number(sub[key], f"metrics.{kind}.{key}")
+                    if value < 0:
+                        raise self.fail(f"metrics.{kind}.{key}", f"must be >= 0 (got {value!r})")
+            name = sub.get("clearance_obstacle")
+            if name is not None and not isinstance(name, str):
+                raise self.fail(f"metrics.{kind}.clearance_obstacle",
+                                f"must be a string or null (got {_kind(name)})")
+            out[kind] = _ordered(sub, TRAJECTORY_METRICS + CLEARANCE_METRICS)
         exp = self.get(d, "expansions", "metrics.")
         if isinstance(exp, bool) or not isinstance(exp, int) or exp < 0:
             raise self.fail("metrics.expansions", f"must be an integer >= 0 (got {exp!r})")

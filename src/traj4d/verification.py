@@ -480,7 +480,7 @@ class _Checker:
                     if not names:
                         self.add("collision", k, f"{self.seg(k)} enters an obstacle")
                     for name in names:
-                        self.add("collision", k, f"{self.seg(k)} enters obstacle {name!r}")
+                        self.add("collision", k, f"{self.seg(k)} {self._breach(k, name)}")
         inside = ~np.asarray(world.points_free(p, t), dtype=bool)
         for k in np.flatnonzero(inside):
             k = int(k)
@@ -489,8 +489,31 @@ class _Checker:
             self.add(
                 "collision",
                 k,
-                f"sample {k} (t {t[k]:.1f} s) at {_at(p[k])} is inside an obstacle",
+                f"sample {k} (t {t[k]:.1f} s) at {_at(p[k])} is inside an obstacle"
+                " or closer than its margin",
             )
+
+    def _breach(self, k: int, name: str) -> str:
+        """What segment ``k`` does to obstacle ``name``: enters it, or comes closer than its
+        margin (then how close and when: exact for a static obstacle, a lower bound for
+        a moving one)."""
+        world = self.world
+        names, specs = getattr(world, "names", None), getattr(world, "specs", None)
+        if names is None or specs is None or name not in names:
+            return f"enters obstacle {name!r}"  # a world without margins (tests' stand-ins)
+        i = list(names).index(name)
+        margin = getattr(specs[i], "margin", 0.0)
+        if margin <= 0:
+            return f"enters obstacle {name!r}"
+        from .geometry.clearance import measure
+
+        one = type(world)((world.specs[i],))
+        sl = slice(k, k + 2)
+        got = measure(one, self.t[sl], self.p[sl], self.v[sl]).closest
+        if got is None or got.distance <= 0:
+            return f"enters obstacle {name!r}"
+        return (f"comes within {_fmt(got.distance)} of obstacle {name!r} at t {got.time:.2f} s"
+                f" (its margin is {_fmt(margin)})")
 
 
 # --------------------------------------------------------------------------- results
@@ -527,6 +550,28 @@ def check_metrics(result: Any, scenario: Scenario) -> list[Violation]:
                         f"metrics.{kind}.{key} {got!r} != recomputed {want!r}",
                     )
                 )
+        if "clearance" in stored:
+            out += _check_clearance_metrics(scenario, traj, stored, kind)
+    return out
+
+
+def _check_clearance_metrics(scenario: Scenario, traj: Trajectory, stored: dict, kind: str
+                             ) -> list[Violation]:
+    """A stored clearance equals the recomputed one (relative 1e-6), obstacle and time too."""
+    from .geometry.clearance import clearance_metrics
+
+    want = clearance_metrics(scenario.world, traj.t, traj.points, traj.v)
+    out = []
+    for key, expected in want.items():
+        got = stored.get(key)
+        if isinstance(expected, float) and isinstance(got, int | float) and not isinstance(
+                got, bool):
+            same = abs(got - expected) <= METRICS_TOL * max(abs(expected), abs(got), 1.0)
+        else:
+            same = got == expected
+        if not same:
+            out.append(Violation("metrics", None,
+                                 f"metrics.{kind}.{key} {got!r} != recomputed {expected!r}"))
     return out
 
 

@@ -182,6 +182,7 @@ class _Gen:
         else:
             doc["search"] = {"weight": self.pick([1, 1, 1, 2, 10, 100])}
         doc["obstacles"] = [self.obstacle(q) for q in range(self.integer(0, 4))]
+        self.margins(doc, seed, index, L / 3000)
         options = RunOptions(
             refine=self.chance(0.3),
             weight=self.pick([None, None, None, 1.0, 5.0]),
@@ -192,6 +193,17 @@ class _Gen:
         if options.cli:
             options.cli_args = cli_args(options)
         return Example(doc, options, seed, index, dict(self.mesh_files))
+
+    @staticmethod
+    def margins(doc: dict[str, Any], seed: int, index: int, s: float) -> None:
+        """Safety margins (issue 11), drawn from their own stream so that the rest of
+        an example is what it was before margins existed."""
+        rng = np.random.default_rng([seed, index, 11])
+        if rng.random() < 0.3:
+            doc["safety"] = {"margin": _r(float(rng.uniform(0, 80)) * s, 2)}
+        for ob in doc["obstacles"]:
+            if rng.random() < 0.2:
+                ob["margin"] = _r(float(rng.uniform(0, 120)) * s, 2)
 
     def speed_field(self, v_max: float) -> tuple[str, float]:
         """A v_max expression in x, y, h and its smallest value over the space."""

@@ -44,7 +44,7 @@ def test_static_group_rows_agree_with_the_moving_kernel(name: str) -> None:
         p = _params(name, rng)
         p0 = rng.uniform(-500, 500, (400, 3))
         p1 = p.anchor[0] + rng.normal(0, 150, (400, 3))  # toward the obstacle
-        g, off, extra = kind.group_rows(p)
+        g, off, extra = kind.group_rows(kind.args(p))
         a = (g @ p0.T - off[:, None])[None]
         d = (g @ (p1 - p0).T)[None]
         with np.errstate(all="ignore"):

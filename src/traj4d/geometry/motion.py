@@ -128,7 +128,9 @@ class ObstacleSpec:
     ``(a, b, height)`` with full base edges; mesh ``(scale,)``.
     ``angles``: ``(phi, theta, psi)`` in **radians** (eq. 2-5; a cylinder's psi
     is always 0). ``mesh`` holds a mesh obstacle's triangles in file
-    coordinates (before scale, rotation, translation).
+    coordinates (before scale, rotation, translation). ``margin``: at every
+    instant the vehicle stays at least this far from the surface (exactly
+    ``margin`` is allowed; docs/scenario-format.md, Safety margins).
     """
 
     kind: str
@@ -137,6 +139,7 @@ class ObstacleSpec:
     dims: tuple[Any, ...]  # TimeFunctions
     angles: tuple[Any, Any, Any]  # TimeFunctions, radians
     mesh: Any = field(default=None, compare=False, repr=False)  # trimesh.Trimesh | None
+    margin: float = 0.0  # the separation the vehicle keeps from the surface (length)
 
     @property
     def is_static(self) -> bool:

@@ -17,6 +17,7 @@ from __future__ import annotations
 import fcl
 import numpy as np
 
+from .distance import mesh_point_distance, mesh_segment_distance
 from .flight import Flight
 from .frames import rotation
 from .kernels import apply_rotation, box_support, clip_open, mesh_contains
@@ -41,6 +42,7 @@ class MovingObstacle:
         self.index = index
         self.spec = spec
         self.kind = kind_of(spec.kind)
+        self.margin = float(spec.margin)  # the vehicle keeps at least this far from the surface
         self.is_mesh = not self.kind.convex  # tested through its triangles
         if self.is_mesh:
             v = np.asarray(spec.mesh.vertices, float)
@@ -85,10 +87,27 @@ class MovingObstacle:
     def contains(self, pts: np.ndarray, t: np.ndarray) -> np.ndarray:
         return self._contains_at(pts, self.params_at(np.asarray(t, float)))
 
+    def within_margin(self, pts: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """Inside, or closer than the margin to the surface, at the times ``t``."""
+        p = self.params_at(np.asarray(t, float))
+        out = self._contains_at(pts, p)
+        if self.margin > 0:
+            with np.errstate(all="ignore"):
+                out |= self.distance_at(pts, p) < self.margin
+        return out
+
     def _contains_at(self, pts: np.ndarray, p: ObstacleParams) -> np.ndarray:
         if self.is_mesh:
             return mesh_contains(self._mesh_local(pts, p), self._tri)
         return self.kind.contains(pts, *self.kind.args(p, self._fixed_rot))
+
+    def distance_at(self, pts: np.ndarray, p: ObstacleParams) -> np.ndarray:
+        """Exact distance from each point to the obstacle at its row's parameters."""
+        if self.is_mesh:
+            with np.errstate(all="ignore"):
+                return mesh_point_distance(self._mesh_local(pts, p), self._tri) * np.abs(
+                    p.dims[:, 0])
+        return self.kind.point_distance(pts, *self.kind.args(p, self._fixed_rot))
 
     def _mesh_local(self, pts: np.ndarray, p: ObstacleParams) -> np.ndarray:
         rot = rot_rows(p)
@@ -109,6 +128,79 @@ class MovingObstacle:
             self._bvh_cache[scale] = m
         return m
 
+    def motion_bound(self, mid: ObstacleParams, lo: ObstacleParams, hi: ObstacleParams
+                     ) -> tuple[np.ndarray, ObstacleParams]:
+        """``delta (n,)`` and the envelope at the midpoint pose: every pose of the
+        slice lies within ``delta`` of the envelope (the bound :meth:`_grown_misses`
+        grows the shape by). Convex kinds only."""
+        dc = np.maximum(hi.anchor - mid.anchor, mid.anchor - lo.anchor)
+        dang = np.maximum(hi.angles - mid.angles, mid.angles - lo.angles).sum(-1)
+        dims = self.kind.envelope(lo.dims, hi.dims)
+        with np.errstate(invalid="ignore"):
+            delta = np.linalg.norm(dc, axis=-1) + self.kind.radius(dims) * dang
+        return delta, ObstacleParams(mid.anchor, dims, mid.angles)
+
+    def clearance_bound(self, fl: Flight, tolerance: float, rounds: int) -> tuple[float, float]:
+        """A lower bound of the smallest distance between the flight and the obstacle
+        (never above the true one), and an instant where a distance within
+        ``tolerance`` of it is reached (:mod:`.clearance`)."""
+        n = fl.p0.shape[0]
+        seg = np.repeat(np.arange(n), INITIAL_SLICES)
+        frac = np.tile(np.arange(INITIAL_SLICES) / INITIAL_SLICES, n)
+        dur = np.maximum(fl.t1 - fl.t0, 0.0)[seg]
+        ta = fl.t0[seg] + dur * frac
+        tb = ta + dur / INITIAL_SLICES
+        best_reached, best_time = np.inf, float(fl.t0[0])
+        lower_done = np.inf  # the smallest bound of the slices no longer split
+        for _ in range(rounds + 1):
+            tm = 0.5 * (ta + tb)
+            k = seg.size
+            pos = fl.position(np.concatenate([seg, seg, seg]), np.concatenate([tm, ta, tb]))
+            pm, pa, pb = pos[:k], pos[k:2 * k], pos[2 * k:]
+            mid = self.params_at(tm)
+            reached = self.distance_at(pm, mid)
+            j = int(np.argmin(reached))
+            if reached[j] < best_reached:
+                best_reached, best_time = float(reached[j]), float(tm[j])
+            lower = self._slice_lower(pa, pb, mid, *self.params_bounds(ta, tb))
+            split = lower < best_reached - tolerance
+            if (~split).any():
+                lower_done = min(lower_done, float(lower[~split].min()))
+            if not split.any():
+                break
+            if _ == rounds or split.sum() > MAX_SLICES:
+                lower_done = min(lower_done, float(lower[split].min()))
+                break
+            seg, ta, tb, tm = seg[split], ta[split], tb[split], tm[split]
+            seg = np.concatenate([seg, seg])
+            ta, tb = np.concatenate([ta, tm]), np.concatenate([tm, tb])
+        return max(0.0, min(lower_done, best_reached)), best_time
+
+    def _slice_lower(self, pa, pb, mid: ObstacleParams, lo: ObstacleParams,
+                     hi: ObstacleParams) -> np.ndarray:
+        """Per slice: at most the distance between the sub-segment ``pa -> pb`` and any
+        pose of the slice (0 where unknown)."""
+        with np.errstate(all="ignore"):
+            if self.is_mesh:
+                # every pose of the slice lies within delta of the midpoint pose
+                delta, scale = self._mesh_delta(mid, lo, hi)
+                local0, local1 = self._mesh_local(pa, mid), self._mesh_local(pb, mid)
+                d = mesh_segment_distance(local0, local1, self._tri)[0] * np.abs(scale)
+            else:
+                delta, env = self.motion_bound(mid, lo, hi)
+                d = self.kind.segment_distance(pa, pb, *self.kind.args(env, self._fixed_rot))[0]
+            out = d - delta
+        return np.where(np.isfinite(out), np.maximum(out, 0.0), 0.0)
+
+    def _mesh_delta(self, mid: ObstacleParams, lo: ObstacleParams, hi: ObstacleParams
+                    ) -> tuple[np.ndarray, np.ndarray]:
+        """A mesh's motion bound over a slice about its midpoint pose (mid scale)."""
+        dc = np.maximum(hi.anchor - mid.anchor, mid.anchor - lo.anchor)
+        dang = np.maximum(hi.angles - mid.angles, mid.angles - lo.angles).sum(-1)
+        dscale = np.maximum(hi.dims[:, 0] - mid.dims[:, 0], mid.dims[:, 0] - lo.dims[:, 0])
+        rho = np.maximum(np.abs(hi.dims[:, 0]), np.abs(lo.dims[:, 0])) * self._vmax
+        return np.linalg.norm(dc, axis=-1) + rho * dang + dscale * self._vmax, mid.dims[:, 0]
+
     def _grown_misses(self, pa, pb, mid: ObstacleParams, lo: ObstacleParams,
                       hi: ObstacleParams) -> np.ndarray:
         """Whether each sub-segment misses the slice's whole swept obstacle."""
@@ -118,7 +210,7 @@ class MovingObstacle:
             dscale = np.maximum(hi.dims[:, 0] - mid.dims[:, 0], mid.dims[:, 0] - lo.dims[:, 0])
             rho = np.maximum(np.abs(hi.dims[:, 0]), np.abs(lo.dims[:, 0])) * self._vmax
             delta = np.linalg.norm(dc, axis=-1) + rho * dang + dscale * self._vmax
-            return self._mesh_clear(pa, pb, mid, delta)
+            return self._mesh_clear(pa, pb, mid, delta + self.margin)
         dims = self.kind.envelope(lo.dims, hi.dims)
         with np.errstate(invalid="ignore"):
             spin = self.kind.radius(dims) * dang  # how far the turning moves any point
@@ -129,7 +221,7 @@ class MovingObstacle:
             return out
         f = np.nonzero(finite)[0]
         env = ObstacleParams(mid.anchor[f], dims[f], mid.angles[f])
-        args = self.kind.inflate(self.kind.args(env, self._fixed_rot), delta[f])
+        args = self.kind.inflate(self.kind.args(env, self._fixed_rot), delta[f] + self.margin)
         out[f] = ~self.kind.hit(pa[f], pb[f], *args)
         # the rest near the surface (missing the envelope at the midpoint pose, which the
         # swept box holds) may be a touch: settle it with the per-direction bound
@@ -137,13 +229,20 @@ class MovingObstacle:
         if near.size:
             at_mid = ObstacleParams(env.anchor[near], env.dims[near], env.angles[near])
             args = self.kind.args(at_mid, self._fixed_rot)
-            near = near[~self.kind.hit(pa[f[near]], pb[f[near]], *args)]
+            if self.margin > 0:
+                # exact: at least delta + margin from the envelope at the midpoint pose
+                # keeps the margin from every pose of the slice (each within delta of it)
+                dist = self.kind.segment_distance(pa[f[near]], pb[f[near]], *args)[0]
+                out[f[near[dist >= delta[f[near]] + self.margin]]] = True
+                near = near[(dist >= self.margin) & (dist < delta[f[near]] + self.margin)]
+            else:
+                near = near[~self.kind.hit(pa[f[near]], pb[f[near]], *args)]
         rest = f[near]
         if rest.size:
             turn = np.maximum(hi.angles - mid.angles, mid.angles - lo.angles)[rest]
             sub = ObstacleParams(mid.anchor[rest], dims[rest], mid.angles[rest])
             out[rest] = self._swept_box_misses(pa[rest], pb[rest], sub, lo.anchor[rest],
-                                               hi.anchor[rest], turn)
+                                               hi.anchor[rest], turn, self.margin)
         return out
 
     def _swept_box_misses(self, pa: np.ndarray, pb: np.ndarray, mid: ObstacleParams,
@@ -236,8 +335,8 @@ class MovingObstacle:
             rho = np.maximum(np.abs(lo.dims[:, 0]), np.abs(hi.dims[:, 0])) * self._vmax
         else:
             rho = self.kind.radius(self.kind.envelope(lo.dims, hi.dims))
-        blo = lo.anchor - rho[:, None]
-        bhi = hi.anchor + rho[:, None]
+        blo = lo.anchor - (rho + self.margin)[:, None]
+        bhi = hi.anchor + (rho + self.margin)[:, None]
         slo = np.minimum(fl.p0, fl.p1)
         shi = np.maximum(fl.p0, fl.p1)
         near = np.all((slo <= bhi) & (shi >= blo), axis=1)
@@ -268,6 +367,8 @@ class MovingObstacle:
             pm, pa, pb = pos[:k], pos[k : 2 * k], pos[2 * k :]
             mid = self.params_at(tm)
             inside = self._contains_at(pm, mid)
+            if self.margin > 0:  # closer than the margin at the midpoint: a proven breach
+                inside |= ~inside & (self.distance_at(pm, mid) < self.margin)
             hit[seg[inside]] = True
             keep = ~hit[seg]
             if not keep.all():

@@ -14,14 +14,17 @@ constant acceleration) by the adaptive bisection of :mod:`.moving`.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
 from .broadphase import Broadphase, boxes_meeting
+from .clearance import Clearance, measure
+from .distance import mesh_point_distance, mesh_segment_distance
 from .flight import Flight
 from .kernels import mesh_segments_hit
 from .kinds import Family, ObstacleKind, kind_of
-from .motion import ObstacleParams, ObstacleSpec, obstacle_at, params_at
+from .motion import ObstacleSpec, obstacle_at, params_at
 from .moving import MovingObstacle
 from .primitives import MeshObstacle
 
@@ -36,12 +39,12 @@ class _Group:
     """
 
     def __init__(self, family: Family, ids: list[int], kinds: list[ObstacleKind],
-                 params: list[ObstacleParams], aabb: np.ndarray) -> None:
+                 args: list[tuple], aabb: np.ndarray) -> None:
         self.family = family
         self.ids = np.array(ids)
         self.aabb = aabb  # (m, 2, 3)
         self.m = len(ids)
-        rows = [kd.group_rows(p) for kd, p in zip(kinds, params, strict=True)]
+        rows = [kd.group_rows(a) for kd, a in zip(kinds, args, strict=True)]
         self.k = max(g.shape[0] for g, _, _ in rows)
         mats, offs = [], []
         for g, off, _ in rows:
@@ -76,6 +79,76 @@ class _Group:
                                     self.extra)
 
 
+def _one(args: tuple) -> tuple:
+    """Kernel arguments of one parameter row in the one-obstacle-for-all-rows form."""
+    return tuple(a[0] if isinstance(a, np.ndarray) and a.ndim >= 2 and a.shape[0] == 1 else a
+                 for a in args)
+
+
+def _per_row(args: list[tuple], member: np.ndarray) -> tuple:
+    """Kernel arguments of several obstacles of one kind, one row per ``member`` entry
+    (an argument every obstacle shares, such as a cuboid's normals, stays shared)."""
+    out = []
+    for parts in zip(*args, strict=True):
+        first = parts[0]
+        if all(p is first for p in parts):
+            out.append(first)
+        else:
+            out.append(np.stack([np.asarray(p, float) for p in parts])[member])
+    return tuple(out)
+
+
+def _grow(box: np.ndarray, m: float) -> np.ndarray:
+    return box if m <= 0 else np.stack([box[0] - m, box[1] + m])
+
+
+class _KeptApart:
+    """A static obstacle with a margin ``m``: where the vehicle must not come within ``m``.
+
+    The kind's cheap tests decide most segments (``margin_bounds``: missing an outer
+    shape clears a segment, meeting the inner one breaches); the rest get the exact
+    distance (``kind.segment_distance``; meshes: their triangles).
+    """
+
+    def __init__(self, index: int, kind: ObstacleKind | None, args: Any,
+                 outer: list[tuple[Any, tuple]], inner: tuple[Any, tuple] | None,
+                 margin: float, box: np.ndarray) -> None:
+        self.index, self.kind, self.args = index, kind, args
+        self.outer, self.inner = outer, inner
+        self.margin, self.box = margin, box
+
+    def segments_within(self, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
+        """``(r,) bool``: the segment comes closer than the margin (exact; ``= m`` is free)."""
+        out, rows = self.screen(p0, p1)
+        if rows.size:
+            out[rows] = self.segment_distances(p0[rows], p1[rows])[0] < self.margin
+        return out
+
+    def screen(self, p0: np.ndarray, p1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The cheap bounds: ``(r,) bool`` proven breaches, and the rows still undecided."""
+        out = np.zeros(p0.shape[0], bool)
+        rows = np.arange(p0.shape[0])
+        with np.errstate(all="ignore"):
+            for hit, args in self.outer:
+                if rows.size:
+                    rows = rows[hit(p0[rows], p1[rows], *args)]
+            if self.inner is not None and rows.size:
+                sure = self.inner[0](p0[rows], p1[rows], *self.inner[1])
+                out[rows[sure]] = True
+                rows = rows[~sure]
+        return out, rows
+
+    def segment_distances(self, p0: np.ndarray, p1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if self.kind is None:
+            return mesh_segment_distance(p0, p1, self.args)
+        return self.kind.segment_distance(p0, p1, *self.args)
+
+    def points_within(self, pts: np.ndarray) -> np.ndarray:
+        if self.kind is None:
+            return mesh_point_distance(pts, self.args) < self.margin
+        return self.kind.point_distance(pts, *self.args) < self.margin
+
+
 class World:
     """All obstacles of a scenario; ``True`` = free everywhere.
 
@@ -92,10 +165,11 @@ class World:
         self._static = {i: obstacle_at(self.specs[i], 0.0) for i in self._static_ids}
         self._groups: list[_Group] = []
         self._static_meshes: list[tuple[int, MeshObstacle, np.ndarray]] = []
+        self._kept_apart: list[_KeptApart] = []  # static obstacles with a margin
         self._moving = [MovingObstacle(i, self.specs[i]) for i in self._moving_ids]
         self._build_static()
-        self._broadphase = Broadphase(
-            {i: self._static[i].aabb() for i in self._static_ids}
+        self._broadphase = Broadphase(  # boxes grown by the margins: who may be near
+            {i: _grow(self._static[i].aabb(), self.specs[i].margin) for i in self._static_ids}
         ) if self._static_ids else None
 
     # -- construction ------------------------------------------------------------
@@ -111,10 +185,24 @@ class World:
                 by_family.setdefault(kind.family.name, []).append(i)
                 families[kind.family.name] = kind.family
         for key, ids in by_family.items():
-            params = [params_at(self.specs[i], 0.0) for i in ids]
-            aabb = np.stack([self._static[i].aabb() for i in ids])
             kinds = [kind_of(self.specs[i].kind) for i in ids]
-            self._groups.append(_Group(families[key], ids, kinds, params, aabb))
+            args = [kd.args(params_at(self.specs[i], 0.0))
+                    for kd, i in zip(kinds, ids, strict=True)]
+            aabb = np.stack([self._static[i].aabb() for i in ids])
+            self._groups.append(_Group(families[key], ids, kinds, args, aabb))
+            for i, kd, a in zip(ids, kinds, args, strict=True):
+                m = self.specs[i].margin
+                if m > 0:
+                    outer, inner = kd.margin_bounds(a, m)
+                    box = _grow(self._static[i].aabb(), m)
+                    self._kept_apart.append(_KeptApart(
+                        i, kd, _one(a), [(f, _one(x)) for f, x in outer],
+                        None if inner is None else (inner[0], _one(inner[1])), m, box))
+        for i, prim, box in self._static_meshes:
+            m = self.specs[i].margin
+            if m > 0:
+                self._kept_apart.append(_KeptApart(i, None, prim.triangles, [], None, m,
+                                                   _grow(box, m)))
 
     # -- properties ----------------------------------------------------------------
     @property
@@ -129,16 +217,44 @@ class World:
     def moving_obstacles(self) -> tuple[ObstacleSpec, ...]:
         return tuple(self.specs[i] for i in self._moving_ids)
 
+    @property
+    def static_ids(self) -> list[int]:
+        return list(self._static_ids)
+
+    @property
+    def moving(self) -> tuple[MovingObstacle, ...]:
+        return tuple(self._moving)
+
+    def static_box(self, i: int) -> np.ndarray:
+        """``(2, 3)`` a box holding static obstacle ``i``."""
+        return self._static[i].aabb()
+
+    def static_segment_distances(self, i: int, p0: np.ndarray, p1: np.ndarray
+                                 ) -> tuple[np.ndarray, np.ndarray]:
+        """Exact distances ``(n,)`` from segments to static obstacle ``i`` (0 where they
+        meet) and the parameter ``alpha`` of a closest point on each."""
+        kind = kind_of(self.specs[i].kind)
+        with np.errstate(all="ignore"):
+            if kind.family is None:
+                return mesh_segment_distance(p0, p1, self._static[i].triangles)
+            args = _one(kind.args(params_at(self.specs[i], 0.0)))
+            return kind.segment_distance(p0, p1, *args)
+
+    def clearance(self, t: np.ndarray, p: np.ndarray, v: np.ndarray) -> Clearance:
+        """The closest approach of a trajectory to every obstacle (:mod:`.clearance`)."""
+        return measure(self, t, p, v)
+
     # -- points --------------------------------------------------------------------
     def points_free(self, points: np.ndarray, t: float | np.ndarray = 0.0) -> np.ndarray:
         """``(n, 3)`` points, time ``t`` scalar or ``(n,)`` -> ``(n,) bool``, True when
-        strictly outside every obstacle (eq. 6, 7, 9, 11) at that time."""
+        strictly outside every obstacle (eq. 6, 7, 9, 11) at that time and at least
+        its margin from its surface."""
         pts = np.atleast_2d(np.asarray(points, float))
         free = ~self._static_points_hit(pts)
         if self._moving:
             tt = np.broadcast_to(np.asarray(t, float), (pts.shape[0],))
             for mv in self._moving:
-                free &= ~mv.contains(pts, tt)
+                free &= ~mv.within_margin(pts, tt)
         return free
 
     def _static_points_hit(self, pts: np.ndarray, only: int | None = None) -> np.ndarray:
@@ -153,6 +269,13 @@ class World:
             inb = np.all((pts > box[0]) & (pts < box[1]), axis=1)
             if inb.any():
                 hit[np.nonzero(inb)[0][prim.contains(pts[inb])]] = True
+        for ka in self._kept_apart:
+            if only is not None and ka.index != only:
+                continue
+            rows = np.flatnonzero(~hit & np.all((pts >= ka.box[0]) & (pts <= ka.box[1]), axis=1))
+            if rows.size:
+                with np.errstate(all="ignore"):
+                    hit[rows[ka.points_within(pts[rows])]] = True
         return hit
 
     def _group_points(self, pts: np.ndarray, hit: np.ndarray, only: int | None) -> None:
@@ -211,7 +334,40 @@ class World:
             if ov.any():
                 idx = np.nonzero(ov)[0]
                 hit[idx[mesh_segments_hit(p0[idx], p1[idx], prim.triangles)]] = True
+        self._margins_hit(p0, p1, lo_t, hi_t, close, hit, only)
         return hit
+
+    def _margins_hit(self, p0, p1, lo_t, hi_t, close, hit, only) -> None:
+        """Mark the segments still free that come closer than a static obstacle's margin.
+
+        The cheap bounds run per obstacle; the exact distances of the undecided pairs
+        run once per kind with per-row parameters (one call, not one per obstacle:
+        the iterative distances cost little per row but much per call)."""
+        pending: dict[int, list[tuple[_KeptApart, np.ndarray]]] = {}
+        for ka in self._kept_apart:
+            if (only is not None and ka.index != only) or not close[ka.index]:
+                continue
+            rows = np.flatnonzero(~hit)
+            rows = rows[boxes_meeting(lo_t[:, rows], hi_t[:, rows], ka.box)]
+            if rows.size == 0:
+                continue
+            sure, undecided = ka.screen(p0[rows], p1[rows])
+            hit[rows[sure]] = True
+            if undecided.size:
+                key = id(ka.kind) if ka.kind is not None else -1 - ka.index
+                pending.setdefault(key, []).append((ka, rows[undecided]))
+        for group in pending.values():
+            rows = np.concatenate([r for _, r in group])
+            if len(group) == 1 or group[0][0].kind is None:
+                for ka, r in group:
+                    hit[r[ka.segment_distances(p0[r], p1[r])[0] < ka.margin]] = True
+                continue
+            member = np.concatenate([np.full(r.size, j) for j, (_, r) in enumerate(group)])
+            args = _per_row([ka.args for ka, _ in group], member)
+            margin = np.array([ka.margin for ka, _ in group])[member]
+            with np.errstate(all="ignore"):
+                d = group[0][0].kind.segment_distance(p0[rows], p1[rows], *args)[0]
+            hit[rows[d < margin]] = True
 
     # -- moving segments --------------------------------------------------------
     def segments_free(self, p0: np.ndarray, p1: np.ndarray, t0, t1, v0, v1) -> np.ndarray:

@@ -94,6 +94,7 @@ def plot_result(
 
     # the vehicle at the snapshot times, beside the moving obstacles at those times
     draw_vehicle_snapshots(ax3, axt, axh, axv, best, times_arr, bounds)
+    _mark_closest_approach(ax3, axt, axh, result, units)
 
     setup_3d(ax3, bounds, units)
     ax3.set_title("3-D view", fontsize=10)
@@ -116,6 +117,24 @@ def plot_result(
             ax.legend(loc="best", fontsize=8)
     fig.suptitle(title_lines(result, scenario), fontsize=11)
     return fig
+
+
+def _mark_closest_approach(ax3, axt, axh, result: Result, units: str) -> None:
+    """A marker where the flown trajectory comes closest to an obstacle (its metrics)."""
+    best = result.best
+    kind = "coarse" if best is result.coarse else "refined"
+    m = result.metrics.get(kind, {}) if isinstance(result.metrics, dict) else {}
+    if best.is_empty or m.get("clearance") is None or m.get("clearance_time") is None:
+        return
+    t = float(m["clearance_time"])
+    x, y, h = best.position_at(np.array([t]))[0]
+    label = (f"closest approach: {m['clearance']:.1f}{' ' + units if units else ''}"
+             f" from {m['clearance_obstacle']!r} at t {t:.1f} s")
+    style = dict(marker="X", color="crimson", markersize=9, markeredgecolor="black",
+                 linestyle="none", zorder=6)
+    axt.plot([x], [y], gid="closest", label=label, **style)
+    ax3.plot([x], [y], [h], gid="closest", **style)
+    axh.plot([t], [h], gid="closest", **style)
 
 
 def plot_scenario(scenario: Scenario, *, times: Sequence[float] | None = None) -> Figure:

@@ -4,13 +4,14 @@ For each pair (segment ``k``, obstacle ``j``) near the warm start the NLP carrie
 a plane ``n . x = b`` (``n``, ``b`` decision variables) with::
 
     n . p_k >= b + margin,   n . p_{k+1} >= b + margin,   |n|^2 <= 1,
+    (margin = the obstacle's safety margin + the solver's small buffer)
     support_j(n, t) <= b     for t = t_k and t = t_{k+1}
 
 ``support_j(n, t) = max over the obstacle at time t of n . x`` (:mod:`.shapes`).
-Both segment ends lie at distance >= margin on the free side, the obstacle on the
-other, so by convexity the *whole segment* is outside (not only the nodes), and
-the condition is exact: a straight segment misses a convex body iff such a plane
-exists.
+Both segment ends lie at distance >= margin on the free side (``|n| <= 1``), the
+obstacle on the other, so by convexity the *whole segment* keeps that distance
+(not only the nodes), and the condition is exact: a straight segment keeps a
+distance from a convex body iff such a plane exists.
 
 A moving obstacle is evaluated at both ends of the segment's time interval
 (which depends on ``t_f``). For a rigid translation linear in time over the
@@ -58,7 +59,8 @@ def add_separating_planes(nlp: RefineNLP, paths: tuple[Trajectory, ...]) -> int:
     for spec in nlp.scenario.obstacles:
         shape = shape_of(spec, nlp.start, nlp.L)
         speed = shape.top_speed(horizon)
-        margin = options.margin + speed * options.moving_margin_time
+        # the obstacle's safety margin, plus the solver's own buffer (grown on retries)
+        margin = spec.margin + options.margin + speed * options.moving_margin_time
         ks = np.unique(np.concatenate([
             select_segments(shape, pts, warm_times, not spec.is_static, nlp.L,
                             options.neighbourhood, options.index_window)

@@ -236,8 +236,13 @@ class _Search(_Model):
     dynamic_weight: _DynamicWeight | None = None
 
 
+class _Safety(_Model):
+    margin: NonNegNum = 0.0
+
+
 class _Obstacle(_Model):
     name: Text | None = None
+    margin: NonNegNum | None = None  # replaces safety.margin for this obstacle
     track: TrackRows | None = None
     phi: TimeValue = 0.0
     theta: TimeValue = 0.0
@@ -292,4 +297,5 @@ class _Document(_Model):
     grid: _Grid
     cost: _Cost
     search: Annotated[_Search, BeforeValidator(_none_is_default)] = _Search()
+    safety: Annotated[_Safety, BeforeValidator(_none_is_default)] = _Safety()
     obstacles: Annotated[list[_ObstacleModel], BeforeValidator(_none_is_empty)] = []

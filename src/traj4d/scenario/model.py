@@ -99,6 +99,8 @@ class Scenario:
     cost: Cost
     search: SearchOptions
     obstacles: tuple[ObstacleSpec, ...] = field(default=())
+    #: ``safety.margin``: the separation kept from every obstacle without its own margin
+    margin: float = 0.0
     #: the other files the scenario was read from (meshes), which no output may replace
     input_files: tuple[str, ...] = field(default=())
 

@@ -10,6 +10,7 @@ names, the cost's range and start/goal clearance. Each broken rule is a
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -283,7 +284,8 @@ def _load_mesh(file: str, base_dir: Path, path: str) -> Any:
         raise _Rule(path, f"cannot read mesh {target.name}: {exc}") from None
 
 
-def _build_obstacle(index: int, raw: _Obstacle, grid: _Grid, base_dir: Path) -> ObstacleSpec:
+def _build_obstacle(index: int, raw: _Obstacle, grid: _Grid, base_dir: Path,
+                    margin: float = 0.0) -> ObstacleSpec:
     kind = raw.type  # type: ignore[attr-defined]
     path = f"obstacles[{index}]"
     name = raw.name if raw.name is not None else f"{kind}-{index}"
@@ -317,8 +319,9 @@ def _build_obstacle(index: int, raw: _Obstacle, grid: _Grid, base_dir: Path) -> 
         _time_function(getattr(raw, key, 0.0), f"{path}.{key}", grid, factor=_DEG)
         for key in ("phi", "theta", "psi")
     )
+    own = raw.margin if raw.margin is not None else margin  # replaces safety.margin
     return ObstacleSpec(kind=kind, name=name, anchor=anchor, dims=tuple(dims), angles=angles,
-                        mesh=mesh)
+                        mesh=mesh, margin=float(own))
 
 
 #: the largest cost a flight may reach: far below float64's ~1.8e308, so that sums
@@ -357,13 +360,20 @@ def _check_clearance(obstacles: tuple[ObstacleSpec, ...], start: Start, goal: Go
                 return i
         return candidates[0][0]
 
+    def relation(i: int, p: np.ndarray) -> str:
+        o = obstacles[i]
+        touching = not bool(np.asarray(World((replace(o, margin=0.0),)).points_free(p, 0.0))[0])
+        if touching or o.margin <= 0:
+            return "is inside"
+        return f"is closer than its margin {o.margin:g} to"
+
     indexed = tuple(enumerate(obstacles))
     p = np.array([[start.x, start.y, start.h]], dtype=float)
     i = offender(indexed, p)
     if i is not None:
         raise _Rule(
             "start",
-            f"start {_fmt_point(start.x, start.y, start.h)} is inside obstacle"
+            f"start {_fmt_point(start.x, start.y, start.h)} {relation(i, p)} obstacle"
             f" {obstacles[i].name!r} (obstacles[{i}]) at t = 0",
         )
     static = tuple((i, o) for i, o in indexed if o.is_static)
@@ -373,7 +383,7 @@ def _check_clearance(obstacles: tuple[ObstacleSpec, ...], start: Start, goal: Go
         if i is not None:
             raise _Rule(
                 "goal",
-                f"goal {_fmt_point(goal.x, goal.y, goal.h)} is inside static obstacle"
+                f"goal {_fmt_point(goal.x, goal.y, goal.h)} {relation(i, p)} static obstacle"
                 f" {obstacles[i].name!r} (obstacles[{i}])",
             )
 
@@ -400,7 +410,7 @@ def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Sc
     obstacles: list[ObstacleSpec] = []
     seen: dict[str, int] = {}
     for i, raw in enumerate(doc.obstacles):
-        spec = _build_obstacle(i, raw, doc.grid, base_dir)
+        spec = _build_obstacle(i, raw, doc.grid, base_dir, doc.safety.margin)
         if spec.name in seen:
             raise _Rule(
                 f"obstacles[{i}].name",
@@ -449,6 +459,7 @@ def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Sc
             else DynamicWeight(far=dw.far, near=dw.near, radius=dw.radius),
         ),
         obstacles=tuple(obstacles),
+        margin=doc.safety.margin,
         input_files=tuple(str(_input_path(getattr(raw, file), base_dir))
                           for raw in doc.obstacles
                           if (file := kind_of(raw.type).file) is not None),  # type: ignore[attr-defined]

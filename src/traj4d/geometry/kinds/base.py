@@ -5,7 +5,7 @@ An :class:`ObstacleKind` says, for one kind of obstacle (ellipsoid, cuboid, ...)
 * **schema**: the scenario fields of its anchor point and its sizes
   (:class:`Param`), the angles it takes, a file it loads (meshes); the
   scenario layer builds its validation model and its ``ObstacleSpec`` from them;
-* **exact static tests**: its row form for the dense static groups of
+* **exact static tests and distances**: its row form for the dense static groups of
   :mod:`..world` (a :class:`Family` evaluates every member of a group at once)
   and its primitive (FCL form, bounding box) from :mod:`..primitives`;
 * **moving tests**: its kernel arguments per parameter row, containment,
@@ -100,9 +100,10 @@ class ObstacleKind:
         """The exact static shape (:mod:`..primitives`: tests, FCL form, bounding box)."""
         raise NotImplementedError
 
-    def group_rows(self, p: ObstacleParams) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    def group_rows(self, args: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         """One member's rows ``g (k, 3)``, offsets ``(k,)`` and extra ``(e,)`` (see
-        :class:`Family`), from one parameter row ``p``."""
+        :class:`Family`), from its kernel arguments (:meth:`args` of one parameter
+        row, possibly grown by :meth:`inflate`)."""
         raise NotImplementedError
 
     # -- moving geometry (parameter rows, one per time) ---------------------------------
@@ -116,9 +117,27 @@ class ObstacleKind:
     def contains(self, points: np.ndarray, *args: Any) -> np.ndarray:
         raise NotImplementedError
 
+    def segment_distance(self, p0: np.ndarray, p1: np.ndarray, *args: Any
+                         ) -> tuple[np.ndarray, np.ndarray]:
+        """Exact distance from each segment to the closed shape (0 when they meet) and
+        the segment parameter ``alpha`` in [0, 1] of a closest point (:mod:`..distance`)."""
+        raise NotImplementedError
+
+    def point_distance(self, points: np.ndarray, *args: Any) -> np.ndarray:
+        """Exact distance from each point to the closed shape (0 inside)."""
+        raise NotImplementedError
+
     def inflate(self, args: tuple, delta: np.ndarray) -> tuple:
         """Arguments of a shape holding every point within ``delta`` of this one."""
         raise NotImplementedError
+
+    def margin_bounds(self, args: tuple, margin: float
+                      ) -> tuple[list[tuple[Callable, tuple]], tuple[Callable, tuple] | None]:
+        """Cheap tests around the exact distance for a margin ``m``: ``outer`` (segment
+        tests whose shapes all hold every point within ``m``: a segment missing one is
+        clear) and ``inner`` (a segment test whose open shape holds only points closer
+        than ``m``: a segment meeting it breaches), or None. ``args``: one row."""
+        return [(self.hit, self.inflate(args, np.array([margin])))], None
 
     def radius(self, dims: np.ndarray) -> np.ndarray:
         """A bounding radius about the anchor, per dims row."""

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import primitives as P
+from ..distance import polytope_point_distance, polytope_segment_distance
 from ..kernels import CUBOID_NORMALS, cuboid_support, polytope_contains, polytope_segments_hit
 from .base import ObstacleKind, Param, rot_rows
 from .families import POLYTOPE
@@ -12,9 +13,9 @@ from .families import POLYTOPE
 _FACES = [(0, 3, 2, 1), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7)]
 
 
-def polytope_rows(args: tuple, anchor: np.ndarray):
+def polytope_rows(args: tuple):
     """Rows and offsets of a polytope member from its kernel arguments (one row)."""
-    rot, normals, offsets = args[1][0], args[2], args[3][0]
+    anchor, rot, normals, offsets = args[0][0], args[1][0], args[2], args[3][0]
     normals = normals if normals.ndim == 2 else normals[0]
     g = normals @ rot  # (k, 3): n_i . R (p - c)
     return g, offsets + g @ anchor, None
@@ -35,8 +36,8 @@ class CuboidKind(ObstacleKind):
     def primitive(self, anchor, dims, angles, mesh=None):
         return P.Cuboid(tuple(anchor), tuple(dims), *angles)
 
-    def group_rows(self, p):
-        return polytope_rows(self.args(p), p.anchor[0])
+    def group_rows(self, args):
+        return polytope_rows(args)
 
     def args(self, p, rot=None):
         return (p.anchor, rot_rows(p, rot), CUBOID_NORMALS, np.repeat(0.5 * p.dims, 2, axis=-1))
@@ -46,6 +47,12 @@ class CuboidKind(ObstacleKind):
 
     def contains(self, points, *args):
         return polytope_contains(points, *args)
+
+    def segment_distance(self, p0, p1, *args):
+        return polytope_segment_distance(p0, p1, *args)
+
+    def point_distance(self, points, *args):
+        return polytope_point_distance(points, *args)
 
     def inflate(self, args, delta):
         return polytope_inflate(args, delta)

@@ -9,6 +9,7 @@ import math
 import numpy as np
 
 from .. import primitives as P
+from ..distance import cone_point_distance, cone_segment_distance
 from ..kernels import cone_contains, cone_inflate, cone_segments_hit, cone_support
 from .base import ObstacleKind, Param, rot_rows
 from .families import CONE
@@ -26,9 +27,9 @@ class CylinderKind(ObstacleKind):
     def primitive(self, anchor, dims, angles, mesh=None):
         return P.Cylinder(tuple(anchor), dims[0], dims[1], dims[2], angles[0], angles[1])
 
-    def group_rows(self, p):
-        rot = rot_rows(p)[0]
-        return rot, rot @ p.anchor[0], p.dims[0]
+    def group_rows(self, args):
+        rot = args[1][0]
+        return rot, rot @ args[0][0], np.array([args[2][0], args[3][0], args[4][0]])
 
     def args(self, p, rot=None):
         return (p.anchor, rot_rows(p, rot), p.dims[:, 0], p.dims[:, 1], p.dims[:, 2])
@@ -39,10 +40,23 @@ class CylinderKind(ObstacleKind):
     def contains(self, points, *args):
         return cone_contains(points, *args)
 
+    def segment_distance(self, p0, p1, *args):
+        return cone_segment_distance(p0, p1, *args)
+
+    def point_distance(self, points, *args):
+        return cone_point_distance(points, *args)
+
     def inflate(self, args, delta):
         base, rb, rt, L = cone_inflate(args[0], args[1][..., 2, :], args[2], args[3], args[4],
                                        delta)
         return (base, args[1], rb, rt, L)
+
+    def margin_bounds(self, args, margin):
+        """Outer: :meth:`inflate`; inner: the same slab with both radii grown by ``m`` (a
+        point there is at most ``m`` across from the side at its height)."""
+        base, rot, rb, rt, L = args
+        outer = [(self.hit, self.inflate(args, np.array([margin])))]
+        return outer, (self.hit, (base, rot, rb + margin, rt + margin, L))
 
     def radius(self, dims):
         return np.maximum(dims[:, 0], np.hypot(dims[:, 1], dims[:, 2]))

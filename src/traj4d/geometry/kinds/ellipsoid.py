@@ -7,11 +7,14 @@ import math
 import numpy as np
 
 from .. import primitives as P
+from ..distance import ellipsoid_point_distance, ellipsoid_segment_distance
 from ..kernels import (
+    CUBOID_NORMALS,
     ellipsoid_contains,
     ellipsoid_inflate,
     ellipsoid_segments_hit,
     ellipsoid_support,
+    polytope_segments_hit,
 )
 from .base import ObstacleKind, Param, rot_rows
 from .families import QUADRIC
@@ -29,9 +32,9 @@ class EllipsoidKind(ObstacleKind):
     def primitive(self, anchor, dims, angles, mesh=None):
         return P.Ellipsoid(tuple(anchor), tuple(dims), *angles)
 
-    def group_rows(self, p):
-        rot = rot_rows(p)[0] / p.dims[0][:, None]  # world -> unit ball
-        return rot, rot @ p.anchor[0], None
+    def group_rows(self, args):
+        rot = args[1][0] / args[2][0][:, None]  # world -> unit ball
+        return rot, rot @ args[0][0], None
 
     def args(self, p, rot=None):
         return (p.anchor, rot_rows(p, rot), p.dims)
@@ -42,8 +45,25 @@ class EllipsoidKind(ObstacleKind):
     def contains(self, points, *args):
         return ellipsoid_contains(points, *args)
 
+    def segment_distance(self, p0, p1, *args):
+        return ellipsoid_segment_distance(p0, p1, *args)
+
+    def point_distance(self, points, *args):
+        return ellipsoid_point_distance(points, *args)
+
     def inflate(self, args, delta):
         return (args[0], args[1], ellipsoid_inflate(args[2], delta))
+
+    def margin_bounds(self, args, margin):
+        """Outer: the scaled ellipsoid of :meth:`inflate` and the principal-frame box of
+        half-sizes ``a + m`` (much tighter along a flat ellipsoid's long axes); inner:
+        the ellipsoid of semi-axes ``a + m``, whose support ``|diag(a + m) u| <=
+        |diag(a) u| + m`` is at most the grown ellipsoid's."""
+        center, rot, axes = args
+        box = (center, rot, CUBOID_NORMALS, np.repeat(axes + margin, 2, axis=-1))
+        outer = [(self.hit, self.inflate(args, np.array([margin]))),
+                 (polytope_segments_hit, box)]
+        return outer, (self.hit, (center, rot, axes + margin))
 
     def radius(self, dims):
         return np.abs(dims).max(-1)

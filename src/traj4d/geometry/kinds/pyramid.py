@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import primitives as P
+from ..distance import polytope_point_distance, polytope_segment_distance
 from ..kernels import polytope_contains, polytope_segments_hit, pyramid_planes, pyramid_support
 from .base import ObstacleKind, Param, rot_rows
 from .cuboid import polytope_inflate, polytope_rows
@@ -22,8 +23,8 @@ class PyramidKind(ObstacleKind):
     def primitive(self, anchor, dims, angles, mesh=None):
         return P.Pyramid(tuple(anchor), (dims[0], dims[1]), dims[2], *angles)
 
-    def group_rows(self, p):
-        return polytope_rows(self.args(p), p.anchor[0])
+    def group_rows(self, args):
+        return polytope_rows(args)
 
     def args(self, p, rot=None):
         n, o = pyramid_planes(p.dims[:, 0], p.dims[:, 1], p.dims[:, 2])
@@ -34,6 +35,12 @@ class PyramidKind(ObstacleKind):
 
     def contains(self, points, *args):
         return polytope_contains(points, *args)
+
+    def segment_distance(self, p0, p1, *args):
+        return polytope_segment_distance(p0, p1, *args)
+
+    def point_distance(self, points, *args):
+        return polytope_point_distance(points, *args)
 
     def inflate(self, args, delta):
         return polytope_inflate(args, delta)

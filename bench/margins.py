@@ -1,0 +1,89 @@
+"""Safety margins on the paper examples: clearance and seconds with margin 0 and 100, side by side.
+
+Run by hand from the repository root::
+
+    .venv/bin/python bench/margins.py --rounds 3
+
+Each (scenario, margin) case runs in a fresh process per round, the cases
+interleaved, so a shared machine's slow phases fall on all alike. Every process
+loads the compiled search code first (not timed), plans with refinement and
+reports the search and refine seconds, the coarse and refined clearance (with
+the obstacle) and how long measuring both clearances took (``clearance s``, a
+share of the whole plan in ``clearance %``). The table gives medians over the
+rounds and, per scenario, the search-time ratio of margin 100 to margin 0.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+CASES = [(f"paper-fig{n}", m) for n in (10, 11, 12, 13, 14) for m in (0.0, 100.0)]
+
+_CHILD = r"""
+import json, sys, time
+from pathlib import Path
+import yaml
+import traj4d
+from traj4d.api import trajectory_metrics
+name, margin = sys.argv[1], float(sys.argv[2])
+src = Path(traj4d.__file__).parent / "scenarios" / f"{name}.yaml"
+doc = yaml.safe_load(src.read_text())
+doc["safety"] = {"margin": margin}
+traj4d.plan(traj4d.load_scenario(doc), refine=False)  # loads the compiled search code
+s = traj4d.load_scenario(doc)
+t0 = time.perf_counter()
+r = traj4d.plan(s, time_limit=300)
+total = time.perf_counter() - t0
+t1 = time.perf_counter()
+for traj in (r.coarse, r.refined):
+    if not traj.is_empty:
+        trajectory_metrics(s, traj)
+clearance_s = time.perf_counter() - t1
+m = r.metrics
+print(json.dumps({"status": str(r.status), "search": m["search_seconds"],
+                  "refine": m.get("refine_seconds", 0.0), "total": total,
+                  "clearance_s": clearance_s,
+                  "coarse": m["coarse"].get("clearance"), "refined": m["refined"].get("clearance"),
+                  "obstacle": m["refined"].get("clearance_obstacle")
+                  or m["coarse"].get("clearance_obstacle")}))
+"""
+
+
+def _run(name: str, margin: float) -> dict:
+    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
+    out = subprocess.run([sys.executable, "-c", _CHILD, name, str(margin)], env=env,
+                         capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rounds", type=int, default=3)
+    args = ap.parse_args()
+    runs: dict[tuple[str, float], list[dict]] = {c: [] for c in CASES}
+    for _ in range(args.rounds):
+        for case in CASES:
+            runs[case].append(_run(*case))
+    med = {c: {k: statistics.median(r[k] for r in rs) for k in
+               ("search", "refine", "total", "clearance_s")} for c, rs in runs.items()}
+    print("| scenario | margin | status | search s | refine s | coarse clearance |"
+          " refined clearance | closest obstacle | clearance s | clearance % | search x |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for (name, margin), rs in runs.items():
+        m, last = med[(name, margin)], rs[-1]
+        ratio = m["search"] / med[(name, 0.0)]["search"]
+        share = 100 * m["clearance_s"] / m["total"]
+        print(f"| {name} | {margin:g} | {last['status']} | {m['search']:.3f} | {m['refine']:.2f}"
+              f" | {last['coarse']:.2f} | {last['refined']:.2f} | {last['obstacle']} |"
+              f" {m['clearance_s']:.3f} | {share:.1f} | {ratio:.2f} |")
+
+
+if __name__ == "__main__":
+    main()
