@@ -26,8 +26,10 @@ from .options import (
     Stopwatch,
     check_flag,
     check_max_expansions,
+    check_max_memory,
     check_time_limit,
     check_weight,
+    default_max_memory,
 )
 from .result import Result, Status
 from .scenario import Scenario, load_scenario
@@ -58,14 +60,16 @@ class Planner:
         max_expansions: int | None = None,
         progress: Callable[[dict], None] | None = None,
         cancel: Callable[[], bool] | None = None,
+        max_memory: int | float | str | None = "auto",
     ) -> Result:
         """Plan a verified trajectory (see :func:`plan` for the arguments)."""
         from .search.astar import SearchOptions
 
         refine = check_flag(refine, "refine")
         weight = None if weight is None else check_weight(weight)
+        budget = default_max_memory() if max_memory == "auto" else check_max_memory(max_memory)
         stop = StopCondition(check_time_limit(time_limit), check_max_expansions(max_expansions),
-                             cancel)
+                             cancel, budget)
         s = self.scenario
         dw = s.search.dynamic_weight
         opts = SearchOptions(
@@ -87,7 +91,9 @@ class Planner:
             raise  # bad input found late (a file read on first use) stays bad input
         except MemoryError:
             return Result(s.name, Status.TIMEOUT,
-                          "stopped: the machine ran out of memory", metrics=metrics)
+                          "stopped by the memory limit: an allocation failed (the machine or"
+                          " the process's address-space limit ran out of memory)",
+                          metrics=metrics)
         except Exception as exc:  # a bug, reported as such (the search does not raise on input)
             return Result(s.name, Status.ERROR, _internal(f"{type(exc).__name__}: {exc}"),
                           metrics=metrics)
@@ -130,13 +136,16 @@ def plan(
     max_expansions: int | None = None,
     progress: Callable[[dict], None] | None = None,
     cancel: Callable[[], bool] | None = None,
+    max_memory: int | float | str | None = "auto",
 ) -> Result:
     """Plan a verified 4-D trajectory for ``scenario`` (a Scenario, a file, a built-in name).
 
     ``weight`` overrides the scenario's W (and its dynamic weighting);
     ``time_limit`` (seconds, the whole plan: search, then refinement with what
-    is left), ``max_expansions`` and ``cancel`` (called now and then; True
-    stops) end the search in status ``timeout``. Bad arguments raise
+    is left), ``max_expansions``, ``cancel`` (called now and then; True
+    stops) and ``max_memory`` (bytes, or text such as ``"4G"``; ``"auto"``: half
+    of the machine's memory; None: no budget) end the plan in status ``timeout``,
+    the message saying which. Bad arguments raise
     :class:`~traj4d.errors.ArgumentError` (a ``ValueError``). The returned
     Result is truthy only when its status is ``ok``.
     """
@@ -146,9 +155,11 @@ def plan(
         check_weight(weight)
     check_time_limit(time_limit)
     check_max_expansions(max_expansions)
+    if max_memory != "auto":
+        check_max_memory(max_memory)
     return Planner(scenario).solve(refine=refine, weight=weight, time_limit=time_limit,
                                    max_expansions=max_expansions, progress=progress,
-                                   cancel=cancel)
+                                   cancel=cancel, max_memory=max_memory)
 
 
 def _refine(s: Scenario, coarse: Trajectory, metrics: dict, watch: Stopwatch) -> Result:

@@ -14,7 +14,12 @@ import time
 from collections.abc import Sequence
 
 from .errors import ArgumentError, InputError, Traj4dError
-from .options import check_max_expansions, check_time_limit, check_weight
+from .options import (
+    check_max_expansions,
+    check_max_memory,
+    check_time_limit,
+    check_weight,
+)
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
@@ -42,6 +47,13 @@ def _checked(kind, check):
     return convert
 
 
+def _memory_budget(text: str):
+    """``--max-memory``: ``auto`` (the default budget) or a size for ``check_max_memory``."""
+    if text == "auto":
+        return "auto"
+    return _checked(str, check_max_memory)(text)
+
+
 def _one_line(message: str) -> str:
     """The promised single line, even when a library message spans several."""
     return " ".join(part.strip() for part in str(message).splitlines() if part.strip())
@@ -61,6 +73,10 @@ def _parser() -> argparse.ArgumentParser:
                         " it, the refinement gets what the search left; 'inf' for none")
     s.add_argument("--max-expansions", type=_checked(int, check_max_expansions),
                    help="search expansion limit (1 to 2**62)")
+    s.add_argument("--max-memory", type=_memory_budget, default="auto",
+                   help="memory budget, e.g. 4G or 512M (default: half of this machine's"
+                        " memory; 'inf' for none): a plan that would pass it stops with"
+                        " status timeout")
     s.add_argument("--no-refine", action="store_true", help="skip the smoothing stage")
     s.add_argument("--quiet", action="store_true", help="no summary")
 
@@ -125,6 +141,7 @@ def _cmd_plan(args) -> int:
         time_limit=args.time_limit,
         max_expansions=args.max_expansions,
         progress=progress,
+        max_memory=args.max_memory,
     )
     if progress is not None:
         progress(None)

@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
+import re
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -57,6 +59,61 @@ def check_max_expansions(value: object, name: str = "max_expansions") -> int | N
     return n
 
 
+#: the default memory budget: this share of the machine's physical memory
+DEFAULT_MEMORY_SHARE = 0.5
+_UNITS = {"": 1, "B": 1, "K": 2**10, "KB": 2**10, "KIB": 2**10, "M": 2**20, "MB": 2**20,
+          "MIB": 2**20, "G": 2**30, "GB": 2**30, "GIB": 2**30, "T": 2**40, "TB": 2**40,
+          "TIB": 2**40}
+
+
+def machine_memory() -> int:
+    """Bytes of physical memory of this machine."""
+    return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+
+
+def default_max_memory() -> int:
+    """The memory budget when none is given: :data:`DEFAULT_MEMORY_SHARE` of the machine."""
+    return int(DEFAULT_MEMORY_SHARE * machine_memory())
+
+
+def check_max_memory(value: object, name: str = "max_memory") -> int | None:
+    """A memory budget in bytes: a number of bytes, or text with a unit (``"4G"``,
+    ``"512 MB"``, ``"1.5GiB"``; units are powers of 1024); None or ``inf`` for none."""
+    if value is None:
+        return None
+    if isinstance(value, str) and value.strip().lower() in ("inf", "none", "unlimited"):
+        return None
+    if isinstance(value, str):
+        m = re.fullmatch(r"\s*([0-9]*\.?[0-9]+(?:[eE][+-]?[0-9]+)?)\s*([A-Za-z]*)\s*", value)
+        unit = m.group(2).upper() if m else None
+        if m is None or unit not in _UNITS:
+            raise ArgumentError(name, "must be a size such as 4G, 512M or a number of bytes"
+                                      f" (got {value!r})")
+        size = float(m.group(1)) * _UNITS[unit]
+    else:
+        size = _real(value, name)
+    if math.isinf(size) and size > 0:
+        return None
+    if not (math.isfinite(size) and size >= 2**20):
+        raise ArgumentError(name, f"must be at least 1 MiB (got {value!r})")
+    return int(size)
+
+
+def memory_in_use() -> int:
+    """Bytes of memory this process holds now (its resident set)."""
+    try:
+        with open("/proc/self/statm", "rb") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except OSError:  # not Linux: the peak is the best portable answer
+        import resource
+
+        return int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss) * 1024
+
+
+def _gib(n: float) -> str:
+    return f"{n / 2**30:.2f} GiB"
+
+
 def check_flag(value: object, name: str) -> bool:
     """A true/false switch: only a bool is taken (``refine="no"`` is not silently truthy)."""
     if not isinstance(value, bool):
@@ -73,15 +130,18 @@ def _real(value: object, name: str) -> float:
 @dataclass(frozen=True, slots=True)
 class StopCondition:
     """When a plan stops short: ``time_limit`` seconds (the whole plan),
-    ``max_expansions`` search expansions, or ``cancel()`` returning True."""
+    ``max_expansions`` search expansions, ``cancel()`` returning True, or the
+    process holding more than ``max_memory`` bytes (None: no memory budget)."""
 
     time_limit: float | None = None
     max_expansions: int | None = None
     cancel: Callable[[], bool] | None = None
+    max_memory: int | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "time_limit", check_time_limit(self.time_limit))
         object.__setattr__(self, "max_expansions", check_max_expansions(self.max_expansions))
+        object.__setattr__(self, "max_memory", check_max_memory(self.max_memory))
         if self.cancel is not None and not callable(self.cancel):
             raise ArgumentError("cancel", f"must be a function of no arguments ({self.cancel!r})")
 
@@ -112,10 +172,23 @@ class Stopwatch:
         """Seconds left of the time budget (inf without one; never below 0)."""
         return max(self.deadline - time.perf_counter(), 0.0)
 
-    def reason(self) -> str:
-        """Why the plan must stop now (a sentence), or '' to go on."""
+    def reason(self, more_bytes: int = 0) -> str:
+        """Why the plan must stop now (a sentence), or '' to go on. ``more_bytes``: memory
+        about to be taken (a table about to grow), counted against the budget."""
         if time.perf_counter() > self.deadline:
             return f"stopped by the time limit ({self.condition.time_limit:g} s)"
         if self.condition.cancel is not None and self.condition.cancel():
             return "stopped: cancelled by the caller"
-        return ""
+        return self.memory_reason(more_bytes)
+
+    def memory_reason(self, more_bytes: int = 0) -> str:
+        """'' while the process and ``more_bytes`` fit the memory budget, else why not."""
+        budget = self.condition.max_memory
+        if budget is None:
+            return ""
+        used = memory_in_use()
+        if used + more_bytes <= budget:
+            return ""
+        need = f" and needs {_gib(more_bytes)} more" if more_bytes else ""
+        return (f"stopped by the memory limit: the process holds {_gib(used)}{need}, the budget"
+                f" is {_gib(budget)} (max_memory, --max-memory)")

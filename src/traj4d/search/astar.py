@@ -157,6 +157,11 @@ class _Tables:
         self.buf = core.allocate(core.Buffer, buffer, filled=False)
         self.req = core.allocate(core.Requests, max(PREFETCH_ASTAR, PREFETCH_WEIGHTED))
 
+    def nbytes(self) -> int:
+        """Bytes the growing tables hold now (doubling takes at most as many more)."""
+        return sum(int(a.nbytes) for t in (self.recs, self.runs, self.heap) for a in t) + int(
+            self.store.slots.nbytes + self.store.dom_head.nbytes)
+
     def grow(self, reg: np.ndarray) -> None:
         """Room for the ``reg[Reg.NBUF]`` successors waiting to be pushed."""
         k = int(reg[Reg.NBUF])
@@ -381,6 +386,9 @@ def _search(setup: Search, opts: SearchOptions, watch: Stopwatch,
         if code == Code.LIMIT:
             return finish("timeout", f"stopped by the expansion limit ({opts.max_expansions})")
         if code == Code.GROW:
+            stop = watch.memory_reason(tables.nbytes())  # growing may double the tables
+            if stop:
+                return finish("timeout", stop)
             tables.grow(reg)
         elif code == Code.NEED_STATIC:
             # the state at the top first (request 0), then the prefetch, a chunk at a
