@@ -104,17 +104,21 @@ def test_search_sized_batches_are_fast() -> None:
     assert best < 2e-3, best
 
 
-def test_broadphase_numpy_and_fcl_tree_agree(monkeypatch):
+def test_broadphase_sweep_and_fcl_tree_agree():
     from traj4d.geometry.broadphase import Broadphase
 
     rng = np.random.default_rng(5)
-    lo = rng.uniform(-1000, 1000, (40, 3))
-    boxes = {i: np.stack([lo[i], lo[i] + rng.uniform(1, 300, 3)]) for i in range(40)}
-    small = Broadphase(boxes)  # 40 >= TREE_FROM: the FCL tree
-    monkeypatch.setattr(Broadphase, "TREE_FROM", 1000)
-    numpy_boxes = Broadphase(boxes)
-    assert small._boxes is None and numpy_boxes._boxes is not None
-    for _ in range(300):
-        q0 = rng.uniform(-1200, 1200, 3)
-        q1 = q0 + rng.uniform(0, 400, 3)
-        assert np.array_equal(small.near(q0, q1), numpy_boxes.near(q0, q1))
+    for n in (3, 40, 2000):
+        lo = rng.uniform(-1000, 1000, (n, 3))
+        boxes = {2 * i + 1: np.stack([lo[i], lo[i] + rng.uniform(1, 300, 3)]) for i in range(n)}
+        tree, sweep = Broadphase(boxes, "tree"), Broadphase(boxes)
+        assert sweep.method == "sweep"
+        for _ in range(200):
+            q0 = rng.uniform(-1200, 1200, 3)
+            q1 = q0 + rng.uniform(0, 400, 3)
+            got = sweep.near(q0, q1)
+            assert np.array_equal(tree.near(q0, q1), got)
+            # and the truth, box by box: nothing that meets the query is dropped
+            for i, b in boxes.items():
+                if np.all(b[0] <= q1) and np.all(b[1] >= q0):
+                    assert got[i]

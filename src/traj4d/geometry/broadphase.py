@@ -1,8 +1,8 @@
 """Which static obstacles a batch of segments can possibly meet, by their boxes.
 
-:class:`Broadphase` answers for the whole batch's box (FCL's AABB tree, or numpy
-for a handful of obstacles); :func:`boxes_meeting` then narrows one obstacle's
-box to the segments whose own boxes meet it.
+:class:`Broadphase` answers for a batch's box (a sorted sweep over the boxes, or
+FCL's AABB tree); :func:`boxes_meeting` then narrows one obstacle's box to the
+segments whose own boxes meet it.
 """
 
 from __future__ import annotations
@@ -25,36 +25,42 @@ def boxes_meeting(lo_t: np.ndarray, hi_t: np.ndarray, box: np.ndarray) -> np.nda
 
 
 class Broadphase:
-    """FCL's dynamic AABB tree over the static obstacles' boxes: which obstacles can
-    a batch of segments (or points) inside a box possibly meet?
+    """Which static obstacles can a batch of segments (or points) inside a box meet?
 
-    Box against box is exact in FCL, and both boxes are grown by a small margin,
-    so an obstacle is only ever skipped when it is clear of the whole batch. Below
-    ``TREE_FROM`` obstacles the same test runs on the stacked boxes in numpy: a
-    tree query costs about 0.1 ms, which the search would pay once per batch of
-    grid points for a handful of boxes.
+    Box against box, both grown by a small pad, so an obstacle is only ever skipped
+    when it is clear of the whole batch. Two implementations give the same answer:
+
+    * ``"sweep"`` (the default): the boxes sorted by their lower x; a query takes
+      the slice whose lower x lies in ``[lo_x - widest, hi_x]`` by binary search and
+      tests the other axes on that slice in numpy. About 20 µs for a few boxes
+      and well under a millisecond for 10,000 (``bench/scale.py``).
+    * ``"tree"``: FCL's dynamic AABB tree; a query costs about 0.1 ms plus a
+      Python callback per box it meets (25 ms for a query meeting thousands).
     """
 
-    TREE_FROM = 32  # obstacles; below this the boxes are tested in numpy
-
-    def __init__(self, boxes: dict[int, np.ndarray]) -> None:
+    def __init__(self, boxes: dict[int, np.ndarray], method: str = "sweep") -> None:
         self.size = max(boxes) + 1
-        self._boxes = None
-        if len(boxes) < self.TREE_FROM:
-            self._ids = np.array(list(boxes))
-            self._boxes = np.stack([boxes[i] for i in self._ids])
-            self._pad = 1e-6 * float(np.max(np.abs(self._boxes))) + 1e-6
+        self.method = method
+        ids = np.array(list(boxes), dtype=np.int64)
+        b = np.stack([boxes[i] for i in ids])
+        pad = 1e-6 * np.max(np.abs(b), axis=(1, 2)) + 1e-6  # per box, as before
+        b = np.stack([b[:, 0] - pad[:, None], b[:, 1] + pad[:, None]], axis=1)
+        if method == "sweep":
+            order = np.argsort(b[:, 0, 0], kind="stable")
+            self._ids, self._boxes = ids[order], np.ascontiguousarray(b[order])
+            self._lo_x = np.ascontiguousarray(self._boxes[:, 0, 0])
+            self._widest = float(np.max(self._boxes[:, 1, 0] - self._boxes[:, 0, 0]))
             return
+        if method != "tree":
+            raise ValueError(f"unknown broadphase method {method!r}")
         self._index: dict[int, int] = {}
         objects = []
         self._geoms = []  # keep the geometries alive: contacts name them by identity
-        for i, box in boxes.items():
-            lo, hi = box[0], box[1]
-            pad = 1e-6 * float(np.max(np.abs(box))) + 1e-6
-            geom = fcl.Box(*(hi - lo + 2 * pad))
+        for i, box in zip(ids.tolist(), b, strict=True):
+            geom = fcl.Box(*(box[1] - box[0]))
             self._geoms.append(geom)
             self._index[id(geom)] = i
-            objects.append(fcl.CollisionObject(geom, fcl.Transform(0.5 * (lo + hi))))
+            objects.append(fcl.CollisionObject(geom, fcl.Transform(0.5 * (box[0] + box[1]))))
         self._manager = fcl.DynamicAABBTreeCollisionManager()
         self._manager.registerObjects(objects)
         self._manager.setup()
@@ -65,15 +71,18 @@ class Broadphase:
 
     def near(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         """``(size,) bool``: True for obstacles whose box meets the box [lo, hi]."""
-        if self._boxes is not None:  # a handful of boxes: one numpy test beats a tree query
-            b = self._boxes
-            out = np.zeros(self.size, dtype=bool)
-            out[self._ids] = np.all((b[:, 0] <= hi + self._pad) & (b[:, 1] >= lo - self._pad),
-                                    axis=1)
-            return out
         out = np.zeros(self.size, dtype=bool)
         pad = 1e-6 * float(np.max(np.abs(np.concatenate([lo, hi])))) + 1e-6
-        query = fcl.CollisionObject(fcl.Box(*(hi - lo + 2 * pad)), fcl.Transform(0.5 * (lo + hi)))
+        lo, hi = np.asarray(lo, float) - pad, np.asarray(hi, float) + pad
+        if self.method == "sweep":
+            a = int(np.searchsorted(self._lo_x, lo[0] - self._widest, side="left"))
+            z = int(np.searchsorted(self._lo_x, hi[0], side="right"))
+            if z > a:
+                b = self._boxes[a:z]
+                meet = np.all((b[:, 0] <= hi) & (b[:, 1] >= lo), axis=1)
+                out[self._ids[a:z][meet]] = True
+            return out
+        query = fcl.CollisionObject(fcl.Box(*(hi - lo)), fcl.Transform(0.5 * (lo + hi)))
         data = fcl.CollisionData(self._request, fcl.CollisionResult())
         self._manager.collide(query, data, fcl.defaultCollisionCallback)
         for contact in data.result.contacts:
@@ -82,4 +91,3 @@ class Broadphase:
                 if i is not None:
                     out[i] = True
         return out
-

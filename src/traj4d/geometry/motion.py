@@ -162,6 +162,12 @@ class ObstacleParams:
 def params_at(spec: ObstacleSpec, times: np.ndarray | float) -> ObstacleParams:
     """The spec's parameters at each of ``times`` ``(n,)``."""
     t = np.atleast_1d(np.asarray(times, float)).reshape(-1)
+    fs = (*spec.anchor, *spec.dims, *spec.angles)
+    if all(type(f) is Constant for f in fs):  # a static obstacle: no evaluation at all
+        row = np.array([f.c for f in fs], dtype=float)
+        k = len(spec.dims)
+        cols = np.broadcast_to(row, (t.size, row.size))
+        return ObstacleParams(cols[:, :3].copy(), cols[:, 3:3 + k].copy(), cols[:, 3 + k:].copy())
 
     def col(fs):
         return np.stack([np.broadcast_to(f.value(t), t.shape) for f in fs], axis=-1)

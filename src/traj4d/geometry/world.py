@@ -13,6 +13,7 @@ constant acceleration) by the adaptive bisection of :mod:`.moving`.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Sequence
 from typing import Any
 
@@ -24,7 +25,7 @@ from .distance import mesh_point_distance, mesh_segment_distance
 from .flight import Flight
 from .kernels import mesh_segments_hit
 from .kinds import Family, ObstacleKind, kind_of
-from .motion import ObstacleSpec, obstacle_at, params_at
+from .motion import ObstacleParams, ObstacleSpec, obstacle_at, params_at
 from .moving import MovingObstacle
 from .primitives import MeshObstacle
 
@@ -73,16 +74,62 @@ class _Group:
         d = (mat @ (p1 - p0).T).reshape(m, -1, p0.shape[0])
         return self.family.hit(a, d, extra)
 
-    def contains(self, pts: np.ndarray) -> np.ndarray:
-        """``(r, 3) -> (m, r) bool``."""
-        return self.family.contains(self._shape(self.matT @ pts.T - self.off[:, None]),
-                                    self.extra)
+    def contains(self, pts: np.ndarray, members: np.ndarray | None = None) -> np.ndarray:
+        """``(r, 3) -> (m, r) bool`` (only the rows of ``members`` when given)."""
+        mat, off, extra, m = self.matT, self.off, self.extra, self.m
+        if members is not None:
+            rows = (members[:, None] * self.k + np.arange(self.k)).ravel()
+            mat, off, m = mat[rows], off[rows], members.size
+            extra = None if extra is None else extra[members]
+        a = (mat @ pts.T - off[:, None]).reshape(m, -1, pts.shape[0])
+        return self.family.contains(a, extra)
 
 
 def _one(args: tuple) -> tuple:
     """Kernel arguments of one parameter row in the one-obstacle-for-all-rows form."""
     return tuple(a[0] if isinstance(a, np.ndarray) and a.ndim >= 2 and a.shape[0] == 1 else a
                  for a in args)
+
+
+#: rows (segments or points) per spatial chunk of a large batch: each chunk asks the
+#: broadphase for its own box, so its cost follows the obstacles near it; smaller
+#: chunks (tighter boxes) once the world holds more than CROWDED static obstacles
+CHUNK_ROWS = 4096
+CROWDED_CHUNK_ROWS = 256
+CROWDED = 64
+#: (obstacle test rows x batch rows) evaluated densely at once: ~16 MB per temporary
+PAIR_BUDGET = 1 << 21
+
+
+def _spatial_chunks(lo: np.ndarray, hi: np.ndarray, size: int) -> list[np.ndarray]:
+    """Row indices in chunks of at most ``size``, rows near one another together (in
+    the Z order of their boxes' centres), so that each chunk's box stays small."""
+    n = lo.shape[0]
+    if n <= size:
+        return [np.arange(n)]
+    c = 0.5 * (lo + hi)
+    cmin, span = c.min(axis=0), np.ptp(c, axis=0)
+    q = (1023 * (c - cmin) / np.where(span > 0, span, 1.0)).astype(np.uint64)
+    key = _spread(q[:, 0]) | (_spread(q[:, 1]) << np.uint64(1)) | (
+        _spread(q[:, 2]) << np.uint64(2))
+    order = np.argsort(key, kind="stable")
+    return [order[a:a + size] for a in range(0, n, size)]
+
+
+def _spread(v: np.ndarray) -> np.ndarray:
+    """The 10 low bits of ``v`` spread to every third bit (a Morton code's share)."""
+    v = v & np.uint64(0x3FF)
+    for shift, mask in ((16, 0x030000FF), (8, 0x0300F00F), (4, 0x030C30C3), (2, 0x09249249)):
+        v = (v | (v << np.uint64(shift))) & np.uint64(mask)
+    return v
+
+
+def _member_slices(members: np.ndarray, k: int, rows: int) -> list[np.ndarray]:
+    """``members`` cut so that ``members x k x rows`` stays within ``PAIR_BUDGET``."""
+    if members.size == 0:
+        return []
+    per = max(1, PAIR_BUDGET // max(1, k * rows))
+    return [members[a:a + per] for a in range(0, members.size, per)]
 
 
 def _per_row(args: list[tuple], member: np.ndarray) -> tuple:
@@ -162,39 +209,65 @@ class World:
             s.name or f"{s.kind}[{i}]" for i, s in enumerate(self.specs))
         self._static_ids = [i for i, s in enumerate(self.specs) if s.is_static]
         self._moving_ids = [i for i, s in enumerate(self.specs) if not s.is_static]
-        self._static = {i: obstacle_at(self.specs[i], 0.0) for i in self._static_ids}
+        self._static: dict[int, Any] = {}  # primitives of the obstacles tested alone (meshes)
+        self._row_args: dict[int, tuple] = {}  # kernel arguments (one row) of the others
         self._groups: list[_Group] = []
         self._static_meshes: list[tuple[int, MeshObstacle, np.ndarray]] = []
         self._kept_apart: list[_KeptApart] = []  # static obstacles with a margin
         self._moving = [MovingObstacle(i, self.specs[i]) for i in self._moving_ids]
+        self._boxes: dict[int, np.ndarray] = {}
         self._build_static()
         self._broadphase = Broadphase(  # boxes grown by the margins: who may be near
-            {i: _grow(self._static[i].aabb(), self.specs[i].margin) for i in self._static_ids}
+            {i: _grow(self._boxes[i], self.specs[i].margin) for i in self._static_ids}
         ) if self._static_ids else None
+        self._chunk_rows = CROWDED_CHUNK_ROWS if len(self._static_ids) > CROWDED else CHUNK_ROWS
+        self._distance_args: dict[int, tuple] = {}
 
     # -- construction ------------------------------------------------------------
     def _build_static(self) -> None:
+        """Each kind's static obstacles at once (one rotation pass, exact boxes), then
+        the dense groups by kernel family, then the margins."""
+        by_kind: dict[str, list[int]] = {}
+        for i in self._static_ids:
+            by_kind.setdefault(self.specs[i].kind, []).append(i)
+        for name, ids in by_kind.items():
+            kind = kind_of(name)
+            if kind.family is None:  # tested alone, through its primitive (meshes)
+                for i in ids:
+                    prim = self._static[i] = obstacle_at(self.specs[i], 0.0)
+                    self._boxes[i] = prim.aabb()
+                continue
+            rows = [params_at(self.specs[i], 0.0) for i in ids]
+            p = ObstacleParams(*(np.concatenate([getattr(r, f) for r in rows])
+                                 for f in ("anchor", "dims", "angles")))
+            args = kind.args(p)
+            boxes = kind.boxes(p, args)
+            per_row = [isinstance(a, np.ndarray) and a.ndim >= 1 and a.shape[0] == len(ids)
+                       and not (isinstance(x, np.ndarray) and x.ndim >= 1 and x.shape[0] != 1)
+                       for a, x in zip(args, kind.args(rows[0]), strict=True)]
+            for j, i in enumerate(ids):
+                self._boxes[i] = boxes[j]
+                self._row_args[i] = tuple(a[j:j + 1] if pr else a
+                                          for a, pr in zip(args, per_row, strict=True))
         by_family: dict[str, list[int]] = {}
         families: dict[str, Family] = {}
         for i in self._static_ids:
             kind = kind_of(self.specs[i].kind)
-            if kind.family is None:  # tested alone, through its primitive (meshes)
-                prim = self._static[i]
-                self._static_meshes.append((i, prim, prim.aabb()))
+            if kind.family is None:
+                self._static_meshes.append((i, self._static[i], self._boxes[i]))
             else:
                 by_family.setdefault(kind.family.name, []).append(i)
                 families[kind.family.name] = kind.family
         for key, ids in by_family.items():
             kinds = [kind_of(self.specs[i].kind) for i in ids]
-            args = [kd.args(params_at(self.specs[i], 0.0))
-                    for kd, i in zip(kinds, ids, strict=True)]
-            aabb = np.stack([self._static[i].aabb() for i in ids])
-            self._groups.append(_Group(families[key], ids, kinds, args, aabb))
-            for i, kd, a in zip(ids, kinds, args, strict=True):
+            args_of = [self._row_args[i] for i in ids]
+            aabb = np.stack([self._boxes[i] for i in ids])
+            self._groups.append(_Group(families[key], ids, kinds, args_of, aabb))
+            for i, kd, a in zip(ids, kinds, args_of, strict=True):
                 m = self.specs[i].margin
                 if m > 0:
                     outer, inner = kd.margin_bounds(a, m)
-                    box = _grow(self._static[i].aabb(), m)
+                    box = _grow(self._boxes[i], m)
                     self._kept_apart.append(_KeptApart(
                         i, kd, _one(a), [(f, _one(x)) for f, x in outer],
                         None if inner is None else (inner[0], _one(inner[1])), m, box))
@@ -225,9 +298,32 @@ class World:
     def moving(self) -> tuple[MovingObstacle, ...]:
         return tuple(self._moving)
 
+    def obstacles_at(self, point: np.ndarray, t: float = 0.0, *, static_only: bool = False
+                     ) -> list[int]:
+        """Indices of the obstacles that hold ``point`` at time ``t`` or are closer to it
+        than their margin (static ones only with ``static_only``)."""
+        p = np.asarray(point, float).reshape(1, 3)
+        out = []
+        if self._broadphase is not None:
+            close = self._broadphase.near(p[0], p[0])
+            for i in np.flatnonzero(close).tolist():
+                if self._static_points_hit(p, only=i)[0]:
+                    out.append(i)
+        if not static_only:
+            tt = np.full(1, float(t))
+            out += [mv.index for mv in self._moving if mv.within_margin(p, tt)[0]]
+        return sorted(out)
+
+    def static_view(self) -> World:
+        """This world without its moving obstacles, sharing every static structure (the
+        search's cached static tests use it instead of building a second world)."""
+        view = copy.copy(self)
+        view._moving, view._moving_ids = [], []
+        return view
+
     def static_box(self, i: int) -> np.ndarray:
         """``(2, 3)`` a box holding static obstacle ``i``."""
-        return self._static[i].aabb()
+        return self._boxes[i]
 
     def static_segment_distances(self, i: int, p0: np.ndarray, p1: np.ndarray
                                  ) -> tuple[np.ndarray, np.ndarray]:
@@ -237,7 +333,9 @@ class World:
         with np.errstate(all="ignore"):
             if kind.family is None:
                 return mesh_segment_distance(p0, p1, self._static[i].triangles)
-            args = _one(kind.args(params_at(self.specs[i], 0.0)))
+            args = self._distance_args.get(i)
+            if args is None:
+                args = self._distance_args[i] = _one(self._row_args[i])
             return kind.segment_distance(p0, p1, *args)
 
     def clearance(self, t: np.ndarray, p: np.ndarray, v: np.ndarray) -> Clearance:
@@ -259,34 +357,39 @@ class World:
 
     def _static_points_hit(self, pts: np.ndarray, only: int | None = None) -> np.ndarray:
         hit = np.zeros(pts.shape[0], bool)
-        if pts.shape[0] == 0:
+        if pts.shape[0] == 0 or self._broadphase is None:
             return hit
+        for idx in _spatial_chunks(pts, pts, self._chunk_rows):
+            q = pts[idx]
+            close = self._broadphase.near(q.min(axis=0), q.max(axis=0))
+            hit[idx] = self._chunk_points_hit(q, close, only)
+        return hit
+
+    def _chunk_points_hit(self, pts: np.ndarray, close: np.ndarray, only: int | None
+                          ) -> np.ndarray:
+        """Points of one spatial chunk against the obstacles whose boxes meet its box."""
+        hit = np.zeros(pts.shape[0], bool)
         with np.errstate(all="ignore"):
-            self._group_points(pts, hit, only)
+            for g in self._groups:
+                near = close[g.ids]
+                if only is not None:
+                    near &= g.ids == only
+                for members in _member_slices(np.flatnonzero(near), g.k, pts.shape[0]):
+                    hit |= g.contains(pts, members).any(axis=0)
         for i, prim, box in self._static_meshes:
-            if only is not None and i != only:
+            if (only is not None and i != only) or not close[i]:
                 continue
             inb = np.all((pts > box[0]) & (pts < box[1]), axis=1)
             if inb.any():
                 hit[np.nonzero(inb)[0][prim.contains(pts[inb])]] = True
         for ka in self._kept_apart:
-            if only is not None and ka.index != only:
+            if (only is not None and ka.index != only) or not close[ka.index]:
                 continue
             rows = np.flatnonzero(~hit & np.all((pts >= ka.box[0]) & (pts <= ka.box[1]), axis=1))
             if rows.size:
                 with np.errstate(all="ignore"):
                     hit[rows[ka.points_within(pts[rows])]] = True
         return hit
-
-    def _group_points(self, pts: np.ndarray, hit: np.ndarray, only: int | None) -> None:
-        blo, bhi = pts.min(axis=0), pts.max(axis=0)
-        for g in self._groups:
-            if not np.any(np.all((g.aabb[:, 0] <= bhi) & (g.aabb[:, 1] >= blo), axis=1)):
-                continue
-            h = g.contains(pts)  # dense: cheaper than a per-point broadphase
-            if only is not None:
-                h = h[g.ids == only]
-            hit |= h.any(axis=0)
 
     # -- static segments -------------------------------------------------------
     def segments_free_static(self, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
@@ -300,14 +403,21 @@ class World:
     def _static_segments_hit(self, p0, p1, only: int | None = None) -> np.ndarray:
         n = p0.shape[0]
         hit = np.zeros(n, bool)
-        if n == 0:
+        if n == 0 or self._broadphase is None:
             return hit
+        for idx in _spatial_chunks(np.minimum(p0, p1), np.maximum(p0, p1), self._chunk_rows):
+            hit[idx] = self._chunk_segments_hit(p0[idx], p1[idx], only)
+        return hit
+
+    def _chunk_segments_hit(self, p0, p1, only: int | None) -> np.ndarray:
+        """Segments of one spatial chunk: the broadphase for the chunk's box, then each
+        kind group densely (member slices keep a temporary under ``PAIR_BUDGET``) or
+        per member on the segments whose boxes meet it."""
+        n = p0.shape[0]
+        hit = np.zeros(n, bool)
         lo = np.minimum(p0, p1)
         hi = np.maximum(p0, p1)
-        blo, bhi = lo.min(axis=0), hi.max(axis=0)
-        if self._broadphase is None:
-            return hit
-        close = self._broadphase.near(blo, bhi)  # FCL: obstacles whose box meets the batch's
+        close = self._broadphase.near(lo.min(axis=0), hi.max(axis=0))
         lo_t, hi_t = np.ascontiguousarray(lo.T), np.ascontiguousarray(hi.T)
         with np.errstate(all="ignore"):
             for g in self._groups:
@@ -318,7 +428,8 @@ class World:
                     continue
                 members = np.flatnonzero(near)
                 if members.size * 4 > n:  # few segments per obstacle: every pair at once
-                    hit |= g.segments_hit(p0, p1, members).any(axis=0)
+                    for sub in _member_slices(members, g.k, n):
+                        hit |= g.segments_hit(p0, p1, sub).any(axis=0)
                     continue
                 # then each segment's own box against each member's box: the exact
                 # kernel runs only on the segments whose boxes meet it
@@ -335,6 +446,7 @@ class World:
                 idx = np.nonzero(ov)[0]
                 hit[idx[mesh_segments_hit(p0[idx], p1[idx], prim.triangles)]] = True
         self._margins_hit(p0, p1, lo_t, hi_t, close, hit, only)
+        return hit
         return hit
 
     def _margins_hit(self, p0, p1, lo_t, hi_t, close, hit, only) -> None:

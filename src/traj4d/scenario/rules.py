@@ -345,20 +345,14 @@ def _check_cost_range(doc: _Document, v_max: SpeedField) -> None:
                             " overflows); scale both down, only their ratio matters")
 
 
-def _check_clearance(obstacles: tuple[ObstacleSpec, ...], start: Start, goal: Goal) -> None:
-    """The start is free at t = 0 and the goal is free of every static obstacle."""
+def _check_clearance(obstacles: tuple[ObstacleSpec, ...], start: Start, goal: Goal) -> Any:
+    """The start is free at t = 0 and the goal is free of every static obstacle (each at
+    least its margin away). Returns the scenario's :class:`World` (built once, here)."""
     if not obstacles:
-        return
+        return None
     from ..geometry.world import World  # builds FCL objects: imported only when needed
 
-    def offender(candidates: tuple[tuple[int, ObstacleSpec], ...], p: np.ndarray) -> int | None:
-        free = np.asarray(World(tuple(o for _, o in candidates)).points_free(p, 0.0)).reshape(-1)
-        if bool(free[0]):
-            return None
-        for i, o in candidates:  # name the first obstacle that holds the point
-            if not bool(np.asarray(World((o,)).points_free(p, 0.0)).reshape(-1)[0]):
-                return i
-        return candidates[0][0]
+    world = World(obstacles)
 
     def relation(i: int, p: np.ndarray) -> str:
         o = obstacles[i]
@@ -367,25 +361,25 @@ def _check_clearance(obstacles: tuple[ObstacleSpec, ...], start: Start, goal: Go
             return "is inside"
         return f"is closer than its margin {o.margin:g} to"
 
-    indexed = tuple(enumerate(obstacles))
     p = np.array([[start.x, start.y, start.h]], dtype=float)
-    i = offender(indexed, p)
-    if i is not None:
+    held = world.obstacles_at(p[0], 0.0)
+    if held:
+        i = held[0]
         raise _Rule(
             "start",
             f"start {_fmt_point(start.x, start.y, start.h)} {relation(i, p)} obstacle"
             f" {obstacles[i].name!r} (obstacles[{i}]) at t = 0",
         )
-    static = tuple((i, o) for i, o in indexed if o.is_static)
-    if static:
-        p = np.array([[goal.x, goal.y, goal.h]], dtype=float)
-        i = offender(static, p)
-        if i is not None:
-            raise _Rule(
-                "goal",
-                f"goal {_fmt_point(goal.x, goal.y, goal.h)} {relation(i, p)} static obstacle"
-                f" {obstacles[i].name!r} (obstacles[{i}])",
-            )
+    p = np.array([[goal.x, goal.y, goal.h]], dtype=float)
+    held = [i for i in world.obstacles_at(p[0], 0.0, static_only=True)]
+    if held:
+        i = held[0]
+        raise _Rule(
+            "goal",
+            f"goal {_fmt_point(goal.x, goal.y, goal.h)} {relation(i, p)} static obstacle"
+            f" {obstacles[i].name!r} (obstacles[{i}])",
+        )
+    return world
 
 
 def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Scenario:
@@ -432,9 +426,9 @@ def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Sc
     start = Start(x=doc.start.x, y=doc.start.y, h=doc.start.h, v=doc.start.v)
     goal = Goal(x=doc.goal.x, y=doc.goal.y, h=doc.goal.h, v=doc.goal.v)
     _check_cost_range(doc, vehicle.v_max)
-    _check_clearance(tuple(obstacles), start, goal)
+    world = _check_clearance(tuple(obstacles), start, goal)
     dw = doc.search.dynamic_weight
-    return Scenario(
+    scenario = Scenario(
         name=doc.name if doc.name is not None else default_name,
         source=source,
         units=doc.units,
@@ -464,3 +458,6 @@ def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Sc
                           for raw in doc.obstacles
                           if (file := kind_of(raw.type).file) is not None),  # type: ignore[attr-defined]
     )
+    if world is not None:  # the world the checks built is the scenario's (a cached property)
+        scenario.__dict__["world"] = world
+    return scenario

@@ -95,7 +95,8 @@ class SuccessorGenerator:
         # static obstacles are checked once per grid point (cached), moving ones per step
         static = tuple(o for o in scenario.obstacles if o.is_static)
         moving = tuple(o for o in scenario.obstacles if not o.is_static)
-        self.static_world = World(static) if static else None
+        # the scenario's own world (built once, shared with the verifier), without movers
+        self.static_world = scenario.world.static_view() if static else None
         self.moving_world = World(moving) if moving else None
         veh = scenario.vehicle
         self.a_min = veh.a_min

@@ -100,6 +100,11 @@ class ObstacleKind:
         """The exact static shape (:mod:`..primitives`: tests, FCL form, bounding box)."""
         raise NotImplementedError
 
+    def boxes(self, p: ObstacleParams, args: tuple) -> np.ndarray:
+        """``(n, 2, 3)`` the exact axis-aligned box of each row's shape (its parameter
+        rows ``p`` and their kernel arguments ``args``)."""
+        raise NotImplementedError
+
     def group_rows(self, args: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         """One member's rows ``g (k, 3)``, offsets ``(k,)`` and extra ``(e,)`` (see
         :class:`Family`), from its kernel arguments (:meth:`args` of one parameter

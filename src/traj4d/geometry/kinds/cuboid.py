@@ -26,6 +26,15 @@ def polytope_inflate(args: tuple, delta):
     return (args[0], args[1], args[2], args[3] + np.asarray(delta)[:, None])
 
 
+def polytope_boxes(args: tuple, local: np.ndarray) -> np.ndarray:
+    """Boxes of polytopes from their local vertices ``(n, v, 3)``: world = c + R^T v."""
+    world = args[0][:, None, :] + np.einsum("nji,nvj->nvi", args[1], local)
+    return np.stack([world.min(axis=1), world.max(axis=1)], axis=1)
+
+
+_SIGNS = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)], float)
+
+
 class CuboidKind(ObstacleKind):
     name = "cuboid"
     anchor = "center"
@@ -35,6 +44,10 @@ class CuboidKind(ObstacleKind):
 
     def primitive(self, anchor, dims, angles, mesh=None):
         return P.Cuboid(tuple(anchor), tuple(dims), *angles)
+
+    def boxes(self, p, args):
+        half = args[3][:, ::2]  # offsets (n, 6) repeat the half edges
+        return polytope_boxes(args, _SIGNS[None] * half[:, None, :])
 
     def group_rows(self, args):
         return polytope_rows(args)

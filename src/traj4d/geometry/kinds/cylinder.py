@@ -27,6 +27,15 @@ class CylinderKind(ObstacleKind):
     def primitive(self, anchor, dims, angles, mesh=None):
         return P.Cylinder(tuple(anchor), dims[0], dims[1], dims[2], angles[0], angles[1])
 
+    def boxes(self, p, args):
+        base, rot, rb, rt, L = args
+        n = rot[:, 2, :]  # the axis in world coordinates
+        ext = np.sqrt(np.clip(1.0 - n * n, 0.0, None))
+        top = base + L[:, None] * n
+        lo = np.minimum(base - rb[:, None] * ext, top - rt[:, None] * ext)
+        hi = np.maximum(base + rb[:, None] * ext, top + rt[:, None] * ext)
+        return np.stack([lo, hi], axis=1)
+
     def group_rows(self, args):
         rot = args[1][0]
         return rot, rot @ args[0][0], np.array([args[2][0], args[3][0], args[4][0]])

@@ -32,6 +32,11 @@ class EllipsoidKind(ObstacleKind):
     def primitive(self, anchor, dims, angles, mesh=None):
         return P.Ellipsoid(tuple(anchor), tuple(dims), *angles)
 
+    def boxes(self, p, args):
+        center, rot, axes = args
+        half = np.sqrt(((rot * axes[:, :, None]) ** 2).sum(1))  # |row j of R^T diag(a)|
+        return np.stack([center - half, center + half], axis=1)
+
     def group_rows(self, args):
         rot = args[1][0] / args[2][0][:, None]  # world -> unit ball
         return rot, rot @ args[0][0], None

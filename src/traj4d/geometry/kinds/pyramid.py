@@ -9,7 +9,7 @@ from .. import primitives as P
 from ..distance import polytope_point_distance, polytope_segment_distance
 from ..kernels import polytope_contains, polytope_segments_hit, pyramid_planes, pyramid_support
 from .base import ObstacleKind, Param, rot_rows
-from .cuboid import polytope_inflate, polytope_rows
+from .cuboid import polytope_boxes, polytope_inflate, polytope_rows
 from .families import POLYTOPE
 
 
@@ -22,6 +22,14 @@ class PyramidKind(ObstacleKind):
 
     def primitive(self, anchor, dims, angles, mesh=None):
         return P.Pyramid(tuple(anchor), (dims[0], dims[1]), dims[2], *angles)
+
+    def boxes(self, p, args):
+        a, b, h = 0.5 * p.dims[:, 0], 0.5 * p.dims[:, 1], p.dims[:, 2]
+        z = np.zeros_like(a)
+        local = np.stack([np.stack([-a, -b, z], -1), np.stack([a, -b, z], -1),
+                          np.stack([a, b, z], -1), np.stack([-a, b, z], -1),
+                          np.stack([z, z, h], -1)], axis=1)
+        return polytope_boxes(args, local)
 
     def group_rows(self, args):
         return polytope_rows(args)
