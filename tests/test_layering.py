@@ -1,9 +1,10 @@
 """The import layering of docs/architecture.md, checked mechanically.
 
 ``lint-imports`` checks the contracts in pyproject.toml's ``[tool.importlinter]``:
-the one-way layer order, and which modules may import casadi, fcl, trimesh and
-matplotlib. The other tests hold the contracts themselves to docs/architecture.md (so that
-they are not weakened silently) and check that the light entry points stay light.
+the one-way layer order, and which modules may import casadi, fcl, trimesh,
+matplotlib and numba. The other tests hold the contracts themselves to
+docs/architecture.md (so that they are not weakened silently) and check that the
+light entry points stay light.
 """
 
 from __future__ import annotations
@@ -45,6 +46,8 @@ DESIGN_EXTERNAL = {
     "fcl": {"traj4d.geometry.**"},
     "trimesh": {"traj4d.geometry.**"},
     "matplotlib": {"traj4d.plotting.**"},
+    # the compiled search, and the compiled exact distances of the safety margins
+    "numba": {"traj4d.search.**", "traj4d.geometry.distance_kernels"},
 }
 
 HEAVY = ("numpy", "casadi", "matplotlib", "fcl", "trimesh", "pydantic", "yaml")

@@ -298,3 +298,8 @@ def test_loading_the_compiled_loop_is_not_search_time():
     # the types prepared are the types the search passes: each is compiled once
     for kernel in (core.run, core.heap_push, core.time_to_go_many, core.new_moves):
         assert len(kernel.overloads) == 1, kernel
+    # the exact distances (safety margins) are loaded before the clock starts too
+    from traj4d.geometry.distance_kernels import PREPARE
+
+    for kernel, types in PREPARE:
+        assert kernel.overloads and core.prepare(kernel, types) == 0.0, kernel

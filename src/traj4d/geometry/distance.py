@@ -36,6 +36,13 @@ How each kind is solved, and why it is exact up to rounding:
   (zero where the segment crosses a triangle; else ends to faces and the
   segment to each unique edge), zero when the segment lies inside (winding
   number of its start). Rows are chunked to bound the temporaries.
+
+The iterative kinds (ellipsoid, cone) and the polytope run compiled, row by row
+(:mod:`.distance_kernels`, the same algorithms: in numpy their bisections paid
+numpy's call overhead per step, 2-5 ms per call on the search's small batches);
+the numpy versions stay here as ``_numpy_*``, the reference the tests compare
+the compiled ones against. The kernels' module imports numba, so it is loaded on
+the first call (``import traj4d.geometry`` stays free of numba).
 """
 
 from __future__ import annotations
@@ -57,6 +64,8 @@ __all__ = [
     "POINT_DISTANCE",
 ]
 
+# the iteration counts of the numpy versions; distance_kernels.py has its own (numba
+# freezes the globals of its file), tests/geometry/test_distance_kernels.py holds them equal
 _BISECT_ROOT = 44  # bisections of the ellipsoid root bracket (then Newton polishes)
 _NEWTON_ROOT = 3
 _BISECT_CONE = 48  # bisections of alpha for the cone: 2^-48 of the segment
@@ -102,6 +111,41 @@ def _param(a, k: int) -> list[np.ndarray]:
     """The ``k`` components of a ``(k,)`` or ``(n, k)`` parameter (scalars or ``(n,)``)."""
     a = np.asarray(a, float)
     return [a[..., i] for i in range(k)]
+
+
+def _kernels():
+    """:mod:`.distance_kernels`, imported on first use (it imports numba)."""
+    from . import distance_kernels
+
+    return distance_kernels
+
+
+def _fixed(a: np.ndarray) -> np.ndarray:
+    """``a`` as float64, C order, aligned and writable (copied if need be): what
+    numba's array type depends on, fixed, so that each kernel has one specialization."""
+    return np.require(a, np.float64, ("C", "A", "W"))
+
+
+def _rows_of(points) -> np.ndarray:
+    """Points or segment ends as the kernels take them: float64 ``(n, 3)``, C order."""
+    return _fixed(np.asarray(points, float).reshape(-1, 3))
+
+
+def _per_row(a, n: int, base: int, what: str) -> np.ndarray:
+    """A parameter as the kernels take it: its shared form (``ndim == base``) with a
+    leading axis of 1, or one per row (``n`` of them), float64 in C order."""
+    a = np.asarray(a, float)
+    if a.ndim == base:
+        a = a[None]
+    if a.ndim != base + 1 or a.shape[0] not in (1, n):
+        raise ValueError(f"{what} of shape {np.shape(a)} does not broadcast against {n} rows")
+    return _fixed(a)
+
+
+def _cone_dims(r_bottom, r_top, height, n: int) -> np.ndarray:
+    """``(r_bottom, r_top, height)`` (each scalar or ``(n,)``) as one ``(1|n, 3)`` array."""
+    dims = np.stack(np.broadcast_arrays(*_cone_params(r_bottom, r_top, height)), axis=-1)
+    return _per_row(dims, n, 1, "cone dimensions")
 
 
 # -- ellipsoid -------------------------------------------------------------------
@@ -157,6 +201,14 @@ def _ellipsoid_local_distance(x: Comps, e2: list[np.ndarray]) -> np.ndarray:
 
 def ellipsoid_point_distance(points, center, rot, axes) -> np.ndarray:
     """Distance from each point to the closed ellipsoid (0 inside), ``(n,)``."""
+    pts = _rows_of(points)
+    n = pts.shape[0]
+    return _kernels().ellipsoid_point(pts, _per_row(center, n, 1, "center"),
+                                      _per_row(rot, n, 2, "rot"), _per_row(axes, n, 1, "axes"))
+
+
+def _numpy_ellipsoid_point_distance(points, center, rot, axes) -> np.ndarray:
+    """:func:`ellipsoid_point_distance` in numpy (the reference)."""
     return _by_rows(_ellipsoid_point, (points,), (center, rot, axes), (1, 2, 1), 1)
 
 
@@ -190,6 +242,16 @@ def ellipsoid_segment_distance(p0, p1, center, rot, axes) -> tuple[np.ndarray, n
     the segment and the line misses the ellipsoid; and, when the line meets it,
     the segment's most-inside point (0 if inside).
     """
+    a, b = _rows_of(p0), _rows_of(p1)
+    n = a.shape[0]
+    return _kernels().ellipsoid_segment(a, b, _per_row(center, n, 1, "center"),
+                                        _per_row(rot, n, 2, "rot"),
+                                        _per_row(axes, n, 1, "axes"))
+
+
+def _numpy_ellipsoid_segment_distance(p0, p1, center, rot, axes
+                                      ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`ellipsoid_segment_distance` in numpy (the reference)."""
     return _by_rows(_ellipsoid_segment, (p0, p1), (center, rot, axes), (1, 2, 1), 2)
 
 
@@ -433,6 +495,15 @@ def _segment_segment(p: Comps, u: Comps, q, v, valid) -> tuple[np.ndarray, np.nd
 def polytope_point_distance(points, center, rot, normals, offsets) -> np.ndarray:
     """Distance from each point to the closed convex polytope ``normals @ x <= offsets``
     (local frame; normals need not be unit, zero rows are padding), ``(n,)``."""
+    pts = _rows_of(points)
+    n = pts.shape[0]
+    return _kernels().polytope_point(
+        pts, _per_row(center, n, 1, "center"), _per_row(rot, n, 2, "rot"),
+        _per_row(normals, n, 2, "normals"), _per_row(offsets, n, 1, "offsets"))
+
+
+def _numpy_polytope_point_distance(points, center, rot, normals, offsets) -> np.ndarray:
+    """:func:`polytope_point_distance` in numpy (the reference)."""
     return _by_rows(_polytope_point, (points,), (center, rot, normals, offsets), (1, 2, 2, 1), 1)
 
 
@@ -450,6 +521,16 @@ def polytope_segment_distance(p0, p1, center, rot, normals, offsets
     with ``alpha`` mid-way along the part inside; else the nearest of its ends
     (point distances) and the segment-edge distances.
     """
+    a, b = _rows_of(p0), _rows_of(p1)
+    n = a.shape[0]
+    return _kernels().polytope_segment(
+        a, b, _per_row(center, n, 1, "center"), _per_row(rot, n, 2, "rot"),
+        _per_row(normals, n, 2, "normals"), _per_row(offsets, n, 1, "offsets"))
+
+
+def _numpy_polytope_segment_distance(p0, p1, center, rot, normals, offsets
+                                     ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`polytope_segment_distance` in numpy (the reference)."""
     return _by_rows(_polytope_segment, (p0, p1), (center, rot, normals, offsets),
                     (1, 2, 2, 1), 2)
 
@@ -513,6 +594,14 @@ def _cone_local_distance(x: Comps, rb, rt, L) -> np.ndarray:
 def cone_point_distance(points, base, rot, r_bottom, r_top, height) -> np.ndarray:
     """Distance from each point to the closed truncated cone (axis local H from 0
     to ``height``, radius linear from ``r_bottom`` to ``r_top``), ``(n,)``."""
+    pts = _rows_of(points)
+    n = pts.shape[0]
+    return _kernels().cone_point(pts, _per_row(base, n, 1, "base"), _per_row(rot, n, 2, "rot"),
+                                 _cone_dims(r_bottom, r_top, height, n))
+
+
+def _numpy_cone_point_distance(points, base, rot, r_bottom, r_top, height) -> np.ndarray:
+    """:func:`cone_point_distance` in numpy (the reference)."""
     return _by_rows(_cone_point, (points,), (base, rot, r_bottom, r_top, height),
                     (1, 2, 0, 0, 0), 1)
 
@@ -537,6 +626,16 @@ def cone_segment_distance(p0, p1, base, rot, r_bottom, r_top, height
     is there). Where the segment passes inside, ``g = 0`` and the bisection stops
     on an inside point.
     """
+    a, b = _rows_of(p0), _rows_of(p1)
+    n = a.shape[0]
+    return _kernels().cone_segment(a, b, _per_row(base, n, 1, "base"),
+                                   _per_row(rot, n, 2, "rot"),
+                                   _cone_dims(r_bottom, r_top, height, n))
+
+
+def _numpy_cone_segment_distance(p0, p1, base, rot, r_bottom, r_top, height
+                                 ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`cone_segment_distance` in numpy (the reference)."""
     return _by_rows(_cone_segment, (p0, p1), (base, rot, r_bottom, r_top, height),
                     (1, 2, 0, 0, 0), 2)
 

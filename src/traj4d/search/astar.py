@@ -72,6 +72,7 @@ from typing import TypeVar
 
 import numpy as np
 
+from ..geometry import distance_kernels
 from ..options import (
     StopCondition,
     Stopwatch,
@@ -269,6 +270,9 @@ class Search:
         compile_seconds = core.prepare(core.heap_push, core.HEAP_PUSH_TYPES)
         compile_seconds += core.prepare(core.time_to_go_many, TIME_TO_GO_TYPES)
         compile_seconds += core.prepare(core.new_moves, NEW_MOVES_TYPES)
+        # and the exact distances' (geometry/distance_kernels.py: the safety margins)
+        for kernel, types in distance_kernels.PREPARE:
+            compile_seconds += core.prepare(kernel, types)
         watch.pause(compile_seconds)
         t_start = time.perf_counter()
         if not self._ready:
