@@ -171,3 +171,23 @@ def test_parameters_that_do_not_broadcast_are_refused() -> None:
         dist_mod.ellipsoid_segment_distance(p, p, np.zeros(3), np.eye(3)[None, None], np.ones(3))
     with pytest.raises(ValueError, match="cone"):
         dist_mod.cone_point_distance(p, np.zeros(3), rot, np.ones(2), 1.0, 1.0)
+
+
+def test_the_numpy_references_chunk_rows_without_changing_results(monkeypatch) -> None:
+    """The numpy versions split batches over ``_ROWS`` rows (per-row parameters
+    sliced along); the public functions no longer do, so this holds them."""
+    rng = np.random.default_rng(3)
+    for kind in ("ellipsoid", "pyramid", "frustum"):
+        prims = [make_target(kind, rng).prim for _ in range(3)]
+        fns, _ = _kernel_args(prims[0])
+        rows = [_kernel_args(p)[1] for p in prims]
+        per_row = [np.repeat(np.stack([np.asarray(r[j], float) for r in rows]), 100, axis=0)
+                   for j in range(len(rows[0]))]
+        p0, p1 = random_segments(prims[0], 300, rng)
+        seg, pt = REFERENCE[fns[0]], REFERENCE[fns[1]]
+        whole = seg(p0, p1, *per_row), pt(p0, *per_row)
+        with monkeypatch.context() as m:
+            m.setattr(dist_mod, "_ROWS", 64)
+            chunked = seg(p0, p1, *per_row), pt(p0, *per_row)
+        for a, b in zip((*whole[0], whole[1]), (*chunked[0], chunked[1]), strict=True):
+            assert np.array_equal(a, b)
