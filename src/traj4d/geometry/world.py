@@ -417,6 +417,7 @@ class World:
         hit = np.zeros(n, bool)
         lo = np.minimum(p0, p1)
         hi = np.maximum(p0, p1)
+        assert self._broadphase is not None  # the caller returns early without statics
         close = self._broadphase.near(lo.min(axis=0), hi.max(axis=0))
         lo_t, hi_t = np.ascontiguousarray(lo.T), np.ascontiguousarray(hi.T)
         with np.errstate(all="ignore"):
