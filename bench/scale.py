@@ -12,7 +12,7 @@ spatial grid ``nx = ny = nh = N`` and random ellipsoids and cuboids turned by
 ``CLEAR`` of the start or the goal. A case ``N/COUNT/W`` plans that world with
 ``traj4d.plan(..., refine=False, weight=W)``; ``load/COUNT`` only loads it
 (``load_scenario`` and ``scenario.world``). The 6-obstacle case is fig10's own
-obstacles on the larger grid.
+obstacles on the larger grid; ``city/W`` plans the built-in city (2,506 buildings).
 
 Every run is a fresh process (the trees alternating when ``--base`` is given),
 under an address-space limit (``--max-memory-gb``, RLIMIT_AS) so that a case that
@@ -39,9 +39,10 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 FIG10 = ROOT / "src" / "traj4d" / "scenarios" / "paper-fig10.yaml"
+CITY = ROOT / "src" / "traj4d" / "scenarios" / "city.yaml"  # scripts/make_city.py
 #: the issue's cases: (N, obstacles, W); W None: load only
 CASES = ["30/1000/100", "30/1000/1", "60/1000/1", "120/6/1", "120/1000/1", "load/10000",
-         "30/10000/100", "60/10000/100"]
+         "30/10000/100", "60/10000/100", "city/2"]
 SPACE = (10_000.0, 2_500.0, 2_500.0)  # L, D, H: the paper's
 START, GOAL = (0.0, 0.0, 250.0), (10_000.0, 0.0, 250.0)
 SIZE = (0.01, 0.06)  # full extents, as fractions of the space's width
@@ -79,12 +80,15 @@ print(json.dumps(out))
 
 
 def parse_case(text: str) -> tuple[int | None, int, float | None]:
-    """``N/COUNT/W`` or ``load/COUNT`` -> (N or None, COUNT, W or None)."""
+    """``N/COUNT/W``, ``load/COUNT`` or ``city/W`` -> (N or None, COUNT, W or None);
+    the built-in city is COUNT 0."""
     parts = text.split("/")
     if parts[0] == "load" and len(parts) == 2:
         return None, int(parts[1]), None
+    if parts[0] == "city" and len(parts) == 2:
+        return None, 0, float(parts[1])
     if len(parts) != 3:
-        raise argparse.ArgumentTypeError(f"a case is N/COUNT/W or load/COUNT (got {text!r})")
+        raise SystemExit(f"a case is N/COUNT/W, load/COUNT or city/W (got {text!r})")
     return int(parts[0]), int(parts[1]), float(parts[2])
 
 
@@ -184,8 +188,8 @@ def _cell(x: float | None, spec: str) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--cases", nargs="+", default=CASES, type=str,
-                    help="N/COUNT/W or load/COUNT (default: the issue's cases)")
+    ap.add_argument("--cases", nargs="+", default=CASES,
+                    help="N/COUNT/W, load/COUNT or city/W (default: the issue's cases, city/2)")
     ap.add_argument("--runs", type=int, default=3, help="fresh processes per case and tree")
     ap.add_argument("--max-memory-gb", type=float, default=6.0,
                     help="address-space limit of each process (RLIMIT_AS)")
@@ -204,14 +208,14 @@ def main() -> None:
         folder.mkdir(parents=True, exist_ok=True)
         seen: dict[tuple[str, str], list[dict]] = {}
         for name, (n, count, w) in cases:
-            path = world_file(folder, n or 30, count, args.seed)
+            path = CITY if count == 0 else world_file(folder, n or 30, count, args.seed)
             for _ in range(args.runs):
                 for label, src in trees.items():
                     out = run_child(src, path, w, args.max_memory_gb, args.time_limit)
                     seen.setdefault((name, label), []).append(out)
                     print(f"  {name} {label}: {json.dumps(out)}", file=sys.stderr, flush=True)
-    print(f"\nmemory cap {args.max_memory_gb:g} GB (RLIMIT_AS), {args.runs} run(s), "
-          f"seed {args.seed}; medians\n")
+    print(f"\nmemory cap {args.max_memory_gb:g} GB (RLIMIT_AS), time limit "
+          f"{args.time_limit:g} s, {args.runs} run(s), seed {args.seed}; medians\n")
     print("| case (N/obstacles/W) | tree | load s | search s | expansions | status | peak RSS GB |")
     print("|---|---|---|---|---|---|---|")
     for name, _ in cases:
