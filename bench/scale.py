@@ -18,7 +18,8 @@ Every run is a fresh process (the trees alternating when ``--base`` is given),
 under an address-space limit (``--max-memory-gb``, RLIMIT_AS) so that a case that
 would blow up ends as "over memory" instead of taking the machine down. Each
 process reports its load seconds (file read, validated, world built), the
-search's own ``search_seconds``, expansions, status and its peak RSS (VmHWM);
+search's own ``search_seconds``, the plan's wall seconds (until it stopped, for a
+case over memory), expansions, status and its peak RSS (VmHWM);
 the table gives medians over ``--runs`` processes. Prints a Markdown table.
 """
 
@@ -65,13 +66,15 @@ try:
     out["load"] = time.perf_counter() - t0
     out["status"] = "loaded"
     if weight != "load":
+        t0 = time.perf_counter()
         r = traj4d.plan(s, refine=False, weight=float(weight), time_limit=limit)
+        out["plan"] = time.perf_counter() - t0
         m = r.metrics
-        out.update(search=m["search_seconds"], expansions=m["expansions"],
-                   status=str(r.status.value if hasattr(r.status, "value") else r.status),
-                   message=r.message)
+        out.update(status=str(getattr(r.status, "value", r.status)), message=r.message)
         if "out of memory" in (r.message or ""):
             out["status"] = "over memory"
+        else:
+            out.update(search=m["search_seconds"], expansions=m["expansions"])
 except MemoryError:
     out["status"] = "over memory"
 out["rss"] = vmhwm()
@@ -216,8 +219,9 @@ def main() -> None:
                     print(f"  {name} {label}: {json.dumps(out)}", file=sys.stderr, flush=True)
     print(f"\nmemory cap {args.max_memory_gb:g} GB (RLIMIT_AS), time limit "
           f"{args.time_limit:g} s, {args.runs} run(s), seed {args.seed}; medians\n")
-    print("| case (N/obstacles/W) | tree | load s | search s | expansions | status | peak RSS GB |")
-    print("|---|---|---|---|---|---|---|")
+    print("| case (N/obstacles/W) | tree | load s | search s | plan s (wall) | expansions | status "
+          "| peak RSS GB |")
+    print("|---|---|---|---|---|---|---|---|")
     for name, _ in cases:
         for label in trees:
             runs = seen[(name, label)]
@@ -225,7 +229,7 @@ def main() -> None:
             exp = sorted({r["expansions"] for r in runs if "expansions" in r})
             rss = _med(runs, "rss")
             print(f"| {name} | {label} | {_cell(_med(runs, 'load'), '.3g')} | "
-                  f"{_cell(_med(runs, 'search'), '.3g')} | "
+                  f"{_cell(_med(runs, 'search'), '.3g')} | {_cell(_med(runs, 'plan'), '.3g')} | "
                   f"{'/'.join(f'{e:,}' for e in exp) or '-'} | {status} | "
                   f"{_cell(None if rss is None else rss / 2**30, '.2f')} |", flush=True)
 
