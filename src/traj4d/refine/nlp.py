@@ -223,6 +223,10 @@ class RefineNLP:
         except RuntimeError as exc:  # evaluation errors and the like
             stats = {"return_status": f"error: {exc}".splitlines()[0], "success": False}
             value = opti.debug.value
+            try:
+                value(self.Tf)
+            except RuntimeError:  # the solver never ran (e.g. it could not be built):
+                return self._unsolved(stats, time.perf_counter() - t0)  # a failed attempt
         seconds = time.perf_counter() - t0
         return NlpSolution(
             success=bool(stats.get("success", False)),
@@ -236,6 +240,15 @@ class RefineNLP:
             pieces=self.pieces,
             pairs=self.pairs,
         )
+
+
+    def _unsolved(self, stats: dict, seconds: float) -> NlpSolution:
+        """A failed attempt that holds the warm start (the solver left no iterate)."""
+        return NlpSolution(success=False, status=str(stats["return_status"]), iterations=0,
+                           solve_seconds=seconds, build_seconds=self.build_seconds,
+                           t_f=float(self.warm.t_f), points=np.asarray(self.warm.points, float),
+                           speeds=np.asarray(self.warm.speeds, float), pieces=self.pieces,
+                           pairs=self.pairs)
 
 
 def solve_nlp(
