@@ -204,17 +204,11 @@ class MovingObstacle:
     def _grown_misses(self, pa, pb, mid: ObstacleParams, lo: ObstacleParams,
                       hi: ObstacleParams) -> np.ndarray:
         """Whether each sub-segment misses the slice's whole swept obstacle."""
-        dc = np.maximum(hi.anchor - mid.anchor, mid.anchor - lo.anchor)
-        dang = np.maximum(hi.angles - mid.angles, mid.angles - lo.angles).sum(-1)
         if self.is_mesh:
-            dscale = np.maximum(hi.dims[:, 0] - mid.dims[:, 0], mid.dims[:, 0] - lo.dims[:, 0])
-            rho = np.maximum(np.abs(hi.dims[:, 0]), np.abs(lo.dims[:, 0])) * self._vmax
-            delta = np.linalg.norm(dc, axis=-1) + rho * dang + dscale * self._vmax
+            delta = self._mesh_delta(mid, lo, hi)[0]
             return self._mesh_clear(pa, pb, mid, delta + self.margin)
-        dims = self.kind.envelope(lo.dims, hi.dims)
-        with np.errstate(invalid="ignore"):
-            spin = self.kind.radius(dims) * dang  # how far the turning moves any point
-        delta = np.linalg.norm(dc, axis=-1) + spin
+        delta, grown = self.motion_bound(mid, lo, hi)  # turning moves a point radius * dang
+        dims = grown.dims
         finite = np.isfinite(delta) & np.all(np.isfinite(dims), axis=-1)
         out = np.zeros(pa.shape[0], bool)
         if not finite.any():

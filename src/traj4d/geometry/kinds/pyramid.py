@@ -6,19 +6,16 @@ from __future__ import annotations
 import numpy as np
 
 from .. import primitives as P
-from ..distance import polytope_point_distance, polytope_segment_distance
-from ..kernels import polytope_contains, polytope_segments_hit, pyramid_planes, pyramid_support
-from .base import ObstacleKind, Param, rot_rows
-from .cuboid import polytope_boxes, polytope_inflate, polytope_rows
-from .families import POLYTOPE
+from ..kernels import pyramid_planes, pyramid_support
+from .base import Param, rot_rows
+from .polytope import PolytopeKind, polytope_boxes
 
 
-class PyramidKind(ObstacleKind):
+class PyramidKind(PolytopeKind):
     name = "pyramid"
     anchor = "base"
     anchor_means = "the centre of the base"
     sizes = (Param("base_size", 2), Param("height"))
-    family = POLYTOPE
 
     def primitive(self, anchor, dims, angles, mesh=None):
         return P.Pyramid(tuple(anchor), (dims[0], dims[1]), dims[2], *angles)
@@ -31,27 +28,9 @@ class PyramidKind(ObstacleKind):
                           np.stack([z, z, h], -1)], axis=1)
         return polytope_boxes(args, local)
 
-    def group_rows(self, args):
-        return polytope_rows(args)
-
     def args(self, p, rot=None):
         n, o = pyramid_planes(p.dims[:, 0], p.dims[:, 1], p.dims[:, 2])
         return (p.anchor, rot_rows(p, rot), n, o)
-
-    def hit(self, p0, p1, *args):
-        return polytope_segments_hit(p0, p1, *args)
-
-    def contains(self, points, *args):
-        return polytope_contains(points, *args)
-
-    def segment_distance(self, p0, p1, *args):
-        return polytope_segment_distance(p0, p1, *args)
-
-    def point_distance(self, points, *args):
-        return polytope_point_distance(points, *args)
-
-    def inflate(self, args, delta):
-        return polytope_inflate(args, delta)
 
     def radius(self, dims):
         return np.maximum(0.5 * np.hypot(dims[:, 0], dims[:, 1]), dims[:, 2])
