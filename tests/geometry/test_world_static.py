@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import pytest
 
 from traj4d.geometry.motion import constant_spec, obstacle_at
 from traj4d.geometry.world import World
@@ -122,3 +123,36 @@ def test_broadphase_sweep_and_fcl_tree_agree():
             for i, b in boxes.items():
                 if np.all(b[0] <= q1) and np.all(b[1] >= q0):
                     assert got[i]
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_results_are_the_same_without_the_broadphase_and_chunks(seed, monkeypatch):
+    # the broadphase and the spatial chunks only skip work: every answer is the one the
+    # exact tests give when every obstacle is tested against every segment and point
+    import dataclasses
+
+    from traj4d.geometry import world as W
+    from traj4d.geometry.broadphase import Broadphase
+
+    rng = np.random.default_rng(seed)
+    kinds = {"ellipsoid": 3, "cuboid": 3, "pyramid": 3, "cylinder": 3}
+    specs = []
+    for q in range(300):
+        kind = list(kinds)[q % 4]
+        dims = rng.uniform(20, 120, kinds[kind])
+        if kind == "cylinder":
+            dims[1] = dims[1] if q % 3 else 0.0
+        spec = constant_spec(kind, f"o{q}", rng.uniform(-2000, 2000, 3), dims,
+                             rng.uniform(-np.pi, np.pi, 3))
+        specs.append(dataclasses.replace(spec, margin=float(rng.choice([0.0, 15.0]))))
+    p0 = rng.uniform(-2200, 2200, (6000, 3))
+    p1 = p0 + rng.normal(0, 250, (6000, 3))
+    fast = World(specs)
+    got_seg, got_pts = fast.segments_free_static(p0, p1), fast.points_free(p0)
+    monkeypatch.setattr(Broadphase, "near", lambda self, lo, hi: np.ones(self.size, bool))
+    monkeypatch.setattr(W, "CROWDED_CHUNK_ROWS", 10**9)
+    monkeypatch.setattr(W, "CHUNK_ROWS", 10**9)
+    slow = World(specs)
+    assert np.array_equal(got_seg, slow.segments_free_static(p0, p1))
+    assert np.array_equal(got_pts, slow.points_free(p0))
+    assert 0 < got_seg.sum() < got_seg.size

@@ -140,6 +140,8 @@ def _per_row(args: list[tuple], member: np.ndarray) -> tuple:
         first = parts[0]
         if all(p is first for p in parts):
             out.append(first)
+        elif np.ndim(first) == 1 and np.shape(first)[0] == 1:  # a number per obstacle, (1,)
+            out.append(np.concatenate([np.asarray(p, float) for p in parts])[member])
         else:
             out.append(np.stack([np.asarray(p, float) for p in parts])[member])
     return tuple(out)
