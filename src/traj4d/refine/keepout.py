@@ -41,6 +41,18 @@ if TYPE_CHECKING:
     from .nlp import RefineNLP
 
 
+NARROWINGS = 6  # halvings of the neighbourhood a crowded world may take (down to 1/64)
+
+
+class PairBudgetError(ValueError):
+    """The NLP would hold more (segment, obstacle) pairs than ``NlpOptions.max_pairs``."""
+
+    def __init__(self, pairs: int, budget: int) -> None:
+        super().__init__(f"the NLP would hold {pairs:,} keep-out pairs, more than its budget"
+                         f" of {budget:,}")
+        self.pairs, self.budget = pairs, budget
+
+
 def add_separating_planes(nlp: RefineNLP, paths: tuple[Trajectory, ...]) -> int:
     """Add the planes of every obstacle to ``nlp``'s problem; return the pair count.
 
@@ -55,19 +67,38 @@ def add_separating_planes(nlp: RefineNLP, paths: tuple[Trajectory, ...]) -> int:
     ]
     scaled = (nlp.warm.points - nlp.start) / nlp.L  # the warm start's nodes
     horizon = nlp.scenario.grid.horizon
+    shapes = [(spec, shape_of(spec, nlp.start, nlp.L)) for spec in nlp.scenario.obstacles]
+
+    def select(neighbourhood: float | None) -> list[tuple[ObstacleSpec, Shape, np.ndarray]]:
+        out = []
+        for spec, shape in shapes:
+            ks = np.unique(np.concatenate([
+                select_segments(shape, pts, warm_times, not spec.is_static, nlp.L,
+                                neighbourhood, options.index_window)
+                for pts in nodes_of
+            ])).astype(int)
+            if ks.size:
+                out.append((spec, shape, ks))
+        return out
+
+    # a crowded world (a city) narrows the neighbourhood until the pairs fit the budget:
+    # the verifier then says whether the narrower planes were enough
+    neighbourhood = options.neighbourhood
+    selected = select(neighbourhood)
+    total = sum(ks.size for _, _, ks in selected)
+    for _ in range(NARROWINGS):
+        if total <= options.max_pairs or neighbourhood is None:
+            break
+        neighbourhood /= 2
+        selected = select(neighbourhood)
+        total = sum(ks.size for _, _, ks in selected)
+    if total > options.max_pairs:  # before CasADi is asked for it: memory grows with pairs
+        raise PairBudgetError(total, options.max_pairs)
     pairs = 0
-    for spec in nlp.scenario.obstacles:
-        shape = shape_of(spec, nlp.start, nlp.L)
+    for spec, shape, ks in selected:
         speed = shape.top_speed(horizon)
         # the obstacle's safety margin, plus the solver's own buffer (grown on retries)
         margin = spec.margin + options.margin + speed * options.moving_margin_time
-        ks = np.unique(np.concatenate([
-            select_segments(shape, pts, warm_times, not spec.is_static, nlp.L,
-                            options.neighbourhood, options.index_window)
-            for pts in nodes_of
-        ])).astype(int)
-        if ks.size == 0:
-            continue
         K = ks.size
         n = opti.variable(3, K)
         b = opti.variable(1, K)

@@ -71,7 +71,8 @@ class NlpOptions:
     ``neighbourhood``: pair selection radius as a fraction of the reference
     length, ``index_window`` the widening of each obstacle's segment range as a
     fraction of ``nodes``; ``neighbourhood=None`` pairs every segment with every
-    obstacle.
+    obstacle. ``max_pairs``: the most (segment, obstacle) pairs one NLP may hold
+    (CasADi's memory grows with them; a city needs this bound, PairBudgetError).
     """
 
     nodes: int = 50
@@ -80,6 +81,7 @@ class NlpOptions:
     limit_margin: float = 2e-5
     neighbourhood: float | None = 0.08
     index_window: float = 0.1
+    max_pairs: int = 4000
     max_iter: int = 400
     max_cpu_time: float = 10.0
     tol: float = 1e-8

@@ -22,6 +22,7 @@ import numpy as np
 from ..options import Stopwatch
 from ..scenario import Scenario
 from ..trajectory import Trajectory
+from .keepout import PairBudgetError
 from .nlp import NlpOptions, NlpSolution, solve_nlp
 from .pieces import node_count, samples_from_nodes
 
@@ -156,7 +157,14 @@ def refine(
                 reasons.append("time limit reached")
                 break
             nlp_opts = replace(nlp_opts, max_cpu_time=min(opts.max_cpu_time, left))
-        sol = solve_nlp(scenario, guess, nlp_opts, select_from)
+        try:
+            sol = solve_nlp(scenario, guess, nlp_opts, select_from)
+        except PairBudgetError as exc:
+            reasons.append(f"attempt {attempt}: {exc}")
+            if nlp_opts.neighbourhood is None:  # every pair was too many: back to the near ones
+                nlp_opts = replace(nlp_opts, neighbourhood=NlpOptions().neighbourhood)
+                continue
+            break
         stats.update(
             ipopt_status=sol.status,
             iterations=stats["iterations"] + sol.iterations,
