@@ -150,7 +150,6 @@ def test_results_are_the_same_without_the_broadphase_and_chunks(seed, monkeypatc
     fast = World(specs)
     got_seg, got_pts = fast.segments_free_static(p0, p1), fast.points_free(p0)
     monkeypatch.setattr(Broadphase, "near", lambda self, lo, hi: np.ones(self.size, bool))
-    monkeypatch.setattr(W, "CROWDED_CHUNK_ROWS", 10**9)
     monkeypatch.setattr(W, "CHUNK_ROWS", 10**9)
     slow = World(specs)
     assert np.array_equal(got_seg, slow.segments_free_static(p0, p1))

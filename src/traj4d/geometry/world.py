@@ -91,21 +91,20 @@ def _one(args: tuple) -> tuple:
                  for a in args)
 
 
-#: rows (segments or points) per spatial chunk of a large batch: each chunk asks the
-#: broadphase for its own box, so its cost follows the obstacles near it; smaller
-#: chunks (tighter boxes) once the world holds more than CROWDED static obstacles
-CHUNK_ROWS = 4096
-CROWDED_CHUNK_ROWS = 256
+#: rows (segments or points) per spatial chunk of a large batch in a world of more
+#: than CROWDED static obstacles: each chunk asks the broadphase for its own box, so
+#: its cost follows the obstacles near it (a few obstacles: the batch in one pass)
+CHUNK_ROWS = 256
 CROWDED = 64
 #: (obstacle test rows x batch rows) evaluated densely at once: ~16 MB per temporary
 PAIR_BUDGET = 1 << 21
 
 
-def _spatial_chunks(lo: np.ndarray, hi: np.ndarray, size: int) -> list[np.ndarray]:
-    """Row indices in chunks of at most ``size``, rows near one another together (in
-    the Z order of their boxes' centres), so that each chunk's box stays small."""
+def _spatial_chunks(lo: np.ndarray, hi: np.ndarray, size: int | None) -> list[np.ndarray]:
+    """Row indices in chunks of at most ``size`` (None: one chunk), rows near one another
+    together (in the Z order of their boxes' centres), so each chunk's box stays small."""
     n = lo.shape[0]
-    if n <= size:
+    if size is None or n <= size:
         return [np.arange(n)]
     c = 0.5 * (lo + hi)
     cmin, span = c.min(axis=0), np.ptp(c, axis=0)
@@ -124,11 +123,15 @@ def _spread(v: np.ndarray) -> np.ndarray:
     return v
 
 
-def _member_slices(members: np.ndarray, k: int, rows: int) -> list[np.ndarray]:
-    """``members`` cut so that ``members x k x rows`` stays within ``PAIR_BUDGET``."""
+def _member_slices(members: np.ndarray, k: int, rows: int, of: int | None = None
+                   ) -> list[np.ndarray | None]:
+    """``members`` cut so that ``members x k x rows`` stays within ``PAIR_BUDGET``; None
+    for a single slice holding all ``of`` members of the group (no rows to gather)."""
     if members.size == 0:
         return []
     per = max(1, PAIR_BUDGET // max(1, k * rows))
+    if members.size <= per and members.size == of:
+        return [None]
     return [members[a:a + per] for a in range(0, members.size, per)]
 
 
@@ -222,7 +225,8 @@ class World:
         self._broadphase = Broadphase(  # boxes grown by the margins: who may be near
             {i: _grow(self._boxes[i], self.specs[i].margin) for i in self._static_ids}
         ) if self._static_ids else None
-        self._chunk_rows = CROWDED_CHUNK_ROWS if len(self._static_ids) > CROWDED else CHUNK_ROWS
+        # a few obstacles: one pass over the whole batch (member slices bound the memory)
+        self._chunk_rows = CHUNK_ROWS if len(self._static_ids) > CROWDED else None
         self._distance_args: dict[int, tuple] = {}
 
     # -- construction ------------------------------------------------------------
@@ -376,7 +380,7 @@ class World:
                 near = close[g.ids]
                 if only is not None:
                     near &= g.ids == only
-                for members in _member_slices(np.flatnonzero(near), g.k, pts.shape[0]):
+                for members in _member_slices(np.flatnonzero(near), g.k, pts.shape[0], g.m):
                     hit |= g.contains(pts, members).any(axis=0)
         for i, prim, box in self._static_meshes:
             if (only is not None and i != only) or not close[i]:
@@ -431,7 +435,7 @@ class World:
                     continue
                 members = np.flatnonzero(near)
                 if members.size * 4 > n:  # few segments per obstacle: every pair at once
-                    for sub in _member_slices(members, g.k, n):
+                    for sub in _member_slices(members, g.k, n, g.m):
                         hit |= g.segments_hit(p0, p1, sub).any(axis=0)
                     continue
                 # then each segment's own box against each member's box: the exact
