@@ -10,7 +10,9 @@ loads the compiled search code first (not timed), plans with refinement and
 reports the search and refine seconds, the coarse and refined clearance (with
 the obstacle) and how long measuring both clearances took (``clearance s``, a
 share of the whole plan in ``clearance %``). The table gives medians over the
-rounds and, per scenario, the search-time ratio of margin 100 to margin 0.
+rounds and, per scenario, the search-time ratio of margin 100 to margin 0, in
+total and per expansion (a margin makes some searches expand more states: the
+detours are longer).
 """
 
 from __future__ import annotations
@@ -48,6 +50,7 @@ for traj in (r.coarse, r.refined):
 clearance_s = time.perf_counter() - t1
 m = r.metrics
 print(json.dumps({"status": str(r.status), "search": m["search_seconds"],
+                  "expansions": m["expansions"],
                   "refine": m.get("refine_seconds", 0.0), "total": total,
                   "clearance_s": clearance_s,
                   "coarse": m["coarse"].get("clearance"), "refined": m["refined"].get("clearance"),
@@ -72,17 +75,22 @@ def main() -> None:
         for case in CASES:
             runs[case].append(_run(*case))
     med = {c: {k: statistics.median(r[k] for r in rs) for k in
-               ("search", "refine", "total", "clearance_s")} for c, rs in runs.items()}
-    print("| scenario | margin | status | search s | refine s | coarse clearance |"
-          " refined clearance | closest obstacle | clearance s | clearance % | search x |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+               ("search", "refine", "total", "clearance_s", "expansions")}
+           for c, rs in runs.items()}
+    print("| scenario | margin | status | search s | expansions | refine s | coarse clearance |"
+          " refined clearance | closest obstacle | clearance s | clearance % | search x |"
+          " per expansion x |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for (name, margin), rs in runs.items():
         m, last = med[(name, margin)], rs[-1]
-        ratio = m["search"] / med[(name, 0.0)]["search"]
+        zero = med[(name, 0.0)]
+        ratio = m["search"] / zero["search"]
+        per = ratio / (m["expansions"] / max(zero["expansions"], 1))
         share = 100 * m["clearance_s"] / m["total"]
-        print(f"| {name} | {margin:g} | {last['status']} | {m['search']:.3f} | {m['refine']:.2f}"
+        print(f"| {name} | {margin:g} | {last['status']} | {m['search']:.3f} |"
+              f" {int(m['expansions']):,} | {m['refine']:.2f}"
               f" | {last['coarse']:.2f} | {last['refined']:.2f} | {last['obstacle']} |"
-              f" {m['clearance_s']:.3f} | {share:.1f} | {ratio:.2f} |")
+              f" {m['clearance_s']:.3f} | {share:.1f} | {ratio:.2f} | {per:.2f} |")
 
 
 if __name__ == "__main__":
