@@ -131,9 +131,14 @@ def draw_obstacles(ax3, axt, scenario: Scenario, times: np.ndarray, bounds: Boun
     draw_names(axt, names)
 
 
+#: beyond this many static obstacles (a city) their names would only hide the map
+MAX_NAMED = 40
+
+
 def draw_names(ax, names: list[tuple[np.ndarray, str]]) -> None:
-    """Static obstacles' names at their footprints; names of coincident ones stacked."""
-    if not names:
+    """Static obstacles' names at their footprints; names of coincident ones stacked
+    (none for a world of more than ``MAX_NAMED`` obstacles)."""
+    if not names or len(names) > MAX_NAMED:
         return
     pts = np.array([c for c, _ in names])
     close = 0.02 * max(float(np.ptp(pts[:, 0])), float(np.ptp(pts[:, 1])), 1.0)
