@@ -153,11 +153,7 @@ class MovingObstacle:
         best_reached, best_time = np.inf, float(fl.t0[0])
         lower_done = np.inf  # the smallest bound of the slices no longer split
         for _ in range(rounds + 1):
-            tm = 0.5 * (ta + tb)
-            k = seg.size
-            pos = fl.position(np.concatenate([seg, seg, seg]), np.concatenate([tm, ta, tb]))
-            pm, pa, pb = pos[:k], pos[k:2 * k], pos[2 * k:]
-            mid = self.params_at(tm)
+            tm, pm, pa, pb, mid = self._slices(fl, seg, ta, tb)
             reached = self.distance_at(pm, mid)
             j = int(np.argmin(reached))
             if reached[j] < best_reached:
@@ -336,6 +332,14 @@ class MovingObstacle:
         near = np.all((slo <= bhi) & (shi >= blo), axis=1)
         return near | ~np.isfinite(rho)
 
+    def _slices(self, fl: Flight, seg: np.ndarray, ta: np.ndarray, tb: np.ndarray):
+        """Per slice ``[ta, tb]`` of flight ``seg``: its midpoint time, the vehicle at the
+        midpoint, start and end, and the obstacle's parameters at the midpoint."""
+        tm = 0.5 * (ta + tb)
+        k = seg.size
+        pos = fl.position(np.concatenate([seg, seg, seg]), np.concatenate([tm, ta, tb]))
+        return tm, pos[:k], pos[k:2 * k], pos[2 * k:], self.params_at(tm)
+
     def segments_hit(self, fl: Flight) -> np.ndarray:
         """``(n,) bool``: conservatively, the obstacle may meet the vehicle in flight."""
         n = fl.p0.shape[0]
@@ -355,11 +359,7 @@ class MovingObstacle:
             if seg.size > MAX_SLICES:
                 hit[seg] = True
                 return hit
-            tm = 0.5 * (ta + tb)
-            k = seg.size
-            pos = fl.position(np.concatenate([seg, seg, seg]), np.concatenate([tm, ta, tb]))
-            pm, pa, pb = pos[:k], pos[k : 2 * k], pos[2 * k :]
-            mid = self.params_at(tm)
+            tm, pm, pa, pb, mid = self._slices(fl, seg, ta, tb)
             inside = self._contains_at(pm, mid)
             if self.margin > 0:  # closer than the margin at the midpoint: a proven breach
                 inside |= ~inside & (self.distance_at(pm, mid) < self.margin)
