@@ -341,3 +341,14 @@ def test_constant_margins_are_not_time_functions() -> None:
     with pytest.raises(ScenarioError, match="safety.margin"):
         load_scenario(doc)
     assert isinstance(Constant(1.0).c, float)
+
+
+def test_info_names_the_margins() -> None:
+    from traj4d.scenario import format_scenario_summary
+
+    box = {"type": "cuboid", "center": [1500, 0, 250], "size": [100, 100, 100]}
+    text = format_scenario_summary(load_scenario(tiny(safety={"margin": 40},
+                                                      obstacles=[box, {**box, "margin": 5,
+                                                                       "name": "b"}])))
+    assert "safety margin 40 ft; 1 obstacle(s) with their own margin" in text
+    assert "margin" not in format_scenario_summary(load_scenario(tiny()))

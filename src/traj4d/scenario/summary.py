@@ -46,4 +46,8 @@ def format_scenario_summary(s: Scenario) -> str:
             else ""
         ),
     ]
+    own = sum(1 for o in s.obstacles if o.margin != s.margin)
+    if s.margin > 0 or own:
+        lines.append(f"safety margin {_show(s.margin)} {u}"
+                     + (f"; {own} obstacle(s) with their own margin" if own else ""))
     return "\n".join(lines)
