@@ -39,8 +39,6 @@ import trimesh
 
 from traj4d.geometry import distance as dist_mod
 from traj4d.geometry.distance import (
-    POINT_DISTANCE,
-    SEGMENT_DISTANCE,
     cone_point_distance,
     cone_segment_distance,
     ellipsoid_point_distance,
@@ -585,7 +583,7 @@ def _params_row(prim) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 @pytest.mark.parametrize("kind", ["ellipsoid", "cuboid", "pyramid", "cylinder"])
 def test_kind_tables_take_the_kinds_kernel_arguments(kind: str) -> None:
-    """``SEGMENT_DISTANCE[kind](p0, p1, *KINDS[kind].args(params))``: one obstacle per
+    """``KINDS[kind].segment_distance(p0, p1, *KINDS[kind].args(params))``: one obstacle per
     row (a moving obstacle at many times), as the world calls the hit kernels."""
     rng = np.random.default_rng(len(kind) + 40)
     src = {"cylinder": "frustum"}.get(kind, kind)
@@ -596,8 +594,8 @@ def test_kind_tables_take_the_kinds_kernel_arguments(kind: str) -> None:
     cols = [np.repeat(np.stack([_params_row(p)[j] for p in prims]), 40, axis=0)
             for j in range(3)]
     args = KINDS[kind].args(ObstacleParams(*cols))
-    d, a = SEGMENT_DISTANCE[kind](p0, p1, *args)
-    pd = POINT_DISTANCE[kind](p0, *args)
+    d, a = KINDS[kind].segment_distance(p0, p1, *args)
+    pd = KINDS[kind].point_distance(p0, *args)
     for i, prim in enumerate(prims):
         sl = slice(40 * i, 40 * (i + 1))
         tgt = Target(prim)

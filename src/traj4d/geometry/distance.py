@@ -60,8 +60,6 @@ __all__ = [
     "cone_segment_distance",
     "mesh_point_distance",
     "mesh_segment_distance",
-    "SEGMENT_DISTANCE",
-    "POINT_DISTANCE",
 ]
 
 # the iteration counts of the numpy versions; distance_kernels.py has its own (numba
@@ -844,17 +842,3 @@ def mesh_segment_distance(p0, p1, triangles: np.ndarray) -> tuple[np.ndarray, np
     alpha[inside] = 0.0
     return dist, alpha
 
-
-# the functions for each kind of :data:`.kinds.KINDS`, taking that kind's kernel arguments
-SEGMENT_DISTANCE = {
-    "ellipsoid": ellipsoid_segment_distance,
-    "cuboid": polytope_segment_distance,
-    "pyramid": polytope_segment_distance,
-    "cylinder": cone_segment_distance,
-}
-POINT_DISTANCE = {
-    "ellipsoid": ellipsoid_point_distance,
-    "cuboid": polytope_point_distance,
-    "pyramid": polytope_point_distance,
-    "cylinder": cone_point_distance,
-}

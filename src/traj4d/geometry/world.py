@@ -169,13 +169,6 @@ class _KeptApart:
         self.outer, self.inner = outer, inner
         self.margin, self.box = margin, box
 
-    def segments_within(self, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
-        """``(r,) bool``: the segment comes closer than the margin (exact; ``= m`` is free)."""
-        out, rows = self.screen(p0, p1)
-        if rows.size:
-            out[rows] = self.segment_distances(p0[rows], p1[rows])[0] < self.margin
-        return out
-
     def screen(self, p0: np.ndarray, p1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The cheap bounds: ``(r,) bool`` proven breaches, and the rows still undecided."""
         out = np.zeros(p0.shape[0], bool)
