@@ -24,7 +24,8 @@ import numpy as np
 import trimesh
 
 from traj4d.geometry import distance
-from traj4d.geometry.distance import POINT_DISTANCE, SEGMENT_DISTANCE, mesh_segment_distance
+from traj4d.geometry import distance as D
+from traj4d.geometry.distance import mesh_segment_distance
 from traj4d.geometry.frames import rotation
 from traj4d.geometry.kinds import KINDS
 from traj4d.geometry.motion import ObstacleParams
@@ -74,9 +75,9 @@ def _table(n: int, repeats: int) -> None:
           f" {'ratio':>7s}")
     for kind in DIMS:
         shared, per_row = _kind_args(kind, rng, n)
-        for what, table, rows in (("segment", SEGMENT_DISTANCE, (p0, p1)),
-                                  ("point", POINT_DISTANCE, (p0,))):
-            fn = table[kind]
+        family = {"cuboid": "polytope", "pyramid": "polytope", "cylinder": "cone"}.get(kind, kind)
+        for what, rows in (("segment", (p0, p1)), ("point", (p0,))):
+            fn = getattr(D, f"{family}_{what}_distance")
             for label, a in (("shared", shared), ("per row", per_row)):
                 fn(*rows, *a)  # loads (or compiles) the kernel first
                 tc = _best(lambda fn=fn, a=a, rows=rows: fn(*rows, *a), repeats)
