@@ -42,6 +42,10 @@ def bellman_ford(s, space, gen) -> np.ndarray:
         q = space.cell_id(ti[ok], tj[ok], tk[ok])
         keep = free[p] & free[q]
         p, q = p[keep], q[keep]
+        if gen.static_world is not None:  # an edge whose midpoint is blocked is no edge
+            mid = 0.5 * (pts[p] + pts[q])
+            keep = gen.static_world.points_free(mid, 0.0)
+            p, q = p[keep], q[keep]
         length = gen.length[o]
         t = np.maximum(length / np.maximum(cap[p], cap[q]), gen.dh_abs[o] / veh.climb_rate_max)
         edges.append((p, q, s.cost.kd * length + s.cost.kt * t))
@@ -61,6 +65,10 @@ CASES = {
     "field": tiny(vehicle={"v_max": "50 + 100 * abs(y) / 750"}, start={"v": 40},
                   obstacles=[{"type": "cuboid", "center": [1200, 100, 200],
                               "size": [300, 600, 500], "psi": 30}]),
+    "margin": tiny(safety={"margin": 120},
+                   obstacles=[{"type": "cylinder", "base": [1500, 0, 0], "radius_bottom": 200,
+                               "radius_top": 200,
+                               "height": 2000}]),
     "random-3": random_scenario(3),
     "random-7": random_scenario(7),
 }
@@ -83,6 +91,8 @@ def test_bound_at_the_start_never_exceeds_the_optimum(seed):
     if seed % 2:
         doc["vehicle"]["v_max"] = "50 + 100 * abs(y) / 750"
         doc["start"]["v"] = 40
+    if seed % 3 == 0:
+        doc["safety"] = {"margin": 60}
     s, space, gen = _setup(doc)
     h = relaxed_cost_to_go(s, space, gen)
     best, _ = uniform_cost(s)
@@ -115,3 +125,18 @@ def test_a_bucket_relaxed_in_slices_gives_the_same_bound(monkeypatch):
     whole = relaxed_cost_to_go(s, space, gen)
     monkeypatch.setattr(relaxed, "CHUNK", 3)
     assert np.array_equal(relaxed_cost_to_go(s, space, gen), whole)
+
+
+def test_the_midpoint_test_raises_the_bound_and_keeps_it_admissible(monkeypatch):
+    # random-7 with a 60 ft margin: the shortest relaxed path without the midpoint test
+    # jumps between free grid points across a kept-out region; with it, the bound pays
+    # (part of) the detour, and still never exceeds the optimum
+    doc = random_scenario(7)
+    doc["safety"] = {"margin": 60}
+    s, space, gen = _setup(doc)
+    start = int(space.cell_id(*space.start_index))
+    with_mid = relaxed_cost_to_go(s, space, gen)[start]
+    monkeypatch.setattr("traj4d.search.relaxed.MIDPOINT_BUDGET", 0)
+    without = relaxed_cost_to_go(s, space, gen)[start]
+    best, _ = uniform_cost(s)
+    assert without < with_mid <= best

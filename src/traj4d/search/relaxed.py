@@ -16,9 +16,18 @@ because a step flies at constant acceleration between its end speeds, which
 the search clips to ``v_max`` read at the grid points (the start's own speed
 counts at the start), and climbs at no more than ``climb_rate_max`` over its
 real time (PAPER-NOTES 8). Speeds, headings, time and moving obstacles are
-dropped, and segments may cross obstacles, so every search path is a path of
-this graph at no less cost: the graph's shortest path to the goal is an
+dropped, and segments may cross obstacles but for one test: an edge whose
+midpoint is inside a static obstacle or closer than its margin is removed, since
+the exact segment test refuses that step too. Every search path is therefore a
+path of this graph at no less cost: the graph's shortest path to the goal is an
 admissible cost-to-go. The search takes the larger of it and eq. 60-79.
+
+The midpoints of all edges lie on the half-spaced lattice of the grid, so one
+point test of that lattice (about 8 times the grid's points, skipped above
+``MIDPOINT_BUDGET``) decides every edge. Without it an edge may jump over a
+margin or a thin obstacle between two free grid points, and the bound misses
+the whole detour: on fig. 14 the midpoint test cuts the W = 1 expansions about
+threefold at equal optimal cost.
 
 Computed by Dijkstra's algorithm backward from the goal, in buckets: every
 edge costs at least ``delta`` (the cheapest edge), so the grid points whose
@@ -83,6 +92,9 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
     v_top = float(1.0 / inv_cap[free].min()) if free.any() else 1.0
     delta = float(np.min(kd * gen.length + kt * np.maximum(gen.length / v_top, climb_time)))
 
+    mid_free = _midpoints_free(space, gen, n, shape)
+    doubled = _doubled_index(shape) if mid_free is not None else None
+
     h = np.full(free.size, np.inf)
     gi, gj, gk = space.goal_index
     goal = ((gi + n) * shape[1] + gj + n) * shape[2] + gk + n
@@ -108,6 +120,8 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
             q = bucket[a : a + CHUNK]
             p = q[:, None] - step[None, :]
             usable = ~settled[p]
+            if mid_free is not None:
+                usable &= mid_free[doubled[p] + doubled[q][:, None]]
             pp = p[usable]
             if pp.size == 0:
                 continue
@@ -120,3 +134,34 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
             np.minimum.at(h, pp, cand)
     out = h.reshape(shape)[inner].ravel()
     return out * (1.0 - SAFETY)
+
+
+MIDPOINT_BUDGET = 4_000_000  # half-lattice points tested at most (else edges are kept)
+
+
+def _midpoints_free(space: SearchSpace, gen: SuccessorGenerator, n: int,
+                    shape: tuple[int, int, int]) -> np.ndarray | None:
+    """Whether the midpoint of every pair of grid points is free (flat over the doubled
+    padded grid, see :func:`_mid_index`); None when there are no static obstacles or
+    the half lattice is over budget."""
+    world = gen.static_world
+    if world is None:
+        return None
+    ni, nj, nk = space.shape
+    half = (2 * ni - 1, 2 * nj - 1, 2 * nk - 1)
+    if half[0] * half[1] * half[2] > MIDPOINT_BUDGET:
+        return None
+    a, b, c = (np.arange(m) / 2.0 for m in half)
+    ii, jj, kk = np.meshgrid(a, b, c, indexing="ij")
+    pts = space.to_world(ii.ravel(), jj.ravel(), kk.ravel())
+    free = np.zeros((2 * shape[0], 2 * shape[1], 2 * shape[2]), bool)
+    free[2 * n: 2 * n + half[0], 2 * n: 2 * n + half[1], 2 * n: 2 * n + half[2]] = (
+        world.points_free(pts, 0.0).reshape(half))
+    return free.ravel()
+
+
+def _doubled_index(shape: tuple[int, int, int]) -> np.ndarray:
+    """For each flat padded grid point (i, j, k), the flat index of (2i, 2j, 2k) in
+    the doubled grid: linear, so the midpoint of p and q is at ``d[p] + d[q]``."""
+    i, j, k = np.indices(shape).reshape(3, -1)
+    return (i * (2 * shape[1]) + j) * (2 * shape[2]) + k
