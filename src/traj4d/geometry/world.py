@@ -25,7 +25,7 @@ from .distance import mesh_point_distance, mesh_segment_distance
 from .flight import Flight
 from .kernels import mesh_segments_hit
 from .kinds import Family, ObstacleKind, kind_of
-from .motion import ObstacleParams, ObstacleSpec, obstacle_at, params_at
+from .motion import Constant, ObstacleParams, ObstacleSpec, obstacle_at, params_at
 from .moving import MovingObstacle
 from .primitives import MeshObstacle
 
@@ -205,8 +205,9 @@ class World:
         self.specs: tuple[ObstacleSpec, ...] = tuple(obstacles)
         self.names: tuple[str, ...] = tuple(
             s.name or f"{s.kind}[{i}]" for i, s in enumerate(self.specs))
-        self._static_ids = [i for i, s in enumerate(self.specs) if s.is_static]
-        self._moving_ids = [i for i, s in enumerate(self.specs) if not s.is_static]
+        static = [s.is_static for s in self.specs]
+        self._static_ids = [i for i, st in enumerate(static) if st]
+        self._moving_ids = [i for i, st in enumerate(static) if not st]
         self._static: dict[int, Any] = {}  # primitives of the obstacles tested alone (meshes)
         self._row_args: dict[int, tuple] = {}  # kernel arguments (one row) of the others
         self._groups: list[_Group] = []
@@ -236,14 +237,13 @@ class World:
                     prim = self._static[i] = obstacle_at(self.specs[i], 0.0)
                     self._boxes[i] = prim.aabb()
                 continue
-            rows = [params_at(self.specs[i], 0.0) for i in ids]
-            p = ObstacleParams(*(np.concatenate([getattr(r, f) for r in rows])
-                                 for f in ("anchor", "dims", "angles")))
+            p = _constant_params([self.specs[i] for i in ids])
             args = kind.args(p)
             boxes = kind.boxes(p, args)
+            first = ObstacleParams(p.anchor[:1], p.dims[:1], p.angles[:1])
             per_row = [isinstance(a, np.ndarray) and a.ndim >= 1 and a.shape[0] == len(ids)
                        and not (isinstance(x, np.ndarray) and x.ndim >= 1 and x.shape[0] != 1)
-                       for a, x in zip(args, kind.args(rows[0]), strict=True)]
+                       for a, x in zip(args, kind.args(first), strict=True)]
             for j, i in enumerate(ids):
                 self._boxes[i] = boxes[j]
                 self._row_args[i] = tuple(a[j:j + 1] if pr else a
@@ -527,3 +527,18 @@ class World:
                     out.append((int(k), self.names[mv.index]))
         out.sort()
         return out
+
+
+def _constant_params(specs: list[ObstacleSpec]) -> ObstacleParams:
+    """The parameter rows of static specs of one kind, stacked (one row each): read
+    from their constants at once, not evaluated one spec at a time."""
+    fs = [(*s.anchor, *s.dims, *s.angles) for s in specs]
+    k = len(specs[0].dims)
+    if any(len(f) != 6 + k or any(type(x) is not Constant for x in f) for f in fs):
+        # sizes of differing counts, or static parameters that are not constants (a
+        # one-point track): row by row
+        rows = [params_at(s, 0.0) for s in specs]
+        return ObstacleParams(*(np.concatenate([getattr(r, f) for r in rows])
+                                for f in ("anchor", "dims", "angles")))
+    table = np.array([[x.c for x in f] for f in fs], dtype=float).reshape(len(specs), 6 + k)
+    return ObstacleParams(table[:, :3].copy(), table[:, 3:3 + k].copy(), table[:, 3 + k:].copy())

@@ -297,7 +297,9 @@ def _build_obstacle(index: int, raw: _Obstacle, grid: _Grid, base_dir: Path,
         anchor = _build_track(raw.track, f"{path}.track")
     elif anchor_raw is not None:
         anchor = tuple(
-            _time_function(v, f"{path}.{anchor_key}[{i}]", grid) for i, v in enumerate(anchor_raw)
+            Constant(float(v)) if type(v) is float  # numbers need no path: nothing to check
+            else _time_function(v, f"{path}.{anchor_key}[{i}]", grid)
+            for i, v in enumerate(anchor_raw)
         )
     else:
         raise _Rule(f"{path}.{anchor_key}", "is required (or give a track)")
@@ -308,15 +310,17 @@ def _build_obstacle(index: int, raw: _Obstacle, grid: _Grid, base_dir: Path,
         value = getattr(raw, param.name)
         values = [value] if param.count == 0 else list(value)
         for key, v in zip(param.keys(), values, strict=True):
-            if param.varies:
+            if param.varies and type(v) is not float:  # an expression: checked over [0, T]
                 dims.append(_time_function(v, f"{path}.{key}", grid, op=param.rule))
-            else:
+            else:  # a number: its rule was checked by the document model
                 dims.append(Constant(float(v)))
     mesh = None
     if definition.file is not None:
         mesh = _load_mesh(getattr(raw, definition.file), base_dir, f"{path}.{definition.file}")
     angles = tuple(
-        _time_function(getattr(raw, key, 0.0), f"{path}.{key}", grid, factor=_DEG)
+        Constant(float(a) * _DEG)
+        if type(a := getattr(raw, key) if key in definition.angles else 0.0) is float
+        else _time_function(a, f"{path}.{key}", grid, factor=_DEG)
         for key in ("phi", "theta", "psi")
     )
     own = raw.margin if raw.margin is not None else margin  # replaces safety.margin

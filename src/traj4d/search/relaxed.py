@@ -120,7 +120,7 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
             q = bucket[a : a + CHUNK]
             p = q[:, None] - step[None, :]
             usable = ~settled[p]
-            if mid_free is not None:
+            if mid_free is not None and doubled is not None:
                 usable &= mid_free[doubled[p] + doubled[q][:, None]]
             pp = p[usable]
             if pp.size == 0:
