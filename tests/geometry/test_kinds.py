@@ -29,9 +29,10 @@ def _params(kind: str, rng: np.random.Generator) -> ObstacleParams:
 def test_every_kind_has_its_scenario_fields() -> None:
     for name, kind in KINDS.items():
         fields = set(_OBSTACLE_MODELS[name].model_fields)
-        assert {"type", kind.anchor, *(p.name for p in kind.sizes)} <= fields
+        own = {kind.anchor, kind.file, kind.polygon} - {None}
+        assert {"type", *own, *(p.name for p in kind.sizes)} <= fields
         assert ("psi" in fields) == ("psi" in kind.angles)
-        assert (kind.file in fields) if kind.file else True
+        assert ("track" in fields) == (kind.anchor is not None)  # a kind without one is static
 
 
 @pytest.mark.parametrize("name", CONVEX)

@@ -125,10 +125,12 @@ class ObstacleSpec:
     (cylinder), the centre of the base (pyramid) or the translation (mesh).
     ``dims`` by kind: ellipsoid ``(a, b, c)`` semi-axes; cuboid ``(a, b, c)``
     full edges; cylinder ``(radius_bottom, radius_top, height)``; pyramid
-    ``(a, b, height)`` with full base edges; mesh ``(scale,)``.
+    ``(a, b, height)`` with full base edges; mesh ``(scale,)``; prism
+    ``(floor, ceiling)`` (its anchor is the world origin).
     ``angles``: ``(phi, theta, psi)`` in **radians** (eq. 2-5; a cylinder's psi
     is always 0). ``mesh`` holds a mesh obstacle's triangles in file
-    coordinates (before scale, rotation, translation). ``margin``: at every
+    coordinates (before scale, rotation, translation); ``polygon`` a prism's
+    footprint, ``((x, y), ...)`` in world coordinates. ``margin``: at every
     instant the vehicle stays at least this far from the surface (exactly
     ``margin`` is allowed; docs/scenario-format.md, Safety margins).
     """
@@ -140,10 +142,17 @@ class ObstacleSpec:
     angles: tuple[Any, Any, Any]  # TimeFunctions, radians
     mesh: Any = field(default=None, compare=False, repr=False)  # trimesh.Trimesh | None
     margin: float = 0.0  # the separation the vehicle keeps from the surface (length)
+    polygon: tuple[tuple[float, float], ...] | None = None  # a prism's footprint
 
     @property
     def is_static(self) -> bool:
         return all(f.is_constant for f in (*self.anchor, *self.dims, *self.angles))
+
+    @property
+    def shape_data(self) -> Any:
+        """What the kind builds the shape from beside its parameters: a mesh's triangles,
+        a prism's polygon, or None."""
+        return self.polygon if self.polygon is not None else self.mesh
 
 
 # -- evaluating specs at times (added by the geometry layer) --------------------
@@ -217,7 +226,7 @@ def obstacle_at(spec: ObstacleSpec, t: float = 0.0):
     from .kinds import kind_of
 
     p = params_at(spec, t)
-    return kind_of(spec.kind).primitive(p.anchor[0], p.dims[0], p.angles[0], spec.mesh)
+    return kind_of(spec.kind).primitive(p.anchor[0], p.dims[0], p.angles[0], spec.shape_data)
 
 
 def load_mesh(path: str) -> Any:

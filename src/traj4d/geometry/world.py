@@ -27,6 +27,7 @@ from .kernels import mesh_segments_hit
 from .kinds import Family, ObstacleKind, kind_of
 from .motion import ObstacleParams, ObstacleSpec, obstacle_at, params_at
 from .moving import MovingObstacle
+from .parts import ConvexParts
 from .primitives import MeshObstacle
 
 
@@ -214,6 +215,7 @@ class World:
         self._kept_apart: list[_KeptApart] = []  # static obstacles with a margin
         self._moving = [MovingObstacle(i, self.specs[i]) for i in self._moving_ids]
         self._boxes: dict[int, np.ndarray] = {}
+        self._parts: dict[int, ConvexParts] = {}  # the obstacles of a parted kind (prisms)
         self._build_static()
         self._broadphase = Broadphase(  # boxes grown by the margins: who may be near
             {i: _grow(self._boxes[i], self.specs[i].margin) for i in self._static_ids}
@@ -235,6 +237,12 @@ class World:
                 for i in ids:
                     prim = self._static[i] = obstacle_at(self.specs[i], 0.0)
                     self._boxes[i] = prim.aabb()
+                continue
+            if kind.parted:  # convex parts, each a member of the group (prisms)
+                for i in ids:
+                    parts = self._parts[i] = kind.parts(self.specs[i])
+                    self._boxes[i] = parts.box()
+                    self._row_args[i] = (parts,)
                 continue
             rows = [params_at(self.specs[i], 0.0) for i in ids]
             p = ObstacleParams(*(np.concatenate([getattr(r, f) for r in rows])
@@ -258,11 +266,18 @@ class World:
                 by_family.setdefault(kind.family.name, []).append(i)
                 families[kind.family.name] = kind.family
         for key, ids in by_family.items():
-            kinds = [kind_of(self.specs[i].kind) for i in ids]
-            args_of = [self._row_args[i] for i in ids]
-            aabb = np.stack([self._boxes[i] for i in ids])
-            self._groups.append(_Group(families[key], ids, kinds, args_of, aabb))
-            for i, kd, a in zip(ids, kinds, args_of, strict=True):
+            members, kinds, args_of, boxes = [], [], [], []
+            for i in ids:
+                kd = kind_of(self.specs[i].kind)
+                parts = self._parts.get(i)
+                for p in range(1 if parts is None else parts.count):
+                    members.append(i)  # a part's member names its obstacle
+                    kinds.append(kd)
+                    args_of.append(self._row_args[i] if parts is None else parts.member(p))
+                    boxes.append(self._boxes[i] if parts is None else parts.boxes()[p])
+            self._groups.append(_Group(families[key], members, kinds, args_of, np.stack(boxes)))
+            for i in ids:
+                kd, a = kind_of(self.specs[i].kind), self._row_args[i]
                 m = self.specs[i].margin
                 if m > 0:
                     outer, inner = kd.margin_bounds(a, m)
@@ -447,7 +462,6 @@ class World:
                 hit[idx[mesh_segments_hit(p0[idx], p1[idx], prim.triangles)]] = True
         self._margins_hit(p0, p1, lo_t, hi_t, close, hit, only)
         return hit
-        return hit
 
     def _margins_hit(self, p0, p1, lo_t, hi_t, close, hit, only) -> None:
         """Mark the segments still free that come closer than a static obstacle's margin.
@@ -466,11 +480,13 @@ class World:
             sure, undecided = ka.screen(p0[rows], p1[rows])
             hit[rows[sure]] = True
             if undecided.size:
-                key = id(ka.kind) if ka.kind is not None else -1 - ka.index
+                # one kind's obstacles at once; meshes' and parts' one by one
+                alone = ka.kind is None or ka.kind.parted
+                key = -1 - ka.index if alone else id(ka.kind)
                 pending.setdefault(key, []).append((ka, rows[undecided]))
         for group in pending.values():
             rows = np.concatenate([r for _, r in group])
-            if len(group) == 1 or group[0][0].kind is None:
+            if len(group) == 1 or group[0][0].kind is None or group[0][0].kind.parted:
                 for ka, r in group:
                     hit[r[ka.segment_distances(p0[r], p1[r])[0] < ka.margin]] = True
                 continue

@@ -241,8 +241,15 @@ class _Safety(_Model):
 
 
 class _Obstacle(_Model):
+    """What every obstacle kind takes."""
+
     name: Text | None = None
     margin: NonNegNum | None = None  # replaces safety.margin for this obstacle
+
+
+class _Placed(_Obstacle):
+    """What a kind placed by an anchor point also takes: a track, angles."""
+
     track: TrackRows | None = None
     phi: TimeValue = 0.0
     theta: TimeValue = 0.0
@@ -254,7 +261,13 @@ _SIZE_TYPES: dict[tuple[int, str, bool], Any] = {
     (0, ">", True): TimePos,
     (0, ">=", True): TimeNonNeg,
     (0, ">", False): PosNum,
+    (0, "any", False): Num,
 }
+
+#: a footprint polygon: at least 3 ``[x, y]`` pairs of finite numbers (the kind checks
+#: that it is simple)
+Polygon = Annotated[list[Annotated[list[Num], Field(min_length=2, max_length=2)]],
+                    Field(min_length=3)]
 
 
 def _kind_model(kind: ObstacleKind) -> type[_Obstacle]:
@@ -262,17 +275,21 @@ def _kind_model(kind: ObstacleKind) -> type[_Obstacle]:
     fields: dict[str, Any] = {"type": (Literal[kind.name], ...)}  # type: ignore[valid-type]
     if kind.file is not None:
         fields[kind.file] = (Text, ...)
-    fields[kind.anchor] = (Vec3 | None, None)
+    if kind.polygon is not None:
+        fields[kind.polygon] = (Polygon, ...)
+    if kind.anchor is not None:
+        fields[kind.anchor] = (Vec3 | None, None)
     for param in kind.sizes:
         annotation = _SIZE_TYPES[(param.count, param.rule, param.varies)]
         fields[param.name] = (annotation, ... if param.default is None else param.default)
     if "psi" in kind.angles:
         fields["psi"] = (TimeValue, 0.0)
-    return create_model(f"_{kind.name.capitalize()}", __base__=_Obstacle, **fields)
+    base = _Placed if kind.anchor is not None else _Obstacle
+    return create_model(f"_{kind.name.capitalize()}", __base__=base, **fields)
 
 
 _OBSTACLE_MODELS: dict[str, type[_Obstacle]] = {name: _kind_model(k) for name, k in KINDS.items()}
-_ANCHOR_FIELD = {name: k.anchor for name, k in KINDS.items()}
+_ANCHOR_FIELD = {name: k.anchor for name, k in KINDS.items() if k.anchor is not None}
 _ObstacleModel = Annotated[
     Union[tuple(_OBSTACLE_MODELS.values())], Field(discriminator="type")  # noqa: UP007
 ]

@@ -289,6 +289,9 @@ def _build_obstacle(index: int, raw: _Obstacle, grid: _Grid, base_dir: Path,
     kind = raw.type  # type: ignore[attr-defined]
     path = f"obstacles[{index}]"
     name = raw.name if raw.name is not None else f"{kind}-{index}"
+    own = raw.margin if raw.margin is not None else margin  # replaces safety.margin
+    if kind_of(kind).polygon is not None:
+        return _build_footprinted(raw, path, name, float(own))
     anchor_key = _ANCHOR_FIELD[kind]
     anchor_raw = getattr(raw, anchor_key)
     if raw.track is not None and anchor_raw is not None:
@@ -319,9 +322,29 @@ def _build_obstacle(index: int, raw: _Obstacle, grid: _Grid, base_dir: Path,
         _time_function(getattr(raw, key, 0.0), f"{path}.{key}", grid, factor=_DEG)
         for key in ("phi", "theta", "psi")
     )
-    own = raw.margin if raw.margin is not None else margin  # replaces safety.margin
     return ObstacleSpec(kind=kind, name=name, anchor=anchor, dims=tuple(dims), angles=angles,
                         mesh=mesh, margin=float(own))
+
+
+def _build_footprinted(raw: _Obstacle, path: str, name: str, margin: float) -> ObstacleSpec:
+    """A static kind given by a polygon and sizes (the prism): its anchor is the origin."""
+    definition = kind_of(raw.type)  # type: ignore[attr-defined]
+    key = definition.polygon
+    assert key is not None
+    polygon = tuple((float(x), float(y)) for x, y in getattr(raw, key))
+    try:
+        definition.check(polygon)
+    except ValueError as exc:
+        raise _Rule(f"{path}.{key}", str(exc)) from None
+    dims = [float(getattr(raw, param.name)) for param in definition.sizes]
+    lower, upper = definition.sizes[0].name, definition.sizes[-1].name
+    if not dims[0] < dims[-1]:
+        raise _Rule(f"{path}.{upper}", f"must be > {lower} {_show(dims[0])}"
+                                       f" (got {_show(dims[-1])})")
+    zero = Constant(0.0)
+    return ObstacleSpec(kind=definition.name, name=name, anchor=(zero, zero, zero),
+                        dims=tuple(Constant(v) for v in dims), angles=(zero, zero, zero),
+                        margin=margin, polygon=polygon)
 
 
 #: the largest cost a flight may reach: far below float64's ~1.8e308, so that sums

@@ -11,10 +11,11 @@ from .cuboid import CuboidKind
 from .cylinder import CylinderKind
 from .ellipsoid import EllipsoidKind
 from .mesh import MeshKind
+from .prism import PrismKind
 from .pyramid import PyramidKind
 
 _ALL: tuple[ObstacleKind, ...] = (EllipsoidKind(), CuboidKind(), CylinderKind(), PyramidKind(),
-                                  MeshKind())
+                                  MeshKind(), PrismKind())
 
 KINDS: dict[str, ObstacleKind] = {k.name: k for k in _ALL}
 

@@ -30,6 +30,7 @@ import numpy as np
 
 from ..frames import rotation
 from ..motion import ObstacleParams
+from ..parts import ConvexParts
 
 
 @dataclass(frozen=True)
@@ -84,20 +85,31 @@ class ObstacleKind:
 
     # -- schema ---------------------------------------------------------------------
     name: ClassVar[str]
-    anchor: ClassVar[str]  # the scenario key of the anchor point
+    anchor: ClassVar[str | None]  # the scenario key of the anchor point (None: not placed)
     anchor_means: ClassVar[str]  # what the anchor is, for the docs and messages
     sizes: ClassVar[tuple[Param, ...]]
     angles: ClassVar[tuple[str, ...]] = ("phi", "theta", "psi")
     file: ClassVar[str | None] = None  # a scenario key naming a file to load (meshes)
+    polygon: ClassVar[str | None] = None  # a scenario key holding a footprint polygon (prisms)
     dims_are_lengths: ClassVar[bool] = True  # False: dims are factors (a mesh's scale)
     convex: ClassVar[bool] = True  # False: tested through its triangles (meshes)
     family: ClassVar[Family | None] = None  # the static group kernel (None: tested alone)
     needs_radial: ClassVar[bool] = False  # its keep-out takes an auxiliary radial variable
+    parted: ClassVar[bool] = False  # static, split at load into convex parts (:meth:`parts`)
 
     # -- static geometry ------------------------------------------------------------
     def primitive(self, anchor: np.ndarray, dims: np.ndarray, angles: np.ndarray,
                   mesh: Any = None) -> Any:
         """The exact static shape (:mod:`..primitives`: tests, FCL form, bounding box)."""
+        raise NotImplementedError
+
+    def parts(self, spec: Any) -> ConvexParts:
+        """A :attr:`parted` kind's static obstacle as convex parts (:mod:`..parts`): its
+        kernel arguments are ``(parts,)``, and each part is a member of the group."""
+        raise NotImplementedError
+
+    def check(self, polygon: tuple[tuple[float, float], ...]) -> None:
+        """Raise ``ValueError`` (the rule broken) unless ``polygon`` suits this kind."""
         raise NotImplementedError
 
     def boxes(self, p: ObstacleParams, args: tuple) -> np.ndarray:
