@@ -67,7 +67,7 @@ def obstacle_surface(spec: ObstacleSpec, t: float = 0.0) -> Surface:
     angles = [_at(f, t) if name in kind.angles else 0.0
               for name, f in zip(("phi", "theta", "psi"), spec.angles, strict=True)]
     rot = rotation_matrix(*angles)
-    local = kind.local_polygons(dims, spec.mesh)
+    local = kind.local_polygons(dims, spec.shape_data)
     return Surface(spec.name, [anchor + p @ rot for p in local], convex=kind.convex)
 
 

@@ -35,7 +35,7 @@ import numpy as np
 
 from ..geometry.motion import ObstacleSpec
 from ..trajectory import Trajectory
-from .shapes import Shape, shape_of
+from .shapes import Shape, shapes_of
 
 if TYPE_CHECKING:
     from .nlp import RefineNLP
@@ -67,7 +67,8 @@ def add_separating_planes(nlp: RefineNLP, paths: tuple[Trajectory, ...]) -> int:
     ]
     scaled = (nlp.warm.points - nlp.start) / nlp.L  # the warm start's nodes
     horizon = nlp.scenario.grid.horizon
-    shapes = [(spec, shape_of(spec, nlp.start, nlp.L)) for spec in nlp.scenario.obstacles]
+    shapes = [(spec, shape) for spec in nlp.scenario.obstacles
+              for shape in shapes_of(spec, nlp.start, nlp.L)]
 
     def select(neighbourhood: float | None) -> list[tuple[ObstacleSpec, Shape, np.ndarray]]:
         out = []

@@ -11,7 +11,10 @@ smooth terms, which each kind's module in :mod:`traj4d.geometry.kinds` writes
 * cylinder / truncated cone: one term per end circle,
   ``n.c_end + r_end sqrt(|(R n)_XY|^2 + eps^2)`` (exact up to ``r eps``, outward);
 * mesh: the vertices of its convex hull, or of a principal-axes box around the
-  mesh when the hull is large — a conservative outer bound.
+  mesh when the hull is large — a conservative outer bound;
+* a kind split into convex parts at load (the prism): one :class:`Shape` per solid
+  part, its corners' terms ``n . q_v`` (exact: a segment keeps a distance from
+  the union iff it keeps it from every part).
 """
 
 from __future__ import annotations
@@ -85,6 +88,7 @@ class Shape:
     origin: np.ndarray  # (3,) world start point
     scale: float  # reference length L
     hull: np.ndarray | None = None  # (V, 3) a non-convex kind's outer hull, file coordinates
+    part: np.ndarray | None = None  # (V, 3) world corners of one convex part (parted kinds)
 
     @property
     def kind(self) -> ObstacleKind:
@@ -120,6 +124,10 @@ class Shape:
         the constraint smooth where the norm has its kink; without it the norm itself
         is used (numeric evaluation).
         """
+        if self.part is not None:  # a static convex part: its corners
+            q = (self.part - self.origin) / self.scale
+            return [q[v, 0] * n[0, :] + q[v, 1] * n[1, :] + q[v, 2] * n[2, :]
+                    for v in range(q.shape[0])]
         nc, w, dims = self._frame(n, t)
         return self.kind.support_terms(nc, w, dims, ca.sqrt, radial, self.hull)
 
@@ -127,6 +135,10 @@ class Shape:
         """World centres ``(len(t), 3)`` (the anchor) and one radius around them."""
         s = self.spec
         t = np.asarray(t, float)
+        if self.part is not None:
+            c = 0.5 * (self.part.min(axis=0) + self.part.max(axis=0))
+            r = float(np.linalg.norm(self.part - c, axis=1).max())
+            return np.broadcast_to(c, (t.size, 3)).copy(), r
         centres = np.stack([np.broadcast_to(f.value(t), t.shape) for f in s.anchor], axis=1)
         dims = [float(np.max(np.abs(f.value(t)))) for f in s.dims]
         return centres, self.kind.keepout_radius(dims, self.hull)
@@ -144,3 +156,14 @@ def shape_of(spec: ObstacleSpec, origin: np.ndarray, scale: float) -> Shape:
     """The :class:`Shape` of ``spec``, with its kind's outer hull when it has one."""
     hull = None if spec.mesh is None else kind_of(spec.kind).outer_hull(spec.mesh)
     return Shape(spec, origin, scale, hull)
+
+
+def shapes_of(spec: ObstacleSpec, origin: np.ndarray, scale: float) -> list[Shape]:
+    """The convex shapes the keep-out separates the path from: one per solid part of a
+    kind split at load (prisms), else :func:`shape_of`."""
+    kind = kind_of(spec.kind)
+    if not kind.parted:
+        return [shape_of(spec, origin, scale)]
+    parts = kind.parts(spec)
+    return [Shape(spec, origin, scale, part=v)
+            for v, solid in zip(parts.vertices, parts.solid, strict=True) if solid]
