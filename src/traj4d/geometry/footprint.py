@@ -67,7 +67,7 @@ def checked_polygon(points: tuple[Point, ...]) -> np.ndarray:
     import shapely
 
     pts = np.asarray(points, float).reshape(-1, 2)
-    if len(pts) > 3 and np.array_equal(pts[0], pts[-1]):
+    if len(pts) > 1 and np.array_equal(pts[0], pts[-1]):
         pts = pts[:-1]
     if len(pts) < 3:
         raise FootprintError(f"must have at least 3 distinct vertices (got {len(pts)})")
