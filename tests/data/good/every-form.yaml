@@ -1,7 +1,7 @@
 # A valid scenario that writes its values in every form the loader accepts:
 # numeric strings (YAML reads an unquoted 1e3 as text), integral floats for counts,
 # expressions for speeds and obstacle parameters, a track, nulls for optional keys,
-# every primitive kind but mesh. tests/test_schema.py holds the schema to it.
+# every primitive kind but mesh, a prism with its closing vertex repeated. tests/test_schema.py holds the schema to it.
 format: "1"
 name: 42
 units: m
@@ -33,3 +33,10 @@ obstacles:
     name: drone
     semi_axes: [20, 20, 20]
     track: [[0, 2800, -300, 100], [60, 2200, 300, 100], ["1.2e2", 1600, -300, 100]]
+  - type: prism
+    name: L-block
+    polygon: [[1000, 200], ["1.3e3", 200], [1300, 300], [1100, 300], [1100, 380], [1000, 380],
+              [1000, 200]]
+    floor: -10
+    ceiling: "250"
+    margin: 5
