@@ -266,16 +266,20 @@ class World:
                 by_family.setdefault(kind.family.name, []).append(i)
                 families[kind.family.name] = kind.family
         for key, ids in by_family.items():
-            members, kinds, args_of, boxes = [], [], [], []
+            members: list[int] = []
+            kinds: list[ObstacleKind] = []
+            args_of: list[tuple] = []
+            member_boxes: list[np.ndarray] = []
             for i in ids:
                 kd = kind_of(self.specs[i].kind)
-                parts = self._parts.get(i)
-                for p in range(1 if parts is None else parts.count):
+                split = self._parts.get(i)
+                for q in range(1 if split is None else split.count):
                     members.append(i)  # a part's member names its obstacle
                     kinds.append(kd)
-                    args_of.append(self._row_args[i] if parts is None else parts.member(p))
-                    boxes.append(self._boxes[i] if parts is None else parts.boxes()[p])
-            self._groups.append(_Group(families[key], members, kinds, args_of, np.stack(boxes)))
+                    args_of.append(self._row_args[i] if split is None else split.member(q))
+                    member_boxes.append(self._boxes[i] if split is None else split.boxes()[q])
+            self._groups.append(_Group(families[key], members, kinds, args_of,
+                                       np.stack(member_boxes)))
             for i in ids:
                 kd, a = kind_of(self.specs[i].kind), self._row_args[i]
                 m = self.specs[i].margin
