@@ -1,4 +1,4 @@
-"""The command line: ``traj4d plan | verify | plot | scenarios | info``.
+"""The command line: ``traj4d plan | verify | plot | export | scenarios | info | schema``.
 
 Exit codes: 0 ok (or refine_failed: the coarse path is valid), 1 no trajectory
 (no_path, timeout) or an invalid result, 2 bad input, 3 an internal error (a
@@ -89,6 +89,15 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--scenario", help="scenario file or built-in name, for the obstacles")
     s.add_argument("--out", required=True, help="figure path (.png, .pdf, .svg)")
 
+    s = sub.add_parser("export", help="write a result's trajectory for other programs")
+    s.add_argument("result", help="result JSON file")
+    s.add_argument("--scenario", required=True, help="the scenario it was planned for")
+    s.add_argument("--format", required=True, choices=_EXPORT_FORMATS,
+                   help="csv, geojson, kml, wpl (MAVLink mission), qgc (QGroundControl"
+                        " plan) or f3548 (operational intent); all but csv need the"
+                        " scenario's origin, kml and f3548 its start_time too")
+    s.add_argument("--out", required=True, help="file to write (never an input)")
+
     sub.add_parser("scenarios", help="list the built-in scenarios")
 
     s = sub.add_parser("info", help="validate a scenario and summarize it")
@@ -161,14 +170,14 @@ def _cmd_plan(args) -> int:
     return EXIT_OK if result.status in ("ok", "refine_failed") else EXIT_FAILED
 
 
-def _refuse_input_as_output(out: str, scenario) -> None:
+def _refuse_input_as_output(out: str, scenario, *others: str) -> None:
     """Bad input: ``out`` names a file the scenario was read from (the scenario
-    itself, a mesh), which writing the result would destroy."""
+    itself, a mesh) or another input (``others``), which writing would destroy."""
     from pathlib import Path
 
     target = Path(out)
     inputs = [Path(scenario.source)] if scenario.source else []
-    inputs += [Path(f) for f in scenario.input_files]
+    inputs += [Path(f) for f in (*scenario.input_files, *others)]
     for path in inputs:
         try:
             same = target.exists() and path.exists() and target.samefile(path)
@@ -274,6 +283,19 @@ def _cmd_plot(args) -> int:
     return EXIT_OK
 
 
+def _cmd_export(args) -> int:
+    from .export import export_result
+    from .io import read_result
+    from .scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    _refuse_input_as_output(args.out, scenario, args.result)
+    result = read_result(args.result)
+    export_result(result, scenario, args.format, args.out)
+    print(f"{args.format} written to {args.out}.")
+    return EXIT_OK
+
+
 def _cmd_scenarios(args) -> int:
     from .scenario import builtin_scenarios
 
@@ -303,12 +325,16 @@ def _cmd_schema(args) -> int:
     return EXIT_OK
 
 
+#: ``traj4d export --format`` (traj4d.export.FORMATS, named here so --help stays light)
+_EXPORT_FORMATS = ("csv", "geojson", "kml", "wpl", "qgc", "f3548")
+
 _FIGURE_FORMATS = ("png", "pdf", "svg", "svgz", "jpg", "jpeg", "eps", "ps", "tif", "tiff", "webp")
 
 _COMMANDS = {
     "plan": _cmd_plan,
     "verify": _cmd_verify,
     "plot": _cmd_plot,
+    "export": _cmd_export,
     "scenarios": _cmd_scenarios,
     "info": _cmd_info,
     "schema": _cmd_schema,

@@ -111,6 +111,11 @@ _PLAIN: dict[Callable[..., Any], JsonSchemaValue] = {
     _document._to_text: {"type": ["string", "number"]},
     _document._speed_value: {"anyOf": [_NUMBER, _ref("ExpressionInXYH")]},
     _document._time_value: {"anyOf": [_NUMBER, _ref("ExpressionInT")]},
+    _document._to_instant: {
+        "type": "string",
+        "format": "date-time",
+        "description": "an RFC 3339 date-time with its UTC offset, e.g. 2026-12-15T09:00:00Z",
+    },
 }
 
 #: Before-validators of scenario/document.py that let a key be written as null.

@@ -28,6 +28,7 @@ from pydantic_core import PydanticCustomError
 
 from ..errors import ExpressionError
 from ..expressions import parse_expression
+from ..geography import parse_instant
 from ..geometry.kinds import KINDS, ObstacleKind
 from .limits import GRAVITY
 from .quoting import _show, _type_name
@@ -83,6 +84,14 @@ def _to_text(value: Any) -> str:
     if isinstance(value, int | float) and not isinstance(value, bool):
         return _show(value)
     raise _fail(f"must be text (got {_type_name(value)})")
+
+
+def _to_instant(value: Any) -> Any:
+    """An RFC 3339 date-time with its offset, as an aware UTC ``datetime``."""
+    try:
+        return parse_instant(value)
+    except ValueError as exc:
+        raise _fail(str(exc)) from None
 
 
 def _constants(info: ValidationInfo) -> dict[str, float]:
@@ -153,6 +162,7 @@ Num = Annotated[float, PlainValidator(_to_number)]
 PosNum = Annotated[float, PlainValidator(_to_number), AfterValidator(_compare(">", 0))]
 NonNegNum = Annotated[float, PlainValidator(_to_number), AfterValidator(_compare(">=", 0))]
 Count = Annotated[int, PlainValidator(_to_count)]
+Instant = Annotated[Any, PlainValidator(_to_instant)]
 Text = Annotated[str, PlainValidator(_to_text)]
 SpeedValue = Annotated[Any, PlainValidator(_speed_value)]
 TimeValue = Annotated[Any, PlainValidator(_time_value)]
@@ -240,6 +250,16 @@ class _Safety(_Model):
     margin: NonNegNum = 0.0
 
 
+class _Origin(_Model):
+    """The point x = y = h = 0 (docs/scenario-format.md, Geography)."""
+
+    lat: Annotated[float, PlainValidator(_to_number), AfterValidator(_compare(">=", -90)),
+                   AfterValidator(_compare("<=", 90))]
+    lon: Annotated[float, PlainValidator(_to_number), AfterValidator(_compare(">=", -180)),
+                   AfterValidator(_compare("<=", 180))]
+    alt: Num
+
+
 class _Obstacle(_Model):
     name: Text | None = None
     margin: NonNegNum | None = None  # replaces safety.margin for this obstacle
@@ -290,6 +310,8 @@ class _Document(_Model):
     format: Any = None  # checked before validation (it decides how to read the rest)
     name: Text | None = None
     units: Literal["ft", "m"] = "ft"
+    origin: _Origin | None = None
+    start_time: Instant | None = None
     vehicle: _Vehicle
     start: _Start
     goal: _Goal

@@ -7,8 +7,10 @@ here reads a file or checks a rule, so every layer above may hold them.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from datetime import datetime
 from functools import cached_property
 
+from ..geography import Origin
 from ..geometry.motion import ObstacleSpec
 from ..grid import SearchGrid
 from ..vehicle import VehicleLimits
@@ -103,6 +105,10 @@ class Scenario:
     margin: float = 0.0
     #: the other files the scenario was read from (meshes), which no output may replace
     input_files: tuple[str, ...] = field(default=())
+    #: where x = y = h = 0 (WGS-84): x, y, h are then east-north-up at it (traj4d.geography)
+    origin: Origin | None = None
+    #: the instant t = 0 (aware, UTC), for absolute times
+    start_time: datetime | None = None
 
     @cached_property
     def world(self):

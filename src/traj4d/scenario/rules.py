@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..expressions import Expression
+from ..geography import Origin
 from ..geometry.kinds import kind_of
 from ..geometry.motion import Constant, ObstacleSpec, TimeExpression, Track, load_mesh
 from ..grid import GridError, SearchFrame, SearchGrid, check_extents, point_counts, search_frame
@@ -454,6 +455,9 @@ def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Sc
         ),
         obstacles=tuple(obstacles),
         margin=doc.safety.margin,
+        origin=None if doc.origin is None
+        else Origin(lat=doc.origin.lat, lon=doc.origin.lon, alt=doc.origin.alt),
+        start_time=doc.start_time,
         input_files=tuple(str(_input_path(getattr(raw, file), base_dir))
                           for raw in doc.obstacles
                           if (file := kind_of(raw.type).file) is not None),  # type: ignore[attr-defined]

@@ -4,8 +4,23 @@ from __future__ import annotations
 
 import math
 
+from ..geography import format_instant
 from .model import Scenario
 from .quoting import _fmt_point, _show
+
+
+def _geography(s: Scenario) -> str:
+    """Where x = y = h = 0 and when t = 0, as the file gave them."""
+    parts = []
+    if s.origin is not None:
+        o = s.origin
+        parts.append(f"origin lat {_show(o.lat)}, lon {_show(o.lon)}, alt {_show(o.alt)} m"
+                     f" (WGS-84): x, y, h east, north, up from it")
+    else:
+        parts.append("no origin (a plain x, y, h frame)")
+    if s.start_time is not None:
+        parts.append(f"t = 0 at {format_instant(s.start_time)}")
+    return "; ".join(parts)
 
 
 def format_scenario_summary(s: Scenario) -> str:
@@ -46,6 +61,8 @@ def format_scenario_summary(s: Scenario) -> str:
             else ""
         ),
     ]
+    if s.origin is not None or s.start_time is not None:
+        lines.append(_geography(s))
     own = sum(1 for o in s.obstacles if o.margin != s.margin)
     if s.margin > 0 or own:
         lines.append(f"safety margin {_show(s.margin)} {u}"

@@ -1,0 +1,30 @@
+"""``csv``: one row per dense sample: t, x, y, h, v, and lat, lon, alt with an origin,
+and the absolute time with a start_time.
+
+Lengths are in the scenario's units; lat and lon in degrees, alt in metres above
+the WGS-84 ellipsoid; ``time`` RFC 3339 UTC. Floats are written as Python
+``repr`` (the shortest text that reads back to the same number).
+"""
+
+from __future__ import annotations
+
+from ..geography import format_instant, instant_at
+from .source import Source
+
+NEEDS: tuple[str, ...] = ()
+
+
+def render(src: Source) -> str:
+    s = src.samples
+    columns = {"t": s.t, "x": s.x, "y": s.y, "h": s.h, "v": s.v}
+    if s.lat is not None:
+        columns.update(lat=s.lat, lon=s.lon, alt=s.alt)
+    rows = [[repr(float(c[i])) for c in columns.values()] for i in range(len(s))]
+    header = list(columns)
+    if src.scenario.start_time is not None:
+        header.append("time")
+        start = src.scenario.start_time
+        for row, t in zip(rows, s.t, strict=True):
+            row.append(format_instant(instant_at(float(t), start)))
+    lines = [",".join(header)] + [",".join(row) for row in rows]
+    return "\n".join(lines) + "\n"
