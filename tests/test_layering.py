@@ -26,17 +26,20 @@ ROOT = Path(__file__).resolve().parents[1]
 # refine, plotting and geometry/frames.py may all read it; it imports only numpy.
 # kinematics.py (the constant-acceleration flight law, issue 9) sits beside it, below
 # trajectory, geometry and refine, which all fly by it; it imports only numpy.
+# Issue 13: geography.py (the ENU frame at an origin, the RFC 3339 clock) sits beside
+# geometry, below scenario, which holds an Origin; units.py (ft <-> m) at the bottom;
+# export/ (traj4d export) beside api and io: it reads results, scenarios and verifies.
 DESIGN_LAYERS = [
     "__main__",
     "cli",
-    "api | io | plotting | schema",
+    "api | io | plotting | schema | export",
     "refine",
     "search | verification",
     "scenario",
     "result",
-    "geometry | vehicle | trajectory",
+    "geometry | vehicle | trajectory | geography",
     "grid | kinematics",
-    "expressions | options",
+    "expressions | options | units",
     "errors",
 ]
 
@@ -48,9 +51,14 @@ DESIGN_EXTERNAL = {
     "matplotlib": {"traj4d.plotting.**"},
     # the compiled search, and the compiled exact distances of the safety margins
     "numba": {"traj4d.search.**", "traj4d.geometry.distance_kernels"},
+    # geodesy in one module; the export formats' own libraries in the export package
+    "pymap3d": {"traj4d.geography"},
+    "fastkml": {"traj4d.export.**"},
+    "uas_standards": {"traj4d.export.**"},
 }
 
-HEAVY = ("numpy", "casadi", "matplotlib", "fcl", "trimesh", "pydantic", "yaml")
+HEAVY = ("numpy", "casadi", "matplotlib", "fcl", "trimesh", "pydantic", "yaml", "pymap3d",
+         "shapely", "fastkml", "uas_standards")
 
 
 def _config() -> dict:
@@ -160,3 +168,13 @@ def test_plan_without_refinement_never_loads_casadi_or_matplotlib(tmp_path: Path
         """
     )
     assert not loaded & {"casadi", "matplotlib"}, loaded
+
+
+def test_a_scenario_without_origin_never_loads_the_geography_libraries() -> None:
+    loaded = _modules_after(
+        """
+        from traj4d.scenario import load_scenario
+        load_scenario("paper-fig10")
+        """
+    )
+    assert not loaded & {"pymap3d", "shapely", "fastkml", "uas_standards"}, loaded
