@@ -151,8 +151,15 @@ def instant_at(t: float, start: datetime, rounding: str = "nearest") -> datetime
     if not math.isfinite(t):
         raise ValueError(f"t must be finite (got {t!r})")
     scaled = t * 1e6
-    micro = {"nearest": round, "floor": math.floor, "ceil": math.ceil}[rounding](scaled)
-    return parse_instant(start) + timedelta(microseconds=int(micro))
+    if rounding == "floor":
+        micro = math.floor(scaled)
+    elif rounding == "ceil":
+        micro = math.ceil(scaled)
+    elif rounding == "nearest":
+        micro = round(scaled)
+    else:
+        raise ValueError(f"rounding must be nearest, floor or ceil (got {rounding!r})")
+    return parse_instant(start) + timedelta(microseconds=micro)
 
 
 def format_instant(instant: datetime) -> str:

@@ -25,7 +25,7 @@ from __future__ import annotations
 import importlib
 import os
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from ..errors import ArgumentError, InputError, Traj4dError
 from ..result import Result
@@ -90,7 +90,7 @@ def _trajectory(result: Result, scenario: Scenario, check: bool) -> tuple[Any, s
     if best.is_empty:
         raise ExportError(f"result for {result.scenario!r} holds no trajectory to export"
                           f" (status {result.status})")
-    kind = "coarse" if best is result.coarse else "refined"
+    kind: Literal["coarse", "refined"] = "coarse" if best is result.coarse else "refined"
     if check:
         from ..verification import verify
 

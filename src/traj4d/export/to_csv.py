@@ -17,7 +17,7 @@ NEEDS: tuple[str, ...] = ()
 def render(src: Source) -> str:
     s = src.samples
     columns = {"t": s.t, "x": s.x, "y": s.y, "h": s.h, "v": s.v}
-    if s.lat is not None:
+    if s.lat is not None and s.lon is not None and s.alt is not None:
         columns.update(lat=s.lat, lon=s.lon, alt=s.alt)
     rows = [[repr(float(c[i])) for c in columns.values()] for i in range(len(s))]
     header = list(columns)
