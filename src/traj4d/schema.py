@@ -111,6 +111,14 @@ _PLAIN: dict[Callable[..., Any], JsonSchemaValue] = {
     _document._to_text: {"type": ["string", "number"]},
     _document._speed_value: {"anyOf": [_NUMBER, _ref("ExpressionInXYH")]},
     _document._time_value: {"anyOf": [_NUMBER, _ref("ExpressionInT")]},
+    _document._to_window: {
+        "type": "array",
+        "items": {"anyOf": [_NUMBER, _ref("NumericText")]},
+        "minItems": 2,
+        "maxItems": 2,
+        "description": "[t_on, t_off] seconds, t_on < t_off: the obstacle exists only"
+        " for t_on <= t <= t_off (docs/scenario-format.md, Time windows)",
+    },
 }
 
 #: Before-validators of scenario/document.py that let a key be written as null.

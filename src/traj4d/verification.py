@@ -503,7 +503,10 @@ class _Checker:
             return f"enters obstacle {name!r}"  # a world without margins (tests' stand-ins)
         i = list(names).index(name)
         margin = getattr(specs[i], "margin", 0.0)
-        if margin <= 0:
+        window = getattr(specs[i], "active", None)
+        present = "" if window is None else (
+            f" (present for t in [{_fmt(window[0])}, {_fmt(window[1])}] s)")
+        if margin <= 0 and window is None:
             return f"enters obstacle {name!r}"
         from .geometry.clearance import measure
 
@@ -511,9 +514,10 @@ class _Checker:
         sl = slice(k, k + 2)
         got = measure(one, self.t[sl], self.p[sl], self.v[sl]).closest
         if got is None or got.distance <= 0:
-            return f"enters obstacle {name!r}"
+            when = "" if got is None or window is None else f" at t {got.time:.2f} s"
+            return f"enters obstacle {name!r}{when}{present}"
         return (f"comes within {_fmt(got.distance)} of obstacle {name!r} at t {got.time:.2f} s"
-                f" (its margin is {_fmt(margin)})")
+                f" (its margin is {_fmt(margin)}){present}")
 
 
 # --------------------------------------------------------------------------- results

@@ -20,6 +20,11 @@ Only obstacles whose boxes come near the flight are measured exactly: a box
 distance bounds each obstacle's clearance from below, and obstacles are taken
 in that order until the bound passes both the best distance so far and the
 obstacle's own margin.
+
+An obstacle with a time window is measured over the part of the flight inside
+it only (the exact sub-segments of :meth:`Flight.sub_segments`; for a moving one,
+its slices start and end there); a trajectory never flown while it exists has no
+approach to it.
 """
 
 from __future__ import annotations
@@ -96,10 +101,18 @@ def measure(world: World, t: np.ndarray, p: np.ndarray, v: np.ndarray) -> Cleara
     found: list[Approach] = []
     statics = world.static_ids
     if statics:
-        found += _static(world, statics, t, p0, p1, v)
+        found += _static(world, statics, t[:-1], t[1:], v[:-1], v[1:], p0, p1)
     flight = Flight.make(p0, p1, t[:-1], t[1:], v[:-1], v[1:])
+    for w in world.windowed:
+        rows, lo, hi = flight.within(w.on, w.off)
+        if rows.size:
+            q0, q1, w0, w1 = flight.sub_segments(rows, lo, hi)
+            found += [Approach(a.distance, w.ids[a.obstacle], a.time) for a in
+                      _static(w.world, w.world.static_ids, lo, hi, w0, w1, q0, q1)]
     for mv in world.moving:
         d, when = mv.clearance_bound(flight, TOLERANCE, MAX_ROUNDS)
+        if not np.isfinite(d):
+            continue  # never flown while it exists
         if mv.margin > d and not mv.segments_hit(flight).any():
             d = mv.margin  # the swept test proved the margin kept: a bound as good
         found.append(Approach(d, mv.index, when))
@@ -110,7 +123,9 @@ def measure(world: World, t: np.ndarray, p: np.ndarray, v: np.ndarray) -> Cleara
     return Clearance(closest, tuple(breaches))
 
 
-def _static(world: World, ids: list[int], t, p0, p1, v) -> list[Approach]:
+def _static(world: World, ids: list[int], t0, t1, v0, v1, p0, p1) -> list[Approach]:
+    """Exact closest approaches to the static obstacles ``ids`` of segments ``p0 -> p1``
+    flown from ``t0`` to ``t1`` with speeds ``v0 -> v1`` (``(k,)`` each)."""
     lo, hi = np.minimum(p0, p1), np.maximum(p0, p1)
     boxes = np.stack([world.static_box(i) for i in ids])
     bound = _box_distances(boxes, lo, hi)
@@ -122,7 +137,7 @@ def _static(world: World, ids: list[int], t, p0, p1, v) -> list[Approach]:
             continue  # neither the closest nor a breach
         d, alpha = world.static_segment_distances(ids[j], p0, p1)
         k = int(np.argmin(d))
-        when = time_at_fraction(t[k:k + 1], t[k + 1:k + 2], v[k:k + 1], v[k + 1:k + 2],
+        when = time_at_fraction(t0[k:k + 1], t1[k:k + 1], v0[k:k + 1], v1[k:k + 1],
                                 alpha[k:k + 1])
         out.append(Approach(float(d[k]), ids[j], float(when[0])))
         best = min(best, float(d[k]))

@@ -41,6 +41,30 @@ class Flight:
         return Flight(*(getattr(self, k)[idx] for k in
                          ("p0", "p1", "t0", "t1", "v0", "acc", "s_total")))
 
+    def within(self, on: float, off: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The segments flown at some time of the closed window ``[on, off]``, and when
+        each is inside it: ``rows (k,)``, ``lo (k,)``, ``hi (k,)`` with ``[lo, hi] =
+        [t0, t1] & [on, off]`` (a single instant where the two only touch)."""
+        lo = np.maximum(self.t0, on)
+        hi = np.minimum(np.maximum(self.t1, self.t0), off)
+        rows = np.flatnonzero(lo <= hi)
+        return rows, lo[rows], hi[rows]
+
+    def sub_segments(self, rows: np.ndarray, lo: np.ndarray, hi: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """What segments ``rows`` fly from ``lo`` to ``hi`` (inside their flights): the
+        straight sub-segments ``q0 -> q1`` ``(k, 3)`` and the speeds ``(k,)`` at both
+        ends. Exact: the vehicle flies straight, so the positions at the two times bound
+        everything it passes in between; a sub-flight that ends where its flight ends
+        takes the segment's own end point (no rounding of the law there)."""
+        q0 = self.position(rows, lo)
+        q1 = self.position(rows, hi)
+        q0 = np.where((lo <= self.t0[rows])[:, None], self.p0[rows], q0)
+        q1 = np.where((hi >= self.t1[rows])[:, None], self.p1[rows], q1)
+        w0 = kinematics.speed(self.v0[rows], self.acc[rows], lo - self.t0[rows])
+        w1 = kinematics.speed(self.v0[rows], self.acc[rows], hi - self.t0[rows])
+        return q0, q1, np.maximum(w0, 0.0), np.maximum(w1, 0.0)
+
     def position(self, seg: np.ndarray, t: np.ndarray) -> np.ndarray:
         """``(k, 3)`` positions of segments ``seg`` at times ``t`` (clipped to the flight).
 

@@ -131,6 +131,8 @@ class ObstacleSpec:
     coordinates (before scale, rotation, translation). ``margin``: at every
     instant the vehicle stays at least this far from the surface (exactly
     ``margin`` is allowed; docs/scenario-format.md, Safety margins).
+    ``active``: ``(t_on, t_off)``, the closed interval of times the obstacle
+    exists (and its margin applies); ``None``: always.
     """
 
     kind: str
@@ -140,10 +142,25 @@ class ObstacleSpec:
     angles: tuple[Any, Any, Any]  # TimeFunctions, radians
     mesh: Any = field(default=None, compare=False, repr=False)  # trimesh.Trimesh | None
     margin: float = 0.0  # the separation the vehicle keeps from the surface (length)
+    active: tuple[float, float] | None = None  # (t_on, t_off) s; None: always there
+
+    @property
+    def is_fixed(self) -> bool:
+        """Every parameter constant: one pose and size (it may still have a window)."""
+        return all(f.is_constant for f in (*self.anchor, *self.dims, *self.angles))
 
     @property
     def is_static(self) -> bool:
-        return all(f.is_constant for f in (*self.anchor, *self.dims, *self.angles))
+        """Independent of time: fixed and always there (no window). Only these may be
+        cached once per grid point or taken as permanent walls by proofs and bounds."""
+        return self.active is None and self.is_fixed
+
+    def active_at(self, t: np.ndarray | float) -> np.ndarray:
+        """Whether the obstacle exists at each of the times ``t`` (closed window)."""
+        t = np.asarray(t, float)
+        if self.active is None:
+            return np.ones(t.shape, bool)
+        return (t >= self.active[0]) & (t <= self.active[1])
 
 
 # -- evaluating specs at times (added by the geometry layer) --------------------

@@ -43,6 +43,7 @@ class MovingObstacle:
         self.spec = spec
         self.kind = kind_of(spec.kind)
         self.margin = float(spec.margin)  # the vehicle keeps at least this far from the surface
+        self.window = spec.active  # (t_on, t_off): present only then; None: always
         self.is_mesh = not self.kind.convex  # tested through its triangles
         if self.is_mesh:
             v = np.asarray(spec.mesh.vertices, float)
@@ -85,16 +86,26 @@ class MovingObstacle:
 
     # exact tests at given times, one time per row
     def contains(self, pts: np.ndarray, t: np.ndarray) -> np.ndarray:
-        return self._contains_at(pts, self.params_at(np.asarray(t, float)))
+        t = np.asarray(t, float)
+        return self._contains_at(pts, self.params_at(t)) & self.spec.active_at(t)
 
     def within_margin(self, pts: np.ndarray, t: np.ndarray) -> np.ndarray:
-        """Inside, or closer than the margin to the surface, at the times ``t``."""
-        p = self.params_at(np.asarray(t, float))
+        """Inside, or closer than the margin to the surface, at the times ``t`` (never
+        outside the obstacle's time window)."""
+        t = np.asarray(t, float)
+        p = self.params_at(t)
         out = self._contains_at(pts, p)
         if self.margin > 0:
             with np.errstate(all="ignore"):
                 out |= self.distance_at(pts, p) < self.margin
-        return out
+        return out & self.spec.active_at(t)
+
+    def span(self, fl: Flight) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The flights that can meet the obstacle and the times they may: ``rows``,
+        ``lo``, ``hi`` (the whole flight; with a window, the part flown inside it)."""
+        if self.window is None:
+            return np.arange(fl.t0.shape[0]), fl.t0, np.maximum(fl.t1, fl.t0)
+        return fl.within(*self.window)
 
     def _contains_at(self, pts: np.ndarray, p: ObstacleParams) -> np.ndarray:
         if self.is_mesh:
@@ -144,13 +155,16 @@ class MovingObstacle:
         """A lower bound of the smallest distance between the flight and the obstacle
         (never above the true one), and an instant where a distance within
         ``tolerance`` of it is reached (:mod:`.clearance`)."""
-        n = fl.p0.shape[0]
-        seg = np.repeat(np.arange(n), INITIAL_SLICES)
+        rows, lo, hi = self.span(fl)
+        if rows.size == 0:  # never flown while the obstacle is there
+            return np.inf, float(fl.t0[0])
+        n = rows.size
+        seg = np.repeat(rows, INITIAL_SLICES)
         frac = np.tile(np.arange(INITIAL_SLICES) / INITIAL_SLICES, n)
-        dur = np.maximum(fl.t1 - fl.t0, 0.0)[seg]
-        ta = fl.t0[seg] + dur * frac
+        dur = np.repeat(hi - lo, INITIAL_SLICES)
+        ta = np.repeat(lo, INITIAL_SLICES) + dur * frac
         tb = ta + dur / INITIAL_SLICES
-        best_reached, best_time = np.inf, float(fl.t0[0])
+        best_reached, best_time = np.inf, float(lo[0])
         lower_done = np.inf  # the smallest bound of the slices no longer split
         for _ in range(rounds + 1):
             tm, pm, pa, pb, mid = self._slices(fl, seg, ta, tb)
@@ -318,17 +332,20 @@ class MovingObstacle:
             out[o[mesh_contains(self._mesh_local(pa[o], sub), self._tri)]] = False
         return out
 
-    def _broadphase(self, fl: Flight) -> np.ndarray:
-        """Segments whose box meets the box of everything the obstacle sweeps in flight."""
-        lo, hi = self.params_bounds(fl.t0, np.maximum(fl.t0, fl.t1))
+    def _broadphase(self, fl: Flight, rows: np.ndarray, t0: np.ndarray, t1: np.ndarray
+                    ) -> np.ndarray:
+        """Which of the segments ``rows`` have a box meeting the box of everything the
+        obstacle sweeps while each is flown from ``t0`` to ``t1`` (one per row)."""
+        lo, hi = self.params_bounds(t0, t1)
         if self.is_mesh:
             rho = np.maximum(np.abs(lo.dims[:, 0]), np.abs(hi.dims[:, 0])) * self._vmax
         else:
             rho = self.kind.radius(self.kind.envelope(lo.dims, hi.dims))
         blo = lo.anchor - (rho + self.margin)[:, None]
         bhi = hi.anchor + (rho + self.margin)[:, None]
-        slo = np.minimum(fl.p0, fl.p1)
-        shi = np.maximum(fl.p0, fl.p1)
+        p0, p1 = fl.p0[rows], fl.p1[rows]
+        slo = np.minimum(p0, p1)
+        shi = np.maximum(p0, p1)
         near = np.all((slo <= bhi) & (shi >= blo), axis=1)
         return near | ~np.isfinite(rho)
 
@@ -344,10 +361,13 @@ class MovingObstacle:
         """``(n,) bool``: conservatively, the obstacle may meet the vehicle in flight."""
         n = fl.p0.shape[0]
         hit = np.zeros(n, bool)
-        seg = np.nonzero(self._broadphase(fl))[0]
+        # each flight from when the obstacle may be met (its window) to when it may no more
+        rows, lo, hi = self.span(fl)
+        near = np.nonzero(self._broadphase(fl, rows, lo, hi))[0]
+        seg = rows[near]
         # start from INITIAL_SLICES equal slices per flight (fewer, larger array passes)
-        t0 = fl.t0[seg]
-        dur = np.maximum(fl.t1[seg], t0) - t0
+        t0 = lo[near]
+        dur = hi[near] - t0
         frac = np.arange(INITIAL_SLICES) / INITIAL_SLICES
         ta = (t0[:, None] + dur[:, None] * frac).ravel()
         tb = (t0[:, None] + dur[:, None] * (frac + 1.0 / INITIAL_SLICES)).ravel()

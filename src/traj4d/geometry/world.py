@@ -9,12 +9,19 @@ Static obstacles are tested exactly (eq. 6-25), grouped by kernel (the kind
 groups below), after an AABB broadphase (:mod:`.broadphase`). Moving obstacles
 are tested conservatively over each segment's whole flight (:mod:`.flight`,
 constant acceleration) by the adaptive bisection of :mod:`.moving`.
+
+An obstacle with a time window (``ObstacleSpec.active``) is met only by the part
+of a flight flown inside its window, an exact sub-flight: a fixed one is tested
+exactly as a static one on that sub-segment (:class:`_Windowed`, a static world of
+its own per window), a moving one by the bisection over that time only. Neither
+is static: they never enter the static structures, nor :meth:`World.static_view`.
 """
 
 from __future__ import annotations
 
 import copy
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -194,11 +201,56 @@ class _KeptApart:
         return self.kind.point_distance(pts, *self.args) < self.margin
 
 
+class _Windowed:
+    """Fixed obstacles sharing one time window ``[on, off]``: present only then.
+
+    They form a static :class:`World` of their own (the window dropped), which tests
+    the sub-segment each flight flies inside the window (:meth:`Flight.sub_segments`)
+    exactly, margins included. ``ids``: their indices in the outer world, by their
+    index in :attr:`world`.
+    """
+
+    def __init__(self, window: tuple[float, float], ids: list[int],
+                 specs: Sequence[ObstacleSpec]) -> None:
+        self.on, self.off = window
+        self.ids = list(ids)
+        self.world = World(tuple(replace(specs[i], active=None) for i in ids))
+
+    def segments_hit(self, fl: Flight, only: int | None = None) -> np.ndarray:
+        """``(n,) bool``: the part of each flight inside the window meets an obstacle
+        (only the inner obstacle ``only`` when given)."""
+        hit = np.zeros(fl.p0.shape[0], bool)
+        rows, lo, hi = fl.within(self.on, self.off)
+        if rows.size:
+            q0, q1, _, _ = fl.sub_segments(rows, lo, hi)
+            hit[rows] = self.world._static_segments_hit(q0, q1, only)
+        return hit
+
+    def points_hit(self, pts: np.ndarray, t: np.ndarray, only: int | None = None
+                   ) -> np.ndarray:
+        """``(n,) bool``: the point is in an obstacle (or its margin) at its time."""
+        hit = np.zeros(pts.shape[0], bool)
+        rows = np.flatnonzero((t >= self.on) & (t <= self.off))
+        if rows.size:
+            hit[rows] = self.world._static_points_hit(pts[rows], only)
+        return hit
+
+
+def _by_window(specs: Sequence[ObstacleSpec]) -> list[_Windowed]:
+    """The fixed obstacles that have a window, one group per distinct window."""
+    groups: dict[tuple[float, float], list[int]] = {}
+    for i, s in enumerate(specs):
+        if s.active is not None and s.is_fixed:
+            groups.setdefault(s.active, []).append(i)
+    return [_Windowed(w, ids, specs) for w, ids in groups.items()]
+
+
 class World:
     """All obstacles of a scenario; ``True`` = free everywhere.
 
     ``obstacles``: the scenario's :class:`ObstacleSpec` list. Static ones (every
-    parameter constant) are tested exactly; moving ones conservatively.
+    parameter constant, no time window) are tested exactly; moving ones
+    conservatively; windowed ones on the part of each flight inside their window.
     """
 
     def __init__(self, obstacles: Sequence[ObstacleSpec]) -> None:
@@ -206,13 +258,16 @@ class World:
         self.names: tuple[str, ...] = tuple(
             s.name or f"{s.kind}[{i}]" for i, s in enumerate(self.specs))
         self._static_ids = [i for i, s in enumerate(self.specs) if s.is_static]
+        # every obstacle that depends on time: moving ones, and fixed ones with a window
         self._moving_ids = [i for i, s in enumerate(self.specs) if not s.is_static]
+        self._windowed = _by_window(self.specs)
         self._static: dict[int, Any] = {}  # primitives of the obstacles tested alone (meshes)
         self._row_args: dict[int, tuple] = {}  # kernel arguments (one row) of the others
         self._groups: list[_Group] = []
         self._static_meshes: list[tuple[int, MeshObstacle, np.ndarray]] = []
         self._kept_apart: list[_KeptApart] = []  # static obstacles with a margin
-        self._moving = [MovingObstacle(i, self.specs[i]) for i in self._moving_ids]
+        self._moving = [MovingObstacle(i, self.specs[i]) for i in self._moving_ids
+                        if not self.specs[i].is_fixed]
         self._boxes: dict[int, np.ndarray] = {}
         self._build_static()
         self._broadphase = Broadphase(  # boxes grown by the margins: who may be near
@@ -295,7 +350,13 @@ class World:
 
     @property
     def moving(self) -> tuple[MovingObstacle, ...]:
+        """The obstacles whose parameters change with time (with their windows, if any)."""
         return tuple(self._moving)
+
+    @property
+    def windowed(self) -> tuple[_Windowed, ...]:
+        """The fixed obstacles with a time window, grouped by window."""
+        return tuple(self._windowed)
 
     def obstacles_at(self, point: np.ndarray, t: float = 0.0, *, static_only: bool = False
                      ) -> list[int]:
@@ -311,13 +372,16 @@ class World:
         if not static_only:
             tt = np.full(1, float(t))
             out += [mv.index for mv in self._moving if mv.within_margin(p, tt)[0]]
+            for w in self._windowed:
+                out += [i for j, i in enumerate(w.ids) if w.points_hit(p, tt, only=j)[0]]
         return sorted(out)
 
     def static_view(self) -> World:
-        """This world without its moving obstacles, sharing every static structure (the
-        search's cached static tests use it instead of building a second world)."""
+        """This world without its time-dependent obstacles (moving or windowed), sharing
+        every static structure (the search's cached static tests use it instead of
+        building a second world)."""
         view = copy.copy(self)
-        view._moving, view._moving_ids = [], []
+        view._moving, view._moving_ids, view._windowed = [], [], []
         return view
 
     def static_box(self, i: int) -> np.ndarray:
@@ -348,10 +412,12 @@ class World:
         its margin from its surface."""
         pts = np.atleast_2d(np.asarray(points, float))
         free = ~self._static_points_hit(pts)
-        if self._moving:
+        if self._moving or self._windowed:
             tt = np.broadcast_to(np.asarray(t, float), (pts.shape[0],))
             for mv in self._moving:
                 free &= ~mv.within_margin(pts, tt)
+            for w in self._windowed:
+                free &= ~w.points_hit(pts, tt)
         return free
 
     def _static_points_hit(self, pts: np.ndarray, only: int | None = None) -> np.ndarray:
@@ -447,7 +513,6 @@ class World:
                 hit[idx[mesh_segments_hit(p0[idx], p1[idx], prim.triangles)]] = True
         self._margins_hit(p0, p1, lo_t, hi_t, close, hit, only)
         return hit
-        return hit
 
     def _margins_hit(self, p0, p1, lo_t, hi_t, close, hit, only) -> None:
         """Mark the segments still free that come closer than a static obstacle's margin.
@@ -501,13 +566,13 @@ class World:
         p0 = np.atleast_2d(np.asarray(p0, float))
         p1 = np.atleast_2d(np.asarray(p1, float))
         free = ~self._static_segments_hit(p0, p1)
-        if self._moving and free.any():
+        if (self._moving or self._windowed) and free.any():
             flight = Flight.make(p0, p1, t0, t1, v0, v1)
-            for mv in self._moving:
+            for test in (*self._windowed, *self._moving):  # the exact ones first
                 idx = np.nonzero(free)[0]
                 if idx.size == 0:
                     break
-                free[idx[mv.segments_hit(flight.subset(idx))]] = False
+                free[idx[test.segments_hit(flight.subset(idx))]] = False
         return free
 
     def segment_collisions(self, p0: np.ndarray, p1: np.ndarray, t0, t1, v0, v1
@@ -520,10 +585,14 @@ class World:
         for i in self._static_ids:
             for k in np.nonzero(self._static_segments_hit(p0, p1, only=i))[0]:
                 out.append((int(k), self.names[i]))
-        if self._moving:
+        if self._moving or self._windowed:
             flight = Flight.make(p0, p1, t0, t1, v0, v1)
             for mv in self._moving:
                 for k in np.nonzero(mv.segments_hit(flight))[0]:
                     out.append((int(k), self.names[mv.index]))
+            for w in self._windowed:
+                for j, i in enumerate(w.ids):
+                    for k in np.nonzero(w.segments_hit(flight, only=j))[0]:
+                        out.append((int(k), self.names[i]))
         out.sort()
         return out

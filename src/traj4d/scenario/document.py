@@ -149,7 +149,22 @@ def _between(lo: float, hi: float, *, hi_closed: bool = False) -> Callable[[floa
     return check
 
 
+def _to_window(value: Any) -> tuple[float, float]:
+    """``active: [t_on, t_off]``: two finite times (s), ``t_on < t_off``."""
+    if not isinstance(value, list | tuple) or len(value) != 2:
+        got = f"{len(value)} items" if isinstance(value, list | tuple) else _type_name(value)
+        raise _fail(f"must be a list of 2 times [t_on, t_off] (got {got})")
+    try:
+        t_on, t_off = (_to_number(v) for v in value)
+    except PydanticCustomError as exc:
+        raise _fail(f"[t_on, t_off]: {exc.context['rule'] if exc.context else exc}") from None
+    if not t_on < t_off:
+        raise _fail(f"t_on must be < t_off (got [{_show(t_on)}, {_show(t_off)}])")
+    return t_on, t_off
+
+
 Num = Annotated[float, PlainValidator(_to_number)]
+Window = Annotated[tuple[float, float], PlainValidator(_to_window)]
 PosNum = Annotated[float, PlainValidator(_to_number), AfterValidator(_compare(">", 0))]
 NonNegNum = Annotated[float, PlainValidator(_to_number), AfterValidator(_compare(">=", 0))]
 Count = Annotated[int, PlainValidator(_to_count)]
@@ -243,6 +258,7 @@ class _Safety(_Model):
 class _Obstacle(_Model):
     name: Text | None = None
     margin: NonNegNum | None = None  # replaces safety.margin for this obstacle
+    active: Window | None = None  # the obstacle exists only for t_on <= t <= t_off
     track: TrackRows | None = None
     phi: TimeValue = 0.0
     theta: TimeValue = 0.0

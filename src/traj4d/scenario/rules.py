@@ -321,7 +321,7 @@ def _build_obstacle(index: int, raw: _Obstacle, grid: _Grid, base_dir: Path,
     )
     own = raw.margin if raw.margin is not None else margin  # replaces safety.margin
     return ObstacleSpec(kind=kind, name=name, anchor=anchor, dims=tuple(dims), angles=angles,
-                        mesh=mesh, margin=float(own))
+                        mesh=mesh, margin=float(own), active=raw.active)
 
 
 #: the largest cost a flight may reach: far below float64's ~1.8e308, so that sums
@@ -346,8 +346,10 @@ def _check_cost_range(doc: _Document, v_max: SpeedField) -> None:
 
 
 def _check_clearance(obstacles: tuple[ObstacleSpec, ...], start: Start, goal: Goal) -> Any:
-    """The start is free at t = 0 and the goal is free of every static obstacle (each at
-    least its margin away). Returns the scenario's :class:`World` (built once, here)."""
+    """The start is free at t = 0 (of the obstacles there then) and the goal is free of
+    every static obstacle (each at least its margin away; one with a time window is not
+    static: the vehicle may arrive outside it). Returns the scenario's :class:`World`
+    (built once, here)."""
     if not obstacles:
         return None
     from ..geometry.world import World  # builds FCL objects: imported only when needed
