@@ -83,11 +83,13 @@ def draw_footprint(ax: Axes, surf: Surface, *, color, alpha: float, gid: str, zo
 
 
 def draw_obstacles(ax3, axt, scenario: Scenario, times: np.ndarray, bounds: Bounds) -> None:
-    """Static obstacles once, moving ones at every snapshot time."""
+    """Static obstacles once, moving ones at every snapshot time; a fixed obstacle with a
+    time window once too, its window beside its name, a moving one only at the
+    snapshot times inside its window."""
     colors = snapshot_colors(len(times))
     names: list[tuple[np.ndarray, str]] = []
     for spec in scenario.obstacles:
-        if spec.is_static:
+        if spec.is_fixed:
             surf = obstacle_surface(spec, 0.0)
             bounds.add(surf.vertices)
             draw_surface_3d(
@@ -105,18 +107,20 @@ def draw_obstacles(ax3, axt, scenario: Scenario, times: np.ndarray, bounds: Boun
                 gid=f"obstacle:{spec.name}",
             )
             if spec.name:
-                names.append((surf.vertices[:, :2].mean(axis=0), spec.name))
+                names.append((surf.vertices[:, :2].mean(axis=0), spec.name + window_note(spec)))
             continue
         when = times if len(times) else np.zeros(1)
         cols = colors if len(times) else ["tab:purple"]
-        for i, (t, col) in enumerate(zip(when, cols, strict=True)):
+        shown = [(t, c) for t, c in zip(when, cols, strict=True) if spec.active_at(float(t))]
+        for i, (t, col) in enumerate(shown):
             surf = obstacle_surface(spec, float(t))
             bounds.add(surf.vertices)
             gid = f"snapshot:{spec.name}:t={t:g}"
             draw_surface_3d(ax3, surf, color=col, alpha=SNAPSHOT_ALPHA_3D, gid=gid)
             draw_footprint(axt, surf, color=col, alpha=SNAPSHOT_ALPHA_TOP, gid=gid, zorder=1.5)
             c = surf.vertices[:, :2].mean(axis=0)
-            text = f"{spec.name}\nt = {fmt_t(t)}" if i == 0 else f"t = {fmt_t(t)}"
+            text = (f"{spec.name}{window_note(spec)}\nt = {fmt_t(t)}" if i == 0
+                    else f"t = {fmt_t(t)}")
             axt.text(
                 c[0],
                 c[1],
@@ -129,6 +133,13 @@ def draw_obstacles(ax3, axt, scenario: Scenario, times: np.ndarray, bounds: Boun
                 gid=f"snapshot-label:{spec.name}:t={t:g}",
             )
     draw_names(axt, names)
+
+
+def window_note(spec) -> str:
+    """`` (t_on..t_off s)`` for an obstacle with a time window, else ``""``."""
+    if spec.active is None:
+        return ""
+    return f" ({fmt_t(spec.active[0])[:-2]}..{fmt_t(spec.active[1])})"
 
 
 #: beyond this many static obstacles (a city) their names would only hide the map

@@ -22,18 +22,28 @@ the verifier close the gap (the smoother re-solves with larger margins).
 
 Pairs far from the warm start (further than ``NlpOptions.neighbourhood`` times
 the reference length) are left out; every moving obstacle is paired with every
-segment.
+segment. An obstacle with a time window (``ObstacleSpec.active``) is paired only
+with the segments whose times on a path (padded by ``index_window`` of its
+duration and one node interval, as the nodes slide in time too) can meet its
+window: outside it there is nothing to keep out of. A plane cannot say "only
+during the window", so a warm-start segment that crosses a fixed windowed
+obstacle (flown while it is absent) gets no plane but a time constraint instead:
+it is flown wholly after the window closes (or wholly before it opens, whichever
+side the warm start is on). A solution whose timing slides past the padding is
+caught by the verifier (exact on the window) and retried, or ``refine_failed``.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
 
 from ..geometry.motion import ObstacleSpec
+from ..geometry.world import World
 from ..trajectory import Trajectory
 from .shapes import Shape, shape_of
 
@@ -62,8 +72,9 @@ def add_separating_planes(nlp: RefineNLP, paths: tuple[Trajectory, ...]) -> int:
     opti, N, P = nlp.opti, nlp.N, nlp.P
     options = nlp.options
     warm_times = np.linspace(0.0, nlp.warm.t_f, N + 1)
+    times_of = [warm_times] + [np.linspace(0.0, q.duration, N + 1) for q in paths[1:]]
     nodes_of = [nlp.warm.points] + [
-        q.position_at(np.linspace(0.0, q.duration, N + 1)) for q in paths[1:]
+        q.position_at(times) for q, times in zip(paths[1:], times_of[1:], strict=True)
     ]
     scaled = (nlp.warm.points - nlp.start) / nlp.L  # the warm start's nodes
     horizon = nlp.scenario.grid.horizon
@@ -73,9 +84,10 @@ def add_separating_planes(nlp: RefineNLP, paths: tuple[Trajectory, ...]) -> int:
         out = []
         for spec, shape in shapes:
             ks = np.unique(np.concatenate([
-                select_segments(shape, pts, warm_times, not spec.is_static, nlp.L,
-                                neighbourhood, options.index_window)
-                for pts in nodes_of
+                in_window(spec, times, select_segments(
+                    shape, pts, warm_times, not spec.is_fixed, nlp.L, neighbourhood,
+                    options.index_window), options.index_window)
+                for pts, times in zip(nodes_of, times_of, strict=True)
             ])).astype(int)
             if ks.size:
                 out.append((spec, shape, ks))
@@ -96,6 +108,12 @@ def add_separating_planes(nlp: RefineNLP, paths: tuple[Trajectory, ...]) -> int:
         raise PairBudgetError(total, options.max_pairs)
     pairs = 0
     for spec, shape, ks in selected:
+        cross = crossings(spec, nlp.warm.points, ks)
+        if cross.any():
+            _flown_outside_window(nlp, spec, ks[cross], warm_times)
+            ks = ks[~cross]
+            if ks.size == 0:
+                continue
         speed = shape.top_speed(horizon)
         # the obstacle's safety margin, plus the solver's own buffer (grown on retries)
         margin = spec.margin + options.margin + speed * options.moving_margin_time
@@ -107,7 +125,7 @@ def add_separating_planes(nlp: RefineNLP, paths: tuple[Trajectory, ...]) -> int:
         opti.subject_to(ca.sum1(n * p0) >= b + m_hat)
         opti.subject_to(ca.sum1(n * p1) >= b + m_hat)
         opti.subject_to(opti.bounded(0.25, ca.sum1(n * n), 1))
-        if spec.is_static:
+        if spec.is_fixed:
             time_sets: list[Any] = [0.0]
         else:
             time_sets = [nlp.Tf * nlp.T * ca.DM(ks.reshape(1, -1)) / N,
@@ -159,9 +177,54 @@ def select_segments(shape: Shape, p: np.ndarray, warm_times: np.ndarray, moving:
     return np.flatnonzero(keep)
 
 
+def in_window(spec: ObstacleSpec, times: np.ndarray, ks: np.ndarray,
+              index_window: float) -> np.ndarray:
+    """Those of segments ``ks`` (node times ``times (N+1,)``) that may be flown while the
+    obstacle exists: ``[t_k, t_k+1]`` padded by ``index_window`` of the path's duration
+    plus one node interval meets its window (all of them without a window)."""
+    if spec.active is None or ks.size == 0:
+        return ks
+    duration = float(times[-1] - times[0])
+    pad = index_window * duration + duration / max(len(times) - 1, 1)
+    on, off = spec.active
+    keep = (times[ks] - pad <= off) & (times[ks + 1] + pad >= on)
+    return ks[keep]
+
+
+#: seconds a segment kept out of a window in time keeps from its edge (closed windows)
+WINDOW_BUFFER = 1e-3
+
+
+def crossings(spec: ObstacleSpec, nodes: np.ndarray, ks: np.ndarray) -> np.ndarray:
+    """Which of segments ``ks`` of ``nodes (N+1, 3)`` meet a fixed obstacle with a time
+    window (or come within its margin): no plane separates them from it. All False for
+    other obstacles."""
+    if spec.active is None or not spec.is_fixed or ks.size == 0:
+        return np.zeros(ks.size, bool)
+    always = World((replace(spec, active=None),))
+    return ~always.segments_free_static(nodes[ks], nodes[ks + 1])
+
+
+def _flown_outside_window(nlp: RefineNLP, spec: ObstacleSpec, ks: np.ndarray,
+                          warm_times: np.ndarray) -> None:
+    """Segments ``ks`` flown wholly after ``spec``'s window (those the warm start flies
+    past its end) or wholly before it (the others that start before it opens)."""
+    assert spec.active is not None
+    on, off = spec.active
+    N = nlp.N
+    after = ks[warm_times[ks + 1] > off]
+    before = np.setdiff1d(ks[warm_times[ks] < on], after)
+    if after.size:
+        nlp.opti.subject_to(nlp.Tf * nlp.T * ca.DM(after.reshape(1, -1)) / N
+                            >= off + WINDOW_BUFFER)
+    if before.size:
+        nlp.opti.subject_to(nlp.Tf * nlp.T * ca.DM((before + 1).reshape(1, -1)) / N
+                            <= on - WINDOW_BUFFER)
+
+
 def _warm_time_sets(spec: ObstacleSpec, ks: np.ndarray, warm_times: np.ndarray) -> list[Any]:
     """The obstacle's evaluation times of segments ``ks`` at the warm start's times."""
-    if spec.is_static:
+    if spec.is_fixed:
         return [0.0]
     return [ca.DM(warm_times[ks].reshape(1, -1)), ca.DM(warm_times[ks + 1].reshape(1, -1))]
 
