@@ -362,12 +362,12 @@ class MovingObstacle:
         n = fl.p0.shape[0]
         hit = np.zeros(n, bool)
         # each flight from when the obstacle may be met (its window) to when it may no more
-        rows, lo, hi = self.span(fl)
-        near = np.nonzero(self._broadphase(fl, rows, lo, hi))[0]
+        rows, t_lo, t_hi = self.span(fl)
+        near = np.nonzero(self._broadphase(fl, rows, t_lo, t_hi))[0]
         seg = rows[near]
         # start from INITIAL_SLICES equal slices per flight (fewer, larger array passes)
-        t0 = lo[near]
-        dur = hi[near] - t0
+        t0 = t_lo[near]
+        dur = t_hi[near] - t0
         frac = np.arange(INITIAL_SLICES) / INITIAL_SLICES
         ta = (t0[:, None] + dur[:, None] * frac).ravel()
         tb = (t0[:, None] + dur[:, None] * (frac + 1.0 / INITIAL_SLICES)).ravel()

@@ -568,7 +568,8 @@ class World:
         free = ~self._static_segments_hit(p0, p1)
         if (self._moving or self._windowed) and free.any():
             flight = Flight.make(p0, p1, t0, t1, v0, v1)
-            for test in (*self._windowed, *self._moving):  # the exact ones first
+            tests: list[_Windowed | MovingObstacle] = [*self._windowed, *self._moving]
+            for test in tests:  # the exact ones first
                 idx = np.nonzero(free)[0]
                 if idx.size == 0:
                     break
