@@ -116,6 +116,14 @@ _PLAIN: dict[Callable[..., Any], JsonSchemaValue] = {
         "format": "date-time",
         "description": "an RFC 3339 date-time with its UTC offset, e.g. 2026-12-15T09:00:00Z",
     },
+    _document._to_window: {
+        "type": "array",
+        "items": {"anyOf": [_NUMBER, _ref("NumericText")]},
+        "minItems": 2,
+        "maxItems": 2,
+        "description": "[t_on, t_off] seconds, t_on < t_off: the obstacle exists only"
+        " for t_on <= t <= t_off (docs/scenario-format.md, Time windows)",
+    },
 }
 
 #: Before-validators of scenario/document.py that let a key be written as null.
