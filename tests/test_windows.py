@@ -214,6 +214,26 @@ def test_active_is_read_onto_the_spec() -> None:
     assert [o.is_static for o in s.obstacles] == [False, False, True]
 
 
+PRISM_WALL = {"type": "prism", "polygon": [[1450, -1500], [1550, -1500], [1550, 0],
+                                            [1550, 1500], [1450, 1500]],
+              "floor": -10, "ceiling": 1500}
+
+
+def test_a_prism_keeps_its_window() -> None:
+    # the prism's loader once dropped ``active``: a windowed prism was always there
+    s = load_scenario(tiny(obstacles=[{**PRISM_WALL, "active": [0, 30]}]))
+    assert s.obstacles[0].active == (0.0, 30.0) and not s.obstacles[0].is_static
+    at_start = {"type": "prism", "polygon": [[-100, -100], [100, -100], [0, 100]],
+                "floor": 0, "ceiling": 500}
+    load_scenario(tiny(obstacles=[{**at_start, "active": [0.5, 5]}]))  # it appears later
+    with pytest.raises(ScenarioError, match=r"start"):
+        load_scenario(tiny(obstacles=[{**at_start, "active": [-1, 5]}]))
+    r = traj4d.plan(s, refine=False, time_limit=120)
+    assert r.status == Status.OK, r.message  # passed after it goes, flying slow
+    assert verify(s, r.coarse, kind="coarse").ok and r.coarse.duration > 30
+    _dense_clear(s, r.coarse, s.obstacles[0])
+
+
 @pytest.mark.parametrize(("active", "rule"), [
     ([30, 30], "t_on must be < t_off (got [30, 30])"),
     ([40, 30], "t_on must be < t_off"),
