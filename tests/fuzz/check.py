@@ -15,7 +15,8 @@ The properties (``Outcome.failures`` names the broken ones, by kind):
 * ``verify_coarse`` / ``verify_refined``: an ``ok`` or ``refine_failed`` trajectory broke a
   rule of ``traj4d.verify`` (coarse kind "coarse", refined kind "refined");
 * ``sampled``: a trajectory point, sampled densely along its time law, is inside an
-  obstacle (``World.points_free``, a code path apart from the segment tests);
+  obstacle at its time (``World.points_free``, a code path apart from the segment
+  tests; an obstacle with a window exists only in it, where extra samples go);
 * ``no_path``: the exhaustive reference search (tests/search/reference.py) reaches the
   goal although the planner answered ``no_path``;
 * ``cost``: an ``ok`` cost below the reference optimum, or above W times it;
@@ -71,6 +72,7 @@ class Budget:
 DEFAULT_BUDGET = Budget()
 MEMORY_LIMIT = 4 * 2**30  # address space of a child: a memory blow-up fails, not the machine
 SAMPLES = 400  # points per trajectory in the sampled collision check
+WINDOW_SAMPLES = 50  # more in each obstacle's time window met by the trajectory
 
 
 @dataclass
@@ -128,7 +130,7 @@ def _sampled_collisions(scenario, traj) -> str | None:
     """The first densely sampled point of ``traj`` inside an obstacle, or None."""
     if len(traj) < 2 or not scenario.obstacles:
         return None
-    times = np.linspace(traj.t[0], traj.t[-1], SAMPLES)
+    times = _sample_times(scenario, traj.t[0], traj.t[-1])
     pts = traj.position_at(times)
     free = np.asarray(scenario.world.points_free(pts, times), dtype=bool)
     if free.all():
@@ -136,6 +138,20 @@ def _sampled_collisions(scenario, traj) -> str | None:
     k = int(np.argmin(free))
     p = pts[k]
     return f"t {times[k]:.3f} s at ({p[0]:.2f}, {p[1]:.2f}, {p[2]:.2f}) is inside an obstacle"
+
+
+def _sample_times(scenario, t0: float, t1: float) -> np.ndarray:
+    """``SAMPLES`` instants over ``[t0, t1]``, and ``WINDOW_SAMPLES`` more inside each
+    obstacle's time window (its edges included): a window shorter than the spacing
+    of the even samples is still looked at."""
+    times = [np.linspace(t0, t1, SAMPLES)]
+    for spec in scenario.obstacles:
+        if spec.active is None:
+            continue
+        lo, hi = max(t0, spec.active[0]), min(t1, spec.active[1])
+        if lo <= hi:
+            times.append(np.linspace(lo, hi, WINDOW_SAMPLES))
+    return np.unique(np.concatenate(times))
 
 
 def _never_started(message: str) -> bool:

@@ -5,6 +5,9 @@ alone, so any example is reproduced from the two numbers, whatever ran before it
 Obstacles are laid out in the search frame (X from the start toward the goal, Y to
 its left) and converted to world coordinates, so rotated start-goal lines are
 covered too. Every number is rounded to a few digits to keep the YAML readable.
+Later additions draw from streams of their own (``[seed, index, 11]`` the margins,
+``[seed, index, 13]`` the prisms, ``[seed, index, 13, 3]`` the time windows), so
+an example without them is what it was before they existed.
 """
 
 from __future__ import annotations
@@ -21,6 +24,8 @@ FT_PER_M = 1 / 0.3048
 MESH_DIR = Path(__file__).resolve().parents[2] / "src" / "traj4d" / "scenarios" / "meshes"
 BUILTIN_MESHES = ("tower.stl", "octagon_tower.stl", "l_block.stl", "stepped.stl")
 KINDS = ("ellipsoid", "cuboid", "cylinder", "pyramid", "mesh")
+PRISM_SHAPES = ("star", "convex", "L", "U", "sliver", "collinear")
+WINDOW_FORMS = ("opens", "closes", "inside", "before", "after", "short", "negative")
 
 
 @dataclass
@@ -183,6 +188,8 @@ class _Gen:
             doc["search"] = {"weight": self.pick([1, 1, 1, 2, 10, 100])}
         doc["obstacles"] = [self.obstacle(q) for q in range(self.integer(0, 4))]
         self.margins(doc, seed, index, L / 3000)
+        self.prisms(doc, seed, index)
+        self.windows(doc, seed, index, span)
         options = RunOptions(
             refine=self.chance(0.3),
             weight=self.pick([None, None, None, 1.0, 5.0]),
@@ -204,6 +211,59 @@ class _Gen:
         for ob in doc["obstacles"]:
             if rng.random() < 0.2:
                 ob["margin"] = _r(float(rng.uniform(0, 120)) * s, 2)
+
+    def prisms(self, doc: dict[str, Any], seed: int, index: int) -> None:
+        """Prisms (issue 13), from their own stream, appended after the other obstacles
+        (so the rest of an example, margins included, is what it was before them)."""
+        rng = np.random.default_rng([seed, index, 13])
+        if rng.random() >= 0.4:
+            return
+        for q in range(1 + int(rng.random() < 0.3)):
+            doc["obstacles"].append(self.prism(rng, q))
+
+    def prism(self, rng: np.random.Generator, q: int) -> dict[str, Any]:
+        """One prism: a simple polygon (convex or concave) from floor to ceiling."""
+        s = self.L / 3000
+        shape = PRISM_SHAPES[int(rng.integers(len(PRISM_SHAPES)))]
+        X = float(rng.uniform(0.2, 0.8)) * self.L
+        Y = float(rng.uniform(-0.4, 0.4)) * self.D
+        R = float(rng.uniform(100, 600)) * s
+        local = prism_outline(rng, shape, R)
+        turn = float(rng.uniform(-math.pi, math.pi))  # in the search frame
+        c, n = math.cos(turn), math.sin(turn)
+        poly = [[_r(w, 2) for w in self.to_world(X + a * c - b * n, Y + a * n + b * c)]
+                for a, b in local]
+        if rng.random() < 0.5:
+            poly.reverse()  # either way round
+        if rng.random() < 0.15:
+            poly.append(list(poly[0]))  # closed as GeoJSON writes rings
+        pick = rng.random()
+        if pick < 0.4:
+            floor = 0.0
+        elif pick < 0.6:
+            floor = -_r(float(rng.uniform(1, 200)) * s, 2)  # into the ground
+        else:
+            floor = _r(float(rng.uniform(0, 0.6)) * self.H, 2)
+        ceiling = _r(floor + float(rng.uniform(50, 900)) * s, 2)
+        if rng.random() < 0.15:
+            ceiling = _r(self.H * float(rng.uniform(1.0, 1.3)), 2)  # no way over it
+        ob: dict[str, Any] = {"name": f"prism-{shape}{q}", "type": "prism", "polygon": poly,
+                              "floor": floor, "ceiling": max(ceiling, _r(floor + 1, 2))}
+        if rng.random() < 0.2:
+            ob["margin"] = _r(float(rng.uniform(0, 120)) * s, 2)
+        return ob
+
+    def windows(self, doc: dict[str, Any], seed: int, index: int, span: float) -> None:
+        """``active`` windows on any obstacle (issue 13), from their own stream: windows
+        that open or close mid-flight, lie wholly in it, before the start, past the
+        horizon, last a moment, or start before t = 0."""
+        rng = np.random.default_rng([seed, index, 13, 3])
+        horizon = float(doc["grid"]["horizon"])
+        for ob in doc["obstacles"]:
+            if rng.random() >= 0.3:
+                continue
+            form = WINDOW_FORMS[int(rng.integers(len(WINDOW_FORMS)))]
+            ob["active"] = window(rng, form, span, horizon)
 
     def speed_field(self, v_max: float) -> tuple[str, float]:
         """A v_max expression in x, y, h and its smallest value over the space."""
@@ -332,6 +392,61 @@ class _Gen:
         mesh.export(path)
         self.mesh_files[name] = str(path)
         return str(path), 1.0
+
+
+def prism_outline(rng: np.random.Generator, shape: str, R: float) -> list[tuple[float, float]]:
+    """A simple polygon of about radius ``R`` about the origin (ccw), of ``shape``."""
+    if shape in ("star", "convex"):
+        k = int(rng.integers(3, 11))
+        while True:  # sorted angles whose gaps stay below a half turn: star-shaped
+            ang = np.sort(rng.uniform(0, 2 * math.pi, k))
+            gaps = np.diff(np.append(ang, ang[0] + 2 * math.pi))
+            if gaps.max() < 0.9 * math.pi and gaps.min() > 0.05:
+                break
+        rad = np.full(k, R) if shape == "convex" else R * rng.uniform(0.2, 1.0, k)
+        return [(float(r * math.cos(a)), float(r * math.sin(a)))
+                for a, r in zip(ang, rad, strict=True)]
+    if shape == "sliver":  # a wall thinner than any grid cell, or a needle
+        w = R * float(rng.uniform(0.002, 0.05))
+        if rng.random() < 0.5:
+            return [(-R, -w), (R, -w), (R, w), (-R, w)]
+        return [(-R, 0.0), (R, -w), (R, w)]
+    a, b = R * float(rng.uniform(0.2, 0.8)), R * float(rng.uniform(0.2, 0.8))
+    if shape == "L":
+        return [(-R, -R), (R, -R), (R, -R + b), (-R + a, -R + b), (-R + a, R), (-R, R)]
+    if shape == "U":
+        return [(-R, -R), (R, -R), (R, R), (R - a / 2, R), (R - a / 2, -R + b),
+                (-R + a / 2, -R + b), (-R + a / 2, R), (-R, R)]
+    # collinear: a rectangle with extra vertices on its sides
+    f = float(rng.uniform(0.3, 1.0))
+    return [(-R, -f * R), (0.0, -f * R), (R, -f * R), (R, 0.0), (R, f * R),
+            (R / 3, f * R), (-R, f * R)]
+
+
+def window(rng: np.random.Generator, form: str, span: float, horizon: float) -> list[float]:
+    """``[t_on, t_off]`` of ``form`` (:data:`WINDOW_FORMS`) for a flight of about ``span``."""
+    def u(lo: float, hi: float) -> float:
+        return _r(float(rng.uniform(lo, hi)), 2)
+
+    if form == "opens":
+        on = u(0.05, 0.9) * span
+        return [_r(on, 2), _r(on + u(1.0, 3.0) * horizon, 2)]
+    if form == "closes":
+        return [u(-20, 0), _r(u(0.05, 0.9) * span, 2)]
+    if form == "inside":
+        on = u(0.05, 0.7) * span
+        return [_r(on, 2), _r(on + u(0.05, 0.5) * span, 2)]
+    if form == "before":
+        on = u(-100, -5)
+        return [on, _r(on + u(0.5, 4.9), 2)]
+    if form == "after":
+        on = _r(horizon + u(0.01, 50), 2)
+        return [on, _r(on + u(1, 100), 2)]
+    if form == "short":
+        on = u(-1, 1.2 * span)
+        return [on, _r(on + u(0.01, 0.5), 2)]
+    on = u(-50, -0.01)  # negative t_on, open at the start
+    return [on, _r(u(0.1, 2.0) * span, 2)]
 
 
 def generate(seed: int, index: int, workdir: Path) -> Example:

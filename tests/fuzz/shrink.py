@@ -1,15 +1,15 @@
 """Shrink a failing example to a small one that fails the same way.
 
 A greedy pass over simplifications that know the scenario format: drop an
-obstacle, stop a mover (its t = 0 pose), zero an angle, freeze a size that
-changes with time, drop the goal speed, the speed fields and ``v_min``, make
-the grid coarser, plain weights and cost, plain run options, rounder numbers.
-A candidate is kept when it still fails with the same kind; a candidate the
-loader refuses does not fail that way, so it is never kept. Each pass restarts
-from the first simplification after a success, until a whole pass keeps none
-or the budget of runs or seconds is spent. Shrinking is greedy, not optimal:
-every kept step is one property-preserving simplification, which is what a
-fixture needs.
+obstacle, drop its time window, simplify a prism's polygon, stop a mover (its
+t = 0 pose), zero an angle, freeze a size that changes with time, drop the goal
+speed, the speed fields and ``v_min``, make the grid coarser, plain weights and
+cost, plain run options, rounder numbers. A candidate is kept when it still
+fails with the same kind; a candidate the loader refuses does not fail that
+way, so it is never kept. Each pass restarts from the first simplification
+after a success, until a whole pass keeps none or the budget of runs or seconds
+is spent. Shrinking is greedy, not optimal: every kept step is one
+property-preserving simplification, which is what a fixture needs.
 """
 
 from __future__ import annotations
@@ -83,7 +83,16 @@ def candidates(doc: dict[str, Any], opts: RunOptions, kind: str) -> Iterator[Can
         d["search"] = {"weight": 1}
         yield "weight 1", d, opts
     for i, ob in enumerate(obstacles):
-        if "track" in ob:
+        if "active" in ob:
+            d = copy.deepcopy(doc)
+            del d["obstacles"][i]["active"]
+            yield f"obstacle {i}: always there (no window)", d, opts
+        if "polygon" in ob:
+            for label, poly in _simpler_polygons(ob["polygon"]):
+                d = copy.deepcopy(doc)
+                d["obstacles"][i]["polygon"] = poly
+                yield f"obstacle {i}: {label}", d, opts
+        if "track" in ob and _anchor_keys(ob["type"]):
             d = copy.deepcopy(doc)
             o = d["obstacles"][i]
             anchor = next(a for a in ANCHORS if a in _anchor_keys(o["type"]))
@@ -141,9 +150,24 @@ def candidates(doc: dict[str, Any], opts: RunOptions, kind: str) -> Iterator[Can
         yield "rounder numbers", rounded, opts
 
 
+def _simpler_polygons(poly: list[list[float]]) -> Iterator[tuple[str, list[list[float]]]]:
+    """A prism's outline made simpler: its bounding rectangle, without its closing
+    repetition, without one vertex (a candidate that is no longer simple is refused by
+    the loader, so it is never kept)."""
+    xs, ys = [p[0] for p in poly], [p[1] for p in poly]
+    box = [[min(xs), min(ys)], [max(xs), min(ys)], [max(xs), max(ys)], [min(xs), max(ys)]]
+    if sorted(map(tuple, poly)) != sorted(map(tuple, box)):
+        yield "polygon -> its bounding rectangle", box
+    if len(poly) > 3 and poly[0] == poly[-1]:
+        yield "polygon not closed by a repetition", poly[:-1]
+    elif len(poly) > 3:
+        for k in range(len(poly)):
+            yield f"polygon without vertex {k}", poly[:k] + poly[k + 1:]
+
+
 def _anchor_keys(kind: str) -> tuple[str, ...]:
     return {"ellipsoid": ("center",), "cuboid": ("center",), "cylinder": ("base",),
-            "pyramid": ("base",), "mesh": ("position",)}[kind]
+            "pyramid": ("base",), "mesh": ("position",)}.get(kind, ())
 
 
 def _cli(o: RunOptions) -> RunOptions:

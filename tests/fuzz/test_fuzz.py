@@ -109,6 +109,64 @@ def test_generator_covers_what_issue_10_lists(tmp_path):
     assert not missing, (missing, seen)
 
 
+def test_generator_draws_prisms_and_windows_of_every_form(tmp_path):
+    from traj4d.geometry.footprint import footprint
+
+    seen: Counter = Counter()
+    horizons = []
+    for i in range(200):
+        d = generate(5, i, tmp_path).doc
+        horizon = d["grid"]["horizon"]
+        horizons.append(horizon)
+        for ob in d["obstacles"]:
+            if ob["type"] == "prism":
+                seen["prism"] += 1
+                poly = [tuple(p) for p in ob["polygon"]]
+                fp = footprint(tuple(poly[:-1] if poly[0] == poly[-1] else poly))
+                seen["concave" if not fp.convex else "convex"] += 1
+                seen["collinear"] += len(fp.vertices) < len(set(poly))
+                seen["closed ring"] += poly[0] == poly[-1]
+                seen["floor 0"] += ob["floor"] == 0
+                seen["floor < 0"] += ob["floor"] < 0
+                seen["sliver"] += ob["name"].startswith("prism-sliver")
+                assert ob["floor"] < ob["ceiling"]
+            if "active" in ob:
+                on, off = ob["active"]
+                assert on < off
+                seen["window on " + ob["type"]] += 1
+                seen["before the start"] += off < 0
+                seen["past the horizon"] += on > horizon
+                seen["negative t_on"] += on < 0 < off
+                seen["opens mid-flight"] += 0 < on < horizon
+                seen["short"] += off - on <= 0.5
+    wanted = ["prism", "concave", "convex", "collinear", "closed ring", "floor 0", "floor < 0",
+              "sliver", "before the start", "past the horizon", "negative t_on",
+              "opens mid-flight", "short", *(f"window on {k}" for k in
+                                            ("ellipsoid", "cuboid", "cylinder", "pyramid",
+                                             "mesh", "prism"))]
+    missing = [w for w in wanted if seen[w] == 0]
+    assert not missing, (missing, seen)
+
+
+def test_prisms_and_windows_leave_the_rest_of_an_example_as_it_was(tmp_path):
+    """Their own streams: without the prisms and windows, an example is what the
+    generator drew before they existed (so old seeds and fixtures keep their meaning)."""
+    from . import generate as gen_mod
+
+    for i in range(40):
+        new = generate(7, i, tmp_path / "a")
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(gen_mod._Gen, "prisms", lambda self, *a: None)
+            mp.setattr(gen_mod._Gen, "windows", lambda self, *a: None)
+            old = generate(7, i, tmp_path / "a")
+        kept = [{k: v for k, v in ob.items() if k != "active"} for ob in new.doc["obstacles"]
+                if ob["type"] != "prism"]
+        assert kept == old.doc["obstacles"]
+        assert {k: v for k, v in new.doc.items() if k != "obstacles"} == {
+            k: v for k, v in old.doc.items() if k != "obstacles"}
+        assert new.options == old.options
+
+
 def test_an_example_is_reproduced_from_seed_and_index_alone(tmp_path):
     a = generate(3, 17, tmp_path / "a")
     generate(3, 16, tmp_path / "b")  # another example in between changes nothing
@@ -135,16 +193,37 @@ def test_a_path_through_an_obstacle_is_caught(tmp_path, monkeypatch):
     doc = dict(BASE, obstacles=[{"type": "cuboid", "center": [1500, 0, 250],
                                  "size": [200, 200, 200]}])
 
-    def fake(s, **kw):  # straight through the cube at 60 ft/s
-        x = np.linspace(0, 3000, 7)
-        pts = np.column_stack([x, np.zeros(7), np.full(7, 250.0)])
-        traj = Trajectory.from_points(x / 60.0, pts, np.full(7, 60.0))
-        m = {"coarse": traj.metrics(0.5, 0.5), "compile_seconds": 0.0}
-        return Result(s.name, "ok", "", coarse=traj, metrics=m)
-
-    _planted(monkeypatch, fake)
+    _planted(monkeypatch, _straight_through)  # straight through the cube at 60 ft/s
     out = run_example(_example(doc), tmp_path, Budget(cost_check=False))
     assert "verify_coarse" in out.kinds and "sampled" in out.kinds
+
+
+def _straight_through(s, **kw):
+    """An ``ok`` answer flying straight along x at 60 ft/s (inside x 1400-1600 from
+    23.3 s to 26.7 s), whatever the obstacles."""
+    x = np.linspace(0, 3000, 7)
+    pts = np.column_stack([x, np.zeros(7), np.full(7, 250.0)])
+    traj = Trajectory.from_points(x / 60.0, pts, np.full(7, 60.0))
+    m = {"coarse": traj.metrics(0.5, 0.5), "compile_seconds": 0.0}
+    return Result(s.name, "ok", "", coarse=traj, metrics=m)
+
+
+@pytest.mark.parametrize(("kind", "shape"), [
+    ("cuboid", {"center": [1500, 0, 250], "size": [200, 200, 200]}),
+    ("prism", {"polygon": [[1400, -100], [1600, -100], [1600, 100], [1500, 0], [1400, 100]],
+               "floor": 0, "ceiling": 400}),
+])
+def test_the_sampled_check_sees_an_obstacle_only_in_its_window(tmp_path, monkeypatch, kind,
+                                                                shape):
+    _planted(monkeypatch, _straight_through)
+    budget = Budget(cost_check=False)
+    outcomes = {}
+    for label, active in (("after", [40, 100]), ("before", [-10, 20]), ("brief", [25, 25.05])):
+        doc = dict(BASE, obstacles=[{"type": kind, **shape, "active": active}])
+        outcomes[label] = run_example(_example(doc), tmp_path / label, budget)
+    assert outcomes["after"].failures == [] and outcomes["before"].failures == []
+    # a 0.05 s window, shorter than the even samples' spacing (0.125 s): still seen
+    assert "sampled" in outcomes["brief"].kinds, outcomes["brief"].failures
 
 
 def test_an_escaping_exception_and_an_overrun_are_caught(tmp_path, monkeypatch):
@@ -209,6 +288,34 @@ def test_shrinking_keeps_the_failure_and_drops_the_rest(tmp_path, monkeypatch):
     assert "psi" not in ob and "v" not in small.doc["goal"]
     assert small.doc["grid"]["nx"] == 1 and not small.options.refine
     assert steps
+
+
+def test_shrinking_drops_a_window_and_simplifies_a_polygon(tmp_path, monkeypatch):
+    culprit = {"name": "culprit", "type": "prism", "floor": 0, "ceiling": 500,
+               "active": [3, 40], "polygon": [[1000, -500], [2000, -500], [2000, 0],
+                                              [1500, 0], [1500, 500], [1000, 500]]}
+    doc = dict(BASE, obstacles=[culprit])
+
+    def fake_run(ex, workdir, budget=None):  # fails while the prism is there, when valid
+        from traj4d.scenario import load_scenario
+
+        out = Outcome(status="ok")
+        try:
+            load_scenario(ex.doc)
+        except Exception:  # what the loader refuses fails no way (as in check.py)
+            out.invalid = "refused"
+            return out
+        if any(o.get("name") == "culprit" for o in ex.doc["obstacles"]):
+            out.fail("verify_coarse", "planted")
+        return out
+
+    monkeypatch.setattr(shrink_mod, "run_example", fake_run)
+    small, out, steps = shrink_mod.shrink(_example(doc), "verify_coarse", tmp_path,
+                                          max_runs=200)
+    ob = small.doc["obstacles"][0]
+    assert "active" not in ob and "obstacle 0: always there (no window)" in steps
+    assert "obstacle 0: polygon -> its bounding rectangle" in steps
+    assert 3 <= len(ob["polygon"]) <= 4  # the rectangle, maybe less a corner
 
 
 def test_a_fixture_round_trips(tmp_path):

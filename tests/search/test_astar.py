@@ -26,6 +26,17 @@ TINY_CASES = {
     "goal-speed": tiny(goal={"x": 3000, "y": 0, "h": 250, "v": 40}),
     "mover": tiny(obstacles=[{"type": "ellipsoid", "center": [2000, "-700 + 20*t", 250],
                               "semi_axes": [250, 250, 250]}]),
+    # time windows: the reference must see them as the search does (time-dependent), or
+    # it reports a false no_path (a wall across the space that goes at 30 s)
+    "window-wall": tiny(obstacles=[{"type": "cuboid", "center": [1500, 0, 500],
+                                    "size": [100, 3000, 3000], "active": [0, 30]}]),
+    "window-popup": tiny(obstacles=[{"type": "cuboid", "center": [1100, 0, 250],
+                                     "size": [400, 500, 400], "active": [8, 1000]}]),
+    "prism-L": tiny(obstacles=[{"type": "prism", "floor": -5, "ceiling": 600, "polygon": [
+        [1000, -700], [2000, -700], [2000, 300], [1700, 300], [1700, -400], [1000, -400]]}]),
+    "prism-window-wall": tiny(obstacles=[{"type": "prism", "floor": 0, "ceiling": 1200,
+                                          "active": [-5, 25], "polygon": [
+        [1450, -800], [1550, -800], [1550, 800], [1450, 800], [1450, 0]]}]),
 }
 
 
