@@ -6,7 +6,8 @@ Obstacles are laid out in the search frame (X from the start toward the goal, Y 
 its left) and converted to world coordinates, so rotated start-goal lines are
 covered too. Every number is rounded to a few digits to keep the YAML readable.
 Later additions draw from streams of their own (``[seed, index, 11]`` the margins,
-``[seed, index, 13]`` the prisms, ``[seed, index, 13, 3]`` the time windows), so
+``[seed, index, 13]`` the prisms, ``[seed, index, 13, 3]`` the time windows,
+``[seed, index, 13, 5]`` windowed obstacles around the start or the goal), so
 an example without them is what it was before they existed.
 """
 
@@ -190,6 +191,7 @@ class _Gen:
         self.margins(doc, seed, index, L / 3000)
         self.prisms(doc, seed, index)
         self.windows(doc, seed, index, span)
+        self.at_the_ends(doc, seed, index, span)
         options = RunOptions(
             refine=self.chance(0.3),
             weight=self.pick([None, None, None, 1.0, 5.0]),
@@ -264,6 +266,39 @@ class _Gen:
                 continue
             form = WINDOW_FORMS[int(rng.integers(len(WINDOW_FORMS)))]
             ob["active"] = window(rng, form, span, horizon)
+
+    def at_the_ends(self, doc: dict[str, Any], seed: int, index: int, span: float) -> None:
+        """Windowed obstacles around the start (there from a moment after t = 0: the
+        vehicle must be clear of it by then) or the goal (gone after a while: it may
+        be reached only then), from their own stream. Both are valid input: neither
+        exists where and when the loader looks (the start at t = 0)."""
+        rng = np.random.default_rng([seed, index, 13, 5])
+        s = self.L / 3000
+        for end in ("start", "goal"):
+            if rng.random() >= 0.08:
+                continue
+            p = doc[end]
+            half = [float(rng.uniform(40, 300)) * s for _ in range(3)]
+            a, b = doc["start"], doc["goal"]
+            if end == "goal" and math.hypot(b["x"] - a["x"], b["y"] - a["y"]) < 3 * max(half):
+                continue  # it would hold the start at t = 0 too (bad input)
+            if end == "start":
+                window_ = [_r(float(rng.uniform(0.3, 0.5)) * span, 2), _r(3 * span, 2)]
+            else:
+                window_ = [_r(-float(rng.uniform(0, 20)), 2),
+                           _r(float(rng.uniform(0.3, 1.2)) * span, 2)]
+            ob: dict[str, Any] = {"name": f"{end}-trap", "active": window_}
+            if rng.random() < 0.5:
+                ob.update(type="cuboid", center=[p["x"], p["y"], p["h"]],
+                          size=[_r(2 * h, 2) for h in half])
+            else:
+                x, y = p["x"], p["y"]
+                ob.update(type="prism", floor=_r(p["h"] - half[2], 2),
+                          ceiling=_r(p["h"] + half[2], 2),
+                          polygon=[[_r(x - half[0], 2), _r(y - half[1], 2)],
+                                   [_r(x + half[0], 2), _r(y - half[1], 2)],
+                                   [_r(x, 2), _r(y + half[1], 2)]])
+            doc["obstacles"].append(ob)
 
     def speed_field(self, v_max: float) -> tuple[str, float]:
         """A v_max expression in x, y, h and its smallest value over the space."""

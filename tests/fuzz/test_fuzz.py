@@ -130,6 +130,7 @@ def test_generator_draws_prisms_and_windows_of_every_form(tmp_path):
                 seen["floor < 0"] += ob["floor"] < 0
                 seen["sliver"] += ob["name"].startswith("prism-sliver")
                 assert ob["floor"] < ob["ceiling"]
+            seen[ob["name"]] += ob["name"].endswith("-trap")
             if "active" in ob:
                 on, off = ob["active"]
                 assert on < off
@@ -141,7 +142,8 @@ def test_generator_draws_prisms_and_windows_of_every_form(tmp_path):
                 seen["short"] += off - on <= 0.5
     wanted = ["prism", "concave", "convex", "collinear", "closed ring", "floor 0", "floor < 0",
               "sliver", "before the start", "past the horizon", "negative t_on",
-              "opens mid-flight", "short", *(f"window on {k}" for k in
+              "opens mid-flight", "short", "start-trap", "goal-trap",
+              *(f"window on {k}" for k in
                                             ("ellipsoid", "cuboid", "cylinder", "pyramid",
                                              "mesh", "prism"))]
     missing = [w for w in wanted if seen[w] == 0]
@@ -158,9 +160,10 @@ def test_prisms_and_windows_leave_the_rest_of_an_example_as_it_was(tmp_path):
         with pytest.MonkeyPatch.context() as mp:
             mp.setattr(gen_mod._Gen, "prisms", lambda self, *a: None)
             mp.setattr(gen_mod._Gen, "windows", lambda self, *a: None)
+            mp.setattr(gen_mod._Gen, "at_the_ends", lambda self, *a: None)
             old = generate(7, i, tmp_path / "a")
         kept = [{k: v for k, v in ob.items() if k != "active"} for ob in new.doc["obstacles"]
-                if ob["type"] != "prism"]
+                if ob["type"] != "prism" and not ob["name"].endswith("-trap")]
         assert kept == old.doc["obstacles"]
         assert {k: v for k, v in new.doc.items() if k != "obstacles"} == {
             k: v for k, v in old.doc.items() if k != "obstacles"}
