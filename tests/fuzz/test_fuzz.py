@@ -32,7 +32,8 @@ from .runner import fuzz, read_fixture, write_fixture
 # and reports those overruns. Seeds 2, 3 and 20261215 meet known bugs within 10-16
 # examples (item 7, and item 1: the goal in the start's cell with a goal speed).
 # About 25 s of CPU: under a minute on the idle 2-core machine, about 3 minutes while
-# six agents share it (load 7).
+# six agents share it (load 7). Since the prisms and windows streams (issue 13) its
+# examples hold 7 prisms and 5 windowed obstacles; still about 12 s at load 2.
 SHORT_SEED = 4
 SHORT_EXAMPLES = 10
 SHORT_TIME_LIMIT = 20.0
