@@ -9,6 +9,7 @@ import pytest
 
 from traj4d.scenario import load_scenario
 from traj4d.search.astar import SearchOptions, plan_search
+from traj4d.search import relaxed
 from traj4d.search.relaxed import relaxed_cost_to_go
 from traj4d.search.space import SearchSpace
 from traj4d.search.successors import SuccessorGenerator
@@ -140,3 +141,23 @@ def test_the_midpoint_test_raises_the_bound_and_keeps_it_admissible(monkeypatch)
     without = relaxed_cost_to_go(s, space, gen)[start]
     best, _ = uniform_cost(s)
     assert without < with_mid <= best
+
+
+@pytest.mark.parametrize("seed", [1, 2, 4])
+def test_midpoints_tested_near_obstacles_only_equal_the_whole_half_lattice(seed):
+    # the bound tests only the half-lattice points inside obstacles' boxes grown by
+    # their margins; every other point must indeed be free: compare with testing all
+    doc = random_scenario(seed)
+    doc["safety"] = {"margin": 40}
+    doc["goal"] = {"x": 2800, "y": 500, "h": 400}  # a turned search frame
+    s, space, gen = _setup(doc)
+    n = 2
+    shape = tuple(m + 2 * n for m in space.shape)
+    got = relaxed._midpoints_free(space, gen, n, shape).reshape(2 * np.array(shape))
+    half = [2 * m - 1 for m in space.shape]
+    ii, jj, kk = np.meshgrid(*(np.arange(h) / 2.0 for h in half), indexing="ij")
+    pts = space.to_world(ii.ravel(), jj.ravel(), kk.ravel())
+    want = gen.static_world.points_free(pts, 0.0).reshape(half)
+    inner = got[2 * n: 2 * n + half[0], 2 * n: 2 * n + half[1], 2 * n: 2 * n + half[2]]
+    assert (~want).any()  # the case tests something
+    assert np.array_equal(inner, want)

@@ -403,6 +403,13 @@ class World:
         view._moving, view._moving_ids, view._windowed = [], [], []
         return view
 
+    def kept_out_boxes(self) -> np.ndarray:
+        """``(m, 2, 3)`` a box around each static obstacle grown by its margin: every
+        point outside all of them is free (outside every obstacle and its margin)."""
+        if not self._static_ids:
+            return np.zeros((0, 2, 3))
+        return np.stack([_grow(self._boxes[i], self.specs[i].margin) for i in self._static_ids])
+
     def static_box(self, i: int) -> np.ndarray:
         """``(2, 3)`` a box holding static obstacle ``i``."""
         return self._boxes[i]

@@ -136,28 +136,56 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
     return out * (1.0 - SAFETY)
 
 
-MIDPOINT_BUDGET = 4_000_000  # half-lattice points tested at most (else edges are kept)
+MIDPOINT_BUDGET = 2_000_000  # half-lattice points tested at most (else edges are kept)
 
 
 def _midpoints_free(space: SearchSpace, gen: SuccessorGenerator, n: int,
                     shape: tuple[int, int, int]) -> np.ndarray | None:
     """Whether the midpoint of every pair of grid points is free (flat over the doubled
-    padded grid, see :func:`_mid_index`); None when there are no static obstacles or
-    the half lattice is over budget."""
+    padded grid, see :func:`_doubled_index`); None when there are no static obstacles
+    or the half-lattice points near them are over budget.
+
+    Only the half-lattice points inside some obstacle's box grown by its margin are
+    tested: every other point is free, so a city of small buildings tests a few
+    points per building, not eight times the grid."""
     world = gen.static_world
     if world is None:
         return None
-    ni, nj, nk = space.shape
-    half = (2 * ni - 1, 2 * nj - 1, 2 * nk - 1)
-    if half[0] * half[1] * half[2] > MIDPOINT_BUDGET:
+    half = np.array([2 * m - 1 for m in space.shape])
+    near = _half_indices_near(space, world.kept_out_boxes(), half)
+    if near is None:
         return None
-    a, b, c = (np.arange(m) / 2.0 for m in half)
-    ii, jj, kk = np.meshgrid(a, b, c, indexing="ij")
-    pts = space.to_world(ii.ravel(), jj.ravel(), kk.ravel())
-    free = np.zeros((2 * shape[0], 2 * shape[1], 2 * shape[2]), bool)
-    free[2 * n: 2 * n + half[0], 2 * n: 2 * n + half[1], 2 * n: 2 * n + half[2]] = (
-        world.points_free(pts, 0.0).reshape(half))
+    free = np.ones(2 * np.array(shape), bool)
+    if near.size:
+        a, b, c = np.unravel_index(near, tuple(half))
+        pts = space.to_world(a / 2.0, b / 2.0, c / 2.0)
+        blocked = ~world.points_free(pts, 0.0)
+        free[a[blocked] + 2 * n, b[blocked] + 2 * n, c[blocked] + 2 * n] = False
     return free.ravel()
+
+
+def _half_indices_near(space: SearchSpace, boxes: np.ndarray, half: np.ndarray
+                       ) -> np.ndarray | None:
+    """Flat indices into the half lattice (shape ``half``) of its points inside any of
+    ``boxes`` ``(m, 2, 3)`` (world), or None when they number over the budget."""
+    if boxes.shape[0] == 0:
+        return np.zeros(0, np.int64)
+    # the boxes' corners in grid index coordinates (the frame turns x, y only)
+    corners = np.stack(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij"), -1).reshape(-1, 3)
+    pts = boxes[:, corners, [0, 1, 2]]  # (m, 8, 3)
+    X, Y = space.frame.xy_to_frame(pts[..., 0], pts[..., 1])
+    idx = np.stack([X / space.dl, Y / space.dd + space.j0, pts[..., 2] / space.dh], -1)
+    lo = np.maximum(np.ceil(2 * idx.min(axis=1) - 1e-9), 0).astype(np.int64)
+    hi = np.minimum(np.floor(2 * idx.max(axis=1) + 1e-9), half - 1).astype(np.int64)
+    counts = np.prod(np.maximum(hi - lo + 1, 0), axis=1)
+    if counts.sum() > MIDPOINT_BUDGET:
+        return None
+    out = []
+    for (l0, l1, l2), (h0, h1, h2) in zip(lo[counts > 0], hi[counts > 0], strict=True):
+        a, b, c = np.meshgrid(np.arange(l0, h0 + 1), np.arange(l1, h1 + 1),
+                              np.arange(l2, h2 + 1), indexing="ij")
+        out.append(((a * half[1] + b) * half[2] + c).ravel())
+    return np.unique(np.concatenate(out)) if out else np.zeros(0, np.int64)
 
 
 def _doubled_index(shape: tuple[int, int, int]) -> np.ndarray:
