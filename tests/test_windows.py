@@ -370,3 +370,17 @@ def _env() -> dict[str, str]:
     import os
 
     return dict(os.environ, PYTHONIOENCODING="utf-8")
+
+
+def test_a_prism_keeps_its_window() -> None:
+    # prisms are built apart from the anchored kinds (their footprint): the window must
+    # reach them too, or a prism that is gone would still block the flight
+    doc = tiny(obstacles=[{"type": "prism", "name": "zone", "floor": -10, "ceiling": 2000,
+                           "polygon": [[1000, -300], [2000, -300], [2000, 300], [1000, 300]],
+                           "active": [0, 30]}])
+    s = load_scenario(doc)
+    assert s.obstacles[0].active == (0.0, 30.0)
+    assert [s.world.names[i] for w in s.world.windowed for i in w.ids] == ["zone"]
+    inside = np.array([[1500.0, 0.0, 250.0]])
+    assert not s.world.points_free(inside, 10.0)[0]
+    assert s.world.points_free(inside, 40.0)[0]

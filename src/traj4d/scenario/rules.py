@@ -349,7 +349,7 @@ def _build_footprinted(raw: _Obstacle, path: str, name: str, margin: float) -> O
     zero = Constant(0.0)
     return ObstacleSpec(kind=definition.name, name=name, anchor=(zero, zero, zero),
                         dims=tuple(Constant(v) for v in dims), angles=(zero, zero, zero),
-                        margin=margin, polygon=polygon)
+                        margin=margin, polygon=polygon, active=raw.active)
 
 
 #: the largest cost a flight may reach: far below float64's ~1.8e308, so that sums
