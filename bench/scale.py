@@ -11,7 +11,9 @@ spatial grid ``nx = ny = nh = N`` and random ellipsoids and cuboids turned by
 ``psi``, their full extents 1-6 % of the space's width, none within
 ``CLEAR`` of the start or the goal. A case ``N/COUNT/W`` plans that world with
 ``traj4d.plan(..., refine=False, weight=W)``; ``load/COUNT`` only loads it
-(``load_scenario`` and ``scenario.world``). The 6-obstacle case is fig10's own
+(``load_scenario`` and ``scenario.world``), ``loadjson/COUNT`` the same world
+written as JSON (PyYAML's parser alone takes most of a second or more for
+10,000 obstacles). The 6-obstacle case is fig10's own
 obstacles on the larger grid; ``city/W`` plans the built-in city (2,506 buildings).
 
 Every run is a fresh process (the trees alternating when ``--base`` is given),
@@ -43,7 +45,7 @@ FIG10 = ROOT / "src" / "traj4d" / "scenarios" / "paper-fig10.yaml"
 CITY = ROOT / "src" / "traj4d" / "scenarios" / "city.yaml"  # scripts/make_city.py
 #: the issue's cases: (N, obstacles, W); W None: load only
 CASES = ["30/1000/100", "30/1000/1", "60/1000/1", "120/6/1", "120/1000/1", "load/10000",
-         "30/10000/100", "60/10000/100", "city/2"]
+         "loadjson/10000", "30/10000/100", "60/10000/100", "city/2"]
 SPACE = (10_000.0, 2_500.0, 2_500.0)  # L, D, H: the paper's
 START, GOAL = (0.0, 0.0, 250.0), (10_000.0, 0.0, 250.0)
 SIZE = (0.01, 0.06)  # full extents, as fractions of the space's width
@@ -83,10 +85,10 @@ print(json.dumps(out))
 
 
 def parse_case(text: str) -> tuple[int | None, int, float | None]:
-    """``N/COUNT/W``, ``load/COUNT`` or ``city/W`` -> (N or None, COUNT, W or None);
-    the built-in city is COUNT 0."""
+    """``N/COUNT/W``, ``load/COUNT``, ``loadjson/COUNT`` or ``city/W`` -> (N or None,
+    COUNT, W or None); the built-in city is COUNT 0."""
     parts = text.split("/")
-    if parts[0] == "load" and len(parts) == 2:
+    if parts[0] in ("load", "loadjson") and len(parts) == 2:
         return None, int(parts[1]), None
     if parts[0] == "city" and len(parts) == 2:
         return None, 0, float(parts[1])
@@ -143,6 +145,16 @@ def world_file(folder: Path, n: int, count: int, seed: int) -> Path:
     body = fig10_obstacles if count == 6 else "\n".join(random_obstacles(count, seed)) + "\n"
     path.write_text(head + "obstacles:\n" + body)
     return path
+
+
+def as_json(path: Path) -> Path:
+    """The scenario file ``path`` rewritten as JSON beside it (written once)."""
+    import yaml
+
+    out = path.with_suffix(".json")
+    if not out.exists():
+        out.write_text(json.dumps(yaml.safe_load(path.read_text())))
+    return out
 
 
 def _limit(gb: float):
@@ -212,6 +224,8 @@ def main() -> None:
         seen: dict[tuple[str, str], list[dict]] = {}
         for name, (n, count, w) in cases:
             path = CITY if count == 0 else world_file(folder, n or 30, count, args.seed)
+            if name.startswith("loadjson/"):  # the same world as a JSON file
+                path = as_json(path)
             for _ in range(args.runs):
                 for label, src in trees.items():
                     out = run_child(src, path, w, args.max_memory_gb, args.time_limit)
