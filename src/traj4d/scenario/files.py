@@ -24,7 +24,8 @@ from .limits import FORMAT_VERSION, GRAVITY, MAX_DOCUMENT_NODES, MAX_FILE_BYTES
 from .messages import _validation_error
 from .model import Scenario
 from .quoting import _show, _type_name
-from .rules import _build, _Rule
+from .broken import _Rule
+from .rules import _build
 
 
 class _YamlLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignore[misc]

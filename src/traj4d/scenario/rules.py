@@ -22,6 +22,7 @@ from ..geometry.kinds import kind_of
 from ..geometry.motion import Constant, ObstacleSpec, TimeExpression, Track, load_mesh
 from ..grid import GridError, SearchFrame, SearchGrid, check_extents, point_counts, search_frame
 from ..vehicle import SpeedField, VehicleLimits
+from .broken import _Rule
 from .document import _ANCHOR_FIELD, _Document, _Goal, _Grid, _Obstacle, _Space, _Start, _Vehicle
 from .limits import (
     _DEG,
@@ -36,15 +37,6 @@ from .limits import (
 )
 from .model import Cost, DynamicWeight, Goal, Grid, Scenario, SearchOptions, Space, Start
 from .quoting import _count, _fmt_point, _show
-
-
-class _Rule(Exception):
-    """A rule broken inside the builder; carries the field path."""
-
-    def __init__(self, field: str, rule: str) -> None:
-        super().__init__(f"{field}: {rule}")
-        self.field = field
-        self.rule = rule
 
 
 def _check_grid_memory(grid: _Grid, start: _Start, space: _Space) -> None:
@@ -349,7 +341,7 @@ def _build_footprinted(raw: _Obstacle, path: str, name: str, margin: float) -> O
     zero = Constant(0.0)
     return ObstacleSpec(kind=definition.name, name=name, anchor=(zero, zero, zero),
                         dims=tuple(Constant(v) for v in dims), angles=(zero, zero, zero),
-                        margin=margin, polygon=polygon)
+                        margin=margin, polygon=polygon, active=raw.active)
 
 
 #: the largest cost a flight may reach: far below float64's ~1.8e308, so that sums
