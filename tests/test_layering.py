@@ -54,7 +54,9 @@ DESIGN_EXTERNAL = {
     # geodesy in one module; the export formats' own libraries in the export package
     "pymap3d": {"traj4d.geography"},
     "fastkml": {"traj4d.export.**"},
-    "uas_standards": {"traj4d.export.**"},
+    "uas_standards": {"traj4d.export.**", "traj4d.scenario.intents"},
+    # planar geometry: the prism's footprint, the F3548 outlines, reading GeoJSON zones
+    "shapely": {"traj4d.geometry.**", "traj4d.export.**", "traj4d.scenario.zones"},
 }
 
 HEAVY = ("numpy", "casadi", "matplotlib", "fcl", "trimesh", "pydantic", "yaml", "pymap3d",

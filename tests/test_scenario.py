@@ -836,7 +836,8 @@ def test_dynamic_weight(tmp_path: Path) -> None:
 
 def test_obstacle_type(tmp_path: Path) -> None:
     check(tmp_path, setter("obstacles", 0, "type", "sphere"), "obstacles[0].type",
-          "must be one of ellipsoid, cuboid, cylinder, pyramid, mesh, prism (got 'sphere')")
+          "must be one of ellipsoid, cuboid, cylinder, pyramid, mesh, prism, zones,"
+          " operational_intent (got 'sphere')")
     check(tmp_path, deleter("obstacles", 0, "type"), "obstacles[0].type", "is required")
 
 

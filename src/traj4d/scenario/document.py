@@ -324,7 +324,27 @@ def _kind_model(kind: ObstacleKind) -> type[_Obstacle]:
     return create_model(f"_{kind.name.capitalize()}", __base__=base, **fields)
 
 
-_OBSTACLE_MODELS: dict[str, type[_Obstacle]] = {name: _kind_model(k) for name, k in KINDS.items()}
+class _Expanding(_Model):
+    """An entry naming a file of geographic shapes, each one obstacle (``zones``,
+    ``operational_intent``): their times and heights come from the file."""
+
+    file: Text
+    name: Text | None = None  # the prefix of its obstacles' names (default: file)
+    margin: NonNegNum | None = None  # each of its obstacles' margin
+
+
+class _Zones(_Expanding):
+    type: Literal["zones"]
+
+
+class _Intent(_Expanding):
+    type: Literal["operational_intent"]
+
+
+#: the expanding entries' models by type
+EXPANDING_MODELS: dict[str, type[_Expanding]] = {"zones": _Zones, "operational_intent": _Intent}
+_OBSTACLE_MODELS: dict[str, type[_Model]] = {
+    **{name: _kind_model(k) for name, k in KINDS.items()}, **EXPANDING_MODELS}
 _ANCHOR_FIELD = {name: k.anchor for name, k in KINDS.items() if k.anchor is not None}
 _ObstacleModel = Annotated[
     Union[tuple(_OBSTACLE_MODELS.values())], Field(discriminator="type")  # noqa: UP007

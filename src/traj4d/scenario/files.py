@@ -19,12 +19,12 @@ from pydantic import ValidationError
 from pydantic_core import PydanticCustomError
 
 from ..errors import ScenarioError
+from .broken import _Rule
 from .document import _Document, _to_number
 from .limits import FORMAT_VERSION, GRAVITY, MAX_DOCUMENT_NODES, MAX_FILE_BYTES
 from .messages import _validation_error
 from .model import Scenario
 from .quoting import _show, _type_name
-from .broken import _Rule
 from .rules import _build
 
 

@@ -23,7 +23,19 @@ from ..geometry.motion import Constant, ObstacleSpec, TimeExpression, Track, loa
 from ..grid import GridError, SearchFrame, SearchGrid, check_extents, point_counts, search_frame
 from ..vehicle import SpeedField, VehicleLimits
 from .broken import _Rule
-from .document import _ANCHOR_FIELD, _Document, _Goal, _Grid, _Obstacle, _Space, _Start, _Vehicle
+from .document import (
+    _ANCHOR_FIELD,
+    EXPANDING_MODELS,
+    _Document,
+    _Expanding,
+    _Goal,
+    _Grid,
+    _Obstacle,
+    _Space,
+    _Start,
+    _Vehicle,
+)
+from .geofile import Entry, Place
 from .limits import (
     _DEG,
     _MAX_FIELD_SAMPLES,
@@ -344,6 +356,45 @@ def _build_footprinted(raw: _Obstacle, path: str, name: str, margin: float) -> O
                         margin=margin, polygon=polygon, active=raw.active)
 
 
+def _input_files(doc: _Document, base_dir: Path) -> tuple[str, ...]:
+    """Every file the scenario reads beside itself (meshes, zones, intents), in order."""
+    out = []
+    for raw in doc.obstacles:
+        if isinstance(raw, _Expanding):
+            out.append(raw.file)
+        elif (key := kind_of(raw.type).file) is not None:  # type: ignore[attr-defined]
+            out.append(getattr(raw, key))
+    return tuple(str(_input_path(file, base_dir)) for file in out)
+
+
+#: what each expanding entry needs of the scenario beside its file
+_NEEDS: dict[str, tuple[str, ...]] = {"zones": ("origin",),
+                                      "operational_intent": ("origin", "start_time")}
+
+
+def _expand(index: int, raw: _Expanding, doc: _Document, base_dir: Path) -> list[ObstacleSpec]:
+    """The obstacles of one ``zones`` or ``operational_intent`` entry (their modules)."""
+    from .intents import intent_specs
+    from .zones import zone_specs
+
+    kind = raw.type  # type: ignore[attr-defined]
+    path = f"obstacles[{index}]"
+    for needed in _NEEDS[kind]:
+        if getattr(doc, needed) is None:
+            why = ("its latitudes and longitudes are placed in the local frame at the origin"
+                   if needed == "origin" else "its times are counted from start_time")
+            raise _Rule(needed, f"is required by {path} (type {kind}): {why}")
+    assert doc.origin is not None and set(_NEEDS) == set(EXPANDING_MODELS)
+    entry = Entry(path=path, file=raw.file, target=_input_path(raw.file, base_dir),
+                  prefix=raw.name if raw.name is not None else raw.file,
+                  margin=float(raw.margin if raw.margin is not None else doc.safety.margin))
+    place = Place(origin=Origin(lat=doc.origin.lat, lon=doc.origin.lon, alt=doc.origin.alt),
+                  start_time=doc.start_time, units=doc.units, top=doc.space.height,
+                  horizon=doc.grid.horizon)
+    reader = zone_specs if kind == "zones" else intent_specs
+    return reader(entry, place)
+
+
 #: the largest cost a flight may reach: far below float64's ~1.8e308, so that sums
 #: of edge costs, heuristics and bounds never overflow to inf (a false "no path")
 MAX_COST = 1e300
@@ -365,11 +416,12 @@ def _check_cost_range(doc: _Document, v_max: SpeedField) -> None:
                             " overflows); scale both down, only their ratio matters")
 
 
-def _check_clearance(obstacles: tuple[ObstacleSpec, ...], start: Start, goal: Goal) -> Any:
+def _check_clearance(obstacles: tuple[ObstacleSpec, ...], where: list[str], start: Start,
+                     goal: Goal) -> Any:
     """The start is free at t = 0 (of the obstacles there then) and the goal is free of
     every static obstacle (each at least its margin away; one with a time window is not
-    static: the vehicle may arrive outside it). Returns the scenario's :class:`World`
-    (built once, here)."""
+    static: the vehicle may arrive outside it). ``where[i]``: the entry of obstacle
+    ``i`` (``obstacles[3]``). Returns the scenario's :class:`World` (built once, here)."""
     if not obstacles:
         return None
     from ..geometry.world import World  # builds FCL objects: imported only when needed
@@ -390,7 +442,7 @@ def _check_clearance(obstacles: tuple[ObstacleSpec, ...], start: Start, goal: Go
         raise _Rule(
             "start",
             f"start {_fmt_point(start.x, start.y, start.h)} {relation(i, p)} obstacle"
-            f" {obstacles[i].name!r} (obstacles[{i}]) at t = 0",
+            f" {obstacles[i].name!r} ({where[i]}) at t = 0",
         )
     p = np.array([[goal.x, goal.y, goal.h]], dtype=float)
     held = [i for i in world.obstacles_at(p[0], 0.0, static_only=True)]
@@ -399,7 +451,7 @@ def _check_clearance(obstacles: tuple[ObstacleSpec, ...], start: Start, goal: Go
         raise _Rule(
             "goal",
             f"goal {_fmt_point(goal.x, goal.y, goal.h)} {relation(i, p)} static obstacle"
-            f" {obstacles[i].name!r} (obstacles[{i}])",
+            f" {obstacles[i].name!r} ({where[i]})",
         )
     return world
 
@@ -424,16 +476,22 @@ def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Sc
             "goal.v", "goal", doc.goal.v, doc.vehicle, doc.goal.x, doc.goal.y, doc.goal.h
         )
     obstacles: list[ObstacleSpec] = []
+    where: list[str] = []  # the entry each obstacle came from
     seen: dict[str, int] = {}
     for i, raw in enumerate(doc.obstacles):
-        spec = _build_obstacle(i, raw, doc.grid, base_dir, doc.safety.margin)
-        if spec.name in seen:
-            raise _Rule(
-                f"obstacles[{i}].name",
-                f"name {spec.name!r} is already used by obstacles[{seen[spec.name]}]",
-            )
-        seen[spec.name] = i
-        obstacles.append(spec)
+        if isinstance(raw, _Expanding):
+            specs = _expand(i, raw, doc, base_dir)
+        else:
+            specs = [_build_obstacle(i, raw, doc.grid, base_dir, doc.safety.margin)]
+        for spec in specs:
+            if spec.name in seen:
+                raise _Rule(
+                    f"obstacles[{i}].name",
+                    f"name {spec.name!r} is already used by obstacles[{seen[spec.name]}]",
+                )
+            seen[spec.name] = i
+            obstacles.append(spec)
+            where.append(f"obstacles[{i}]")
     v = doc.vehicle
     vehicle = VehicleLimits(
         v_min=SpeedField.of(v.v_min),
@@ -448,7 +506,7 @@ def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Sc
     start = Start(x=doc.start.x, y=doc.start.y, h=doc.start.h, v=doc.start.v)
     goal = Goal(x=doc.goal.x, y=doc.goal.y, h=doc.goal.h, v=doc.goal.v)
     _check_cost_range(doc, vehicle.v_max)
-    world = _check_clearance(tuple(obstacles), start, goal)
+    world = _check_clearance(tuple(obstacles), where, start, goal)
     dw = doc.search.dynamic_weight
     scenario = Scenario(
         name=doc.name if doc.name is not None else default_name,
@@ -479,9 +537,7 @@ def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Sc
         origin=None if doc.origin is None
         else Origin(lat=doc.origin.lat, lon=doc.origin.lon, alt=doc.origin.alt),
         start_time=doc.start_time,
-        input_files=tuple(str(_input_path(getattr(raw, file), base_dir))
-                          for raw in doc.obstacles
-                          if (file := kind_of(raw.type).file) is not None),  # type: ignore[attr-defined]
+        input_files=_input_files(doc, base_dir),
     )
     if world is not None:  # the world the checks built is the scenario's (a cached property)
         scenario.__dict__["world"] = world

@@ -1,0 +1,196 @@
+"""``type: zones``: every Polygon and MultiPolygon feature of a GeoJSON file as prisms.
+
+The file must be a GeoJSON FeatureCollection (RFC 7946): positions are
+``[longitude, latitude]`` (a third number, an altitude, is ignored), rings are
+closed (the last position repeats the first). Each feature's geometry is read
+with shapely (``shapely.geometry.shape``) and must be valid (``is_valid``; the
+reason from ``explain_validity`` otherwise). A Polygon becomes one prism, a
+MultiPolygon one prism per polygon. A polygon with a hole is refused: a prism
+has no courtyard, and filling the hole in silently would change the zone.
+
+Vertices go to the scenario's local frame with :func:`traj4d.geography.to_local`
+at the origin's height (``x``, ``y``: metres east and north, in the scenario's
+units). Feature properties, all optional:
+
+* ``floor``, ``ceiling``: metres above ``origin.alt``. Without ``floor`` the zone
+  stands on the ground and reaches below it (its floor at minus the space's
+  height), so a flight at h = 0 cannot slip under it; without ``ceiling`` it is
+  unbounded upward, which the prism holds as :func:`open_ceiling`.
+* ``active_from``, ``active_to``: RFC 3339 instants (they need ``start_time``);
+  the zone exists only between them. One alone leaves the other side open
+  (:func:`window`).
+* ``name`` (or the feature's ``id``): names the prisms, ``<prefix>#<name>``;
+  without either, ``<prefix>#features[i]``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Any
+
+from ..geography import to_local
+from ..geometry.kinds import kind_of
+from ..geometry.kinds.prism import prism_spec
+from ..geometry.motion import ObstacleSpec
+from ..units import from_metres
+from .geofile import Entry, Place, lat_lon, mapping, number, read_json, scenario_time
+from .quoting import _show, _type_name
+
+_AREAS = ("Polygon", "MultiPolygon")
+
+
+def open_ceiling(floor: float, place: Place, margin: float) -> float:
+    """The ceiling of a zone unbounded upward: the space's height above the higher of its
+    floor and the top of the space, plus its margin, so nothing the vehicle may reach
+    comes near it (a finite number: the prism's planes stay finite)."""
+    return max(floor, place.top) + place.top + margin
+
+
+def window(t_from: float | None, t_to: float | None, place: Place
+           ) -> tuple[float, float] | None:
+    """``active`` of a zone from its times (s). A side left open lies a whole horizon
+    beyond the flight: before t = 0, or after the horizon (no flight is longer)."""
+    if t_from is None and t_to is None:
+        return None
+    lo = t_from if t_from is not None else min(0.0, t_to) - place.horizon  # type: ignore[type-var]
+    hi = t_to if t_to is not None else max(place.horizon, lo) + place.horizon
+    return (float(lo), float(hi))
+
+
+def _label(entry: Entry, index: int, feature: dict[str, Any], props: dict[str, Any]) -> str:
+    for value in (props.get("name"), feature.get("id")):
+        if isinstance(value, str) and value.strip():
+            return value.strip()
+        if isinstance(value, int) and not isinstance(value, bool):
+            return str(value)
+    return f"features[{index}]"
+
+
+def _rings(entry: Entry, where: str, coordinates: Any) -> list[list[tuple[float, float]]]:
+    """A GeoJSON polygon's rings as (lon, lat) lists, each closed as RFC 7946 asks."""
+    if not isinstance(coordinates, list) or not coordinates:
+        entry.refuse(where, "must be a list of linear rings")
+    rings = []
+    for r, ring in enumerate(coordinates):
+        at = f"{where}[{r}]"
+        if not isinstance(ring, list) or len(ring) < 4:
+            got = f"{len(ring)} positions" if isinstance(ring, list) else _type_name(ring)
+            entry.refuse(at, f"a linear ring must have at least 4 positions (got {got})")
+        points = []
+        for k, position in enumerate(ring):
+            if not isinstance(position, list) or len(position) not in (2, 3):
+                entry.refuse(f"{at}[{k}]", "a position must be [longitude, latitude]"
+                                           " (or with an altitude)")
+            lat, lon = lat_lon(entry, f"{at}[{k}]", position[1], position[0])
+            points.append((lon, lat))
+        if points[0] != points[-1]:
+            entry.refuse(at, f"the ring is not closed: its last position {list(points[-1])}"
+                             f" must repeat its first {list(points[0])} (RFC 7946)")
+        rings.append(points)
+    return rings
+
+
+def _polygons(entry: Entry, where: str, geometry: dict[str, Any]
+              ) -> list[list[tuple[float, float]]]:
+    """The outer rings (lon, lat, closing position dropped) of a valid (Multi)Polygon."""
+    from shapely import validation
+    from shapely.geometry import shape
+
+    kind = geometry.get("type")
+    if kind not in _AREAS:
+        entry.refuse(f"{where}.type", f"must be Polygon or MultiPolygon: a zone is an area"
+                                      f" (got {_show(kind)})")
+    raw = geometry.get("coordinates")
+    parts = [raw] if kind == "Polygon" else raw
+    if not isinstance(parts, list) or not parts:
+        entry.refuse(f"{where}.coordinates", "must be a list of polygons")
+    outers = []
+    for p, coordinates in enumerate(parts):
+        at = f"{where}.coordinates" + ("" if kind == "Polygon" else f"[{p}]")
+        rings = _rings(entry, at, coordinates)
+        if len(rings) > 1:
+            entry.refuse(at, f"a polygon with holes is not supported (got {len(rings) - 1}"
+                             " interior rings): a prism has no courtyard; split the zone")
+        outers.append(rings[0])
+    try:
+        shaped = shape({"type": kind, "coordinates": [[o] for o in outers]
+                        if kind == "MultiPolygon" else [outers[0]]})
+    except Exception as exc:  # shapely raises several kinds for malformed coordinates
+        entry.refuse(f"{where}.coordinates", f"not a GeoJSON {kind}: {exc}")
+    if not shaped.is_valid:
+        entry.refuse(where, f"must be a valid {kind}: {validation.explain_validity(shaped)}"
+                            " (longitude, latitude)")
+    return [o[:-1] for o in outers]
+
+
+def _heights(entry: Entry, where: str, props: dict[str, Any], place: Place
+             ) -> tuple[float, float]:
+    """Floor and ceiling in the scenario's units (see the module's text)."""
+    floor = props.get("floor")
+    ceiling = props.get("ceiling")
+    lo = (-place.top if floor is None
+          else from_metres(number(entry, f"{where}.floor", floor), place.units))
+    if ceiling is None:
+        return lo, open_ceiling(lo, place, entry.margin)
+    hi = from_metres(number(entry, f"{where}.ceiling", ceiling), place.units)
+    if not hi > lo:
+        shown = _show(floor if floor is not None else 0)
+        entry.refuse(f"{where}.ceiling", f"must be > floor {shown} (got {_show(ceiling)})")
+    return lo, hi
+
+
+def _times(entry: Entry, where: str, props: dict[str, Any], place: Place
+           ) -> tuple[float, float] | None:
+    t = {}
+    for key in ("active_from", "active_to"):
+        value = props.get(key)
+        t[key] = None if value is None else scenario_time(entry, f"{where}.{key}", value, place)
+    a, b = t["active_from"], t["active_to"]
+    if a is not None and b is not None and not a < b:
+        entry.refuse(f"{where}.active_to", f"must be after active_from"
+                                           f" {_show(props['active_from'])}"
+                                           f" (got {_show(props['active_to'])})")
+    return window(a, b, place)
+
+
+def zone_specs(entry: Entry, place: Place) -> list[ObstacleSpec]:
+    """One prism spec per polygon of the entry's GeoJSON file, in file order."""
+    doc = mapping(entry, "", read_json(entry), "a GeoJSON FeatureCollection")
+    if doc.get("type") != "FeatureCollection":
+        entry.refuse("type", f"must be a GeoJSON FeatureCollection (got {_show(doc.get('type'))})")
+    features = doc.get("features")
+    if not isinstance(features, list):
+        entry.refuse("features", f"must be a list of features (got {_type_name(features)})")
+    prism = kind_of("prism")
+    specs: list[ObstacleSpec] = []
+    seen: dict[str, int] = {}
+    for i, raw in enumerate(features):
+        where = f"features[{i}]"
+        feature = mapping(entry, where, raw, "a GeoJSON Feature")
+        if feature.get("type") != "Feature":
+            entry.refuse(f"{where}.type", f"must be Feature (got {_show(feature.get('type'))})")
+        props = feature.get("properties") or {}
+        mapping(entry, f"{where}.properties", props, "a mapping or null")
+        geometry = mapping(entry, f"{where}.geometry", feature.get("geometry"),
+                           "a Polygon or MultiPolygon")
+        label = _label(entry, i, feature, props)
+        if label in seen:
+            entry.refuse(where, f"name {label!r} is already used by features[{seen[label]}]")
+        seen[label] = i
+        outers = _polygons(entry, f"{where}.geometry", geometry)
+        floor, ceiling = _heights(entry, f"{where}.properties", props, place)
+        active = _times(entry, f"{where}.properties", props, place)
+        for p, outer in enumerate(outers):
+            lon, lat = zip(*outer, strict=True)
+            x, y, _ = to_local(list(lat), list(lon), [place.origin.alt] * len(lat),
+                               place.origin, place.units)
+            polygon = tuple(zip(x.tolist(), y.tolist(), strict=True))
+            at = where if len(outers) == 1 else f"{where}.geometry.coordinates[{p}]"
+            try:
+                prism.check(polygon)
+            except ValueError as exc:
+                entry.refuse(at, f"in the local frame: {exc}")
+            name = entry.name(label if len(outers) == 1 else f"{label}[{p}]")
+            spec = prism_spec(name, polygon, floor, ceiling, entry.margin)
+            specs.append(replace(spec, active=active))
+    return specs
