@@ -169,6 +169,12 @@ def test_bad_input_files_cover_the_format_list() -> None:
         "mesh-missing",
         "mesh-not-closed",
         "expression-unknown-name",
+        "zones-linestring",
+        "zones-unclosed-ring",
+        "zones-self-intersecting",
+        "zones-no-origin",
+        "intent-time-reversed",
+        "intent-no-start-time",
     ):
         assert needed in names
 

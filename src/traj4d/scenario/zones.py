@@ -25,6 +25,7 @@ units). Feature properties, all optional:
 
 from __future__ import annotations
 
+import re
 from dataclasses import replace
 from typing import Any
 
@@ -118,9 +119,15 @@ def _polygons(entry: Entry, where: str, geometry: dict[str, Any]
     except Exception as exc:  # shapely raises several kinds for malformed coordinates
         entry.refuse(f"{where}.coordinates", f"not a GeoJSON {kind}: {exc}")
     if not shaped.is_valid:
-        entry.refuse(where, f"must be a valid {kind}: {validation.explain_validity(shaped)}"
-                            " (longitude, latitude)")
+        entry.refuse(where, f"must be a valid {kind}: {_why(validation.explain_validity(shaped))}")
     return [o[:-1] for o in outers]
+
+
+def _why(reason: str) -> str:
+    """shapely's ``Self-intersection[8.56 47.4]`` as ``Self-intersection at longitude 8.56,
+    latitude 47.4``."""
+    m = re.fullmatch(r"(.*)\[(\S+) (\S+)\]", reason.strip())
+    return reason if m is None else f"{m[1]} at longitude {m[2]}, latitude {m[3]}"
 
 
 def _heights(entry: Entry, where: str, props: dict[str, Any], place: Place
