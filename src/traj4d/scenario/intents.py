@@ -152,7 +152,8 @@ def _volume_spec(entry: Entry, where: str, raw: Any, place: Place) -> ObstacleSp
     if polygon is not None:
         outline = _polygon(entry, f"{where}.volume.outline_polygon", polygon, place)
         return replace(prism_spec(name, outline, low, high, entry.margin), active=active)
-    x, y, r = _circle(entry, f"{where}.volume.outline_circle", circle, place)
+    x, y, r = _circle(entry, f"{where}.volume.outline_circle",
+                      mapping(entry, f"{where}.volume.outline_circle", circle, "a Circle"), place)
     zero = Constant(0.0)
     return ObstacleSpec(kind="cylinder", name=name,
                         anchor=(Constant(x), Constant(y), Constant(low)),

@@ -51,11 +51,11 @@ def window(t_from: float | None, t_to: float | None, place: Place
            ) -> tuple[float, float] | None:
     """``active`` of a zone from its times (s). A side left open lies a whole horizon
     beyond the flight: before t = 0, or after the horizon (no flight is longer)."""
-    if t_from is None and t_to is None:
-        return None
-    lo = t_from if t_from is not None else min(0.0, t_to) - place.horizon  # type: ignore[type-var]
-    hi = t_to if t_to is not None else max(place.horizon, lo) + place.horizon
-    return (float(lo), float(hi))
+    if t_from is None:
+        if t_to is None:
+            return None
+        return (min(0.0, t_to) - place.horizon, t_to)
+    return (t_from, t_to if t_to is not None else max(place.horizon, t_from) + place.horizon)
 
 
 def _label(entry: Entry, index: int, feature: dict[str, Any], props: dict[str, Any]) -> str:
