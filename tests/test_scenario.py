@@ -169,6 +169,12 @@ def test_bad_input_files_cover_the_format_list() -> None:
         "mesh-missing",
         "mesh-not-closed",
         "expression-unknown-name",
+        "zones-linestring",
+        "zones-unclosed-ring",
+        "zones-self-intersecting",
+        "zones-no-origin",
+        "intent-time-reversed",
+        "intent-no-start-time",
     ):
         assert needed in names
 
@@ -836,7 +842,8 @@ def test_dynamic_weight(tmp_path: Path) -> None:
 
 def test_obstacle_type(tmp_path: Path) -> None:
     check(tmp_path, setter("obstacles", 0, "type", "sphere"), "obstacles[0].type",
-          "must be one of ellipsoid, cuboid, cylinder, pyramid, mesh, prism (got 'sphere')")
+          "must be one of ellipsoid, cuboid, cylinder, pyramid, mesh, prism, zones,"
+          " operational_intent (got 'sphere')")
     check(tmp_path, deleter("obstacles", 0, "type"), "obstacles[0].type", "is required")
 
 
