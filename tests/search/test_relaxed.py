@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from traj4d.scenario import load_scenario
-from traj4d.search.astar import SearchOptions, plan_search
 from traj4d.search import relaxed
+from traj4d.search.astar import SearchOptions, plan_search
 from traj4d.search.relaxed import relaxed_cost_to_go
 from traj4d.search.space import SearchSpace
 from traj4d.search.successors import SuccessorGenerator
