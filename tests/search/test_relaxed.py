@@ -137,15 +137,16 @@ def test_the_midpoint_test_raises_the_bound_and_keeps_it_admissible(monkeypatch)
     s, space, gen = _setup(doc)
     start = int(space.cell_id(*space.start_index))
     with_mid = relaxed_cost_to_go(s, space, gen)[start]
-    monkeypatch.setattr("traj4d.search.relaxed.MIDPOINT_BUDGET", 0)
+    monkeypatch.setattr("traj4d.search.relaxed.LATTICE_BUDGET", 0)
     without = relaxed_cost_to_go(s, space, gen)[start]
     best, _ = uniform_cost(s)
     assert without < with_mid <= best
 
 
+@pytest.mark.parametrize("r", [2, 4])
 @pytest.mark.parametrize("seed", [1, 2, 4])
-def test_midpoints_tested_near_obstacles_only_equal_the_whole_half_lattice(seed):
-    # the bound tests only the half-lattice points inside obstacles' boxes grown by
+def test_lattice_points_tested_near_obstacles_only_equal_the_whole_lattice(seed, r):
+    # the bound tests only the fine-lattice points inside obstacles' boxes grown by
     # their margins; every other point must indeed be free: compare with testing all
     doc = random_scenario(seed)
     doc["safety"] = {"margin": 40}
@@ -153,11 +154,12 @@ def test_midpoints_tested_near_obstacles_only_equal_the_whole_half_lattice(seed)
     s, space, gen = _setup(doc)
     n = 2
     shape = tuple(m + 2 * n for m in space.shape)
-    got = relaxed._midpoints_free(space, gen, n, shape).reshape(2 * np.array(shape))
-    half = [2 * m - 1 for m in space.shape]
-    ii, jj, kk = np.meshgrid(*(np.arange(h) / 2.0 for h in half), indexing="ij")
+    got = relaxed._lattice_free(space, gen, n, shape, r).reshape(r * np.array(shape))
+    fine = [r * (m - 1) + 1 for m in space.shape]
+    ii, jj, kk = np.meshgrid(*(np.arange(f) / r for f in fine), indexing="ij")
     pts = space.to_world(ii.ravel(), jj.ravel(), kk.ravel())
-    want = gen.static_world.points_free(pts, 0.0).reshape(half)
-    inner = got[2 * n: 2 * n + half[0], 2 * n: 2 * n + half[1], 2 * n: 2 * n + half[2]]
+    want = gen.static_world.points_free(pts, 0.0).reshape(fine)
+    inner = got[r * n: r * n + fine[0], r * n: r * n + fine[1], r * n: r * n + fine[2]]
     assert (~want).any()  # the case tests something
     assert np.array_equal(inner, want)
+    assert got.sum() == got.size - (~want).sum()  # nothing else is marked blocked

@@ -23,8 +23,9 @@ path of this graph at no less cost: the graph's shortest path to the goal is an
 admissible cost-to-go. The search takes the larger of it and eq. 60-79.
 
 The midpoints of all edges lie on the half-spaced lattice of the grid, so one
-point test of that lattice (about 8 times the grid's points, skipped above
-``MIDPOINT_BUDGET``) decides every edge. Without it an edge may jump over a
+point test of that lattice decides every edge; only its points inside some
+obstacle's box grown by its margin are tested (all others are free), and the
+test is skipped when those number over ``LATTICE_BUDGET``. Without it an edge may jump over a
 margin or a thin obstacle between two free grid points, and the bound misses
 the whole detour: on fig. 14 the midpoint test cuts the W = 1 expansions about
 threefold at equal optimal cost.
@@ -92,8 +93,8 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
     v_top = float(1.0 / inv_cap[free].min()) if free.any() else 1.0
     delta = float(np.min(kd * gen.length + kt * np.maximum(gen.length / v_top, climb_time)))
 
-    mid_free = _midpoints_free(space, gen, n, shape)
-    doubled = _doubled_index(shape) if mid_free is not None else None
+    lattice_free = _lattice_free(space, gen, n, shape, SAMPLES)
+    lattice = _lattice_index(shape, SAMPLES) if lattice_free is not None else None
 
     h = np.full(free.size, np.inf)
     gi, gj, gk = space.goal_index
@@ -120,8 +121,10 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
             q = bucket[a : a + CHUNK]
             p = q[:, None] - step[None, :]
             usable = ~settled[p]
-            if mid_free is not None and doubled is not None:
-                usable &= mid_free[doubled[p] + doubled[q][:, None]]
+            if lattice_free is not None and lattice is not None:
+                lp, lq = lattice[p], lattice[q][:, None]
+                for k in range(1, SAMPLES):  # the edge's inner sample points
+                    usable &= lattice_free[(SAMPLES - k) * lp + k * lq]
             pp = p[usable]
             if pp.size == 0:
                 continue
@@ -136,38 +139,44 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
     return out * (1.0 - SAFETY)
 
 
-MIDPOINT_BUDGET = 2_000_000  # half-lattice points tested at most (else edges are kept)
+LATTICE_BUDGET = 2_000_000  # lattice points tested at most (else edges are kept)
+#: an edge is tested at the fractions 1/SAMPLES, ..., (SAMPLES-1)/SAMPLES of its length.
+#: 4 (quarter points) prunes far more around margins (fig14 with margin 100 at W = 1:
+#: 4,549 -> 165 expansions) but tests 8 times the lattice points: 60^3 worlds paid
+#: about 1 s more (60/6/1: 0.98 -> 1.9 s; 60/1000/1: 2.0 -> 2.9 s), so midpoints it is
+SAMPLES = 2
 
 
-def _midpoints_free(space: SearchSpace, gen: SuccessorGenerator, n: int,
-                    shape: tuple[int, int, int]) -> np.ndarray | None:
-    """Whether the midpoint of every pair of grid points is free (flat over the doubled
-    padded grid, see :func:`_doubled_index`); None when there are no static obstacles
-    or the half-lattice points near them are over budget.
+def _lattice_free(space: SearchSpace, gen: SuccessorGenerator, n: int,
+                  shape: tuple[int, int, int], r: int) -> np.ndarray | None:
+    """Whether each point of the lattice ``r`` times finer than the grid is free (flat
+    over the padded grid refined ``r`` times, see :func:`_lattice_index`); None when
+    there are no static obstacles or the lattice points near them are over budget.
 
-    Only the half-lattice points inside some obstacle's box grown by its margin are
+    Only the lattice points inside some obstacle's box grown by its margin are
     tested: every other point is free, so a city of small buildings tests a few
-    points per building, not eight times the grid."""
+    points per building, not r^3 times the grid."""
     world = gen.static_world
     if world is None:
         return None
-    half = np.array([2 * m - 1 for m in space.shape])
-    near = _half_indices_near(space, world.kept_out_boxes(), half)
+    fine = np.array([r * (m - 1) + 1 for m in space.shape])
+    near = _lattice_indices_near(space, world.kept_out_boxes(), fine, r)
     if near is None:
         return None
-    free = np.ones(2 * np.array(shape), bool)
+    free = np.ones(r * np.array(shape), bool)
     if near.size:
-        a, b, c = np.unravel_index(near, tuple(half))
-        pts = space.to_world(a / 2.0, b / 2.0, c / 2.0)
+        a, b, c = np.unravel_index(near, tuple(fine))
+        pts = space.to_world(a / r, b / r, c / r)
         blocked = ~world.points_free(pts, 0.0)
-        free[a[blocked] + 2 * n, b[blocked] + 2 * n, c[blocked] + 2 * n] = False
+        free[a[blocked] + r * n, b[blocked] + r * n, c[blocked] + r * n] = False
     return free.ravel()
 
 
-def _half_indices_near(space: SearchSpace, boxes: np.ndarray, half: np.ndarray
-                       ) -> np.ndarray | None:
-    """Flat indices into the half lattice (shape ``half``) of its points inside any of
-    ``boxes`` ``(m, 2, 3)`` (world), or None when they number over the budget."""
+def _lattice_indices_near(space: SearchSpace, boxes: np.ndarray, fine: np.ndarray, r: int
+                          ) -> np.ndarray | None:
+    """Flat indices into the fine lattice (shape ``fine``, spacing 1/r of the grid's) of
+    its points inside any of ``boxes`` ``(m, 2, 3)`` (world), or None when they number
+    over the budget."""
     if boxes.shape[0] == 0:
         return np.zeros(0, np.int64)
     # the boxes' corners in grid index coordinates (the frame turns x, y only)
@@ -175,21 +184,22 @@ def _half_indices_near(space: SearchSpace, boxes: np.ndarray, half: np.ndarray
     pts = boxes[:, corners, [0, 1, 2]]  # (m, 8, 3)
     X, Y = space.frame.xy_to_frame(pts[..., 0], pts[..., 1])
     idx = np.stack([X / space.dl, Y / space.dd + space.j0, pts[..., 2] / space.dh], -1)
-    lo = np.maximum(np.ceil(2 * idx.min(axis=1) - 1e-9), 0).astype(np.int64)
-    hi = np.minimum(np.floor(2 * idx.max(axis=1) + 1e-9), half - 1).astype(np.int64)
+    lo = np.maximum(np.ceil(r * idx.min(axis=1) - 1e-9), 0).astype(np.int64)
+    hi = np.minimum(np.floor(r * idx.max(axis=1) + 1e-9), fine - 1).astype(np.int64)
     counts = np.prod(np.maximum(hi - lo + 1, 0), axis=1)
-    if counts.sum() > MIDPOINT_BUDGET:
+    if counts.sum() > LATTICE_BUDGET:
         return None
     out = []
     for (l0, l1, l2), (h0, h1, h2) in zip(lo[counts > 0], hi[counts > 0], strict=True):
         a, b, c = np.meshgrid(np.arange(l0, h0 + 1), np.arange(l1, h1 + 1),
                               np.arange(l2, h2 + 1), indexing="ij")
-        out.append(((a * half[1] + b) * half[2] + c).ravel())
+        out.append(((a * fine[1] + b) * fine[2] + c).ravel())
     return np.unique(np.concatenate(out)) if out else np.zeros(0, np.int64)
 
 
-def _doubled_index(shape: tuple[int, int, int]) -> np.ndarray:
-    """For each flat padded grid point (i, j, k), the flat index of (2i, 2j, 2k) in
-    the doubled grid: linear, so the midpoint of p and q is at ``d[p] + d[q]``."""
+def _lattice_index(shape: tuple[int, int, int], r: int) -> np.ndarray:
+    """For each flat padded grid point (i, j, k), the flat index of (r i, r j, r k) in
+    the padded grid refined ``r`` times: linear, so the point a fraction k / r of the
+    way from p to q is at ``(r - k) d[p] + k d[q]``."""
     i, j, k = np.indices(shape).reshape(3, -1)
-    return (i * (2 * shape[1]) + j) * (2 * shape[2]) + k
+    return (i * (r * shape[1]) + j) * (r * shape[2]) + k
