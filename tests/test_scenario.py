@@ -350,7 +350,7 @@ def test_summary() -> None:
     lines = text.splitlines()
     assert 4 <= len(lines) <= 8
     for part in ("paper-fig12", "ft", "(0, 0, 250)", "(10000, 0, 250)", "10000 x 2500 x 2500",
-                 "30 x 30 x 30", "7 (5 ellipsoid, 1 cuboid, 1 cylinder)", "6 static, 1 moving",
+                 "30 x 30 x 30", "7 (5 ellipsoid, 1 cuboid, 1 cylinder)", "6 fixed, 1 moving",
                  "W = 100"):
         assert part in text, part
     assert "100 + 200" in format_scenario_summary(load_scenario("paper-fig13"))

@@ -30,7 +30,7 @@ def format_scenario_summary(s: Scenario) -> str:
     kinds: dict[str, int] = {}
     for o in s.obstacles:
         kinds[o.kind] = kinds.get(o.kind, 0) + 1
-    moving = sum(1 for o in s.obstacles if not o.is_static)  # windowed ones included
+    moving = sum(1 for o in s.obstacles if not o.is_fixed)  # pose or size change in time
     windowed = sum(1 for o in s.obstacles if o.active is not None)
     by_kind = ", ".join(f"{n} {k}" for k, n in kinds.items())
     goal_v = "free" if s.goal.v is None else f"{_show(s.goal.v)} {u}/s"
@@ -57,8 +57,8 @@ def format_scenario_summary(s: Scenario) -> str:
         f"cost kd {_show(s.cost.kd)}, kt {_show(s.cost.kt)}; search {weight}",
         f"obstacles: {len(s.obstacles)}"
         + (
-            f" ({by_kind}); {len(s.obstacles) - moving} static, {moving} moving"
-            + (f" ({windowed} with a time window)" if windowed else "")
+            f" ({by_kind}); {len(s.obstacles) - moving} fixed, {moving} moving"
+            + (f"; {windowed} with a time window" if windowed else "")
             if s.obstacles
             else ""
         ),
