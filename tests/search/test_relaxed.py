@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from traj4d.scenario import load_scenario
+from traj4d.search import relaxed
 from traj4d.search.astar import SearchOptions, plan_search
 from traj4d.search.relaxed import relaxed_cost_to_go
 from traj4d.search.space import SearchSpace
@@ -136,7 +137,29 @@ def test_the_midpoint_test_raises_the_bound_and_keeps_it_admissible(monkeypatch)
     s, space, gen = _setup(doc)
     start = int(space.cell_id(*space.start_index))
     with_mid = relaxed_cost_to_go(s, space, gen)[start]
-    monkeypatch.setattr("traj4d.search.relaxed.MIDPOINT_BUDGET", 0)
+    monkeypatch.setattr("traj4d.search.relaxed.LATTICE_BUDGET", 0)
     without = relaxed_cost_to_go(s, space, gen)[start]
     best, _ = uniform_cost(s)
     assert without < with_mid <= best
+
+
+@pytest.mark.parametrize("r", [2, 4])
+@pytest.mark.parametrize("seed", [1, 2, 4])
+def test_lattice_points_tested_near_obstacles_only_equal_the_whole_lattice(seed, r):
+    # the bound tests only the fine-lattice points inside obstacles' boxes grown by
+    # their margins; every other point must indeed be free: compare with testing all
+    doc = random_scenario(seed)
+    doc["safety"] = {"margin": 40}
+    doc["goal"] = {"x": 2800, "y": 500, "h": 400}  # a turned search frame
+    s, space, gen = _setup(doc)
+    n = 2
+    shape = tuple(m + 2 * n for m in space.shape)
+    got = relaxed._lattice_free(space, gen, n, shape, r).reshape(r * np.array(shape))
+    fine = [r * (m - 1) + 1 for m in space.shape]
+    ii, jj, kk = np.meshgrid(*(np.arange(f) / r for f in fine), indexing="ij")
+    pts = space.to_world(ii.ravel(), jj.ravel(), kk.ravel())
+    want = gen.static_world.points_free(pts, 0.0).reshape(fine)
+    inner = got[r * n: r * n + fine[0], r * n: r * n + fine[1], r * n: r * n + fine[2]]
+    assert (~want).any()  # the case tests something
+    assert np.array_equal(inner, want)
+    assert got.sum() == got.size - (~want).sum()  # nothing else is marked blocked
