@@ -219,7 +219,7 @@ PRISM_WALL = {"type": "prism", "polygon": [[1450, -1500], [1550, -1500], [1550, 
               "floor": -10, "ceiling": 1500}
 
 
-def test_a_prism_keeps_its_window() -> None:
+def test_a_windowed_prism_lets_the_start_out_and_is_waited_for() -> None:
     # the prism's loader once dropped ``active``: a windowed prism was always there
     s = load_scenario(tiny(obstacles=[{**PRISM_WALL, "active": [0, 30]}]))
     assert s.obstacles[0].active == (0.0, 30.0) and not s.obstacles[0].is_static
