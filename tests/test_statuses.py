@@ -183,7 +183,7 @@ def test_goal_at_the_start_point_without_goal_speed_is_the_start_alone():
 def test_goal_at_the_start_point_with_another_speed_is_reached_by_coming_back():
     # on afd3f93: no_path "internal error ... speed 20 != goal speed 0"
     doc = small(goal={"x": 10, "y": 0, "h": 200, "v": 0})
-    r = traj4d.plan(doc, refine=False, time_limit=60)
+    r = traj4d.plan(doc, refine=False, time_limit=10)
     assert r.status in (Status.OK, Status.NO_PATH, Status.TIMEOUT), r.message
     assert "internal error" not in r.message
     if r.status is Status.OK:
@@ -193,6 +193,17 @@ def test_goal_at_the_start_point_with_another_speed_is_reached_by_coming_back():
         from .search.reference import uniform_cost
 
         assert uniform_cost(traj4d.load_scenario(doc))[0] == float("inf")
+
+
+def test_running_out_of_merged_states_is_no_proof():
+    # the same goal: the search keeping one arrival per (grid point, time index), eq. 59,
+    # runs out of states in under a second (afd3f93 to 83f8bc0 answered no_path there);
+    # the search keeping every arrival cannot finish in 3 s, so the answer is a timeout
+    # that says why, never a no_path
+    doc = small(goal={"x": 10, "y": 0, "h": 200, "v": 0})
+    r = traj4d.plan(doc, refine=False, time_limit=3)
+    assert r.status is Status.TIMEOUT, r.message
+    assert "eq. 59" in r.message and "proves nothing" in r.message
 
 
 # -- limits and clocks -----------------------------------------------------------------

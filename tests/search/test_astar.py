@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 import traj4d
 from traj4d.io import result_to_json
@@ -314,3 +316,33 @@ def test_loading_the_compiled_loop_is_not_search_time():
 
     for kernel, types in PREPARE:
         assert kernel.overloads and core.prepare(kernel, types) == 0.0, kernel
+
+
+# -- running out of states is a proof only when no arrival was dropped ------------------
+
+_MERGE_MISS = (Path(__file__).resolve().parents[1] / "data" / "fuzz-open"
+               / "weighted-search-finds-a-path-w1-misses-seed42-31.yaml")
+
+
+def test_w1_finds_the_path_one_arrival_per_state_dropped():
+    # fuzz seed 42 example 31: keeping one arrival per (grid point, time index), eq. 59,
+    # the W = 1 search ran out of states and said no_path, while a dynamic weight found
+    # a verified path; the search now takes that exhaustion as no proof and searches
+    # again keeping every arrival
+    s = load_scenario(_MERGE_MISS)
+    out = plan_search(s, SearchOptions(weight=1.0, time_limit=30))
+    assert out.status == "ok", out.message
+    assert out.stats["merged_pass_expansions"] > 0  # the merged search came first
+    traj = traj4d.Trajectory.from_points(out.t, out.points, out.v)
+    assert verify(s, traj, kind="coarse").ok
+
+
+def test_a_search_keeping_every_arrival_proves_no_path():
+    # the same world with too short a horizon: the complete search runs out of states
+    doc = yaml.safe_load(_MERGE_MISS.read_text())
+    doc["grid"]["horizon"] = 100.0
+    s = load_scenario(doc)
+    out = plan_search(s, SearchOptions(weight=1.0, time_limit=30))
+    assert out.status == "no_path" and "every arrival kept" in out.message, out.message
+    for weight in (1.5, 100.0):  # nor does any other order find one
+        assert plan_search(s, SearchOptions(weight=weight, time_limit=30)).status != "ok"

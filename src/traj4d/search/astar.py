@@ -67,7 +67,7 @@ import heapq
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TypeVar
 
 import numpy as np
@@ -132,6 +132,7 @@ class SearchOutcome:
     v: np.ndarray = field(default_factory=lambda: np.zeros(0))
     grid_l: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     stats: dict = field(default_factory=dict)
+    exhausted: bool = False  # no_path because the search ran out of states (no other proof)
 
 
 class _Tables:
@@ -282,13 +283,31 @@ class Search:
         t_start = time.perf_counter()
         if not self._ready:
             self._setup()
-        return _search(self, opts, watch, progress, t_start, compile_seconds)
+        out = _search(self, opts, watch, progress, t_start, compile_seconds)
+        if out.stats.get("merged", 0) > 0 and out.status == "no_path" and out.exhausted:
+            # eq. 59 dropped arrivals whose own successors were never seen, so running
+            # out of states proves nothing: search again keeping every arrival, on what
+            # is left of the budget. Its exhaustion is a proof; a limit is a timeout.
+            first = out.stats
+            out = _search(self, opts, watch, progress, time.perf_counter(), 0.0, merge=False)
+            out.stats["merged_pass_expansions"] = first["expansions"]
+            out.stats["seconds"] += first["seconds"]
+            if out.status == "timeout":
+                out = replace(out, message=(
+                    "the search ran out of states, but keeping one arrival per grid point"
+                    " and time step (eq. 59) had dropped some, which proves nothing; the"
+                    " search keeping every arrival then " + out.message))
+        return out
 
 
 def _search(setup: Search, opts: SearchOptions, watch: Stopwatch,
             progress: Callable[[dict], None] | None, t_start: float,
-            compile_seconds: float) -> SearchOutcome:
-    """The A* loop of one :meth:`Search.run`, on ``setup``'s prepared parts."""
+            compile_seconds: float, *, merge: bool = True) -> SearchOutcome:
+    """The A* loop of one :meth:`Search.run`, on ``setup``'s prepared parts.
+
+    ``merge``: eq. 59 keeps one arrival per (grid point, time index), the paper's
+    rule (PAPER-NOTES 10); off, every arrival is kept and expanded, so that running
+    out of states is a proof that the grid holds no feasible trajectory."""
     clock = time.perf_counter
     scenario, space, gen, heur = setup.scenario, setup.space, setup.gen, setup.heur
     kd, kt = scenario.cost.kd, scenario.cost.kt
@@ -301,7 +320,8 @@ def _search(setup: Search, opts: SearchOptions, watch: Stopwatch,
         return np.where(d > radius, far, near)
 
     stats = {"expansions": 0, "pushed": 0, "popped": 0, "stale": 0, "reopened": 0,
-             "dominated": 0, "cells_cached": 0, "compile_seconds": compile_seconds}
+             "dominated": 0, "merged": 0, "cells_cached": 0,
+             "compile_seconds": compile_seconds}
     start_cell = setup.start_cell
     goal_cell = gen.goal_cell
 
@@ -360,6 +380,7 @@ def _search(setup: Search, opts: SearchOptions, watch: Stopwatch,
     moving = gen.moving_world
     par[Par.RELAXED] = relaxed is not None
     par[Par.DOMINANCE], par[Par.MOVING] = moving is None, moving is not None
+    par[Par.MERGE] = merge
     static = core.Static(gen.static_table.row_of_cell, gen.static_table.data)
     relaxed_arr = relaxed if relaxed is not None else np.zeros(0)
     rule, limits, profile = gen.rule, gen.limits, heur.profile
@@ -385,8 +406,9 @@ def _search(setup: Search, opts: SearchOptions, watch: Stopwatch,
         if code == Code.GOAL:
             return finish("ok", "", **_path(tables, int(reg[Reg.RESULT]), space))
         if code == Code.EXHAUSTED:
-            return finish("no_path",
-                          "the search space holds no feasible trajectory (search exhausted)")
+            kept = "" if merge else ", every arrival kept"
+            return finish("no_path", "the search space holds no feasible trajectory"
+                                     f" (search exhausted{kept})", exhausted=True)
         if code == Code.LIMIT:
             return finish("timeout", f"stopped by the expansion limit ({opts.max_expansions})")
         if code == Code.GROW:
@@ -427,7 +449,8 @@ def _search(setup: Search, opts: SearchOptions, watch: Stopwatch,
 
 _STAT_REGISTERS = {"expansions": Reg.EXPANSIONS, "pushed": Reg.PUSHED,
                    "popped": Reg.POPPED, "stale": Reg.STALE,
-                   "reopened": Reg.REOPENED, "dominated": Reg.DOMINATED}
+                   "reopened": Reg.REOPENED, "dominated": Reg.DOMINATED,
+                   "merged": Reg.MERGED}
 
 
 def _copy_stats(reg: np.ndarray, stats: dict) -> None:

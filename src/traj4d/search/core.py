@@ -100,6 +100,7 @@ class Reg(IntEnum):
     MAX_EXP = 16  # the expansion limit
     PREFETCH = 17  # most requests per NEED_STATIC
     NRUNS = 18  # runs written
+    MERGED = 19  # arrivals eq. 59 dropped (refused, or superseding one not yet expanded)
 
 
 N_REG = len(Reg)
@@ -117,6 +118,7 @@ class Par(IntEnum):
     RELAXED = 5  # > 0: the relaxed bound is in use for unit-weight states
     DOMINANCE = 6  # > 0: the dominance rule is on (static worlds)
     MOVING = 7  # > 0: successors wait for the moving-obstacle test
+    MERGE = 8  # > 0: eq. 59 keeps one arrival per (grid point, time index); 0: every one
 
 
 class Limit(IntEnum):
@@ -588,12 +590,15 @@ def run(reg, fr, recs, heap, runs, store, static, rule, limits, win_ptr, win_idx
             if use_relaxed and not np.isfinite(relaxed[tg]) and _weight(goal_dist[tg], par) <= 1:
                 continue  # the goal cannot be reached from there: no arrival
             row = row_of_cell[tg]
-            ex = slots[row, li] - 1 if row >= 0 else -1
+            ex = slots[row, li] - 1 if row >= 0 and par[Par.MERGE] > 0 else -1
             if ex >= 0:
                 margin = 1e-9 * abs(g_new)
                 if not (g_new < g[ex] - margin
                         or (abs(g_new - g[ex]) <= margin and b_v[i] > v[ex] + 1e-12)):
+                    reg[Reg.MERGED] += 1  # this arrival's own successors are never seen
                     continue
+                if not flags[ex] & CLOSED:
+                    reg[Reg.MERGED] += 1  # nor those of the one it supersedes
             b_off[k], b_target[k], b_l[k], b_v[k], b_time[k] = b_off[i], tg, li, b_v[i], b_time[i]
             b_g[k], b_ex[k] = g_new, ex
             k += 1
