@@ -24,7 +24,7 @@ from .document import _Document, _to_number
 from .limits import FORMAT_VERSION, GRAVITY, MAX_DOCUMENT_NODES, MAX_FILE_BYTES
 from .messages import _validation_error
 from .model import Scenario
-from .quoting import _show, _type_name
+from .quoting import _show, _type_name, unique_keys
 from .rules import _build
 
 
@@ -54,20 +54,11 @@ def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bo
 _YamlLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
 
 
-def _json_pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for key, value in pairs:
-        if key in out:
-            raise ValueError(f"duplicate key {_show(key)}")
-        out[key] = value
-    return out
-
-
 def _parse_text(text: str, file: str, is_json: bool) -> Any:
     """The document in ``text``; any syntax problem is one ScenarioError."""
     try:
         if is_json:
-            return json.loads(text, object_pairs_hook=_json_pairs)
+            return json.loads(text, object_pairs_hook=unique_keys)
         return yaml.load(text, Loader=_YamlLoader)  # noqa: S506 - a safe loader
     except json.JSONDecodeError as exc:
         raise ScenarioError(

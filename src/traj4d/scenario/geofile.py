@@ -20,7 +20,7 @@ from typing import Any, NoReturn
 from ..geography import Origin, parse_instant, seconds_since
 from .broken import _Rule
 from .limits import MAX_FILE_BYTES
-from .quoting import _show, _type_name
+from .quoting import _show, _type_name, unique_keys
 
 
 @dataclass(frozen=True, slots=True)
@@ -60,15 +60,6 @@ def _refuse_constant(name: str) -> NoReturn:
     raise ValueError(f"{name} is not a JSON number")
 
 
-def _pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for key, value in pairs:
-        if key in out:
-            raise ValueError(f"duplicate key {_show(key)}")
-        out[key] = value
-    return out
-
-
 def read_json(entry: Entry) -> Any:
     """The document in the entry's file (UTF-8 JSON, at most the scenario size limit)."""
     target = entry.target
@@ -83,7 +74,7 @@ def read_json(entry: Entry) -> Any:
     except OSError as exc:
         entry.refuse("", f"cannot read file: {exc.strerror or exc}")
     try:
-        return json.loads(text, object_pairs_hook=_pairs, parse_constant=_refuse_constant)
+        return json.loads(text, object_pairs_hook=unique_keys, parse_constant=_refuse_constant)
     except json.JSONDecodeError as exc:
         entry.refuse("", f"not valid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})")
     except ValueError as exc:  # a duplicate key, NaN or Infinity

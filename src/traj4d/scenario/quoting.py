@@ -56,3 +56,14 @@ def _fmt_point(*values: float) -> str:
 def _count(n: float) -> str:
     """A count for a message: with thousands separators, or in e-notation when huge."""
     return f"{int(n):,}" if n < 1e18 else f"{n:.3g}"
+
+
+def unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """A JSON object from its ``(key, value)`` pairs, refusing a repeated key (a
+    ``ValueError`` quoting it): JSON readers keep the last silently."""
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise ValueError(f"duplicate key {_show(key)}")
+        out[key] = value
+    return out
