@@ -346,3 +346,16 @@ def test_a_search_keeping_every_arrival_proves_no_path():
     assert out.status == "no_path" and "every arrival kept" in out.message, out.message
     for weight in (1.5, 100.0):  # nor does any other order find one
         assert plan_search(s, SearchOptions(weight=weight, time_limit=30)).status != "ok"
+
+
+def test_the_expansion_limit_holds_for_both_searches_together():
+    # the merged search of the fixture takes 35 expansions before it runs out of states:
+    # a limit of 36 leaves one for the search keeping every arrival, which needs more
+    s = load_scenario(_MERGE_MISS)
+    for limit, first_only in ((30, True), (36, False)):
+        out = plan_search(s, SearchOptions(weight=1.0, max_expansions=limit, time_limit=30))
+        assert out.status == "timeout", out.message
+        if first_only:  # the merged search itself hit the limit
+            assert "expansion limit (30)" in out.message
+        else:
+            assert "expansion limit (36)" in out.message and "proves nothing" in out.message

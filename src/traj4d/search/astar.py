@@ -289,7 +289,18 @@ class Search:
             # out of states proves nothing: search again keeping every arrival, on what
             # is left of the budget. Its exhaustion is a proof; a limit is a timeout.
             first = out.stats
-            out = _search(self, opts, watch, progress, time.perf_counter(), 0.0, merge=False)
+            rest = opts
+            if opts.max_expansions is not None:  # the limit holds for both searches together
+                left = opts.max_expansions - first["expansions"]
+                if left <= 0:
+                    return replace(out, status="timeout", exhausted=False, message=(
+                        "the search ran out of states, but keeping one arrival per grid point"
+                        " and time step (eq. 59) had dropped some, which proves nothing; the"
+                        f" expansion limit ({opts.max_expansions}) leaves no room to search"
+                        " again keeping every arrival"))
+                rest = replace(opts, max_expansions=left)
+            out = _search(self, rest, watch, progress, time.perf_counter(), 0.0, merge=False,
+                          limit_shown=opts.max_expansions)
             out.stats["merged_pass_expansions"] = first["expansions"]
             out.stats["seconds"] += first["seconds"]
             if out.status == "timeout":
@@ -302,12 +313,15 @@ class Search:
 
 def _search(setup: Search, opts: SearchOptions, watch: Stopwatch,
             progress: Callable[[dict], None] | None, t_start: float,
-            compile_seconds: float, *, merge: bool = True) -> SearchOutcome:
+            compile_seconds: float, *, merge: bool = True,
+            limit_shown: int | None = None) -> SearchOutcome:
     """The A* loop of one :meth:`Search.run`, on ``setup``'s prepared parts.
 
     ``merge``: eq. 59 keeps one arrival per (grid point, time index), the paper's
     rule (PAPER-NOTES 10); off, every arrival is kept and expanded, so that running
-    out of states is a proof that the grid holds no feasible trajectory."""
+    out of states is a proof that the grid holds no feasible trajectory.
+    ``limit_shown``: the expansion limit messages name (the caller's, when this
+    search has only what an earlier one left of it)."""
     clock = time.perf_counter
     scenario, space, gen, heur = setup.scenario, setup.space, setup.gen, setup.heur
     kd, kt = scenario.cost.kd, scenario.cost.kt
@@ -410,7 +424,8 @@ def _search(setup: Search, opts: SearchOptions, watch: Stopwatch,
             return finish("no_path", "the search space holds no feasible trajectory"
                                      f" (search exhausted{kept})", exhausted=True)
         if code == Code.LIMIT:
-            return finish("timeout", f"stopped by the expansion limit ({opts.max_expansions})")
+            shown = limit_shown if limit_shown is not None else opts.max_expansions
+            return finish("timeout", f"stopped by the expansion limit ({shown})")
         if code == Code.GROW:
             stop = watch.memory_reason(tables.nbytes())  # growing may double the tables
             if stop:
