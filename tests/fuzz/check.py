@@ -210,7 +210,13 @@ def _check_against_reference(scenario, result, options: RunOptions, out: Outcome
     from tests.search.reference import uniform_cost
 
     try:
+        # first the reference keeping one arrival per state, as the search does: a path
+        # it finds is a real one; "none" is confirmed by the one keeping every arrival
+        # (a proof: docs/paper-notes.md, note 10), which also judges a path the first
+        # cannot find
         best, _ = uniform_cost(scenario, max_states=budget.reference_states)
+        if math.isinf(best):
+            best, _ = uniform_cost(scenario, max_states=budget.reference_states, complete=True)
     except RuntimeError:
         out.reference = "too large"
         return
@@ -231,7 +237,18 @@ def _check_against_reference(scenario, result, options: RunOptions, out: Outcome
         w = float(scenario.search.dynamic_weight.far)
     rel = 1e-6
     if cost < best * (1 - rel) - 1e-9:
-        out.fail("cost", f"cost {cost:.9g} below the reference optimum {best:.9g}")
+        # below the optimum of one arrival per state: judged by the true optimum, that
+        # of every arrival (the one-per-state reference may drop the cheaper arrival)
+        try:
+            full, _ = uniform_cost(scenario, max_states=budget.reference_states, complete=True)
+        except RuntimeError:
+            out.reference = "too large"
+            return
+        if cost < full * (1 - rel) - 1e-9:
+            out.fail("cost", f"cost {cost:.9g} below the reference optimum {full:.9g}"
+                     " (every arrival kept)")
+        else:
+            out.reference = "agrees"
     elif cost > w * best * (1 + rel) + 1e-9:
         out.fail("cost", f"cost {cost:.9g} above W = {w:g} times the optimum {best:.9g}")
     else:

@@ -18,16 +18,21 @@ from traj4d.search.space import SearchSpace
 from traj4d.search.successors import SuccessorGenerator
 
 
-def uniform_cost(scenario, max_states: int = 2_000_000):
+def uniform_cost(scenario, max_states: int = 2_000_000, *, complete: bool = False):
     """Lowest past cost to the goal grid point (inf when unreachable), and states closed.
 
     Same state identity as the A* search: one arrival per (grid point, time
-    index), the lowest past cost, ties toward the higher speed.
+    index), the lowest past cost, ties toward the higher speed. ``complete``: every
+    arrival is a state of its own (grid point, time index, speed, arriving offset,
+    time), so that "unreachable" is a proof, as the search's own second pass does
+    when the first dropped arrivals (docs/paper-notes.md, note 10).
     """
     space = SearchSpace.from_scenario(scenario)
     gen = SuccessorGenerator(scenario, space)
     kd, kt = scenario.cost.kd, scenario.cost.kt
     start = (int(space.cell_id(*space.start_index)), 0)
+    if complete:
+        start = (*start, float(scenario.start.v), -1, 0.0)
     best = {start: (0.0, scenario.start.v, -1, 0.0)}  # g, v, arriving offset, t
     closed = set()
     tie = itertools.count()
@@ -40,7 +45,7 @@ def uniform_cost(scenario, max_states: int = 2_000_000):
         closed.add(key)
         if len(closed) > max_states:
             raise RuntimeError("reference search too large")
-        cell, l = key
+        cell, l = key[:2]
         # the start is the goal only when it meets the goal speed (as in the search)
         if cell == gen.goal_cell and (key != start or _meets_goal_speed(scenario)):
             return g, len(closed)
@@ -62,6 +67,8 @@ def uniform_cost(scenario, max_states: int = 2_000_000):
             if not free[q]:
                 continue
             nk = (int(target[q]), int(succ.l[q]))
+            if complete:
+                nk = (*nk, float(succ.v[q]), int(succ.offset[q]), t + float(succ.step_time[q]))
             if nk in closed:
                 continue
             ng = g + kd * succ.step_length[q] + kt * succ.step_time[q]

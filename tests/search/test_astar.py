@@ -320,8 +320,8 @@ def test_loading_the_compiled_loop_is_not_search_time():
 
 # -- running out of states is a proof only when no arrival was dropped ------------------
 
-_MERGE_MISS = (Path(__file__).resolve().parents[1] / "data" / "fuzz-open"
-               / "weighted-search-finds-a-path-w1-misses-seed42-31.yaml")
+_MERGE_MISS = (Path(__file__).resolve().parents[1] / "data" / "fuzz-found"
+               / "w1-no-path-that-a-weighted-search-flies-seed42-31.yaml")
 
 
 def test_w1_finds_the_path_one_arrival_per_state_dropped():
@@ -359,3 +359,20 @@ def test_the_expansion_limit_holds_for_both_searches_together():
             assert "expansion limit (30)" in out.message
         else:
             assert "expansion limit (36)" in out.message and "proves nothing" in out.message
+
+
+@pytest.mark.xfail(strict=True, reason="one arrival per (grid point, time index), eq. 59, drops"
+                   " arrivals that lead to cheaper paths (docs/paper-notes.md, note 10): the W = 1"
+                   " search is optimal among the arrivals it keeps, not among all")
+def test_w1_cost_is_the_optimum_of_every_arrival():
+    # fuzz seed 1 example 120: W = 2 flies 1486.06, the optimum keeping every arrival;
+    # W = 1 keeps one arrival per state and returns 1488.84
+    path = Path(__file__).resolve().parents[1] / "data" / "fuzz-found" / (
+        "weighted-search-beats-the-w1-optimum.yaml")
+    s = load_scenario(path)
+    best, _ = uniform_cost(s, complete=True)
+    out = plan_search(s, SearchOptions(weight=1.0))
+    assert out.status == "ok"
+    cost = s.cost.kd * float(np.sum(np.linalg.norm(np.diff(out.points, axis=0), axis=1))) \
+        + s.cost.kt * float(out.t[-1] - out.t[0])
+    assert cost == pytest.approx(best, rel=1e-9)

@@ -1,6 +1,5 @@
 # cost: W = 2 finds a path (cost 1486.06) cheaper than the W = 1 search and the exhaustive reference (1488.84): one arrival per (grid point, time index) is not an exact state, so the 'optimum' is not optimal
 # fuzz: {"kind": "cost", "seed": 1, "index": 120, "options": {"refine": false, "weight": null, "time_limit": 5.0, "max_expansions": null, "cli": false, "cli_args": []}}
-# xfail: the search's state identity (one arrival per grid point and time index, the lowest past cost) drops arrivals that lead to cheaper paths; the reference search shares it
 format: 1
 name: fuzz-1-120
 units: ft
