@@ -284,7 +284,7 @@ class Search:
         if not self._ready:
             self._setup()
         out = _search(self, opts, watch, progress, t_start, compile_seconds)
-        if out.stats.get("merged", 0) > 0 and out.status == "no_path" and out.exhausted:
+        if out.exhausted and out.stats["merged"] > 0:
             # eq. 59 dropped arrivals whose own successors were never seen, so running
             # out of states proves nothing: search again keeping every arrival, on what
             # is left of the budget. Its exhaustion is a proof; a limit is a timeout.
@@ -294,21 +294,22 @@ class Search:
                 left = opts.max_expansions - first["expansions"]
                 if left <= 0:
                     return replace(out, status="timeout", exhausted=False, message=(
-                        "the search ran out of states, but keeping one arrival per grid point"
-                        " and time step (eq. 59) had dropped some, which proves nothing; the"
-                        f" expansion limit ({opts.max_expansions}) leaves no room to search"
-                        " again keeping every arrival"))
+                        f"{_NO_PROOF} the expansion limit ({opts.max_expansions}) leaves no"
+                        " room to search again keeping every arrival"))
                 rest = replace(opts, max_expansions=left)
             out = _search(self, rest, watch, progress, time.perf_counter(), 0.0, merge=False,
                           limit_shown=opts.max_expansions)
             out.stats["merged_pass_expansions"] = first["expansions"]
             out.stats["seconds"] += first["seconds"]
             if out.status == "timeout":
-                out = replace(out, message=(
-                    "the search ran out of states, but keeping one arrival per grid point"
-                    " and time step (eq. 59) had dropped some, which proves nothing; the"
-                    " search keeping every arrival then " + out.message))
+                out = replace(out, message=f"{_NO_PROOF} the search keeping every arrival"
+                                           f" then {out.message}")
         return out
+
+
+#: why a search that ran out of states after eq. 59 dropped arrivals is not a no_path
+_NO_PROOF = ("the search ran out of states, but keeping one arrival per grid point and time"
+             " step (eq. 59) had dropped some, which proves nothing;")
 
 
 def _search(setup: Search, opts: SearchOptions, watch: Stopwatch,
