@@ -404,3 +404,18 @@ def test_a_prism_keeps_its_window() -> None:
     inside = np.array([[1500.0, 0.0, 250.0]])
     assert not s.world.points_free(inside, 10.0)[0]
     assert s.world.points_free(inside, 40.0)[0]
+
+
+def test_a_wall_that_closes_the_space_later_is_passed_before_it_appears() -> None:
+    # the same wall, there from 25 s on and for good: the only way is through its place
+    # before then (its face at x = 1450 is 24 s away at the start speed of 60 ft/s, 14.5 s
+    # at full speed), so the vehicle must not dawdle
+    T = 25.0
+    s = load_scenario(tiny(obstacles=[{**WALL, "name": "wall", "active": [T, 1000]}]))
+    for weight in (1.0, 100.0):
+        r = traj4d.plan(s, refine=False, weight=weight, time_limit=120)
+        assert r.status == Status.OK, r.message
+        assert verify(s, r.coarse, kind="coarse").ok
+        _dense_clear(s, r.coarse, s.obstacles[0])
+        # beyond the wall's far face (x = 1550) before it appears
+        assert r.coarse.position_at(np.array([T]))[0, 0] >= 1550.0
