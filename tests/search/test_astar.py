@@ -269,7 +269,10 @@ def test_the_compiled_loop_resumes_exactly_wherever_it_returns(case, monkeypatch
         np.testing.assert_array_equal(getattr(normal, name), getattr(stressed, name))
 
 
-def test_dominated_arrivals_are_skipped_only_without_moving_obstacles():
+def test_dominated_arrivals_are_skipped_only_without_moving_obstacles(monkeypatch):
+    # the relaxed bound's midpoints only: with quarter points this small case is
+    # guided so well that no arrival is ever dominated
+    monkeypatch.setattr("traj4d.search.relaxed.FINE_BUDGET", 0)
     static = load_scenario(TINY_CASES["ellipsoid"])
     out = plan_search(static, SearchOptions(weight=1.0))
     best, _ = uniform_cost(static)

@@ -24,8 +24,9 @@ def _setup(doc):
     return s, space, SuccessorGenerator(s, space)
 
 
-def bellman_ford(s, space, gen) -> np.ndarray:
-    """The same graph's shortest paths, by plain repeated relaxation of every edge."""
+def bellman_ford(s, space, gen, r: int) -> np.ndarray:
+    """The same graph's shortest paths, by plain repeated relaxation of every edge
+    (``r`` samples per edge tested, 0: none)."""
     veh = s.vehicle
     pts = space.all_points()
     free = gen.point_free
@@ -43,9 +44,10 @@ def bellman_ford(s, space, gen) -> np.ndarray:
         q = space.cell_id(ti[ok], tj[ok], tk[ok])
         keep = free[p] & free[q]
         p, q = p[keep], q[keep]
-        if gen.static_world is not None:  # an edge whose midpoint is blocked is no edge
-            mid = 0.5 * (pts[p] + pts[q])
-            keep = gen.static_world.points_free(mid, 0.0)
+        if gen.static_world is not None and r:  # an edge with a blocked sample: no edge
+            keep = np.ones(p.size, bool)
+            for f in range(1, r):
+                keep &= gen.static_world.points_free(pts[p] + f / r * (pts[q] - pts[p]), 0.0)
             p, q = p[keep], q[keep]
         length = gen.length[o]
         t = np.maximum(length / np.maximum(cap[p], cap[q]), gen.dh_abs[o] / veh.climb_rate_max)
@@ -79,7 +81,8 @@ CASES = {
 def test_bucketed_dijkstra_equals_bellman_ford(case):
     s, space, gen = _setup(CASES[case])
     got = relaxed_cost_to_go(s, space, gen)
-    want = bellman_ford(s, space, gen)
+    r, lattice = relaxed.sample_lattice(space, gen, 2, tuple(m + 4 for m in space.shape))
+    want = bellman_ford(s, space, gen, r if lattice is not None else 0)
     assert np.array_equal(np.isinf(got), np.isinf(want))
     fin = np.isfinite(want)
     assert np.allclose(got[fin], want[fin], rtol=1e-8, atol=0)
@@ -119,12 +122,12 @@ def test_the_deadline_stops_it():
     assert relaxed_cost_to_go(s, space, gen, deadline=0.0) is None
 
 
-def test_a_bucket_relaxed_in_slices_gives_the_same_bound(monkeypatch):
+def test_a_bound_computed_a_bucket_per_call_is_the_same_bound(monkeypatch):
     import traj4d.search.relaxed as relaxed
 
     s, space, gen = _setup(CASES["field"])
     whole = relaxed_cost_to_go(s, space, gen)
-    monkeypatch.setattr(relaxed, "CHUNK", 3)
+    monkeypatch.setattr(relaxed, "ROUNDS", 1)
     assert np.array_equal(relaxed_cost_to_go(s, space, gen), whole)
 
 
@@ -138,9 +141,13 @@ def test_the_midpoint_test_raises_the_bound_and_keeps_it_admissible(monkeypatch)
     start = int(space.cell_id(*space.start_index))
     with_mid = relaxed_cost_to_go(s, space, gen)[start]
     monkeypatch.setattr("traj4d.search.relaxed.LATTICE_BUDGET", 0)
+    monkeypatch.setattr("traj4d.search.relaxed.FINE_BUDGET", 0)
     without = relaxed_cost_to_go(s, space, gen)[start]
+    monkeypatch.setattr("traj4d.search.relaxed.FINE_BUDGET", 0)  # midpoints only
+    monkeypatch.setattr("traj4d.search.relaxed.LATTICE_BUDGET", 2_000_000)
+    mid_only = relaxed_cost_to_go(s, space, gen)[start]
     best, _ = uniform_cost(s)
-    assert without < with_mid <= best
+    assert without < mid_only <= with_mid <= best
 
 
 @pytest.mark.parametrize("r", [2, 4])
@@ -163,3 +170,16 @@ def test_lattice_points_tested_near_obstacles_only_equal_the_whole_lattice(seed,
     assert (~want).any()  # the case tests something
     assert np.array_equal(inner, want)
     assert got.sum() == got.size - (~want).sum()  # nothing else is marked blocked
+
+
+def test_the_compiled_dijkstra_has_one_specialization_the_search_loads_first():
+    # the search loads relax_buckets' machine code before its clock starts
+    # (RELAX_TYPES): the bound itself must call it with exactly those types
+    from traj4d.search import core
+
+    s, space, gen = _setup(CASES["margin"])
+    relaxed_cost_to_go(s, space, gen)
+    s2, space2, gen2 = _setup(CASES["field"])  # a speed field: per-point costs
+    relaxed_cost_to_go(s2, space2, gen2)
+    core.prepare(core.relax_buckets, relaxed.RELAX_TYPES)
+    assert len(core.relax_buckets.overloads) == 1

@@ -84,7 +84,7 @@ from ..scenario import Scenario
 from . import core
 from .core import Code, Par, Reg
 from .heuristic import TIME_TO_GO_TYPES, Heuristic
-from .relaxed import relaxed_cost_to_go
+from .relaxed import RELAX_TYPES, relaxed_cost_to_go
 from .space import SearchSpace
 from .successors import NEW_MOVES_TYPES, SuccessorGenerator
 
@@ -276,6 +276,7 @@ class Search:
         compile_seconds = core.prepare(core.heap_push, core.HEAP_PUSH_TYPES)
         compile_seconds += core.prepare(core.time_to_go_many, TIME_TO_GO_TYPES)
         compile_seconds += core.prepare(core.new_moves, NEW_MOVES_TYPES)
+        compile_seconds += core.prepare(core.relax_buckets, RELAX_TYPES)
         # and the exact distances' (geometry/distance_kernels.py: the safety margins)
         for kernel, types in distance_kernels.PREPARE:
             compile_seconds += core.prepare(kernel, types)

@@ -838,3 +838,78 @@ def time_to_go_many(d, vc, v_max, a_max, a_min, vg, mode):
     for i in range(d.size):
         out[i] = time_to_go_one(d[i], vc[i], v_max, a_max, a_min, vg, mode)
     return out
+
+
+# -- the relaxed bound (relaxed.py): Dijkstra backward from the goal, in buckets ------
+@njit(cache=True, error_model="numpy")
+def relax_buckets(h, settled, frontier, state, bucket, step, length, climb_time, inv_cap,
+                  const_cost, kd, kt, delta, lattice_free, lattice, samples, max_rounds):
+    """Up to ``max_rounds`` buckets of relaxed.py's Dijkstra; return True when done.
+
+    ``h``: the tentative cost-to-go per padded grid point; ``settled``: final (or
+    unusable); ``frontier[:state[0]]``: the reached points not yet settled, each
+    once; ``bucket``: scratch of ``frontier``'s size. A round settles every open
+    point within ``delta`` (the cheapest edge) of the lowest, all at once (none of
+    them can improve another), then relaxes each edge ``p -> q = p + step[o]`` into
+    them from an unsettled ``p``: cost ``const_cost[o]`` when given (a constant
+    ``v_max``), else ``kd * L + kt * max(L * min(inv_cap[p], inv_cap[q]), climb)``.
+    With ``lattice_free`` given, an edge whose sample points ``k / samples`` of the
+    way (``(samples - k) * lattice[p] + k * lattice[q]``) are not all free is no edge.
+    The operations are those of a plain bucketed Dijkstra, so the result does not
+    depend on ``max_rounds``."""
+    use_const = const_cost.size > 0
+    use_lattice = lattice_free.size > 0
+    n_front = state[0]
+    for _ in range(max_rounds):
+        if n_front == 0:
+            state[0] = 0
+            return True
+        tau = math.inf
+        arg = -1
+        for i in range(n_front):
+            x = h[frontier[i]]
+            if x < tau:
+                tau, arg = x, i
+        # `<=`: the lowest itself settles even when tau + delta rounds to tau
+        thr = tau + delta if delta > 0 else tau
+        nb, keep = 0, 0
+        for i in range(n_front):
+            p = frontier[i]
+            if (delta > 0 and h[p] <= thr) or i == arg:
+                bucket[nb] = p
+                nb += 1
+                settled[p] = True
+            else:
+                frontier[keep] = p
+                keep += 1
+        n_front = keep
+        for b in range(nb):
+            q = bucket[b]
+            hq = h[q]
+            lq = lattice[q] if use_lattice else 0
+            for o in range(step.size):
+                p = q - step[o]
+                if settled[p]:
+                    continue
+                if use_lattice:
+                    lp = lattice[p]
+                    ok = True
+                    for k in range(1, samples):
+                        if not lattice_free[(samples - k) * lp + k * lq]:
+                            ok = False
+                            break
+                    if not ok:
+                        continue
+                if use_const:
+                    cand = hq + const_cost[o]
+                else:
+                    ln = length[o]
+                    t = max(ln * min(inv_cap[p], inv_cap[q]), climb_time[o])
+                    cand = hq + (kd * ln + kt * t)
+                if cand < h[p]:
+                    if h[p] == math.inf:
+                        frontier[n_front] = p
+                        n_front += 1
+                    h[p] = cand
+    state[0] = n_front
+    return n_front == 0

@@ -16,25 +16,29 @@ because a step flies at constant acceleration between its end speeds, which
 the search clips to ``v_max`` read at the grid points (the start's own speed
 counts at the start), and climbs at no more than ``climb_rate_max`` over its
 real time (PAPER-NOTES 8). Speeds, headings, time and moving obstacles are
-dropped, and segments may cross obstacles but for one test: an edge whose
-midpoint is inside a static obstacle or closer than its margin is removed, since
-the exact segment test refuses that step too. Every search path is therefore a
+dropped, and segments may cross obstacles but for one test: an edge with a
+sample point (its midpoint, or its quarter points) inside a static obstacle or
+closer than its margin is removed, since the exact segment test refuses that
+step too. Every search path is therefore a
 path of this graph at no less cost: the graph's shortest path to the goal is an
 admissible cost-to-go. The search takes the larger of it and eq. 60-79.
 
-The midpoints of all edges lie on the half-spaced lattice of the grid, so one
-point test of that lattice decides every edge; only its points inside some
-obstacle's box grown by its margin are tested (all others are free), and the
-test is skipped when those number over ``LATTICE_BUDGET``. Without it an edge may jump over a
-margin or a thin obstacle between two free grid points, and the bound misses
-the whole detour: on fig. 14 the midpoint test cuts the W = 1 expansions about
-threefold at equal optimal cost.
+The points a k-th r-th of the way along every edge lie on the lattice r times
+finer than the grid, so one point test of that lattice decides every edge; only
+its points inside some obstacle's box grown by its margin are tested (all others
+are free). r is 4 where that lattice has few such points (FINE_BUDGET), else 2,
+and the test is skipped when even the midpoints' lattice has too many
+(LATTICE_BUDGET). Without it an edge may jump over a margin or a thin obstacle
+between two free grid points, and the bound misses the whole detour: on fig. 14
+the midpoint test cuts the W = 1 expansions about threefold at equal optimal
+cost, and with a 100 ft margin the quarter points cut them from 4,549 to 165.
 
 Computed by Dijkstra's algorithm backward from the goal, in buckets: every
 edge costs at least ``delta`` (the cheapest edge), so the grid points whose
 tentative cost lies within ``delta`` of the smallest open one are final
-together, and each bucket relaxes all their edges in one numpy pass
-(``np.minimum.at``). The grid is padded by N unusable points on every side so
+together, and each bucket relaxes all their edges at once (``core.relax_buckets``,
+compiled: about 300 edges per grid point, half a billion on a 120^3 grid, which a
+numpy pass per bucket took 7 s over). The grid is padded by N unusable points on every side so
 that flat index arithmetic never wraps around an edge of the grid.
 """
 
@@ -46,11 +50,16 @@ import time
 import numpy as np
 
 from ..scenario import Scenario
+from .core import relax_buckets
 from .space import SearchSpace
 from .successors import SuccessorGenerator
 
+#: arguments of the types relaxed_cost_to_go passes to core.relax_buckets (core.prepare)
+_I, _F = np.zeros(1, np.int64), np.zeros(1)
+RELAX_TYPES = (_F, np.zeros(1, bool), _I, _I, _I, _I, _F, _F, _F, _F, 1.0, 1.0, 1.0,
+               np.zeros(1, bool), _I, 2, 1)
 SAFETY = 1e-9  # relative: the bound is shaded down so float rounding never overestimates
-CHUNK = 4096  # grid points of a bucket relaxed in one numpy pass
+ROUNDS = 32  # buckets settled between two looks at the clock
 
 
 def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGenerator,
@@ -82,76 +91,69 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
     inv_cap = inv_cap_box.ravel()
     climb_time = gen.dh_abs / veh.climb_rate_max
 
-    def edge_cost(p: np.ndarray, q: np.ndarray, off: np.ndarray) -> np.ndarray:
-        length = gen.length[off]
-        t = np.maximum(length * np.minimum(inv_cap[p], inv_cap[q]), climb_time[off])
-        return kd * length + kt * t
-
     const_cost = None
     if v_const is not None and scenario.start.v <= v_const:
         const_cost = kd * gen.length + kt * np.maximum(gen.length / float(v_const), climb_time)
     v_top = float(1.0 / inv_cap[free].min()) if free.any() else 1.0
     delta = float(np.min(kd * gen.length + kt * np.maximum(gen.length / v_top, climb_time)))
 
-    lattice_free = _lattice_free(space, gen, n, shape, SAMPLES)
-    lattice = _lattice_index(shape, SAMPLES) if lattice_free is not None else None
+    samples, lattice_free = sample_lattice(space, gen, n, shape)
+    lattice = _lattice_index(shape, samples) if lattice_free is not None else None
 
     h = np.full(free.size, np.inf)
     gi, gj, gk = space.goal_index
     goal = ((gi + n) * shape[1] + gj + n) * shape[2] + gk + n
     h[goal] = 0.0
     settled = ~free
-    offsets = np.arange(step.size)
+    frontier = np.empty(free.size, np.int64)  # each point enters once, when first reached
+    frontier[0] = goal
+    state = np.array([1 if free[goal] else 0], np.int64)
+    args = (h, settled, frontier, state, np.empty_like(frontier), step.astype(np.int64),
+            gen.length.astype(float), climb_time.astype(float), inv_cap,
+            const_cost if const_cost is not None else np.zeros(0), float(kd), float(kt), delta,
+            lattice_free if lattice_free is not None else np.zeros(0, bool),
+            lattice if lattice is not None else np.zeros(0, np.int64), samples, ROUNDS)
     while True:
         if time.perf_counter() > deadline:
             return None
-        open_h = np.where(settled, np.inf, h)
-        tau = open_h.min()
-        if not np.isfinite(tau):
+        if relax_buckets(*args):
             break
-        # every open point within delta of the lowest is final (no edge costs less than
-        # delta); `<=` keeps the lowest itself in the bucket when tau + delta rounds to
-        # tau (tau huge against delta), which would otherwise settle nothing, for ever
-        bucket = (np.flatnonzero(open_h <= tau + delta) if delta > 0
-                  else np.array([open_h.argmin()]))
-        settled[bucket] = True
-        # every p with an edge p -> q into the bucket (q = p + step), a slice of the
-        # bucket at a time so that a wide bucket on a large grid stays small in memory
-        for a in range(0, bucket.size, CHUNK):
-            q = bucket[a : a + CHUNK]
-            p = q[:, None] - step[None, :]
-            usable = ~settled[p]
-            if lattice_free is not None and lattice is not None:
-                lp, lq = lattice[p], lattice[q][:, None]
-                for k in range(1, SAMPLES):  # the edge's inner sample points
-                    usable &= lattice_free[(SAMPLES - k) * lp + k * lq]
-            pp = p[usable]
-            if pp.size == 0:
-                continue
-            if const_cost is not None:  # a constant v_max: an edge's cost is its offset's
-                cand = (h[q][:, None] + const_cost[None, :])[usable]
-            else:
-                qq = np.broadcast_to(q[:, None], p.shape)[usable]
-                off = np.broadcast_to(offsets[None, :], p.shape)[usable]
-                cand = h[qq] + edge_cost(pp, qq, off)
-            np.minimum.at(h, pp, cand)
     out = h.reshape(shape)[inner].ravel()
     return out * (1.0 - SAFETY)
 
 
-LATTICE_BUDGET = 2_000_000  # lattice points tested at most (else edges are kept)
-#: an edge is tested at the fractions 1/SAMPLES, ..., (SAMPLES-1)/SAMPLES of its length.
-#: 4 (quarter points) prunes far more around margins (fig14 with margin 100 at W = 1:
-#: 4,549 -> 165 expansions) but tests 8 times the lattice points: 60^3 worlds paid
-#: about 1 s more (60/6/1: 0.98 -> 1.9 s; 60/1000/1: 2.0 -> 2.9 s), so midpoints it is
-SAMPLES = 2
+#: an edge is tested at the fractions 1/r, ..., (r-1)/r of its length, r = 4 (quarter
+#: points) when at most FINE_BUDGET points of that lattice lie near obstacles, else 2
+#: (midpoints) when at most LATTICE_BUDGET do, else not at all. Quarter points prune
+#: far more around margins (fig14 with margin 100 at W = 1: 4,549 -> 165 expansions)
+#: but test 8 times the points: on 60^3 worlds that was about a second more, so they
+#: are kept to the small grids where they cost tens of milliseconds
+FINE_BUDGET = 150_000
+LATTICE_BUDGET = 2_000_000
+
+
+def sample_lattice(space: SearchSpace, gen: SuccessorGenerator, n: int,
+                   shape: tuple[int, int, int]) -> tuple[int, np.ndarray | None]:
+    """The samples per edge r and the r-times finer lattice's free points (flat over the
+    padded grid, :func:`_lattice_free`), or (2, None) when no lattice is tested."""
+    world = gen.static_world
+    if world is None:
+        return 2, None
+    boxes = world.kept_out_boxes()
+    for r, budget in ((4, FINE_BUDGET), (2, LATTICE_BUDGET)):
+        fine = np.array([r * (m - 1) + 1 for m in space.shape])
+        near = _lattice_indices_near(space, boxes, fine, r, budget)
+        if near is not None:
+            return r, _free_lattice(space, world, near, fine, n, shape, r)
+    return 2, None
 
 
 def _lattice_free(space: SearchSpace, gen: SuccessorGenerator, n: int,
-                  shape: tuple[int, int, int], r: int) -> np.ndarray | None:
+                  shape: tuple[int, int, int], r: int,
+                  budget: int = LATTICE_BUDGET) -> np.ndarray | None:
     """Whether each point of the lattice ``r`` times finer than the grid is free (flat
     over the padded grid refined ``r`` times, see :func:`_lattice_index`); None when
-    there are no static obstacles or the lattice points near them are over budget.
+    there are no static obstacles or the lattice points near them are over ``budget``.
 
     Only the lattice points inside some obstacle's box grown by its margin are
     tested: every other point is free, so a city of small buildings tests a few
@@ -160,9 +162,15 @@ def _lattice_free(space: SearchSpace, gen: SuccessorGenerator, n: int,
     if world is None:
         return None
     fine = np.array([r * (m - 1) + 1 for m in space.shape])
-    near = _lattice_indices_near(space, world.kept_out_boxes(), fine, r)
+    near = _lattice_indices_near(space, world.kept_out_boxes(), fine, r, budget)
     if near is None:
         return None
+    return _free_lattice(space, world, near, fine, n, shape, r)
+
+
+def _free_lattice(space: SearchSpace, world, near: np.ndarray, fine: np.ndarray, n: int,
+                  shape: tuple[int, int, int], r: int) -> np.ndarray:
+    """The padded fine lattice's free points, testing only ``near`` (flat fine indices)."""
     free = np.ones(r * np.array(shape), bool)
     if near.size:
         a, b, c = np.unravel_index(near, tuple(fine))
@@ -172,11 +180,11 @@ def _lattice_free(space: SearchSpace, gen: SuccessorGenerator, n: int,
     return free.ravel()
 
 
-def _lattice_indices_near(space: SearchSpace, boxes: np.ndarray, fine: np.ndarray, r: int
-                          ) -> np.ndarray | None:
+def _lattice_indices_near(space: SearchSpace, boxes: np.ndarray, fine: np.ndarray, r: int,
+                          budget: int = LATTICE_BUDGET) -> np.ndarray | None:
     """Flat indices into the fine lattice (shape ``fine``, spacing 1/r of the grid's) of
     its points inside any of ``boxes`` ``(m, 2, 3)`` (world), or None when they number
-    over the budget."""
+    over ``budget``."""
     if boxes.shape[0] == 0:
         return np.zeros(0, np.int64)
     # the boxes' corners in grid index coordinates (the frame turns x, y only)
@@ -187,7 +195,7 @@ def _lattice_indices_near(space: SearchSpace, boxes: np.ndarray, fine: np.ndarra
     lo = np.maximum(np.ceil(r * idx.min(axis=1) - 1e-9), 0).astype(np.int64)
     hi = np.minimum(np.floor(r * idx.max(axis=1) + 1e-9), fine - 1).astype(np.int64)
     counts = np.prod(np.maximum(hi - lo + 1, 0), axis=1)
-    if counts.sum() > LATTICE_BUDGET:
+    if counts.sum() > budget:
         return None
     out = []
     for (l0, l1, l2), (h0, h1, h2) in zip(lo[counts > 0], hi[counts > 0], strict=True):
