@@ -138,33 +138,50 @@ def test_a_per_obstacle_margin_overrides_the_global_one_in_the_search() -> None:
     assert s.world.segments_free_static(*free_at_50)[0]
 
 
-def test_margins_against_random_segments_and_fcl_distances() -> None:
+@pytest.mark.parametrize("screened", [True, False])
+def test_margins_against_random_segments_and_fcl_distances(screened, monkeypatch) -> None:
     # every static answer with a margin agrees with FCL's own distance, away from the
-    # tangency band (relative 1e-6) where floating point may go either way
+    # tangency band (relative 1e-6) where floating point may go either way; whether
+    # the cheap bounds decide first (a point as the segment from it to itself) or the
+    # exact distances decide alone, and with no separate test of the obstacle itself
+    # (cylinders and cones FCL has exactly: a truncated cone is a polygon in FCL)
+    from traj4d.geometry import world as W
+
+    monkeypatch.setattr(W, "SCREEN_ROWS", 0 if screened else 10**9)
     rng = np.random.default_rng(7)
     kinds = {"ellipsoid": (300.0, 120.0, 60.0), "cuboid": (300.0, 120.0, 60.0),
-             "pyramid": (300.0, 200.0, 150.0)}
-    checked = 0
+             "pyramid": (300.0, 200.0, 150.0), "cylinder": (120.0, 120.0, 150.0),
+             "cone": (200.0, 0.0, 150.0)}
+    checked = points = 0
     for kind, dims in kinds.items():
         for _ in range(6):
             m = float(rng.uniform(5, 120))
-            spec = constant_spec(kind, kind, rng.uniform(-50, 50, 3), dims,
-                                 rng.uniform(-np.pi, np.pi, 3))
+            angles = rng.uniform(-np.pi, np.pi, 3)
+            if kind in ("cylinder", "cone"):  # two angles (phi, theta): a disc has no heading
+                angles[2] = 0.0
+            spec = constant_spec("cylinder" if kind == "cone" else kind, kind,
+                                 rng.uniform(-50, 50, 3), dims, angles)
             spec = dataclasses.replace(spec, margin=m)
             world = World([spec])
             prim = traj4d.geometry.motion.obstacle_at(spec)
             obj = prim.to_fcl()
             p0 = rng.uniform(-600, 600, (60, 3))
             p1 = p0 + rng.normal(0, 400, (60, 3))
-            free = world.segments_free_static(p0, p1)
+            q = np.concatenate([p0, 0.4 * p1])  # points: some nearer the obstacle
+            free, at = world.segments_free_static(p0, p1), world.points_free(q)
             for k in range(60):
                 d = fcl.distance(obj, fcl_segment(p0[k], p1[k]), fcl.DistanceRequest(),
                                  fcl.DistanceResult())
-                if abs(d - m) < 1e-4 * m:
-                    continue
-                assert free[k] == (d > m), (kind, d, m)
-                checked += 1
-    assert checked > 900
+                if abs(d - m) >= 1e-4 * m:
+                    assert free[k] == (d > m), (kind, d, m)
+                    checked += 1
+            for k in range(q.shape[0]):
+                dot = fcl.CollisionObject(fcl.Sphere(1e-6), fcl.Transform(q[k]))
+                d = fcl.distance(obj, dot, fcl.DistanceRequest(), fcl.DistanceResult()) + 1e-6
+                if abs(d - m) >= 1e-4 * m:
+                    assert at[k] == (d > m), (kind, d, m)
+                    points += int(d < m)
+    assert checked > 1500 and points > 100
 
 
 # -- moving obstacles: never misses, against dense sampling of the exact distance ----

@@ -106,6 +106,10 @@ CHUNK_ROWS = 256
 CROWDED = 64
 #: (obstacle test rows x batch rows) evaluated densely at once: ~16 MB per temporary
 PAIR_BUDGET = 1 << 21
+#: segments near one kept-out obstacle above which its cheap bounds run before the
+#: exact distances: each bound costs ~40 us a call, an ellipsoid's distance ~2 us a
+#: row, and the bounds decide about three rows in four (bench/margins.py: fig10)
+SCREEN_ROWS = 96
 
 
 def _spatial_chunks(lo: np.ndarray, hi: np.ndarray, size: int | None) -> list[np.ndarray]:
@@ -278,6 +282,9 @@ class World:
         ) if self._static_ids else None
         # a few obstacles: one pass over the whole batch (member slices bound the memory)
         self._chunk_rows = CHUNK_ROWS if len(self._static_ids) > CROWDED else None
+        # per group, its members with a margin (their segments are tested by distance)
+        self._kept_members = {id(g): np.array([self.specs[i].margin > 0 for i in g.ids.tolist()],
+                                              bool) for g in self._groups}
         self._distance_args: dict[int, tuple] = {}
 
     # -- construction ------------------------------------------------------------
@@ -477,6 +484,11 @@ class World:
             if (only is not None and ka.index != only) or not close[ka.index]:
                 continue
             rows = np.flatnonzero(~hit & np.all((pts >= ka.box[0]) & (pts <= ka.box[1]), axis=1))
+            if rows.size > SCREEN_ROWS:  # a point is the segment from it to itself
+                q = pts[rows]
+                sure, undecided = ka.screen(q, q)
+                hit[rows[sure]] = True
+                rows = rows[undecided]
             if rows.size:
                 with np.errstate(all="ignore"):
                     hit[rows[ka.points_within(pts[rows])]] = True
@@ -513,7 +525,9 @@ class World:
         lo_t, hi_t = np.ascontiguousarray(lo.T), np.ascontiguousarray(hi.T)
         with np.errstate(all="ignore"):
             for g in self._groups:
-                near = close[g.ids]
+                # an obstacle with a margin is left to _margins_hit: its exact distance
+                # is 0 on a segment that meets it, so the margin test refuses it anyway
+                near = close[g.ids] & ~self._kept_members[id(g)]
                 if only is not None:
                     near &= g.ids == only
                 if not near.any():
@@ -531,7 +545,7 @@ class World:
                         h = g.segments_hit(p0[rows], p1[rows], np.array([j]))[0]
                         hit[rows[h]] = True
         for i, prim, box in self._static_meshes:
-            if (only is not None and i != only) or not close[i]:
+            if (only is not None and i != only) or not close[i] or self.specs[i].margin > 0:
                 continue
             ov = np.all((lo <= box[1]) & (hi >= box[0]), axis=1)
             if ov.any():
@@ -543,24 +557,43 @@ class World:
     def _margins_hit(self, p0, p1, lo_t, hi_t, close, hit, only) -> None:
         """Mark the segments still free that come closer than a static obstacle's margin.
 
-        The cheap bounds run per obstacle; the exact distances of the undecided pairs
-        run once per kind with per-row parameters (one call, not one per obstacle:
-        the iterative distances cost little per row but much per call)."""
+        The segments' boxes meet the kept-out boxes in one broadcast (pairs within
+        ``PAIR_BUDGET``, else one obstacle at a time); an obstacle's cheap bounds
+        run when more than ``SCREEN_ROWS`` segments reach it (below that their fixed
+        cost exceeds the exact distances they would save); the exact distances of
+        the undecided pairs run once per kind with per-row parameters (one call, not
+        one per obstacle: the iterative distances cost little per row but much per
+        call)."""
+        cands = [ka for ka in self._kept_apart
+                 if close[ka.index] and (only is None or ka.index == only)]
+        if not cands:
+            return
+        free = np.flatnonzero(~hit)
+        if free.size == 0:
+            return
+        lo, hi = lo_t[:, free], hi_t[:, free]
+        if len(cands) * free.size <= PAIR_BUDGET:
+            box = np.stack([ka.box for ka in cands])  # (c, 2, 3), padded as boxes_meeting
+            pad = 1e-9 * (1.0 + np.abs(box).max(axis=(1, 2)))
+            b0, b1 = box[:, 0] - pad[:, None], box[:, 1] + pad[:, None]
+            meet = np.all((lo[None] <= b1[:, :, None]) & (hi[None] >= b0[:, :, None]), axis=1)
+            reach = [free[m] for m in meet]
+        else:
+            reach = [free[boxes_meeting(lo, hi, ka.box)] for ka in cands]
         pending: dict[int, list[tuple[_KeptApart, np.ndarray]]] = {}
-        for ka in self._kept_apart:
-            if (only is not None and ka.index != only) or not close[ka.index]:
-                continue
-            rows = np.flatnonzero(~hit)
-            rows = rows[boxes_meeting(lo_t[:, rows], hi_t[:, rows], ka.box)]
+        for ka, rows in zip(cands, reach, strict=True):
             if rows.size == 0:
                 continue
-            sure, undecided = ka.screen(p0[rows], p1[rows])
-            hit[rows[sure]] = True
-            if undecided.size:
-                # one kind's obstacles at once; meshes' and parts' one by one
-                alone = ka.kind is None or ka.kind.parted
-                key = -1 - ka.index if alone else id(ka.kind)
-                pending.setdefault(key, []).append((ka, rows[undecided]))
+            if rows.size > SCREEN_ROWS:
+                sure, undecided = ka.screen(p0[rows], p1[rows])
+                hit[rows[sure]] = True
+                rows = rows[undecided]
+                if rows.size == 0:
+                    continue
+            # one kind's obstacles at once; meshes' and parts' one by one
+            alone = ka.kind is None or ka.kind.parted
+            key = -1 - ka.index if alone else id(ka.kind)
+            pending.setdefault(key, []).append((ka, rows))
         for group in pending.values():
             rows = np.concatenate([r for _, r in group])
             if len(group) == 1 or group[0][0].kind is None or group[0][0].kind.parted:
