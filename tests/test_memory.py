@@ -63,3 +63,14 @@ def test_command_line_budget(tmp_path: Path) -> None:
     assert p.returncode == 1 and "memory limit" in p.stdout, p.stdout + p.stderr
     p = subprocess.run([*run, "--max-memory", "inf"], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
+
+
+def test_the_record_columns_range_ends_a_search_as_a_timeout(monkeypatch) -> None:
+    # the 32-bit record columns index at most core.MAX_RECORDS arrivals: a search that
+    # would need more stops like one over its memory budget, never wraps around
+    from traj4d.search import core
+
+    monkeypatch.setattr(core, "MAX_RECORDS", 5000)
+    r = traj4d.plan("paper-fig14", refine=False, max_memory=None)
+    assert r.status == Status.TIMEOUT
+    assert "at most 5,000 arrivals" in r.message

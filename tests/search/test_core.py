@@ -95,7 +95,9 @@ def test_the_protocol_enums_number_their_slots_from_zero(enum):
 def test_tables_are_allocated_with_their_declared_dtypes_and_fills():
     recs = core.allocate(core.Records, 5)
     assert recs.g.dtype == np.float64 and recs.flags.dtype == np.uint8
-    assert recs.cell.dtype == np.int64 and (recs.dom_next == -1).all()
+    assert recs.cell.dtype == np.int32 and (recs.dom_next == -1).all()
+    assert recs.heading.dtype == np.int16  # narrow: the records are the memory at scale
+    assert sum(c.dtype.itemsize for c in recs) == 55
     assert (recs.order == 0).all() and all(c.size == 5 for c in recs)
     buf = core.allocate(core.Buffer, 3, filled=False)
     assert buf.free.dtype == np.bool_ and buf.replaced.dtype == np.int64

@@ -183,3 +183,44 @@ def test_the_compiled_dijkstra_has_one_specialization_the_search_loads_first():
     relaxed_cost_to_go(s2, space2, gen2)
     core.prepare(core.relax_buckets, relaxed.RELAX_TYPES)
     assert len(core.relax_buckets.overloads) == 1
+
+
+def test_a_bound_over_the_memory_budget_is_skipped_and_the_optimum_stays(monkeypatch):
+    # the bound's arrays are held against the plan's memory budget: a bound that would
+    # not fit is not computed, and the search finds the same optimum without it
+    from traj4d.options import StopCondition
+
+    def search():
+        watch = StopCondition(max_memory=1 << 40).start()
+        return plan_search(load_scenario(CASES["ellipsoid"]), SearchOptions(weight=1.0),
+                           stopwatch=watch)
+
+    guided = search()
+    monkeypatch.setattr("traj4d.search.astar.bytes_needed", lambda space, gen: 1 << 41)
+    unguided = search()
+    assert "relaxed_bound" not in guided.stats
+    assert unguided.stats["relaxed_bound"] == "skipped: over the memory budget"
+    assert guided.status == unguided.status == "ok"
+    assert unguided.stats["expansions"] > guided.stats["expansions"]
+    s = load_scenario(CASES["ellipsoid"])
+    cost = [s.cost.kd * np.linalg.norm(np.diff(o.points, axis=0), axis=1).sum()
+            + s.cost.kt * o.t[-1] for o in (guided, unguided)]
+    assert cost[0] == pytest.approx(cost[1], rel=1e-9)
+
+
+def test_the_bound_s_memory_estimate_holds_what_it_allocates():
+    # its arrays per grid point, on a grid where they are most of it (the point tests'
+    # temporaries are bounded by the world's PAIR_BUDGET, whatever the grid)
+    import copy
+    import tracemalloc
+
+    doc = copy.deepcopy(CASES["margin"])
+    doc["grid"].update(nx=100, ny=60, nh=40)
+    s, space, gen = _setup(doc)
+
+    gen.point_free  # the grid points' own test, which the search does anyway
+    tracemalloc.start()
+    relaxed_cost_to_go(s, space, gen)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak <= relaxed.bytes_needed(space, gen) * 1.25 + 256 * 1024

@@ -84,7 +84,7 @@ from ..scenario import Scenario
 from . import core
 from .core import Code, Par, Reg
 from .heuristic import TIME_TO_GO_TYPES, Heuristic
-from .relaxed import RELAX_TYPES, relaxed_cost_to_go
+from .relaxed import RELAX_TYPES, bytes_needed, relaxed_cost_to_go
 from .space import SearchSpace
 from .successors import NEW_MOVES_TYPES, SuccessorGenerator
 
@@ -153,9 +153,9 @@ class _Tables:
         self.heap = core.allocate(core.Heap, runs)
         self.runs = core.allocate(core.Runs, runs)
         rows = max(cap // 16, 1)  # a row is a whole grid time axis
-        self.store = core.Store(row_of_cell=np.full(n_cells, -1, np.int64),
-                                slots=np.zeros((rows, nt + 1), np.int64),  # record + 1
-                                dom_head=np.full(rows, -1, np.int64))
+        self.store = core.Store(row_of_cell=np.full(n_cells, -1, np.int32),
+                                slots=np.zeros((rows, nt + 1), np.int32),  # record + 1
+                                dom_head=np.full(rows, -1, np.int32))
         self.buf = core.allocate(core.Buffer, buffer, filled=False)
         self.req = core.allocate(core.Requests, max(PREFETCH_ASTAR, PREFETCH_WEIGHTED))
 
@@ -177,7 +177,7 @@ class _Tables:
         n_rows = int(reg[Reg.NROWS])
         slots, dom_head = self.store.slots, self.store.dom_head
         while n_rows + k > slots.shape[0]:
-            bigger = np.zeros((2 * slots.shape[0], slots.shape[1]), np.int64)
+            bigger = np.zeros((2 * slots.shape[0], slots.shape[1]), slots.dtype)
             bigger[:n_rows] = slots[:n_rows]
             slots = bigger
             dom_head = np.concatenate([dom_head, np.full_like(dom_head, -1)])
@@ -359,7 +359,13 @@ def _search(setup: Search, opts: SearchOptions, watch: Stopwatch,
     # below), where a better bound changes only how fast the optimum is found;
     # weighted states keep eq. 60-79 as their guide, as in the paper
     relaxed = None
-    if min(dyn[:2] if dyn is not None else (opts.weight,)) <= 1:
+    unit = min(dyn[:2] if dyn is not None else (opts.weight,)) <= 1
+    if unit and setup._relaxed is None and watch.memory_reason(bytes_needed(space, gen)):
+        # over the memory budget, the search goes on with eq. 60-79 alone (admissible
+        # too, so the same optimum, found with more expansions)
+        stats["relaxed_bound"] = "skipped: over the memory budget"
+        unit = False
+    if unit:
         relaxed = setup._relaxed_bound(watch.deadline)
         if relaxed is None:
             return finish("timeout", watch.reason() or "stopped by the time limit")
@@ -430,6 +436,9 @@ def _search(setup: Search, opts: SearchOptions, watch: Stopwatch,
             return finish("timeout", f"stopped by the expansion limit ({shown})")
         if code == Code.GROW:
             stop = watch.memory_reason(tables.nbytes())  # growing may double the tables
+            if not stop and reg[Reg.NREC] + reg[Reg.NBUF] > core.MAX_RECORDS:
+                stop = (f"stopped by the table size: the search holds at most"
+                        f" {core.MAX_RECORDS:,} arrivals")
             if stop:
                 return finish("timeout", stop)
             tables.grow(reg)
@@ -518,7 +527,7 @@ def _path(tables: _Tables, rec: int, space: SearchSpace) -> dict:
         "t": recs.t[chain].copy(),
         "points": space.to_world(i, j, k),
         "v": recs.v[chain].copy(),
-        "grid_l": recs.l[chain].copy(),
+        "grid_l": recs.l[chain].astype(np.int64),
     }
 
 

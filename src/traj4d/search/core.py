@@ -157,23 +157,30 @@ IDLE, AWAIT_MOVING, READY = 0, 1, 2
 
 # -- the tables: one NamedTuple of arrays each, a field's dtype and fill beside it --
 I64 = Annotated[np.ndarray, np.int64, 0]
+I32 = Annotated[np.ndarray, np.int32, 0]
 F64 = Annotated[np.ndarray, np.float64, 0.0]
+#: the most records the 32-bit columns can index (record + 1 in ``Store.slots`` too);
+#: the scenario limits keep grid points (MAX_SPATIAL_POINTS), time indices and
+#: offsets (MAX_DEPTH) far below their columns' ranges
+MAX_RECORDS = 2**31 - 2
 
 
 class Records(NamedTuple):
     """One entry per arrival, append-only but for ``flags``; the last two columns hold
-    the runs: each run's records sorted by f, and their f."""
+    the runs: each run's records sorted by f, and their f. The integer columns are as
+    narrow as their ranges allow (55 bytes a record, not 81): at W = 1 on a large grid
+    the records are most of the search's memory."""
 
     g: F64  # past cost
     v: F64  # speed
     t: F64  # real time
-    heading: I64  # arriving offset (-1: the start)
-    parent: I64  # parent record (-1: the start)
-    cell: I64  # grid point
-    l: I64  # grid time index
+    heading: Annotated[np.ndarray, np.int16, 0]  # arriving offset (-1: the start)
+    parent: I32  # parent record (-1: the start)
+    cell: I32  # grid point
+    l: I32  # grid time index
     flags: Annotated[np.ndarray, np.uint8, 0]  # CLOSED | SUPERSEDED | UNIT_WEIGHT
-    dom_next: Annotated[np.ndarray, np.int64, -1]  # next expanded arrival, same grid point
-    order: I64  # records in run order
+    dom_next: Annotated[np.ndarray, np.int32, -1]  # next expanded arrival, same grid point
+    order: I32  # records in run order
     order_f: F64  # their f
 
 
@@ -197,9 +204,9 @@ class Runs(NamedTuple):
 class Store(NamedTuple):
     """The current record of each (grid point, time index), for the grid points reached."""
 
-    row_of_cell: np.ndarray  # (n_cells,) int64: the grid point's row, -1: none yet
-    slots: np.ndarray  # (rows, nt + 1) int64: record + 1 (0: none, so zeros are empty)
-    dom_head: np.ndarray  # (rows,) int64: the last expanded arrival (dominance chains)
+    row_of_cell: np.ndarray  # (n_cells,) int32: the grid point's row, -1: none yet
+    slots: np.ndarray  # (rows, nt + 1) int32: record + 1 (0: none, so zeros are empty)
+    dom_head: np.ndarray  # (rows,) int32: the last expanded arrival (dominance chains)
 
 
 class Static(NamedTuple):

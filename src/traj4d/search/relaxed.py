@@ -130,6 +130,25 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
 #: are kept to the small grids where they cost tens of milliseconds
 FINE_BUDGET = 150_000
 LATTICE_BUDGET = 2_000_000
+FINE_ARRAY = 2**25  # the quarter points' lattice is held whole: at most this many points
+
+
+def bytes_needed(space: SearchSpace, gen: SuccessorGenerator) -> int:
+    """About the most memory :func:`relaxed_cost_to_go` holds at once: per padded grid
+    point its cost, flags, queues and lattice index (41 bytes) and its lattice points
+    (64 or 8 flags), and the indices and coordinates of the lattice points near
+    obstacles (at most LATTICE_BUDGET of them, about 160 bytes each); the point tests'
+    own temporaries are bounded by the world (``geometry.world.PAIR_BUDGET``)."""
+    n = int(max(np.max(np.abs(gen.di)), np.max(np.abs(gen.dj)), np.max(np.abs(gen.dk)), 1))
+    points = math.prod(m + 2 * n for m in space.shape)
+    lattice = 64 if 64 * points <= FINE_ARRAY else 8
+    near = 0
+    if gen.static_world is not None:
+        boxes = gen.static_world.kept_out_boxes()
+        if boxes.shape[0]:
+            fine = np.array([2 * (m - 1) + 1 for m in space.shape])
+            near = int(min(_index_boxes(space, boxes, fine, 2)[2].sum() * 8, LATTICE_BUDGET))
+    return points * (41 + lattice) + 160 * near
 
 
 def sample_lattice(space: SearchSpace, gen: SuccessorGenerator, n: int,
@@ -141,6 +160,8 @@ def sample_lattice(space: SearchSpace, gen: SuccessorGenerator, n: int,
         return 2, None
     boxes = world.kept_out_boxes()
     for r, budget in ((4, FINE_BUDGET), (2, LATTICE_BUDGET)):
+        if r**3 * math.prod(shape) > FINE_ARRAY and r > 2:
+            continue  # the quarter points' lattice of a large grid is too large to hold
         fine = np.array([r * (m - 1) + 1 for m in space.shape])
         near = _lattice_indices_near(space, boxes, fine, r, budget)
         if near is not None:
@@ -187,14 +208,7 @@ def _lattice_indices_near(space: SearchSpace, boxes: np.ndarray, fine: np.ndarra
     over ``budget``."""
     if boxes.shape[0] == 0:
         return np.zeros(0, np.int64)
-    # the boxes' corners in grid index coordinates (the frame turns x, y only)
-    corners = np.stack(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij"), -1).reshape(-1, 3)
-    pts = boxes[:, corners, [0, 1, 2]]  # (m, 8, 3)
-    X, Y = space.frame.xy_to_frame(pts[..., 0], pts[..., 1])
-    idx = np.stack([X / space.dl, Y / space.dd + space.j0, pts[..., 2] / space.dh], -1)
-    lo = np.maximum(np.ceil(r * idx.min(axis=1) - 1e-9), 0).astype(np.int64)
-    hi = np.minimum(np.floor(r * idx.max(axis=1) + 1e-9), fine - 1).astype(np.int64)
-    counts = np.prod(np.maximum(hi - lo + 1, 0), axis=1)
+    lo, hi, counts = _index_boxes(space, boxes, fine, r)
     if counts.sum() > budget:
         return None
     out = []
@@ -203,6 +217,20 @@ def _lattice_indices_near(space: SearchSpace, boxes: np.ndarray, fine: np.ndarra
                               np.arange(l2, h2 + 1), indexing="ij")
         out.append(((a * fine[1] + b) * fine[2] + c).ravel())
     return np.unique(np.concatenate(out)) if out else np.zeros(0, np.int64)
+
+
+def _index_boxes(space: SearchSpace, boxes: np.ndarray, fine: np.ndarray, r: int
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per box ``(m, 2, 3)`` (world), the fine lattice's index box [lo, hi] holding it
+    and how many lattice points that is."""
+    # the boxes' corners in grid index coordinates (the frame turns x, y only)
+    corners = np.stack(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij"), -1).reshape(-1, 3)
+    pts = boxes[:, corners, [0, 1, 2]]  # (m, 8, 3)
+    X, Y = space.frame.xy_to_frame(pts[..., 0], pts[..., 1])
+    idx = np.stack([X / space.dl, Y / space.dd + space.j0, pts[..., 2] / space.dh], -1)
+    lo = np.maximum(np.ceil(r * idx.min(axis=1) - 1e-9), 0).astype(np.int64)
+    hi = np.minimum(np.floor(r * idx.max(axis=1) + 1e-9), fine - 1).astype(np.int64)
+    return lo, hi, np.prod(np.maximum(hi - lo + 1, 0), axis=1)
 
 
 def _lattice_index(shape: tuple[int, int, int], r: int) -> np.ndarray:
