@@ -198,8 +198,8 @@ def test_a_bound_over_the_memory_budget_is_skipped_and_the_optimum_stays(monkeyp
     guided = search()
     monkeypatch.setattr("traj4d.search.astar.bytes_needed", lambda space, gen: 1 << 41)
     unguided = search()
-    assert "relaxed_bound" not in guided.stats
-    assert unguided.stats["relaxed_bound"] == "skipped: over the memory budget"
+    assert "relaxed_skipped" not in guided.stats
+    assert unguided.stats["relaxed_skipped"] == 1
     assert guided.status == unguided.status == "ok"
     assert unguided.stats["expansions"] > guided.stats["expansions"]
     s = load_scenario(CASES["ellipsoid"])
@@ -218,7 +218,7 @@ def test_the_bound_s_memory_estimate_holds_what_it_allocates():
     doc["grid"].update(nx=100, ny=60, nh=40)
     s, space, gen = _setup(doc)
 
-    gen.point_free  # the grid points' own test, which the search does anyway
+    _ = gen.point_free  # the grid points' own test, which the search does anyway
     tracemalloc.start()
     relaxed_cost_to_go(s, space, gen)
     peak = tracemalloc.get_traced_memory()[1]

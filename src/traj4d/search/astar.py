@@ -363,7 +363,7 @@ def _search(setup: Search, opts: SearchOptions, watch: Stopwatch,
     if unit and setup._relaxed is None and watch.memory_reason(bytes_needed(space, gen)):
         # over the memory budget, the search goes on with eq. 60-79 alone (admissible
         # too, so the same optimum, found with more expansions)
-        stats["relaxed_bound"] = "skipped: over the memory budget"
+        stats["relaxed_skipped"] = 1  # over the memory budget
         unit = False
     if unit:
         relaxed = setup._relaxed_bound(watch.deadline)
