@@ -50,7 +50,16 @@ def bellman_ford(s, space, gen, r: int) -> np.ndarray:
                 keep &= gen.static_world.points_free(pts[p] + f / r * (pts[q] - pts[p]), 0.0)
             p, q = p[keep], q[keep]
         length = gen.length[o]
-        t = np.maximum(length / np.maximum(cap[p], cap[q]), gen.dh_abs[o] / veh.climb_rate_max)
+        # the least real time of a step (core.step_time_bound): m dt with m at least
+        # L / (v_max(q) dt), a step clipped to v_min, the step into the goal at its speed
+        t = space.dt * np.maximum(np.ceil(length / (cap[q] * space.dt) - 1e-9), 1) * (1 - 1e-7)
+        vmin = (np.full(q.size, float(veh.v_min.constant)) if veh.v_min.is_constant
+                else np.asarray(veh.v_min.value(*pts[q].T), float))
+        t = np.minimum(t, 2 * length / (cap[p] + vmin))
+        if s.goal.v is not None:
+            t = np.where(q == gen.goal_cell, np.minimum(t, 2 * length / (s.goal.v + cap[p])), t)
+        t = np.maximum.reduce([t, length / np.maximum(cap[p], cap[q]),
+                               np.full(q.size, gen.dh_abs[o] / veh.climb_rate_max)])
         edges.append((p, q, s.cost.kd * length + s.cost.kt * t))
     h = np.full(space.n_cells, np.inf)
     h[gen.goal_cell] = 0.0
@@ -74,6 +83,11 @@ CASES = {
                                "height": 2000}]),
     "random-3": random_scenario(3),
     "random-7": random_scenario(7),
+    "slow-steps": tiny(vehicle={"v_min": 30}, goal={"v": 35}, start={"v": 40},
+                       obstacles=[{"type": "ellipsoid", "center": [1500, 0, 250],
+                                   "semi_axes": [300, 400, 300]}]),
+    "field-slow": tiny(vehicle={"v_max": "50 + 100 * abs(y) / 750", "v_min": "10 + abs(y) / 75"},
+                       start={"v": 40}, goal={"v": 30}),
 }
 
 
@@ -89,6 +103,51 @@ def test_bucketed_dijkstra_equals_bellman_ford(case):
     assert np.all(got[fin] <= want[fin])  # shaded down, never above
 
 
+STEP_CASES = {
+    "constant": tiny(),
+    "slow-steps": CASES["slow-steps"],
+    "field-slow": CASES["field-slow"],
+    "fine-time": tiny(grid={"nt": 400}, vehicle={"v_min": 5}, goal={"v": 12}),
+    "coarse-time": tiny(grid={"nt": 20}, start={"v": 80}),
+}
+
+
+@pytest.mark.parametrize("case", sorted(STEP_CASES))
+def test_no_step_of_the_rule_is_shorter_than_the_step_time_bound(case):
+    # core.step_time_bound claims a least real time for every step from p to q: hold
+    # it to every successor the rule generates from random states (speeds up to the
+    # cap, every heading, every time index), into the goal too
+    from traj4d.search import core
+
+    s, space, gen = _setup(STEP_CASES[case])
+    veh = s.vehicle
+    pts = space.all_points()
+    cap = (np.full(space.n_cells, float(veh.v_max.constant)) if veh.v_max.is_constant
+           else np.asarray(gen.vmax_at, float))
+    vmin = (np.full(space.n_cells, float(veh.v_min.constant)) if veh.v_min.is_constant
+            else np.asarray(veh.v_min.value(*pts.T), float))
+    rng = np.random.default_rng(5)
+    n = 3000
+    cells = rng.integers(0, space.n_cells, n)
+    cells[:200] = gen.goal_cell - gen.cell_step[rng.integers(0, gen.cell_step.size, 200)]
+    cells = cells[(cells >= 0) & (cells < space.n_cells)]
+    k = cells.size
+    vc = rng.uniform(0, 1, k) * cap[cells]
+    heads = rng.integers(-1, gen.heading.size, k)
+    ls = rng.integers(0, space.nt // 2, k)
+    out = gen.expand_many(cells, ls, vc, heads, ls * space.dt)
+    assert len(out) > 1000
+    p, q = cells[out.parent], out.target
+    vg = math.nan if s.goal.v is None else float(s.goal.v)
+    bound = np.array([core.step_time_bound(float(gen.length[o]), float(gen.dh_abs[o])
+                                           / veh.climb_rate_max, 1 / cap[a], 1 / cap[b],
+                                           float(vmin[b]), float(space.dt),
+                                           vg if b == gen.goal_cell else math.nan)
+                      for o, a, b in zip(out.offset, p, q, strict=True)])
+    assert np.all(out.step_time >= bound * (1 - 1e-9)), case
+    assert np.any(out.step_time < bound * 1.01)  # and it is tight for some steps
+
+
 @pytest.mark.parametrize("seed", range(8))
 def test_bound_at_the_start_never_exceeds_the_optimum(seed):
     doc = random_scenario(seed)
@@ -97,6 +156,9 @@ def test_bound_at_the_start_never_exceeds_the_optimum(seed):
         doc["start"]["v"] = 40
     if seed % 3 == 0:
         doc["safety"] = {"margin": 60}
+    if seed % 4 == 1:  # steps clipped to v_min, and the step into the goal at its speed
+        doc["vehicle"]["v_min"] = 25
+        doc["goal"]["v"] = 30
     s, space, gen = _setup(doc)
     h = relaxed_cost_to_go(s, space, gen)
     best, _ = uniform_cost(s)

@@ -848,9 +848,36 @@ def time_to_go_many(d, vc, v_max, a_max, a_min, vg, mode):
 
 
 # -- the relaxed bound (relaxed.py): Dijkstra backward from the goal, in buckets ------
+STEP_SLACK = 1e-7  # relative: a step clipped to v_min may be a rounding shorter than m dt
+
+
+@njit(cache=True, error_model="numpy")
+def step_time_bound(length, climb_time, inv_cap_p, inv_cap_q, vmin_q, dt, vg):
+    """The least real time of any step of ``length`` from p to q (:func:`state_successors`):
+
+    * a step whose speed is not clipped lasts exactly m dt, and one clipped to
+      ``v_max`` longer (it is clipped because 2 L / (m dt) exceeds v_c + v_max); m is
+      at least the shortest physical time over ``dt`` (eq. 48-49), which is at least
+      L / v_max(q): so at least ``dt * max(1, ceil(L / (v_max(q) dt)))``;
+    * a step clipped to ``v_min`` lasts 2 L / (v_c + v_min(q)), v_c at most p's cap;
+    * the step into the goal at its speed ``vg`` (NaN: none) 2 L / (vg + v_c);
+    * and never less than L / max cap nor than the climb over the climb rate.
+
+    With a grid step of a second and cells that a step at ``v_max`` crosses in 0.84 s
+    (fig10 on 120^3), the first bound is a fifth above L / v_max."""
+    cap_p = 1.0 / inv_cap_p
+    k = math.ceil(length * inv_cap_q / dt - TOL)
+    t = dt * max(k, 1.0) * (1.0 - STEP_SLACK)
+    t = min(t, 2.0 * length / (cap_p + vmin_q))
+    if vg == vg:
+        t = min(t, 2.0 * length / (vg + cap_p))
+    return max(t, length * min(inv_cap_p, inv_cap_q), climb_time)
+
+
 @njit(cache=True, error_model="numpy")
 def relax_buckets(h, settled, frontier, state, bucket, step, length, climb_time, inv_cap,
-                  const_cost, kd, kt, delta, lattice_free, lattice, samples, max_rounds):
+                  const_cost, kd, kt, delta, lattice_free, lattice, samples, max_rounds,
+                  dt, vmin_at, vmin, goal, vg, goal_cost):
     """Up to ``max_rounds`` buckets of relaxed.py's Dijkstra; return True when done.
 
     ``h``: the tentative cost-to-go per padded grid point; ``settled``: final (or
@@ -859,7 +886,9 @@ def relax_buckets(h, settled, frontier, state, bucket, step, length, climb_time,
     point within ``delta`` (the cheapest edge) of the lowest, all at once (none of
     them can improve another), then relaxes each edge ``p -> q = p + step[o]`` into
     them from an unsettled ``p``: cost ``const_cost[o]`` when given (a constant
-    ``v_max``), else ``kd * L + kt * max(L * min(inv_cap[p], inv_cap[q]), climb)``.
+    ``v_max``; ``goal_cost[o]`` into the ``goal`` when given), else ``kd * L + kt *``
+    :func:`step_time_bound` with the caps ``1 / inv_cap`` and ``v_min`` (``vmin_at``
+    per point, or ``vmin``).
     With ``lattice_free`` given, an edge whose sample points ``k / samples`` of the
     way (``(samples - k) * lattice[p] + k * lattice[q]``) are not all free is no edge.
     The operations are those of a plain bucketed Dijkstra, so the result does not
@@ -908,10 +937,15 @@ def relax_buckets(h, settled, frontier, state, bucket, step, length, climb_time,
                     if not ok:
                         continue
                 if use_const:
-                    cand = hq + const_cost[o]
+                    if q == goal and goal_cost.size > 0:
+                        cand = hq + goal_cost[o]
+                    else:
+                        cand = hq + const_cost[o]
                 else:
                     ln = length[o]
-                    t = max(ln * min(inv_cap[p], inv_cap[q]), climb_time[o])
+                    vq_min = vmin_at[q] if vmin_at.size > 0 else vmin
+                    t = step_time_bound(ln, climb_time[o], inv_cap[p], inv_cap[q], vq_min, dt,
+                                        vg if q == goal else math.nan)
                     cand = hq + (kd * ln + kt * t)
                 if cand < h[p]:
                     if h[p] == math.inf:

@@ -10,12 +10,19 @@ nodes are the grid points outside every static obstacle, edges are the depth-N
 offsets of eq. 36 that pass eq. 38 (the successor generator's offset table),
 and an edge of length L and climb |dH| costs at least
 
-    kd * L + kt * max(L / max(v_max(p), v_max(q)), |dH| / climb_rate_max)
+    kd * L + kt * max(L / max(v_max(p), v_max(q)), |dH| / climb_rate_max, t_grid)
 
 because a step flies at constant acceleration between its end speeds, which
 the search clips to ``v_max`` read at the grid points (the start's own speed
 counts at the start), and climbs at no more than ``climb_rate_max`` over its
-real time (PAPER-NOTES 8). Speeds, headings, time and moving obstacles are
+real time (PAPER-NOTES 8). ``t_grid`` is what the time grid adds
+(``core.step_time_bound``): a step not clipped to ``v_min`` lasts a whole
+number m of grid steps (eq. 52-53), m at least L / (v_max(q) dt), or longer
+when clipped to ``v_max``; a step clipped to ``v_min`` lasts 2 L / (v_c +
+v_min(q)); the step into the goal at its speed 2 L / (v_g + v_c). Where a cell
+takes 0.84 s at ``v_max`` and the grid step is 1 s (fig10 on a 120^3 grid),
+that is a fifth more than L / v_max, and the W = 1 search expands 288,232
+states instead of 679,470. Speeds, headings, time and moving obstacles are
 dropped, and segments may cross obstacles but for one test: an edge with a
 sample point (its midpoint, or its quarter points) inside a static obstacle or
 closer than its margin is removed, since the exact segment test refuses that
@@ -50,14 +57,14 @@ import time
 import numpy as np
 
 from ..scenario import Scenario
-from .core import relax_buckets
+from .core import relax_buckets, step_time_bound
 from .space import SearchSpace
 from .successors import SuccessorGenerator
 
 #: arguments of the types relaxed_cost_to_go passes to core.relax_buckets (core.prepare)
 _I, _F = np.zeros(1, np.int64), np.zeros(1)
 RELAX_TYPES = (_F, np.zeros(1, bool), _I, _I, _I, _I, _F, _F, _F, _F, 1.0, 1.0, 1.0,
-               np.zeros(1, bool), _I, 2, 1)
+               np.zeros(1, bool), _I, 2, 1, 1.0, _F, 0.0, 1, 1.0, _F)
 SAFETY = 1e-9  # relative: the bound is shaded down so float rounding never overestimates
 ROUNDS = 32  # buckets settled between two looks at the clock
 
@@ -91,9 +98,30 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
     inv_cap = inv_cap_box.ravel()
     climb_time = gen.dh_abs / veh.climb_rate_max
 
-    const_cost = None
-    if v_const is not None and scenario.start.v <= v_const:
-        const_cost = kd * gen.length + kt * np.maximum(gen.length / float(v_const), climb_time)
+    # v_min per point (the step clipped to it is the fastest slow step)
+    vmin_c = veh.v_min.constant
+    vmin_at = np.zeros(0)
+    if vmin_c is None:
+        vmin_box = np.zeros(shape)
+        vmin_box[inner] = np.asarray(gen.vmin_at).reshape(space.shape)
+        vmin_at = vmin_box.ravel()
+    vg = math.nan if scenario.goal.v is None else float(scenario.goal.v)
+    gi, gj, gk = space.goal_index
+    goal = ((gi + n) * shape[1] + gj + n) * shape[2] + gk + n
+    dt = float(space.dt)
+
+    const_cost, goal_cost = None, None
+    if v_const is not None and vmin_c is not None and scenario.start.v <= v_const:
+        inv = 1.0 / max(float(v_const), 1e-12)
+
+        def offset_costs(v_goal: float) -> np.ndarray:
+            t = [step_time_bound(float(ln), float(c), inv, inv, float(vmin_c), dt, v_goal)
+                 for ln, c in zip(gen.length.tolist(), climb_time.tolist(), strict=True)]
+            return kd * gen.length + kt * np.array(t)
+
+        const_cost = offset_costs(math.nan)
+        if not math.isnan(vg):
+            goal_cost = offset_costs(vg)
     v_top = float(1.0 / inv_cap[free].min()) if free.any() else 1.0
     delta = float(np.min(kd * gen.length + kt * np.maximum(gen.length / v_top, climb_time)))
 
@@ -101,8 +129,6 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
     lattice = _lattice_index(shape, samples) if lattice_free is not None else None
 
     h = np.full(free.size, np.inf)
-    gi, gj, gk = space.goal_index
-    goal = ((gi + n) * shape[1] + gj + n) * shape[2] + gk + n
     h[goal] = 0.0
     settled = ~free
     frontier = np.empty(free.size, np.int64)  # each point enters once, when first reached
@@ -112,7 +138,9 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
             gen.length.astype(float), climb_time.astype(float), inv_cap,
             const_cost if const_cost is not None else np.zeros(0), float(kd), float(kt), delta,
             lattice_free if lattice_free is not None else np.zeros(0, bool),
-            lattice if lattice is not None else np.zeros(0, np.int64), samples, ROUNDS)
+            lattice if lattice is not None else np.zeros(0, np.int64), samples, ROUNDS,
+            dt, vmin_at, float(vmin_c or 0.0), int(goal), vg,
+            goal_cost if goal_cost is not None else np.zeros(0))
     while True:
         if time.perf_counter() > deadline:
             return None
