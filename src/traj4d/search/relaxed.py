@@ -38,7 +38,8 @@ and the test is skipped when even the midpoints' lattice has too many
 (LATTICE_BUDGET). Without it an edge may jump over a margin or a thin obstacle
 between two free grid points, and the bound misses the whole detour: on fig. 14
 the midpoint test cuts the W = 1 expansions about threefold at equal optimal
-cost, and with a 100 ft margin the quarter points cut them from 4,549 to 165.
+cost, and with a 100 ft margin the quarter points cut them from 4,549 to 165
+(measured with edges costing L / v_max, before the time grid's bound).
 
 Computed by Dijkstra's algorithm backward from the goal, in buckets: every
 edge costs at least ``delta`` (the cheapest edge), so the grid points whose
@@ -183,17 +184,12 @@ def sample_lattice(space: SearchSpace, gen: SuccessorGenerator, n: int,
                    shape: tuple[int, int, int]) -> tuple[int, np.ndarray | None]:
     """The samples per edge r and the r-times finer lattice's free points (flat over the
     padded grid, :func:`_lattice_free`), or (2, None) when no lattice is tested."""
-    world = gen.static_world
-    if world is None:
-        return 2, None
-    boxes = world.kept_out_boxes()
     for r, budget in ((4, FINE_BUDGET), (2, LATTICE_BUDGET)):
-        if r**3 * math.prod(shape) > FINE_ARRAY and r > 2:
+        if r > 2 and r**3 * math.prod(shape) > FINE_ARRAY:
             continue  # the quarter points' lattice of a large grid is too large to hold
-        fine = np.array([r * (m - 1) + 1 for m in space.shape])
-        near = _lattice_indices_near(space, boxes, fine, r, budget)
-        if near is not None:
-            return r, _free_lattice(space, world, near, fine, n, shape, r)
+        free = _lattice_free(space, gen, n, shape, r, budget)
+        if free is not None:
+            return r, free
     return 2, None
 
 
