@@ -169,7 +169,7 @@ class _Tables:
         k = int(reg[Reg.NBUF])
         # records and heap entries are written before they are read: the new halves
         # stay unwritten (np.empty), and only the part in use is copied
-        self.recs = _doubled(self.recs, int(reg[Reg.NREC]), k)
+        self.recs = _doubled(self.recs, int(reg[Reg.NREC]), k, limit=core.MAX_RECORDS)
         # a run per expansion that pushed; the heap holds at most one entry per run
         n_runs, in_heap = int(reg[Reg.NRUNS]), int(reg[Reg.HEAP])
         self.runs = _doubled(self.runs, n_runs, 1)
@@ -187,13 +187,16 @@ class _Tables:
 _Columns = TypeVar("_Columns", core.Records, core.Heap, core.Runs)
 
 
-def _doubled(arrays: _Columns, used: int, more: int) -> _Columns:
-    """``arrays`` with room for ``more`` beyond ``used``, doubling their size as needed."""
+def _doubled(arrays: _Columns, used: int, more: int, limit: int | None = None) -> _Columns:
+    """``arrays`` with room for ``more`` beyond ``used``, doubling their size as needed
+    (to at most ``limit`` entries, when that is room enough: the caller checks it)."""
     size = arrays[0].size
     if used + more <= size:
         return arrays
     while used + more > size:
         size *= 2
+    if limit is not None and used + more <= limit:
+        size = min(size, limit)
     out = []
     for a in arrays:
         b = np.empty(size, a.dtype)
