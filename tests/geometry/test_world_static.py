@@ -155,3 +155,19 @@ def test_results_are_the_same_without_the_broadphase_and_chunks(seed, monkeypatc
     assert np.array_equal(got_seg, slow.segments_free_static(p0, p1))
     assert np.array_equal(got_pts, slow.points_free(p0))
     assert 0 < got_seg.sum() < got_seg.size
+
+
+def test_boxes_meeting_each_is_boxes_meeting_for_every_box():
+    # the margins' one broadcast decides every pair as the per-box test does, hair included
+    from traj4d.geometry.broadphase import boxes_meeting, boxes_meeting_each
+
+    rng = np.random.default_rng(4)
+    lo = rng.uniform(-100, 100, (500, 3))
+    hi = lo + rng.uniform(0, 30, (500, 3))
+    boxes = np.sort(rng.uniform(-100, 100, (40, 2, 3)), axis=1)
+    boxes[0] = [hi[0] + [0, 0, 1e-12], hi[0] + 5]  # a corner touching within the hair
+    lo_t, hi_t = np.ascontiguousarray(lo.T), np.ascontiguousarray(hi.T)
+    each = boxes_meeting_each(lo_t, hi_t, boxes)
+    for c in range(boxes.shape[0]):
+        assert np.array_equal(np.flatnonzero(each[c]), boxes_meeting(lo_t, hi_t, boxes[c]))
+    assert each[0, 0] and 0 < each.sum() < each.size

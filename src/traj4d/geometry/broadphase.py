@@ -11,10 +11,15 @@ import fcl
 import numpy as np
 
 
+def _hair(boxes: np.ndarray) -> np.ndarray:
+    """How much :func:`boxes_meeting` grows each box ``(..., 2, 3)``: a hair of its size."""
+    return 1e-9 * (1.0 + np.abs(boxes).max(axis=(-2, -1)))
+
+
 def boxes_meeting(lo_t: np.ndarray, hi_t: np.ndarray, box: np.ndarray) -> np.ndarray:
     """Rows whose box [lo, hi] (given per axis, (3, n)) meets ``box`` (2, 3), closed and
     grown by a hair: one axis at a time, each on the survivors of the last."""
-    pad = 1e-9 * (1.0 + float(np.abs(box).max()))
+    pad = float(_hair(box))
     b0, b1 = box[0] - pad, box[1] + pad
     rows = np.flatnonzero((lo_t[0] <= b1[0]) & (hi_t[0] >= b0[0]))
     for a in (1, 2):
@@ -22,6 +27,14 @@ def boxes_meeting(lo_t: np.ndarray, hi_t: np.ndarray, box: np.ndarray) -> np.nda
             break
         rows = rows[(lo_t[a, rows] <= b1[a]) & (hi_t[a, rows] >= b0[a])]
     return rows
+
+
+def boxes_meeting_each(lo_t: np.ndarray, hi_t: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """``(c, n) bool``: whether row n's box (per axis, (3, n)) meets box c of ``boxes``
+    ``(c, 2, 3)``, as :func:`boxes_meeting` decides it, all pairs in one broadcast."""
+    pad = _hair(boxes)[:, None]
+    b0, b1 = boxes[:, 0] - pad, boxes[:, 1] + pad
+    return np.all((lo_t[None] <= b1[:, :, None]) & (hi_t[None] >= b0[:, :, None]), axis=1)
 
 
 class Broadphase:

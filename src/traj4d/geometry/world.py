@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from .broadphase import Broadphase, boxes_meeting
+from .broadphase import Broadphase, boxes_meeting, boxes_meeting_each
 from .clearance import Clearance, measure
 from .distance import mesh_point_distance, mesh_segment_distance
 from .flight import Flight
@@ -573,10 +573,7 @@ class World:
             return
         lo, hi = lo_t[:, free], hi_t[:, free]
         if len(cands) * free.size <= PAIR_BUDGET:
-            box = np.stack([ka.box for ka in cands])  # (c, 2, 3), padded as boxes_meeting
-            pad = 1e-9 * (1.0 + np.abs(box).max(axis=(1, 2)))
-            b0, b1 = box[:, 0] - pad[:, None], box[:, 1] + pad[:, None]
-            meet = np.all((lo[None] <= b1[:, :, None]) & (hi[None] >= b0[:, :, None]), axis=1)
+            meet = boxes_meeting_each(lo, hi, np.stack([ka.box for ka in cands]))
             reach = [free[m] for m in meet]
         else:
             reach = [free[boxes_meeting(lo, hi, ka.box)] for ka in cands]
