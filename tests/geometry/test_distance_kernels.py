@@ -156,6 +156,10 @@ def test_each_kernel_has_one_specialization_the_search_prepares() -> None:
         for call_args in (args, frozen, [np.asarray(a).tolist() for a in args]):
             fns[0](p0.tolist(), p1, *call_args)
             fns[1](np.asfortranarray(p0), *call_args)
+            if fns[0] is dist_mod.ellipsoid_segment_distance:  # and the margin tests
+                for margin in (3, np.full(20, 3.0), [3.0] * 20):
+                    dist_mod.ellipsoid_segment_within(p0.tolist(), p1, margin, *call_args)
+                    dist_mod.ellipsoid_point_within(np.asfortranarray(p0), margin, *call_args)
     for kernel, types in dk.PREPARE:
         assert len(kernel.overloads) == 1, kernel
         (sig,) = kernel.overloads

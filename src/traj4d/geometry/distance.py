@@ -247,6 +247,27 @@ def ellipsoid_segment_distance(p0, p1, center, rot, axes) -> tuple[np.ndarray, n
                                         _per_row(axes, n, 1, "axes"))
 
 
+def ellipsoid_segment_within(p0, p1, margin, center, rot, axes) -> np.ndarray:
+    """``(n,) bool``: :func:`ellipsoid_segment_distance` below ``margin`` (a number or
+    one per segment, each > 0), most rows decided by cheap bounds (the ellipsoids of
+    semi-axes ``a + m`` and ``a (1 + m / min a)``, the box ``a + m``) without it."""
+    a, b = _rows_of(p0), _rows_of(p1)
+    n = a.shape[0]
+    return _kernels().ellipsoid_segment_within(
+        a, b, _per_row(center, n, 1, "center"), _per_row(rot, n, 2, "rot"),
+        _per_row(axes, n, 1, "axes"), _per_row(margin, n, 0, "margin"))
+
+
+def ellipsoid_point_within(points, margin, center, rot, axes) -> np.ndarray:
+    """``(n,) bool``: :func:`ellipsoid_point_distance` below ``margin``, decided as
+    :func:`ellipsoid_segment_within` decides a segment."""
+    pts = _rows_of(points)
+    n = pts.shape[0]
+    return _kernels().ellipsoid_point_within(
+        pts, _per_row(center, n, 1, "center"), _per_row(rot, n, 2, "rot"),
+        _per_row(axes, n, 1, "axes"), _per_row(margin, n, 0, "margin"))
+
+
 def _numpy_ellipsoid_segment_distance(p0, p1, center, rot, axes
                                       ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`ellipsoid_segment_distance` in numpy (the reference)."""

@@ -240,6 +240,40 @@ def _ellipsoid_line(x0, x1, x2, d0, d1, d2, dl2, e0, e1, e2):
 
 
 @njit(cache=True, error_model="numpy")
+def _ellipsoid_segment_local(x00, x01, x02, x10, x11, x12, d0, d1, d2, e0, e1, e2):
+    """One row of :func:`ellipsoid_segment` in the principal frame: from ``x0`` to
+    ``x1`` (``d``: the rotated ``p1 - p0``), squared semi-axes ``e``; ``(dist, alpha)``."""
+    # the scaled quadratic: its minimum over [0, 1] tells whether the segment meets
+    s0, s1, s2 = math.sqrt(e0), math.sqrt(e1), math.sqrt(e2)
+    q0, q1, q2 = x00 / s0, x01 / s1, x02 / s2
+    dq0, dq1, dq2 = d0 / s0, d1 / s1, d2 / s2
+    dd = dq0 * dq0 + dq1 * dq1 + dq2 * dq2
+    qd = q0 * dq0 + q1 * dq1 + q2 * dq2
+    aq = _clip01(-qd / dd if dd > 0 else 0.0)
+    h0, h1, h2 = q0 + aq * dq0, q1 + aq * dq1, q2 + aq * dq2
+    if h0 * h0 + h1 * h1 + h2 * h2 <= 1.0:
+        return 0.0, aq
+    f0 = _ellipsoid_local(x00, x01, x02, e0, e1, e2)
+    f1 = _ellipsoid_local(x10, x11, x12, e0, e1, e2)
+    best = _min(f0, f1)
+    a = 1.0 if f1 < f0 else 0.0
+    dl2 = d0 * d0 + d1 * d1 + d2 * d2
+    if dl2 > 0:
+        line_d, line_a, meets = _ellipsoid_line(x00, x01, x02, d0, d1, d2, dl2,
+                                                e0, e1, e2)
+        if meets:
+            # the line meets the ellipsoid (or is within rounding of it): try the
+            # segment's most-inside point too
+            fq = _ellipsoid_local(x00 + aq * d0, x01 + aq * d1, x02 + aq * d2,
+                                  e0, e1, e2)
+            if fq < best:
+                best, a = fq, aq
+        elif line_a >= 0.0 and line_a <= 1.0 and line_d < best:
+            best, a = line_d, line_a
+    return best, a
+
+
+@njit(cache=True, error_model="numpy")
 def ellipsoid_segment(p0, p1, center, rot, axes):
     """``distance.ellipsoid_segment_distance``: ``(dist, alpha)``, arguments as
     :func:`ellipsoid_point`."""
@@ -255,38 +289,111 @@ def ellipsoid_segment(p0, p1, center, rot, axes):
         e0 = axes[ja, 0] * axes[ja, 0]
         e1 = axes[ja, 1] * axes[ja, 1]
         e2 = axes[ja, 2] * axes[ja, 2]
-        # the scaled quadratic: its minimum over [0, 1] tells whether the segment meets
-        s0, s1, s2 = math.sqrt(e0), math.sqrt(e1), math.sqrt(e2)
-        q0, q1, q2 = x00 / s0, x01 / s1, x02 / s2
-        dq0, dq1, dq2 = d0 / s0, d1 / s1, d2 / s2
-        dd = dq0 * dq0 + dq1 * dq1 + dq2 * dq2
-        qd = q0 * dq0 + q1 * dq1 + q2 * dq2
-        aq = _clip01(-qd / dd if dd > 0 else 0.0)
-        h0, h1, h2 = q0 + aq * dq0, q1 + aq * dq1, q2 + aq * dq2
-        if h0 * h0 + h1 * h1 + h2 * h2 <= 1.0:
-            dist[i] = 0.0
-            alpha[i] = aq
-            continue
-        f0 = _ellipsoid_local(x00, x01, x02, e0, e1, e2)
-        f1 = _ellipsoid_local(x10, x11, x12, e0, e1, e2)
-        best = _min(f0, f1)
-        a = 1.0 if f1 < f0 else 0.0
-        dl2 = d0 * d0 + d1 * d1 + d2 * d2
-        if dl2 > 0:
-            line_d, line_a, meets = _ellipsoid_line(x00, x01, x02, d0, d1, d2, dl2,
-                                                    e0, e1, e2)
-            if meets:
-                # the line meets the ellipsoid (or is within rounding of it): try the
-                # segment's most-inside point too
-                fq = _ellipsoid_local(x00 + aq * d0, x01 + aq * d1, x02 + aq * d2,
-                                      e0, e1, e2)
-                if fq < best:
-                    best, a = fq, aq
-            elif line_a >= 0.0 and line_a <= 1.0 and line_d < best:
-                best, a = line_d, line_a
-        dist[i] = best
-        alpha[i] = a
+        dist[i], alpha[i] = _ellipsoid_segment_local(x00, x01, x02, x10, x11, x12, d0, d1, d2,
+                                                     e0, e1, e2)
     return dist, alpha
+
+
+# -- an ellipsoid's margin, decided -----------------------------------------------
+#: relative slack of the cheap margin bounds: a bound decides a row only when it holds
+#: by more than this, and the exact distance decides the rest (a segment at exactly
+#: the margin, which a bound would decide within rounding, among them)
+BOUND_HAIR = 1e-9
+
+
+@njit(cache=True, error_model="numpy")
+def _segment_min_norm2(x0, x1, x2, d0, d1, d2, k0, k1, k2):
+    """The least of ``|(x + alpha d) / k|^2`` over alpha in [0, 1]."""
+    q0, q1, q2 = x0 / k0, x1 / k1, x2 / k2
+    dq0, dq1, dq2 = d0 / k0, d1 / k1, d2 / k2
+    dd = dq0 * dq0 + dq1 * dq1 + dq2 * dq2
+    a = _clip01(-(q0 * dq0 + q1 * dq1 + q2 * dq2) / dd if dd > 0 else 0.0)
+    h0, h1, h2 = q0 + a * dq0, q1 + a * dq1, q2 + a * dq2
+    return h0 * h0 + h1 * h1 + h2 * h2
+
+
+@njit(cache=True, error_model="numpy")
+def _misses_box(x0, x1, x2, d0, d1, d2, k0, k1, k2):
+    """Whether the segment from ``x`` along ``d`` misses the box ``|x_i| <= k_i`` (grown
+    by BOUND_HAIR) for sure."""
+    lo, hi = 0.0, 1.0
+    for x, d, k in ((x0, d0, k0), (x1, d1, k1), (x2, d2, k2)):
+        k = k * (1.0 + BOUND_HAIR) + BOUND_HAIR
+        if d == 0.0:
+            if abs(x) > k:
+                return True
+            continue
+        t1, t2 = (-k - x) / d, (k - x) / d
+        if t1 > t2:
+            t1, t2 = t2, t1
+        lo = _max(lo, t1)
+        hi = _min(hi, t2)
+        if lo > hi:
+            return True
+    return False
+
+
+@njit(cache=True, error_model="numpy")
+def _ellipsoid_bounds(x0, x1, x2, d0, d1, d2, a0, a1, a2, m):
+    """Whether the segment from principal-frame ``x`` along ``d`` comes closer than
+    ``m > 0`` to the ellipsoid of semi-axes ``a``, where a cheap bound tells: 1 yes,
+    0 no, -1 not told. The ellipsoid grown by ``m`` lies between the ellipsoid of
+    semi-axes ``a + m`` (its support is at most the grown one's) and both the box of
+    half-sizes ``a + m`` and the ellipsoid scaled by ``1 + m / min(a)``: a segment
+    that clearly enters the first comes too close, one that clearly misses either of
+    the others does not."""
+    g0, g1, g2 = a0 + m, a1 + m, a2 + m
+    if _segment_min_norm2(x0, x1, x2, d0, d1, d2, g0, g1, g2) < 1.0 - BOUND_HAIR:
+        return 1
+    if _misses_box(x0, x1, x2, d0, d1, d2, g0, g1, g2):
+        return 0
+    s = 1.0 + m / _min(_min(a0, a1), a2)
+    if _segment_min_norm2(x0, x1, x2, d0, d1, d2, s * a0, s * a1, s * a2) > 1.0 + BOUND_HAIR:
+        return 0
+    return -1
+
+
+@njit(cache=True, error_model="numpy")
+def ellipsoid_segment_within(p0, p1, center, rot, axes, margin):
+    """``(n,) bool``: ``ellipsoid_segment(...)[0] < margin`` (``margin (1|n,)``, each
+    > 0), most rows decided by :func:`_ellipsoid_bounds` instead of the distance."""
+    n = p0.shape[0]
+    out = np.empty(n, np.bool_)
+    for i in range(n):
+        jc, jr, ja = _row(i, center.shape[0]), _row(i, rot.shape[0]), _row(i, axes.shape[0])
+        m = margin[_row(i, margin.shape[0])]
+        x00, x01, x02 = _local(p0, i, center, rot, jc, jr)
+        x10, x11, x12 = _local(p1, i, center, rot, jc, jr)
+        d0, d1, d2 = _rotate(rot, jr, p1[i, 0] - p0[i, 0], p1[i, 1] - p0[i, 1],
+                             p1[i, 2] - p0[i, 2])
+        a0, a1, a2 = axes[ja, 0], axes[ja, 1], axes[ja, 2]
+        told = _ellipsoid_bounds(x00, x01, x02, d0, d1, d2, a0, a1, a2, m)
+        if told >= 0:
+            out[i] = told == 1
+            continue
+        dist, _ = _ellipsoid_segment_local(x00, x01, x02, x10, x11, x12, d0, d1, d2,
+                                           a0 * a0, a1 * a1, a2 * a2)
+        out[i] = dist < m
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def ellipsoid_point_within(points, center, rot, axes, margin):
+    """``(n,) bool``: ``ellipsoid_point(...) < margin``, the bounds of
+    :func:`ellipsoid_segment_within` first (a point is a segment of length 0)."""
+    n = points.shape[0]
+    out = np.empty(n, np.bool_)
+    for i in range(n):
+        jc, jr, ja = _row(i, center.shape[0]), _row(i, rot.shape[0]), _row(i, axes.shape[0])
+        m = margin[_row(i, margin.shape[0])]
+        x0, x1, x2 = _local(points, i, center, rot, jc, jr)
+        a0, a1, a2 = axes[ja, 0], axes[ja, 1], axes[ja, 2]
+        told = _ellipsoid_bounds(x0, x1, x2, 0.0, 0.0, 0.0, a0, a1, a2, m)
+        if told >= 0:
+            out[i] = told == 1
+            continue
+        out[i] = _ellipsoid_local(x0, x1, x2, a0 * a0, a1 * a1, a2 * a2) < m
+    return out
 
 
 # -- truncated cone --------------------------------------------------------------
@@ -652,6 +759,8 @@ _R = np.eye(3)[None].copy()
 PREPARE = (
     (ellipsoid_point, (_P, _P, _R, _P)),
     (ellipsoid_segment, (_P, _P, _P, _R, _P)),
+    (ellipsoid_point_within, (_P, _P, _R, _P, np.ones(1))),
+    (ellipsoid_segment_within, (_P, _P, _P, _R, _P, np.ones(1))),
     (cone_point, (_P, _P, _R, _P)),
     (cone_segment, (_P, _P, _P, _R, _P)),
     (polytope_point, (_P, _P, _R, np.zeros((1, 6, 3)), np.zeros((1, 6)))),

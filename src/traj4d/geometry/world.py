@@ -195,15 +195,21 @@ class _KeptApart:
                 rows = rows[~sure]
         return out, rows
 
-    def segment_distances(self, p0: np.ndarray, p1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    @property
+    def screened(self) -> bool:
+        """Whether :meth:`screen` should run before the exact tests on many rows (not
+        when the kind's own margin test starts with its bounds)."""
+        return self.kind is None or not self.kind.bounds_within
+
+    def segments_within(self, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
         if self.kind is None:
-            return mesh_segment_distance(p0, p1, self.args)
-        return self.kind.segment_distance(p0, p1, *self.args)
+            return mesh_segment_distance(p0, p1, self.args)[0] < self.margin
+        return self.kind.segments_within(p0, p1, np.array([self.margin]), *self.args)
 
     def points_within(self, pts: np.ndarray) -> np.ndarray:
         if self.kind is None:
             return mesh_point_distance(pts, self.args) < self.margin
-        return self.kind.point_distance(pts, *self.args) < self.margin
+        return self.kind.points_within(pts, np.array([self.margin]), *self.args)
 
 
 class _Windowed:
@@ -484,7 +490,7 @@ class World:
             if (only is not None and ka.index != only) or not close[ka.index]:
                 continue
             rows = np.flatnonzero(~hit & np.all((pts >= ka.box[0]) & (pts <= ka.box[1]), axis=1))
-            if rows.size > SCREEN_ROWS:  # a point is the segment from it to itself
+            if rows.size > SCREEN_ROWS and ka.screened:  # a point: the segment to itself
                 q = pts[rows]
                 sure, undecided = ka.screen(q, q)
                 hit[rows[sure]] = True
@@ -581,7 +587,7 @@ class World:
         for ka, rows in zip(cands, reach, strict=True):
             if rows.size == 0:
                 continue
-            if rows.size > SCREEN_ROWS:
+            if rows.size > SCREEN_ROWS and ka.screened:
                 sure, undecided = ka.screen(p0[rows], p1[rows])
                 hit[rows[sure]] = True
                 rows = rows[undecided]
@@ -595,14 +601,14 @@ class World:
             rows = np.concatenate([r for _, r in group])
             if len(group) == 1 or group[0][0].kind is None or group[0][0].kind.parted:
                 for ka, r in group:
-                    hit[r[ka.segment_distances(p0[r], p1[r])[0] < ka.margin]] = True
+                    hit[r[ka.segments_within(p0[r], p1[r])]] = True
                 continue
             member = np.concatenate([np.full(r.size, j) for j, (_, r) in enumerate(group)])
             args = _per_row([ka.args for ka, _ in group], member)
             margin = np.array([ka.margin for ka, _ in group])[member]
             with np.errstate(all="ignore"):
-                d = group[0][0].kind.segment_distance(p0[rows], p1[rows], *args)[0]
-            hit[rows[d < margin]] = True
+                hit[rows[group[0][0].kind.segments_within(p0[rows], p1[rows], margin,
+                                                          *args)]] = True
 
     # -- moving segments --------------------------------------------------------
     def segments_free(self, p0: np.ndarray, p1: np.ndarray, t0, t1, v0, v1) -> np.ndarray:

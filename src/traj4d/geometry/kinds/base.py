@@ -144,6 +144,21 @@ class ObstacleKind:
         """Exact distance from each point to the closed shape (0 inside)."""
         raise NotImplementedError
 
+    #: :meth:`segments_within` and :meth:`points_within` decide most rows by cheap
+    #: bounds in compiled code (no :meth:`margin_bounds` screen is needed before them)
+    bounds_within: ClassVar[bool] = False
+
+    def segments_within(self, p0: np.ndarray, p1: np.ndarray, margin: np.ndarray,
+                        *args: Any) -> np.ndarray:
+        """``(n,) bool``: the segment comes closer than ``margin`` (``(1,)`` or ``(n,)``)
+        to the shape: its exact distance is below the margin."""
+        return self.segment_distance(p0, p1, *args)[0] < margin
+
+    def points_within(self, points: np.ndarray, margin: np.ndarray, *args: Any
+                      ) -> np.ndarray:
+        """``(n,) bool``: the point is closer than ``margin`` to the shape."""
+        return self.point_distance(points, *args) < margin
+
     def inflate(self, args: tuple, delta: np.ndarray) -> tuple:
         """Arguments of a shape holding every point within ``delta`` of this one."""
         raise NotImplementedError

@@ -7,7 +7,12 @@ import math
 import numpy as np
 
 from .. import primitives as P
-from ..distance import ellipsoid_point_distance, ellipsoid_segment_distance
+from ..distance import (
+    ellipsoid_point_distance,
+    ellipsoid_point_within,
+    ellipsoid_segment_distance,
+    ellipsoid_segment_within,
+)
 from ..kernels import (
     CUBOID_NORMALS,
     ellipsoid_contains,
@@ -55,6 +60,14 @@ class EllipsoidKind(ObstacleKind):
 
     def point_distance(self, points, *args):
         return ellipsoid_point_distance(points, *args)
+
+    bounds_within = True
+
+    def segments_within(self, p0, p1, margin, *args):
+        return ellipsoid_segment_within(p0, p1, margin, *args)
+
+    def points_within(self, points, margin, *args):
+        return ellipsoid_point_within(points, margin, *args)
 
     def inflate(self, args, delta):
         return (args[0], args[1], ellipsoid_inflate(args[2], delta))
