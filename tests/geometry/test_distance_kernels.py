@@ -33,6 +33,10 @@ REFERENCE = {
     dist_mod.polytope_segment_distance: dist_mod._numpy_polytope_segment_distance,
     dist_mod.polytope_point_distance: dist_mod._numpy_polytope_point_distance,
 }
+WITHIN = {dist_mod.ellipsoid_segment_distance: (dist_mod.ellipsoid_segment_within,
+                                                dist_mod.ellipsoid_point_within),
+          dist_mod.cone_segment_distance: (dist_mod.cone_segment_within,
+                                           dist_mod.cone_point_within)}
 TOL = 1e-12
 ALPHA_TOL = 1e-10  # alpha: a closest point's parameter, as conditioned as the minimum
 
@@ -156,10 +160,10 @@ def test_each_kernel_has_one_specialization_the_search_prepares() -> None:
         for call_args in (args, frozen, [np.asarray(a).tolist() for a in args]):
             fns[0](p0.tolist(), p1, *call_args)
             fns[1](np.asfortranarray(p0), *call_args)
-            if fns[0] is dist_mod.ellipsoid_segment_distance:  # and the margin tests
-                for margin in (3, np.full(20, 3.0), [3.0] * 20):
-                    dist_mod.ellipsoid_segment_within(p0.tolist(), p1, margin, *call_args)
-                    dist_mod.ellipsoid_point_within(np.asfortranarray(p0), margin, *call_args)
+            within = WITHIN.get(fns[0])  # and the margin tests
+            for margin in (3, np.full(20, 3.0), [3.0] * 20) if within else ():
+                within[0](p0.tolist(), p1, margin, *call_args)
+                within[1](np.asfortranarray(p0), margin, *call_args)
     for kernel, types in dk.PREPARE:
         assert len(kernel.overloads) == 1, kernel
         (sig,) = kernel.overloads

@@ -1,11 +1,12 @@
-"""An ellipsoid's margin test with its cheap bounds (distance_kernels.*_within).
+"""The margin tests with cheap bounds (distance_kernels.*_within): ellipsoids, cones.
 
-``ellipsoid_segment_within`` and ``ellipsoid_point_within`` decide most rows by
-three bounds of the ellipsoid grown by the margin and leave the rest to the exact
-distance. They must say exactly what the exact distance says, ``distance <
-margin``: on random segments around ellipsoids round and flat, on segments
-tangent to the grown surface at the margin and a hair either side of it (where
-the bounds would decide within rounding, so they must not), and on points.
+``ellipsoid_segment_within`` and the others decide most rows by bounds of the
+shape grown by the margin and leave the rest to the exact distance. They must say
+exactly what the exact distance says, ``distance < margin``: on random segments
+and points around round and flat ellipsoids, cylinders, cones and frustums; with
+each row's margin set to its own exact distance and a hair either side (where a
+bound would decide within rounding, so it must not); and, for ellipsoids, on
+segments built tangent to the grown surface.
 """
 
 from __future__ import annotations
@@ -17,7 +18,52 @@ from traj4d.geometry import distance as dist_mod
 from traj4d.geometry import distance_kernels as dk
 from traj4d.geometry.primitives import Ellipsoid
 
-from .conftest import random_angles, random_segments
+from .conftest import random_angles, random_primitive, random_segments
+from .test_distance import _kernel_args
+from .test_distance_kernels import WITHIN
+
+SHAPES = ["ellipsoid", "flat_ellipsoid", "cylinder", "cone", "inverted_cone", "frustum"]
+
+
+def _shape(name: str, rng: np.random.Generator):
+    if name.endswith("ellipsoid"):
+        return _ellipsoid(rng, flat=name == "flat_ellipsoid")
+    return random_primitive(name, rng)
+
+
+def _kernels(prim):
+    (seg, pt), args = _kernel_args(prim)
+    return seg, pt, *WITHIN[seg], args
+
+
+@pytest.mark.parametrize("name", SHAPES)
+def test_within_says_what_the_exact_distance_says(name: str) -> None:
+    rng = np.random.default_rng(sum(map(ord, name)))
+    decided = total = 0
+    for _ in range(20):
+        prim = _shape(name, rng)
+        seg, pt, seg_within, pt_within, args = _kernels(prim)
+        p0, p1 = random_segments(prim, 600, rng)
+        d = seg(p0, p1, *args)[0]
+        dp = pt(p0, *args)
+        for margin in (0.5, 10.0, 150.0):
+            np.testing.assert_array_equal(seg_within(p0, p1, margin, *args), d < margin)
+            np.testing.assert_array_equal(pt_within(p0, margin, *args), dp < margin)
+        # each row's margin its own distance, and a hair either side
+        far = d > 0
+        for scale, expect in ((1.0, False), (1.0 + 1e-7, True), (1.0 - 1e-7, False)):
+            m = d[far] * scale
+            np.testing.assert_array_equal(seg_within(p0[far], p1[far], m, *args),
+                                          np.full(m.size, expect))
+        far = dp > 0
+        for scale, expect in ((1.0, False), (1.0 + 1e-7, True), (1.0 - 1e-7, False)):
+            m = dp[far] * scale
+            np.testing.assert_array_equal(pt_within(p0[far], m, *args), np.full(m.size, expect))
+        if name.endswith("ellipsoid"):
+            total += p0.shape[0]
+            decided += int(np.count_nonzero(_told(p0, p1, args, 10.0) >= 0))
+    if name.endswith("ellipsoid"):  # what makes the test cheap: most rows skip the distance
+        assert decided > 0.6 * total
 
 
 def _ellipsoid(rng: np.random.Generator, flat: bool) -> Ellipsoid:
@@ -54,28 +100,6 @@ def _tangent_segments(e: Ellipsoid, margin: float, offset: np.ndarray,
     return lo @ to_world.T + c, hi @ to_world.T + c, q @ to_world.T + c
 
 
-@pytest.mark.parametrize("flat", [False, True])
-def test_segments_within_say_what_the_exact_distance_says(flat: bool) -> None:
-    rng = np.random.default_rng(11 + flat)
-    decided_by_bounds = 0
-    total = 0
-    for _ in range(20):
-        e = _ellipsoid(rng, flat)
-        args = _args(e)
-        p0, p1 = random_segments(e, 600, rng)
-        for margin in (0.5, 10.0, 150.0):
-            d = dist_mod.ellipsoid_segment_distance(p0, p1, *args)[0]
-            got = dist_mod.ellipsoid_segment_within(p0, p1, margin, *args)
-            np.testing.assert_array_equal(got, d < margin)
-            per_row = rng.uniform(0.1, 200.0, p0.shape[0])
-            np.testing.assert_array_equal(
-                dist_mod.ellipsoid_segment_within(p0, p1, per_row, *args), d < per_row)
-            total += p0.shape[0]
-            decided_by_bounds += int(np.count_nonzero(_told(p0, p1, args, margin) >= 0))
-    # the bounds are what makes the test cheap: most random rows never need the distance
-    assert decided_by_bounds > 0.6 * total
-
-
 def _told(p0, p1, args, margin) -> np.ndarray:
     """What the bounds alone say per row (1, 0, -1: left to the distance)."""
     center, rot, axes = args
@@ -108,19 +132,3 @@ def test_a_segment_at_the_margin_is_allowed_and_one_a_hair_inside_is_not(flat: b
         np.testing.assert_array_equal(
             dist_mod.ellipsoid_segment_within(p0, p1, margin, *args), d < margin)
         assert np.all(_told(p0, p1, args, margin) == -1)
-
-
-@pytest.mark.parametrize("flat", [False, True])
-def test_points_within_say_what_the_exact_distance_says(flat: bool) -> None:
-    rng = np.random.default_rng(31 + flat)
-    for _ in range(20):
-        e = _ellipsoid(rng, flat)
-        args = _args(e)
-        pts, _ = random_segments(e, 600, rng)
-        margin = float(rng.uniform(0.5, 150.0))
-        hair = 1e-6 * max(margin, max(e.semi_axes))
-        _, _, near = _tangent_segments(e, margin, rng.choice([-hair, 0.0, hair], 300), rng)
-        pts = np.concatenate([pts, near])
-        d = dist_mod.ellipsoid_point_distance(pts, *args)
-        np.testing.assert_array_equal(dist_mod.ellipsoid_point_within(pts, margin, *args),
-                                      d < margin)

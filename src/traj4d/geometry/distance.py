@@ -619,6 +619,27 @@ def cone_point_distance(points, base, rot, r_bottom, r_top, height) -> np.ndarra
                                  _cone_dims(r_bottom, r_top, height, n))
 
 
+def cone_point_within(points, margin, base, rot, r_bottom, r_top, height) -> np.ndarray:
+    """``(n,) bool``: :func:`cone_point_distance` below ``margin`` (a number or one per
+    point, each > 0), most points decided by the cone's box grown by the margin and the
+    slab with both radii grown by it."""
+    pts = _rows_of(points)
+    n = pts.shape[0]
+    return _kernels().cone_point_within(
+        pts, _per_row(base, n, 1, "base"), _per_row(rot, n, 2, "rot"),
+        _cone_dims(r_bottom, r_top, height, n), _per_row(margin, n, 0, "margin"))
+
+
+def cone_segment_within(p0, p1, margin, base, rot, r_bottom, r_top, height) -> np.ndarray:
+    """``(n,) bool``: :func:`cone_segment_distance` below ``margin``, decided as
+    :func:`cone_point_within` decides a point."""
+    a, b = _rows_of(p0), _rows_of(p1)
+    n = a.shape[0]
+    return _kernels().cone_segment_within(
+        a, b, _per_row(base, n, 1, "base"), _per_row(rot, n, 2, "rot"),
+        _cone_dims(r_bottom, r_top, height, n), _per_row(margin, n, 0, "margin"))
+
+
 def _numpy_cone_point_distance(points, base, rot, r_bottom, r_top, height) -> np.ndarray:
     """:func:`cone_point_distance` in numpy (the reference)."""
     return _by_rows(_cone_point, (points,), (base, rot, r_bottom, r_top, height),

@@ -478,6 +478,32 @@ def _cone_deepest(px, py, ph, dx, dy, dh, rb, rt, L):
 
 
 @njit(cache=True, error_model="numpy")
+def _cone_segment_local(x00, x01, x02, x10, x11, x12, d0, d1, d2, rb, rt, L):
+    """One row of :func:`cone_segment` in the cone's frame: from ``x0`` to ``x1``
+    (``d``: the rotated ``p1 - p0``); ``(dist, alpha)``."""
+    hit, deepest = _cone_deepest(x00, x01, x02, d0, d1, d2, rb, rt, L)
+    if hit:  # a segment through the open interior is exactly 0, at its most-inside point
+        return 0.0, deepest
+    lo, hi = 0.0, 1.0
+    for _ in range(BISECT_CONE):
+        mid = 0.5 * (lo + hi)
+        x, y, h = x00 + mid * d0, x01 + mid * d1, x02 + mid * d2
+        rho = math.hypot(x, y)
+        cr, ch = _trapezoid_closest(rho, h, rb, rt, L)
+        shrink = 1.0 - cr / rho if rho > 0 else 0.0
+        g = (d0 * x + d1 * y) * shrink + d2 * (h - ch)
+        if g < 0:
+            lo = mid
+        else:
+            hi = mid
+    fm = _cone_local(x00 + hi * d0, x01 + hi * d1, x02 + hi * d2, rb, rt, L)
+    f0 = _cone_local(x00, x01, x02, rb, rt, L)
+    f1 = _cone_local(x10, x11, x12, rb, rt, L)
+    return (_min(_min(f0, f1), fm),
+            0.0 if f0 <= _min(f1, fm) else (1.0 if f1 <= fm else hi))
+
+
+@njit(cache=True, error_model="numpy")
 def cone_segment(p0, p1, base, rot, dims):
     """``distance.cone_segment_distance``: ``(dist, alpha)``, arguments as
     :func:`cone_point`."""
@@ -491,29 +517,71 @@ def cone_segment(p0, p1, base, rot, dims):
         x10, x11, x12 = _local(p1, i, base, rot, jc, jr)
         d0, d1, d2 = _rotate(rot, jr, p1[i, 0] - p0[i, 0], p1[i, 1] - p0[i, 1],
                              p1[i, 2] - p0[i, 2])
-        hit, deepest = _cone_deepest(x00, x01, x02, d0, d1, d2, rb, rt, L)
-        if hit:  # a segment through the open interior is exactly 0, at its most-inside point
-            dist[i] = 0.0
-            alpha[i] = deepest
-            continue
-        lo, hi = 0.0, 1.0
-        for _ in range(BISECT_CONE):
-            mid = 0.5 * (lo + hi)
-            x, y, h = x00 + mid * d0, x01 + mid * d1, x02 + mid * d2
-            rho = math.hypot(x, y)
-            cr, ch = _trapezoid_closest(rho, h, rb, rt, L)
-            shrink = 1.0 - cr / rho if rho > 0 else 0.0
-            g = (d0 * x + d1 * y) * shrink + d2 * (h - ch)
-            if g < 0:
-                lo = mid
-            else:
-                hi = mid
-        fm = _cone_local(x00 + hi * d0, x01 + hi * d1, x02 + hi * d2, rb, rt, L)
-        f0 = _cone_local(x00, x01, x02, rb, rt, L)
-        f1 = _cone_local(x10, x11, x12, rb, rt, L)
-        dist[i] = _min(_min(f0, f1), fm)
-        alpha[i] = 0.0 if f0 <= _min(f1, fm) else (1.0 if f1 <= fm else hi)
+        dist[i], alpha[i] = _cone_segment_local(x00, x01, x02, x10, x11, x12, d0, d1, d2,
+                                                rb, rt, L)
     return dist, alpha
+
+
+@njit(cache=True, error_model="numpy")
+def _cone_far(x0, x1, x2, d0, d1, d2, rb, rt, L, m):
+    """Whether the segment from cone-frame ``x`` along ``d`` is clearly farther than
+    ``m`` from the cone: it misses the cone's box ``|x|, |y| <= max(rb, rt)``, ``0 <=
+    h <= L``, grown by ``m``. (The margin tests' other bound: a segment through the
+    open slab ``0 < h < L`` within both radii grown by ``m``, less a hair, is closer
+    than ``m``, being closer than that across to the side at its height.)"""
+    r = _max(rb, rt) + m
+    h = 0.5 * L + m
+    return _misses_box(x0, x1, x2 - 0.5 * L, d0, d1, d2, r, r, h)
+
+
+@njit(cache=True, error_model="numpy")
+def cone_segment_within(p0, p1, base, rot, dims, margin):
+    """``(n,) bool``: ``cone_segment(...)[0] < margin``; the rows clear of the cone's
+    box grown by the margin, or through the slab with grown radii (:func:`_cone_far`),
+    decided without the distance."""
+    n = p0.shape[0]
+    out = np.empty(n, np.bool_)
+    for i in range(n):
+        jc, jr, jd = _row(i, base.shape[0]), _row(i, rot.shape[0]), _row(i, dims.shape[0])
+        rb, rt, L = dims[jd, 0], dims[jd, 1], dims[jd, 2]
+        m = margin[_row(i, margin.shape[0])]
+        x00, x01, x02 = _local(p0, i, base, rot, jc, jr)
+        x10, x11, x12 = _local(p1, i, base, rot, jc, jr)
+        d0, d1, d2 = _rotate(rot, jr, p1[i, 0] - p0[i, 0], p1[i, 1] - p0[i, 1],
+                             p1[i, 2] - p0[i, 2])
+        if _cone_far(x00, x01, x02, d0, d1, d2, rb, rt, L, m):
+            out[i] = False
+            continue
+        grow = m - BOUND_HAIR * (m + _max(rb, rt))
+        if _cone_deepest(x00, x01, x02, d0, d1, d2, rb + grow, rt + grow, L)[0]:
+            out[i] = True
+            continue
+        dist, _ = _cone_segment_local(x00, x01, x02, x10, x11, x12, d0, d1, d2, rb, rt, L)
+        out[i] = dist < m
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def cone_point_within(points, base, rot, dims, margin):
+    """``(n,) bool``: ``cone_point(...) < margin``, decided as
+    :func:`cone_segment_within` decides a segment."""
+    n = points.shape[0]
+    out = np.empty(n, np.bool_)
+    for i in range(n):
+        jd = _row(i, dims.shape[0])
+        rb, rt, L = dims[jd, 0], dims[jd, 1], dims[jd, 2]
+        m = margin[_row(i, margin.shape[0])]
+        x0, x1, x2 = _local(points, i, base, rot, _row(i, base.shape[0]),
+                            _row(i, rot.shape[0]))
+        if _cone_far(x0, x1, x2, 0.0, 0.0, 0.0, rb, rt, L, m):
+            out[i] = False
+            continue
+        grow = m - BOUND_HAIR * (m + _max(rb, rt))
+        if _cone_deepest(x0, x1, x2, 0.0, 0.0, 0.0, rb + grow, rt + grow, L)[0]:
+            out[i] = True
+            continue
+        out[i] = _cone_local(x0, x1, x2, rb, rt, L) < m
+    return out
 
 
 # -- convex polytope ----------------------------------------------------------------
@@ -763,6 +831,8 @@ PREPARE = (
     (ellipsoid_segment_within, (_P, _P, _P, _R, _P, np.ones(1))),
     (cone_point, (_P, _P, _R, _P)),
     (cone_segment, (_P, _P, _P, _R, _P)),
+    (cone_point_within, (_P, _P, _R, _P, np.ones(1))),
+    (cone_segment_within, (_P, _P, _P, _R, _P, np.ones(1))),
     (polytope_point, (_P, _P, _R, np.zeros((1, 6, 3)), np.zeros((1, 6)))),
     (polytope_segment, (_P, _P, _P, _R, np.zeros((1, 6, 3)), np.zeros((1, 6)))),
 )

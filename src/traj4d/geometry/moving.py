@@ -96,9 +96,17 @@ class MovingObstacle:
         p = self.params_at(t)
         out = self._contains_at(pts, p)
         if self.margin > 0:
-            with np.errstate(all="ignore"):
-                out |= self.distance_at(pts, p) < self.margin
+            out |= self._closer_than_margin(pts, p)
         return out & self.spec.active_at(t)
+
+    def _closer_than_margin(self, pts: np.ndarray, p: ObstacleParams) -> np.ndarray:
+        """Closer than the margin to the obstacle at each row's parameters: the exact
+        distance (a kind with compiled bounds decides most rows without it)."""
+        with np.errstate(all="ignore"):
+            if self.is_mesh:
+                return self.distance_at(pts, p) < self.margin
+            return self.kind.points_within(pts, np.array([self.margin]),
+                                           *self.kind.args(p, self._fixed_rot))
 
     def span(self, fl: Flight) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The flights that can meet the obstacle and the times they may: ``rows``,
@@ -381,8 +389,10 @@ class MovingObstacle:
                 return hit
             tm, pm, pa, pb, mid = self._slices(fl, seg, ta, tb)
             inside = self._contains_at(pm, mid)
-            if self.margin > 0:  # closer than the margin at the midpoint: a proven breach
-                inside |= ~inside & (self.distance_at(pm, mid) < self.margin)
+            if self.margin > 0 and not inside.all():  # closer than the margin at the
+                out = np.flatnonzero(~inside)  # midpoint: a proven breach
+                inside[out] = self._closer_than_margin(
+                    pm[out], ObstacleParams(mid.anchor[out], mid.dims[out], mid.angles[out]))
             hit[seg[inside]] = True
             keep = ~hit[seg]
             if not keep.all():

@@ -564,12 +564,13 @@ class World:
         """Mark the segments still free that come closer than a static obstacle's margin.
 
         The segments' boxes meet the kept-out boxes in one broadcast (pairs within
-        ``PAIR_BUDGET``, else one obstacle at a time); an obstacle's cheap bounds
-        run when more than ``SCREEN_ROWS`` segments reach it (below that their fixed
-        cost exceeds the exact distances they would save); the exact distances of
-        the undecided pairs run once per kind with per-row parameters (one call, not
-        one per obstacle: the iterative distances cost little per row but much per
-        call)."""
+        ``PAIR_BUDGET``, else one obstacle at a time); then each kind's margin test
+        (``segments_within``) once per kind with per-row parameters (one call, not one
+        per obstacle: the iterative distances cost little per row but much per call).
+        Ellipsoids and cones decide most rows by cheap bounds inside that compiled
+        test; for the other kinds, the bounds of ``margin_bounds`` run first in numpy
+        when more than ``SCREEN_ROWS`` segments reach the obstacle (below that their
+        fixed cost exceeds the exact distances they would save)."""
         cands = [ka for ka in self._kept_apart
                  if close[ka.index] and (only is None or ka.index == only)]
         if not cands:

@@ -9,7 +9,12 @@ import math
 import numpy as np
 
 from .. import primitives as P
-from ..distance import cone_point_distance, cone_segment_distance
+from ..distance import (
+    cone_point_distance,
+    cone_point_within,
+    cone_segment_distance,
+    cone_segment_within,
+)
 from ..kernels import cone_contains, cone_inflate, cone_segments_hit, cone_support
 from .base import ObstacleKind, Param, rot_rows
 from .families import CONE
@@ -54,6 +59,14 @@ class CylinderKind(ObstacleKind):
 
     def point_distance(self, points, *args):
         return cone_point_distance(points, *args)
+
+    bounds_within = True
+
+    def segments_within(self, p0, p1, margin, *args):
+        return cone_segment_within(p0, p1, margin, *args)
+
+    def points_within(self, points, margin, *args):
+        return cone_point_within(points, margin, *args)
 
     def inflate(self, args, delta):
         base, rb, rt, L = cone_inflate(args[0], args[1][..., 2, :], args[2], args[3], args[4],
