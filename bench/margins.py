@@ -6,8 +6,10 @@ Run by hand from the repository root::
 
 Each (scenario, margin) case runs in a fresh process per round, the cases
 interleaved, so a shared machine's slow phases fall on all alike. Every process
-loads the compiled search code first (not timed), plans with refinement and
-reports the search and refine seconds, the coarse and refined clearance (with
+loads the compiled search code first (not timed), times ``--repeat`` searches of
+fresh copies of the scenario (the search seconds are their median: a search of
+15 ms timed once is mostly the machine's noise), then plans once with refinement
+and reports the refine seconds, the coarse and refined clearance (with
 the obstacle) and how long measuring both clearances took (``clearance s``, a
 share of the whole plan in ``clearance %``). The table gives medians over the
 rounds and, per scenario, the search-time ratio of margin 100 to margin 0, in
@@ -34,11 +36,15 @@ from pathlib import Path
 import yaml
 import traj4d
 from traj4d.api import trajectory_metrics
-name, margin = sys.argv[1], float(sys.argv[2])
+name, margin, repeat = sys.argv[1], float(sys.argv[2]), int(sys.argv[3])
 src = Path(traj4d.__file__).parent / "scenarios" / f"{name}.yaml"
 doc = yaml.safe_load(src.read_text())
 doc["safety"] = {"margin": margin}
 traj4d.plan(traj4d.load_scenario(doc), refine=False)  # loads the compiled search code
+searches = []
+for _ in range(repeat):
+    r = traj4d.plan(traj4d.load_scenario(doc), refine=False, time_limit=300)
+    searches.append(r.metrics["search_seconds"])
 s = traj4d.load_scenario(doc)
 t0 = time.perf_counter()
 r = traj4d.plan(s, time_limit=300)
@@ -49,7 +55,8 @@ for traj in (r.coarse, r.refined):
         trajectory_metrics(s, traj)
 clearance_s = time.perf_counter() - t1
 m = r.metrics
-print(json.dumps({"status": str(r.status), "search": m["search_seconds"],
+searches.sort()
+print(json.dumps({"status": str(r.status), "search": searches[len(searches) // 2],
                   "expansions": m["expansions"],
                   "refine": m.get("refine_seconds", 0.0), "total": total,
                   "clearance_s": clearance_s,
@@ -59,21 +66,22 @@ print(json.dumps({"status": str(r.status), "search": m["search_seconds"],
 """
 
 
-def _run(name: str, margin: float) -> dict:
+def _run(name: str, margin: float, repeat: int) -> dict:
     env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
-    out = subprocess.run([sys.executable, "-c", _CHILD, name, str(margin)], env=env,
-                         capture_output=True, text=True, check=True)
+    out = subprocess.run([sys.executable, "-c", _CHILD, name, str(margin), str(repeat)],
+                         env=env, capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5, help="timed searches per process")
     args = ap.parse_args()
     runs: dict[tuple[str, float], list[dict]] = {c: [] for c in CASES}
     for _ in range(args.rounds):
         for case in CASES:
-            runs[case].append(_run(*case))
+            runs[case].append(_run(*case, args.repeat))
     med = {c: {k: statistics.median(r[k] for r in rs) for k in
                ("search", "refine", "total", "clearance_s", "expansions")}
            for c, rs in runs.items()}

@@ -523,22 +523,37 @@ def cone_segment(p0, p1, base, rot, dims):
 
 
 @njit(cache=True, error_model="numpy")
-def _cone_far(x0, x1, x2, d0, d1, d2, rb, rt, L, m):
-    """Whether the segment from cone-frame ``x`` along ``d`` is clearly farther than
-    ``m`` from the cone: it misses the cone's box ``|x|, |y| <= max(rb, rt)``, ``0 <=
-    h <= L``, grown by ``m``. (The margin tests' other bound: a segment through the
-    open slab ``0 < h < L`` within both radii grown by ``m``, less a hair, is closer
-    than ``m``, being closer than that across to the side at its height.)"""
-    r = _max(rb, rt) + m
-    h = 0.5 * L + m
-    return _misses_box(x0, x1, x2 - 0.5 * L, d0, d1, d2, r, r, h)
+def _cone_bounds(x0, x1, x2, d0, d1, d2, rb, rt, L, m):
+    """Whether the segment from cone-frame ``x`` along ``d`` comes closer than ``m > 0``
+    to the cone, where a cheap bound tells: 1 yes, 0 no, -1 not told (as
+    :func:`_ellipsoid_bounds`). Each bound is a cylinder or slab whose open interior
+    :func:`_cone_deepest` tests, with a hair ``e`` to spare:
+
+    * outer: the cylinder of radius ``max(rb, rt) + m + e`` over ``-m - e < h <
+      L + m + e`` holds every point within ``m``;
+    * inner: the slab ``0 < h < L`` within both radii grown by ``m - e`` (closer
+      than ``m`` across to the side at its height), and the cylinder of radius
+      ``min(rb, rt) - e`` over ``-m + e < h < L + m - e`` (inside, or closer than
+      ``m`` straight across a cap)."""
+    e = BOUND_HAIR * (m + _max(rb, rt) + L)
+    far = m + e
+    if not _cone_deepest(x0, x1, x2 + far, d0, d1, d2, _max(rb, rt) + far, _max(rb, rt) + far,
+                         L + 2.0 * far)[0]:
+        return 0
+    grow = m - e
+    if grow > 0:
+        if _cone_deepest(x0, x1, x2, d0, d1, d2, rb + grow, rt + grow, L)[0]:
+            return 1
+        r = _min(rb, rt) - e
+        if r > 0 and _cone_deepest(x0, x1, x2 + grow, d0, d1, d2, r, r, L + 2.0 * grow)[0]:
+            return 1
+    return -1
 
 
 @njit(cache=True, error_model="numpy")
 def cone_segment_within(p0, p1, base, rot, dims, margin):
-    """``(n,) bool``: ``cone_segment(...)[0] < margin``; the rows clear of the cone's
-    box grown by the margin, or through the slab with grown radii (:func:`_cone_far`),
-    decided without the distance."""
+    """``(n,) bool``: ``cone_segment(...)[0] < margin``, most rows decided by
+    :func:`_cone_bounds` instead of the distance."""
     n = p0.shape[0]
     out = np.empty(n, np.bool_)
     for i in range(n):
@@ -549,12 +564,9 @@ def cone_segment_within(p0, p1, base, rot, dims, margin):
         x10, x11, x12 = _local(p1, i, base, rot, jc, jr)
         d0, d1, d2 = _rotate(rot, jr, p1[i, 0] - p0[i, 0], p1[i, 1] - p0[i, 1],
                              p1[i, 2] - p0[i, 2])
-        if _cone_far(x00, x01, x02, d0, d1, d2, rb, rt, L, m):
-            out[i] = False
-            continue
-        grow = m - BOUND_HAIR * (m + _max(rb, rt))
-        if _cone_deepest(x00, x01, x02, d0, d1, d2, rb + grow, rt + grow, L)[0]:
-            out[i] = True
+        told = _cone_bounds(x00, x01, x02, d0, d1, d2, rb, rt, L, m)
+        if told >= 0:
+            out[i] = told == 1
             continue
         dist, _ = _cone_segment_local(x00, x01, x02, x10, x11, x12, d0, d1, d2, rb, rt, L)
         out[i] = dist < m
@@ -573,12 +585,9 @@ def cone_point_within(points, base, rot, dims, margin):
         m = margin[_row(i, margin.shape[0])]
         x0, x1, x2 = _local(points, i, base, rot, _row(i, base.shape[0]),
                             _row(i, rot.shape[0]))
-        if _cone_far(x0, x1, x2, 0.0, 0.0, 0.0, rb, rt, L, m):
-            out[i] = False
-            continue
-        grow = m - BOUND_HAIR * (m + _max(rb, rt))
-        if _cone_deepest(x0, x1, x2, 0.0, 0.0, 0.0, rb + grow, rt + grow, L)[0]:
-            out[i] = True
+        told = _cone_bounds(x0, x1, x2, 0.0, 0.0, 0.0, rb, rt, L, m)
+        if told >= 0:
+            out[i] = told == 1
             continue
         out[i] = _cone_local(x0, x1, x2, rb, rt, L) < m
     return out

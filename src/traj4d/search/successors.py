@@ -193,8 +193,8 @@ class SuccessorGenerator:
     def static_ok(self, cells: np.ndarray, off: np.ndarray) -> np.ndarray:
         """Whether each move (grid point, offset) stays in the grid and ends at a free
         grid point along an obstacle-free segment: computed once per pair, when the
-        search first asks for it, all new pairs in one vectorized pass (one point test
-        and one segment test for all of them)."""
+        search first asks for it, all new pairs in one vectorized pass (one segment
+        test for all of them)."""
         table = self.static_table
         rows = table.rows(cells)
         status = table.data[rows, off]
@@ -204,7 +204,11 @@ class SuccessorGenerator:
                                            np.asarray(off, np.int64), table.data, self.di,
                                            self.dj, self.dk, self.space.shape)
             if cell.size:
-                ok = self.points_free(cell + self.cell_step[o])
+                # the segment test decides alone: a closed segment ending inside an
+                # obstacle (or its margin) meets it, so a target's own point test would
+                # only repeat it. A target already known to be blocked (the relaxed
+                # bound tests every grid point) skips its segment test.
+                ok = self._point_state[cell + self.cell_step[o]] != 0
                 q = np.flatnonzero(ok)
                 if self.static_world is not None and q.size:
                     p0 = self.points[cell[q]]
