@@ -36,7 +36,9 @@ REFERENCE = {
 WITHIN = {dist_mod.ellipsoid_segment_distance: (dist_mod.ellipsoid_segment_within,
                                                 dist_mod.ellipsoid_point_within),
           dist_mod.cone_segment_distance: (dist_mod.cone_segment_within,
-                                           dist_mod.cone_point_within)}
+                                           dist_mod.cone_point_within),
+          dist_mod.polytope_segment_distance: (dist_mod.polytope_segment_within,
+                                               dist_mod.polytope_point_within)}
 TOL = 1e-12
 ALPHA_TOL = 1e-10  # alpha: a closest point's parameter, as conditioned as the minimum
 

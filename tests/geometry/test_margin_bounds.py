@@ -1,9 +1,10 @@
-"""The margin tests with cheap bounds (distance_kernels.*_within): ellipsoids, cones.
+"""The margin tests with cheap bounds (distance_kernels.*_within): every convex kind.
 
 ``ellipsoid_segment_within`` and the others decide most rows by bounds of the
 shape grown by the margin and leave the rest to the exact distance. They must say
 exactly what the exact distance says, ``distance < margin``: on random segments
-and points around round and flat ellipsoids, cylinders, cones and frustums; with
+and points around round and flat ellipsoids, cylinders, cones, frustums, cuboids
+and pyramids; with
 each row's margin set to its own exact distance and a hair either side (where a
 bound would decide within rounding, so it must not); and, for ellipsoids, on
 segments built tangent to the grown surface.
@@ -22,7 +23,8 @@ from .conftest import random_angles, random_primitive, random_segments
 from .test_distance import _kernel_args
 from .test_distance_kernels import WITHIN
 
-SHAPES = ["ellipsoid", "flat_ellipsoid", "cylinder", "cone", "inverted_cone", "frustum"]
+SHAPES = ["ellipsoid", "flat_ellipsoid", "cylinder", "cone", "inverted_cone", "frustum",
+          "cuboid", "pyramid"]
 
 
 def _shape(name: str, rng: np.random.Generator):

@@ -547,6 +547,29 @@ def polytope_segment_distance(p0, p1, center, rot, normals, offsets
         _per_row(normals, n, 2, "normals"), _per_row(offsets, n, 1, "offsets"))
 
 
+def polytope_point_within(points, margin, center, rot, normals, offsets) -> np.ndarray:
+    """``(n,) bool``: :func:`polytope_point_distance` below ``margin`` (a number or one
+    per point, each > 0); the points outside the polytope with every plane pushed out
+    by the margin decided without the distance."""
+    pts = _rows_of(points)
+    n = pts.shape[0]
+    return _kernels().polytope_point_within(
+        pts, _per_row(center, n, 1, "center"), _per_row(rot, n, 2, "rot"),
+        _per_row(normals, n, 2, "normals"), _per_row(offsets, n, 1, "offsets"),
+        _per_row(margin, n, 0, "margin"))
+
+
+def polytope_segment_within(p0, p1, margin, center, rot, normals, offsets) -> np.ndarray:
+    """``(n,) bool``: :func:`polytope_segment_distance` below ``margin``, decided as
+    :func:`polytope_point_within` decides a point."""
+    a, b = _rows_of(p0), _rows_of(p1)
+    n = a.shape[0]
+    return _kernels().polytope_segment_within(
+        a, b, _per_row(center, n, 1, "center"), _per_row(rot, n, 2, "rot"),
+        _per_row(normals, n, 2, "normals"), _per_row(offsets, n, 1, "offsets"),
+        _per_row(margin, n, 0, "margin"))
+
+
 def _numpy_polytope_segment_distance(p0, p1, center, rot, normals, offsets
                                      ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`polytope_segment_distance` in numpy (the reference)."""

@@ -771,6 +771,47 @@ def polytope_point(points, center, rot, normals, offsets):
 
 
 @njit(cache=True, error_model="numpy")
+def _polytope_segment_local(x00, x01, x02, x10, x11, x12, d0, d1, d2, nh, bh, gram, ea, eab,
+                            evalid, sd):
+    """One row of :func:`polytope_segment` in the polytope's frame, its unit planes
+    and edges set up (:func:`_set_planes`); ``(dist, alpha)``."""
+    k = nh.shape[0]
+    # closed Cyrus-Beck clipping, n . d from the ends to keep the two consistent
+    upper, lower = np.inf, -np.inf
+    hit = True
+    for p in range(k):
+        s0 = x00 * nh[p, 0] + x01 * nh[p, 1] + x02 * nh[p, 2] - bh[p]
+        s1 = x10 * nh[p, 0] + x11 * nh[p, 1] + x12 * nh[p, 2] - bh[p]
+        num = -s0
+        den = s1 + num
+        ratio = num / (1.0 if den == 0 else den)
+        if den > 0:
+            upper = _min(upper, ratio)
+        elif den < 0:
+            lower = _max(lower, ratio)
+        hit = hit and (den != 0 or num >= 0)
+    upper = _min(upper, 1.0)
+    lower = _max(lower, 0.0)
+    if hit and lower <= upper:
+        return 0.0, 0.5 * (lower + upper)
+    f0 = _polytope_local(x00, x01, x02, nh, bh, gram, ea, eab, evalid, sd)
+    f1 = _polytope_local(x10, x11, x12, nh, bh, gram, ea, eab, evalid, sd)
+    # the nearest edge, np.argmin's way: the first least, NaN first
+    edge, edge_a = np.inf, np.inf
+    first = True
+    for e in range(ea.shape[0]):
+        if evalid[e]:
+            de, se = _segment_edge(x00, x01, x02, d0, d1, d2, ea, eab, e)
+        else:
+            de, se = np.inf, np.inf
+        if first or de < edge or (de != de and edge == edge):
+            edge, edge_a = de, se
+            first = False
+    return (_min(_min(f0, f1), edge),
+            0.0 if f0 <= _min(f1, edge) else (1.0 if f1 <= edge else edge_a))
+
+
+@njit(cache=True, error_model="numpy")
 def polytope_segment(p0, p1, center, rot, normals, offsets):
     """``distance.polytope_segment_distance``: ``(dist, alpha)``, arguments as
     :func:`polytope_point`."""
@@ -792,42 +833,89 @@ def polytope_segment(p0, p1, center, rot, normals, offsets):
         x10, x11, x12 = _local(p1, i, center, rot, jc, jr)
         d0, d1, d2 = _rotate(rot, jr, p1[i, 0] - p0[i, 0], p1[i, 1] - p0[i, 1],
                              p1[i, 2] - p0[i, 2])
-        # closed Cyrus-Beck clipping, n . d from the ends to keep the two consistent
-        upper, lower = np.inf, -np.inf
-        hit = True
-        for p in range(k):
-            s0 = x00 * nh[p, 0] + x01 * nh[p, 1] + x02 * nh[p, 2] - bh[p]
-            s1 = x10 * nh[p, 0] + x11 * nh[p, 1] + x12 * nh[p, 2] - bh[p]
-            num = -s0
-            den = s1 + num
-            ratio = num / (1.0 if den == 0 else den)
-            if den > 0:
-                upper = _min(upper, ratio)
-            elif den < 0:
-                lower = _max(lower, ratio)
-            hit = hit and (den != 0 or num >= 0)
-        upper = _min(upper, 1.0)
-        lower = _max(lower, 0.0)
-        if hit and lower <= upper:
-            dist[i] = 0.0
-            alpha[i] = 0.5 * (lower + upper)
-            continue
-        f0 = _polytope_local(x00, x01, x02, nh, bh, gram, ea, eab, evalid, sd)
-        f1 = _polytope_local(x10, x11, x12, nh, bh, gram, ea, eab, evalid, sd)
-        # the nearest edge, np.argmin's way: the first least, NaN first
-        edge, edge_a = np.inf, np.inf
-        first = True
-        for e in range(ne):
-            if evalid[e]:
-                de, se = _segment_edge(x00, x01, x02, d0, d1, d2, ea, eab, e)
-            else:
-                de, se = np.inf, np.inf
-            if first or de < edge or (de != de and edge == edge):
-                edge, edge_a = de, se
-                first = False
-        dist[i] = _min(_min(f0, f1), edge)
-        alpha[i] = 0.0 if f0 <= _min(f1, edge) else (1.0 if f1 <= edge else edge_a)
+        dist[i], alpha[i] = _polytope_segment_local(x00, x01, x02, x10, x11, x12, d0, d1, d2,
+                                                    nh, bh, gram, ea, eab, evalid, sd)
     return dist, alpha
+
+
+@njit(cache=True, error_model="numpy")
+def _polytope_far(x00, x01, x02, x10, x11, x12, nh, bh, m):
+    """Whether the segment from ``x0`` to ``x1`` misses the polytope with every unit
+    plane pushed out by ``m`` and a hair (which holds every point within ``m``):
+    clearly farther than ``m``."""
+    lower, upper = 0.0, 1.0
+    for p in range(nh.shape[0]):
+        if nh[p, 0] == 0.0 and nh[p, 1] == 0.0 and nh[p, 2] == 0.0:
+            continue  # a padding row (no plane)
+        b = bh[p] + m + BOUND_HAIR * (m + abs(bh[p]))
+        s0 = x00 * nh[p, 0] + x01 * nh[p, 1] + x02 * nh[p, 2] - b
+        s1 = x10 * nh[p, 0] + x11 * nh[p, 1] + x12 * nh[p, 2] - b
+        if s0 > 0 and s1 > 0:
+            return True
+        if s0 > 0:
+            lower = _max(lower, s0 / (s0 - s1))
+        elif s1 > 0:
+            upper = _min(upper, s0 / (s0 - s1))
+        if lower > upper:
+            return True
+    return False
+
+
+@njit(cache=True, error_model="numpy")
+def polytope_segment_within(p0, p1, center, rot, normals, offsets, margin):
+    """``(n,) bool``: ``polytope_segment(...)[0] < margin``; the rows that miss the
+    polytope grown by the margin (:func:`_polytope_far`) without the distance."""
+    n = p0.shape[0]
+    k = normals.shape[1]
+    out = np.empty(n, np.bool_)
+    nh, bh = np.empty((k, 3)), np.empty(k)
+    last_n, last_o = np.empty((k, 3)), np.empty(k)
+    gram, sd = np.empty((k, k)), np.empty(k)
+    ne = k * (k - 1) // 2
+    ea, eab, evalid = np.empty((ne, 3)), np.empty((ne, 3)), np.zeros(ne, np.bool_)
+    for i in range(n):
+        jn, jo = _row(i, normals.shape[0]), _row(i, offsets.shape[0])
+        if i == 0 or not _same_planes(normals, offsets, jn, jo, last_n, last_o):
+            _set_planes(normals, offsets, jn, jo, last_n, last_o, nh, bh, gram, ea, eab, evalid)
+        jc, jr = _row(i, center.shape[0]), _row(i, rot.shape[0])
+        m = margin[_row(i, margin.shape[0])]
+        x00, x01, x02 = _local(p0, i, center, rot, jc, jr)
+        x10, x11, x12 = _local(p1, i, center, rot, jc, jr)
+        if _polytope_far(x00, x01, x02, x10, x11, x12, nh, bh, m):
+            out[i] = False
+            continue
+        d0, d1, d2 = _rotate(rot, jr, p1[i, 0] - p0[i, 0], p1[i, 1] - p0[i, 1],
+                             p1[i, 2] - p0[i, 2])
+        dist, _ = _polytope_segment_local(x00, x01, x02, x10, x11, x12, d0, d1, d2, nh, bh,
+                                          gram, ea, eab, evalid, sd)
+        out[i] = dist < m
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def polytope_point_within(points, center, rot, normals, offsets, margin):
+    """``(n,) bool``: ``polytope_point(...) < margin``, decided as
+    :func:`polytope_segment_within` decides a segment."""
+    n = points.shape[0]
+    k = normals.shape[1]
+    out = np.empty(n, np.bool_)
+    nh, bh = np.empty((k, 3)), np.empty(k)
+    last_n, last_o = np.empty((k, 3)), np.empty(k)
+    gram, sd = np.empty((k, k)), np.empty(k)
+    ne = k * (k - 1) // 2
+    ea, eab, evalid = np.empty((ne, 3)), np.empty((ne, 3)), np.zeros(ne, np.bool_)
+    for i in range(n):
+        jn, jo = _row(i, normals.shape[0]), _row(i, offsets.shape[0])
+        if i == 0 or not _same_planes(normals, offsets, jn, jo, last_n, last_o):
+            _set_planes(normals, offsets, jn, jo, last_n, last_o, nh, bh, gram, ea, eab, evalid)
+        m = margin[_row(i, margin.shape[0])]
+        x0, x1, x2 = _local(points, i, center, rot, _row(i, center.shape[0]),
+                            _row(i, rot.shape[0]))
+        if _polytope_far(x0, x1, x2, x0, x1, x2, nh, bh, m):
+            out[i] = False
+            continue
+        out[i] = _polytope_local(x0, x1, x2, nh, bh, gram, ea, eab, evalid, sd) < m
+    return out
 
 
 # -- arguments of the types the wrappers pass, for the search's prepare() ----------
@@ -844,4 +932,7 @@ PREPARE = (
     (cone_segment_within, (_P, _P, _P, _R, _P, np.ones(1))),
     (polytope_point, (_P, _P, _R, np.zeros((1, 6, 3)), np.zeros((1, 6)))),
     (polytope_segment, (_P, _P, _P, _R, np.zeros((1, 6, 3)), np.zeros((1, 6)))),
+    (polytope_point_within, (_P, _P, _R, np.zeros((1, 6, 3)), np.zeros((1, 6)), np.ones(1))),
+    (polytope_segment_within, (_P, _P, _P, _R, np.zeros((1, 6, 3)), np.zeros((1, 6)),
+                               np.ones(1))),
 )

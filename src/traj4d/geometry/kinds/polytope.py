@@ -5,7 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..distance import polytope_point_distance, polytope_segment_distance
+from ..distance import (
+    polytope_point_distance,
+    polytope_point_within,
+    polytope_segment_distance,
+    polytope_segment_within,
+)
 from ..kernels import polytope_contains, polytope_segments_hit
 from .base import ObstacleKind
 from .families import POLYTOPE
@@ -45,6 +50,14 @@ class PolytopeKind(ObstacleKind):
 
     def point_distance(self, points, *args):
         return polytope_point_distance(points, *args)
+
+    bounds_within = True
+
+    def segments_within(self, p0, p1, margin, *args):
+        return polytope_segment_within(p0, p1, margin, *args)
+
+    def points_within(self, points, margin, *args):
+        return polytope_point_within(points, margin, *args)
 
     def inflate(self, args, delta):
         """Planes pushed out by ``delta`` (unit normals): holds the grown polytope."""

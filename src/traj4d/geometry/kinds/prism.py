@@ -20,7 +20,7 @@ import numpy as np
 from ..footprint import Footprint, Point, footprint
 from ..motion import Constant, ObstacleSpec
 from ..parts import ConvexParts
-from .base import Param
+from .base import ObstacleKind, Param
 from .polytope import PolytopeKind
 
 _DOWN = np.array([0.0, 0.0, -1.0])
@@ -175,6 +175,11 @@ class PrismKind(PolytopeKind):
 
     def contains(self, points, *args):
         return args[0].contains(points)
+
+    # its parts' distances (ConvexParts), not one polytope's planes: the plain tests
+    bounds_within = False
+    segments_within = ObstacleKind.segments_within
+    points_within = ObstacleKind.points_within
 
     def segment_distance(self, p0, p1, *args):
         return args[0].segment_distance(p0, p1)
