@@ -49,6 +49,25 @@ def test_memory_about_to_be_taken_counts() -> None:
     assert StopCondition().start().memory_reason(2**50) == ""  # no budget
 
 
+def test_the_resident_set_is_read_at_most_so_often_but_always_before_a_table_grows(
+        monkeypatch) -> None:
+    from traj4d import options
+
+    reads = []
+
+    def fake() -> int:
+        reads.append(1)
+        return 2**30 if len(reads) < 3 else 2**33  # the process grows past the budget
+
+    monkeypatch.setattr(options, "memory_in_use", fake)
+    watch = StopCondition(max_memory=2**32).start()
+    monkeypatch.setattr(options, "MEMORY_CHECK_SECONDS", 3600.0)
+    assert watch.reason() == "" and watch.reason() == "" and len(reads) == 1
+    assert watch.memory_reason(2**20) == "" and len(reads) == 2  # about to grow: read now
+    monkeypatch.setattr(options, "MEMORY_CHECK_SECONDS", 0.0)
+    assert "memory limit" in watch.reason() and len(reads) == 3
+
+
 def test_bad_budgets_are_bad_input() -> None:
     with pytest.raises(ArgumentError, match="max_memory"):
         traj4d.plan("paper-fig10", max_memory="lots")

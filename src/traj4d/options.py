@@ -103,11 +103,19 @@ def memory_in_use() -> int:
     """Bytes of memory this process holds now (its resident set)."""
     try:
         with open("/proc/self/statm", "rb") as f:
-            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+            return int(f.read().split()[1]) * _PAGE
     except OSError:  # not Linux: the peak is the best portable answer
         import resource
 
         return int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss) * 1024
+
+
+_PAGE = os.sysconf("SC_PAGE_SIZE") if hasattr(os, "sysconf") else 4096
+
+#: the resident set is read at most this often (it costs ~16 us, and a weighted
+#: search reads the clock once per expansion); a table about to grow is always
+#: checked with a fresh reading
+MEMORY_CHECK_SECONDS = 0.002
 
 
 def _gib(n: float) -> str:
@@ -157,6 +165,8 @@ class Stopwatch:
     condition: StopCondition
     started: float = field(default_factory=time.perf_counter)
     paused: float = 0.0  # seconds that do not count (loading compiled code)
+    _memory_at: float = -math.inf  # when the resident set was last read
+    _memory_used: int = 0  # and what it was
 
     @property
     def deadline(self) -> float:
@@ -182,11 +192,16 @@ class Stopwatch:
         return self.memory_reason(more_bytes)
 
     def memory_reason(self, more_bytes: int = 0) -> str:
-        """'' while the process and ``more_bytes`` fit the memory budget, else why not."""
+        """'' while the process and ``more_bytes`` fit the memory budget, else why not
+        (the resident set read within the last ``MEMORY_CHECK_SECONDS``, or now when
+        ``more_bytes`` are about to be taken)."""
         budget = self.condition.max_memory
         if budget is None:
             return ""
-        used = memory_in_use()
+        now = time.perf_counter()
+        if more_bytes or now - self._memory_at >= MEMORY_CHECK_SECONDS:
+            self._memory_at, self._memory_used = now, memory_in_use()
+        used = self._memory_used
         if used + more_bytes <= budget:
             return ""
         need = f" and needs {_gib(more_bytes)} more" if more_bytes else ""
