@@ -33,22 +33,25 @@ class _YamlLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignor
 
 
 def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bool = False):
-    loader.flatten_mapping(node)
-    seen: set[Any] = set()
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node, deep=True)
-        try:
-            duplicate = key in seen
-        except TypeError:
-            raise yaml.constructor.ConstructorError(
-                None, None, "a key must be a plain value", key_node.start_mark
-            ) from None
-        if duplicate:
-            raise yaml.constructor.ConstructorError(
-                None, None, f"duplicate key {_show(key)}", key_node.start_mark
-            )
-        seen.add(key)
-    return loader.construct_mapping(node, deep=deep)
+    """PyYAML's mapping, refused when a key repeats (PyYAML keeps the last) or is not
+    hashable. A mapping with as many entries as key nodes has no repeat, so the keys
+    are looked at one by one only when there is one to name."""
+    try:
+        mapping = loader.construct_mapping(node, deep=deep)  # flattens merge keys first
+    except yaml.constructor.ConstructorError as exc:
+        if exc.problem != "found unhashable key":
+            raise
+        raise yaml.constructor.ConstructorError(
+            None, None, "a key must be a plain value", exc.problem_mark) from None
+    if len(mapping) != len(node.value):
+        seen: set[Any] = set()
+        for key_node, _ in node.value:
+            key = loader.construct_object(key_node, deep=True)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {_show(key)}", key_node.start_mark)
+            seen.add(key)
+    return mapping
 
 
 _YamlLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
