@@ -253,9 +253,9 @@ def ellipsoid_segment_within(p0, p1, margin, center, rot, axes) -> np.ndarray:
     semi-axes ``a + m`` and ``a (1 + m / min a)``, the box ``a + m``) without it."""
     a, b = _rows_of(p0), _rows_of(p1)
     n = a.shape[0]
-    return _kernels().ellipsoid_segment_within(
+    return _kernels().ellipsoid_within(
         a, b, _per_row(center, n, 1, "center"), _per_row(rot, n, 2, "rot"),
-        _per_row(axes, n, 1, "axes"), _per_row(margin, n, 0, "margin"))
+        _per_row(axes, n, 1, "axes"), _per_row(margin, n, 0, "margin"), False)
 
 
 def ellipsoid_point_within(points, margin, center, rot, axes) -> np.ndarray:
@@ -263,9 +263,9 @@ def ellipsoid_point_within(points, margin, center, rot, axes) -> np.ndarray:
     :func:`ellipsoid_segment_within` decides a segment."""
     pts = _rows_of(points)
     n = pts.shape[0]
-    return _kernels().ellipsoid_point_within(
-        pts, _per_row(center, n, 1, "center"), _per_row(rot, n, 2, "rot"),
-        _per_row(axes, n, 1, "axes"), _per_row(margin, n, 0, "margin"))
+    return _kernels().ellipsoid_within(
+        pts, pts, _per_row(center, n, 1, "center"), _per_row(rot, n, 2, "rot"),
+        _per_row(axes, n, 1, "axes"), _per_row(margin, n, 0, "margin"), True)
 
 
 def _numpy_ellipsoid_segment_distance(p0, p1, center, rot, axes
@@ -553,10 +553,10 @@ def polytope_point_within(points, margin, center, rot, normals, offsets) -> np.n
     by the margin decided without the distance."""
     pts = _rows_of(points)
     n = pts.shape[0]
-    return _kernels().polytope_point_within(
-        pts, _per_row(center, n, 1, "center"), _per_row(rot, n, 2, "rot"),
+    return _kernels().polytope_within(
+        pts, pts, _per_row(center, n, 1, "center"), _per_row(rot, n, 2, "rot"),
         _per_row(normals, n, 2, "normals"), _per_row(offsets, n, 1, "offsets"),
-        _per_row(margin, n, 0, "margin"))
+        _per_row(margin, n, 0, "margin"), True)
 
 
 def polytope_segment_within(p0, p1, margin, center, rot, normals, offsets) -> np.ndarray:
@@ -564,10 +564,10 @@ def polytope_segment_within(p0, p1, margin, center, rot, normals, offsets) -> np
     :func:`polytope_point_within` decides a point."""
     a, b = _rows_of(p0), _rows_of(p1)
     n = a.shape[0]
-    return _kernels().polytope_segment_within(
+    return _kernels().polytope_within(
         a, b, _per_row(center, n, 1, "center"), _per_row(rot, n, 2, "rot"),
         _per_row(normals, n, 2, "normals"), _per_row(offsets, n, 1, "offsets"),
-        _per_row(margin, n, 0, "margin"))
+        _per_row(margin, n, 0, "margin"), False)
 
 
 def _numpy_polytope_segment_distance(p0, p1, center, rot, normals, offsets
@@ -648,9 +648,9 @@ def cone_point_within(points, margin, base, rot, r_bottom, r_top, height) -> np.
     slab with both radii grown by it."""
     pts = _rows_of(points)
     n = pts.shape[0]
-    return _kernels().cone_point_within(
-        pts, _per_row(base, n, 1, "base"), _per_row(rot, n, 2, "rot"),
-        _cone_dims(r_bottom, r_top, height, n), _per_row(margin, n, 0, "margin"))
+    return _kernels().cone_within(
+        pts, pts, _per_row(base, n, 1, "base"), _per_row(rot, n, 2, "rot"),
+        _cone_dims(r_bottom, r_top, height, n), _per_row(margin, n, 0, "margin"), True)
 
 
 def cone_segment_within(p0, p1, margin, base, rot, r_bottom, r_top, height) -> np.ndarray:
@@ -658,9 +658,9 @@ def cone_segment_within(p0, p1, margin, base, rot, r_bottom, r_top, height) -> n
     :func:`cone_point_within` decides a point."""
     a, b = _rows_of(p0), _rows_of(p1)
     n = a.shape[0]
-    return _kernels().cone_segment_within(
+    return _kernels().cone_within(
         a, b, _per_row(base, n, 1, "base"), _per_row(rot, n, 2, "rot"),
-        _cone_dims(r_bottom, r_top, height, n), _per_row(margin, n, 0, "margin"))
+        _cone_dims(r_bottom, r_top, height, n), _per_row(margin, n, 0, "margin"), False)
 
 
 def _numpy_cone_point_distance(points, base, rot, r_bottom, r_top, height) -> np.ndarray:

@@ -77,6 +77,19 @@ def _local(p, i, center, rot, jc, jr):
                    p[i, 2] - center[jc, 2])
 
 
+@njit(cache=True, error_model="numpy")
+def _local_row(p0, p1, i, center, rot, jc, jr, points):
+    """Row ``i``'s segment in the shape's frame: its ends ``x0``, ``x1`` and ``d``, the
+    rotated ``p1 - p0`` (``points``: the point ``p0[i]``, ``x1 = x0`` and ``d = 0``)."""
+    x00, x01, x02 = _local(p0, i, center, rot, jc, jr)
+    if points:
+        return x00, x01, x02, x00, x01, x02, 0.0, 0.0, 0.0
+    x10, x11, x12 = _local(p1, i, center, rot, jc, jr)
+    d0, d1, d2 = _rotate(rot, jr, p1[i, 0] - p0[i, 0], p1[i, 1] - p0[i, 1],
+                         p1[i, 2] - p0[i, 2])
+    return x00, x01, x02, x10, x11, x12, d0, d1, d2
+
+
 # -- ellipsoid -------------------------------------------------------------------
 @njit(cache=True, error_model="numpy")
 def _excess3(t, a0, a1, a2, e0, e1, e2):
@@ -354,45 +367,27 @@ def _ellipsoid_bounds(x0, x1, x2, d0, d1, d2, a0, a1, a2, m):
 
 
 @njit(cache=True, error_model="numpy")
-def ellipsoid_segment_within(p0, p1, center, rot, axes, margin):
-    """``(n,) bool``: ``ellipsoid_segment(...)[0] < margin`` (``margin (1|n,)``, each
-    > 0), most rows decided by :func:`_ellipsoid_bounds` instead of the distance."""
+def ellipsoid_within(p0, p1, center, rot, axes, margin, points):
+    """The rows of ``p0`` to ``p1`` (``points``: ``p0`` alone, as points) closer than
+    ``margin`` (``(1|n,)``, each > 0) to the ellipsoid, most decided by
+    :func:`_ellipsoid_bounds` instead of the distance."""
     n = p0.shape[0]
     out = np.empty(n, np.bool_)
     for i in range(n):
         jc, jr, ja = _row(i, center.shape[0]), _row(i, rot.shape[0]), _row(i, axes.shape[0])
         m = margin[_row(i, margin.shape[0])]
-        x00, x01, x02 = _local(p0, i, center, rot, jc, jr)
-        x10, x11, x12 = _local(p1, i, center, rot, jc, jr)
-        d0, d1, d2 = _rotate(rot, jr, p1[i, 0] - p0[i, 0], p1[i, 1] - p0[i, 1],
-                             p1[i, 2] - p0[i, 2])
+        x00, x01, x02, x10, x11, x12, d0, d1, d2 = _local_row(p0, p1, i, center, rot, jc, jr,
+                                                              points)
         a0, a1, a2 = axes[ja, 0], axes[ja, 1], axes[ja, 2]
         told = _ellipsoid_bounds(x00, x01, x02, d0, d1, d2, a0, a1, a2, m)
         if told >= 0:
             out[i] = told == 1
-            continue
-        dist, _ = _ellipsoid_segment_local(x00, x01, x02, x10, x11, x12, d0, d1, d2,
-                                           a0 * a0, a1 * a1, a2 * a2)
-        out[i] = dist < m
-    return out
-
-
-@njit(cache=True, error_model="numpy")
-def ellipsoid_point_within(points, center, rot, axes, margin):
-    """``(n,) bool``: ``ellipsoid_point(...) < margin``, the bounds of
-    :func:`ellipsoid_segment_within` first (a point is a segment of length 0)."""
-    n = points.shape[0]
-    out = np.empty(n, np.bool_)
-    for i in range(n):
-        jc, jr, ja = _row(i, center.shape[0]), _row(i, rot.shape[0]), _row(i, axes.shape[0])
-        m = margin[_row(i, margin.shape[0])]
-        x0, x1, x2 = _local(points, i, center, rot, jc, jr)
-        a0, a1, a2 = axes[ja, 0], axes[ja, 1], axes[ja, 2]
-        told = _ellipsoid_bounds(x0, x1, x2, 0.0, 0.0, 0.0, a0, a1, a2, m)
-        if told >= 0:
-            out[i] = told == 1
-            continue
-        out[i] = _ellipsoid_local(x0, x1, x2, a0 * a0, a1 * a1, a2 * a2) < m
+        elif points:
+            out[i] = _ellipsoid_local(x00, x01, x02, a0 * a0, a1 * a1, a2 * a2) < m
+        else:
+            dist, _ = _ellipsoid_segment_local(x00, x01, x02, x10, x11, x12, d0, d1, d2,
+                                               a0 * a0, a1 * a1, a2 * a2)
+            out[i] = dist < m
     return out
 
 
@@ -551,45 +546,26 @@ def _cone_bounds(x0, x1, x2, d0, d1, d2, rb, rt, L, m):
 
 
 @njit(cache=True, error_model="numpy")
-def cone_segment_within(p0, p1, base, rot, dims, margin):
-    """``(n,) bool``: ``cone_segment(...)[0] < margin``, most rows decided by
-    :func:`_cone_bounds` instead of the distance."""
+def cone_within(p0, p1, base, rot, dims, margin, points):
+    """The rows of ``p0`` to ``p1`` (``points``: ``p0`` alone, as points) closer than
+    ``margin`` to the cone, most decided by :func:`_cone_bounds` instead of the
+    distance."""
     n = p0.shape[0]
     out = np.empty(n, np.bool_)
     for i in range(n):
         jc, jr, jd = _row(i, base.shape[0]), _row(i, rot.shape[0]), _row(i, dims.shape[0])
         rb, rt, L = dims[jd, 0], dims[jd, 1], dims[jd, 2]
         m = margin[_row(i, margin.shape[0])]
-        x00, x01, x02 = _local(p0, i, base, rot, jc, jr)
-        x10, x11, x12 = _local(p1, i, base, rot, jc, jr)
-        d0, d1, d2 = _rotate(rot, jr, p1[i, 0] - p0[i, 0], p1[i, 1] - p0[i, 1],
-                             p1[i, 2] - p0[i, 2])
+        x00, x01, x02, x10, x11, x12, d0, d1, d2 = _local_row(p0, p1, i, base, rot, jc, jr,
+                                                              points)
         told = _cone_bounds(x00, x01, x02, d0, d1, d2, rb, rt, L, m)
         if told >= 0:
             out[i] = told == 1
-            continue
-        dist, _ = _cone_segment_local(x00, x01, x02, x10, x11, x12, d0, d1, d2, rb, rt, L)
-        out[i] = dist < m
-    return out
-
-
-@njit(cache=True, error_model="numpy")
-def cone_point_within(points, base, rot, dims, margin):
-    """``(n,) bool``: ``cone_point(...) < margin``, decided as
-    :func:`cone_segment_within` decides a segment."""
-    n = points.shape[0]
-    out = np.empty(n, np.bool_)
-    for i in range(n):
-        jd = _row(i, dims.shape[0])
-        rb, rt, L = dims[jd, 0], dims[jd, 1], dims[jd, 2]
-        m = margin[_row(i, margin.shape[0])]
-        x0, x1, x2 = _local(points, i, base, rot, _row(i, base.shape[0]),
-                            _row(i, rot.shape[0]))
-        told = _cone_bounds(x0, x1, x2, 0.0, 0.0, 0.0, rb, rt, L, m)
-        if told >= 0:
-            out[i] = told == 1
-            continue
-        out[i] = _cone_local(x0, x1, x2, rb, rt, L) < m
+        elif points:
+            out[i] = _cone_local(x00, x01, x02, rb, rt, L) < m
+        else:
+            dist, _ = _cone_segment_local(x00, x01, x02, x10, x11, x12, d0, d1, d2, rb, rt, L)
+            out[i] = dist < m
     return out
 
 
@@ -748,6 +724,16 @@ def _set_planes(normals, offsets, jn, jo, last_n, last_o, nh, bh, gram, ea, eab,
 
 
 @njit(cache=True, error_model="numpy")
+def _plane_scratch(k):
+    """The polytope kernels' scratch for ``k`` planes: the unit planes ``nh``, ``bh``,
+    the last row's planes (set up again only on a change), their Gram matrix, the
+    signed distances, and the edges ``ea``, ``eab``, ``evalid``."""
+    ne = k * (k - 1) // 2
+    return (np.empty((k, 3)), np.empty(k), np.empty((k, 3)), np.empty(k), np.empty((k, k)),
+            np.empty(k), np.empty((ne, 3)), np.empty((ne, 3)), np.zeros(ne, np.bool_))
+
+
+@njit(cache=True, error_model="numpy")
 def polytope_point(points, center, rot, normals, offsets):
     """``distance.polytope_point_distance``: ``normals (m, k, 3)``, ``offsets
     (m, k)`` (each ``m`` 1 or ``n``); the rest as :func:`ellipsoid_point`. A row's
@@ -755,11 +741,7 @@ def polytope_point(points, center, rot, normals, offsets):
     n = points.shape[0]
     k = normals.shape[1]
     out = np.empty(n)
-    nh, bh = np.empty((k, 3)), np.empty(k)
-    last_n, last_o = np.empty((k, 3)), np.empty(k)
-    gram, sd = np.empty((k, k)), np.empty(k)
-    ne = k * (k - 1) // 2
-    ea, eab, evalid = np.empty((ne, 3)), np.empty((ne, 3)), np.zeros(ne, np.bool_)
+    nh, bh, last_n, last_o, gram, sd, ea, eab, evalid = _plane_scratch(k)
     for i in range(n):
         jn, jo = _row(i, normals.shape[0]), _row(i, offsets.shape[0])
         if i == 0 or not _same_planes(normals, offsets, jn, jo, last_n, last_o):
@@ -819,11 +801,7 @@ def polytope_segment(p0, p1, center, rot, normals, offsets):
     k = normals.shape[1]
     dist = np.empty(n)
     alpha = np.empty(n)
-    nh, bh = np.empty((k, 3)), np.empty(k)
-    last_n, last_o = np.empty((k, 3)), np.empty(k)
-    gram, sd = np.empty((k, k)), np.empty(k)
-    ne = k * (k - 1) // 2
-    ea, eab, evalid = np.empty((ne, 3)), np.empty((ne, 3)), np.zeros(ne, np.bool_)
+    nh, bh, last_n, last_o, gram, sd, ea, eab, evalid = _plane_scratch(k)
     for i in range(n):
         jn, jo = _row(i, normals.shape[0]), _row(i, offsets.shape[0])
         if i == 0 or not _same_planes(normals, offsets, jn, jo, last_n, last_o):
@@ -862,59 +840,30 @@ def _polytope_far(x00, x01, x02, x10, x11, x12, nh, bh, m):
 
 
 @njit(cache=True, error_model="numpy")
-def polytope_segment_within(p0, p1, center, rot, normals, offsets, margin):
-    """``(n,) bool``: ``polytope_segment(...)[0] < margin``; the rows that miss the
-    polytope grown by the margin (:func:`_polytope_far`) without the distance."""
+def polytope_within(p0, p1, center, rot, normals, offsets, margin, points):
+    """The rows of ``p0`` to ``p1`` (``points``: ``p0`` alone, as points) closer than
+    ``margin`` to the polytope; the rows that miss it grown by the margin
+    (:func:`_polytope_far`) decided without the distance."""
     n = p0.shape[0]
     k = normals.shape[1]
     out = np.empty(n, np.bool_)
-    nh, bh = np.empty((k, 3)), np.empty(k)
-    last_n, last_o = np.empty((k, 3)), np.empty(k)
-    gram, sd = np.empty((k, k)), np.empty(k)
-    ne = k * (k - 1) // 2
-    ea, eab, evalid = np.empty((ne, 3)), np.empty((ne, 3)), np.zeros(ne, np.bool_)
+    nh, bh, last_n, last_o, gram, sd, ea, eab, evalid = _plane_scratch(k)
     for i in range(n):
         jn, jo = _row(i, normals.shape[0]), _row(i, offsets.shape[0])
         if i == 0 or not _same_planes(normals, offsets, jn, jo, last_n, last_o):
             _set_planes(normals, offsets, jn, jo, last_n, last_o, nh, bh, gram, ea, eab, evalid)
         jc, jr = _row(i, center.shape[0]), _row(i, rot.shape[0])
         m = margin[_row(i, margin.shape[0])]
-        x00, x01, x02 = _local(p0, i, center, rot, jc, jr)
-        x10, x11, x12 = _local(p1, i, center, rot, jc, jr)
+        x00, x01, x02, x10, x11, x12, d0, d1, d2 = _local_row(p0, p1, i, center, rot, jc, jr,
+                                                              points)
         if _polytope_far(x00, x01, x02, x10, x11, x12, nh, bh, m):
             out[i] = False
-            continue
-        d0, d1, d2 = _rotate(rot, jr, p1[i, 0] - p0[i, 0], p1[i, 1] - p0[i, 1],
-                             p1[i, 2] - p0[i, 2])
-        dist, _ = _polytope_segment_local(x00, x01, x02, x10, x11, x12, d0, d1, d2, nh, bh,
-                                          gram, ea, eab, evalid, sd)
-        out[i] = dist < m
-    return out
-
-
-@njit(cache=True, error_model="numpy")
-def polytope_point_within(points, center, rot, normals, offsets, margin):
-    """``(n,) bool``: ``polytope_point(...) < margin``, decided as
-    :func:`polytope_segment_within` decides a segment."""
-    n = points.shape[0]
-    k = normals.shape[1]
-    out = np.empty(n, np.bool_)
-    nh, bh = np.empty((k, 3)), np.empty(k)
-    last_n, last_o = np.empty((k, 3)), np.empty(k)
-    gram, sd = np.empty((k, k)), np.empty(k)
-    ne = k * (k - 1) // 2
-    ea, eab, evalid = np.empty((ne, 3)), np.empty((ne, 3)), np.zeros(ne, np.bool_)
-    for i in range(n):
-        jn, jo = _row(i, normals.shape[0]), _row(i, offsets.shape[0])
-        if i == 0 or not _same_planes(normals, offsets, jn, jo, last_n, last_o):
-            _set_planes(normals, offsets, jn, jo, last_n, last_o, nh, bh, gram, ea, eab, evalid)
-        m = margin[_row(i, margin.shape[0])]
-        x0, x1, x2 = _local(points, i, center, rot, _row(i, center.shape[0]),
-                            _row(i, rot.shape[0]))
-        if _polytope_far(x0, x1, x2, x0, x1, x2, nh, bh, m):
-            out[i] = False
-            continue
-        out[i] = _polytope_local(x0, x1, x2, nh, bh, gram, ea, eab, evalid, sd) < m
+        elif points:
+            out[i] = _polytope_local(x00, x01, x02, nh, bh, gram, ea, eab, evalid, sd) < m
+        else:
+            dist, _ = _polytope_segment_local(x00, x01, x02, x10, x11, x12, d0, d1, d2, nh,
+                                              bh, gram, ea, eab, evalid, sd)
+            out[i] = dist < m
     return out
 
 
@@ -924,15 +873,12 @@ _R = np.eye(3)[None].copy()
 PREPARE = (
     (ellipsoid_point, (_P, _P, _R, _P)),
     (ellipsoid_segment, (_P, _P, _P, _R, _P)),
-    (ellipsoid_point_within, (_P, _P, _R, _P, np.ones(1))),
-    (ellipsoid_segment_within, (_P, _P, _P, _R, _P, np.ones(1))),
+    (ellipsoid_within, (_P, _P, _P, _R, _P, np.ones(1), False)),
     (cone_point, (_P, _P, _R, _P)),
     (cone_segment, (_P, _P, _P, _R, _P)),
-    (cone_point_within, (_P, _P, _R, _P, np.ones(1))),
-    (cone_segment_within, (_P, _P, _P, _R, _P, np.ones(1))),
+    (cone_within, (_P, _P, _P, _R, _P, np.ones(1), False)),
     (polytope_point, (_P, _P, _R, np.zeros((1, 6, 3)), np.zeros((1, 6)))),
     (polytope_segment, (_P, _P, _P, _R, np.zeros((1, 6, 3)), np.zeros((1, 6)))),
-    (polytope_point_within, (_P, _P, _R, np.zeros((1, 6, 3)), np.zeros((1, 6)), np.ones(1))),
-    (polytope_segment_within, (_P, _P, _P, _R, np.zeros((1, 6, 3)), np.zeros((1, 6)),
-                               np.ones(1))),
+    (polytope_within, (_P, _P, _P, _R, np.zeros((1, 6, 3)), np.zeros((1, 6)), np.ones(1),
+                       False)),
 )
