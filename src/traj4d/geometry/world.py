@@ -567,10 +567,10 @@ class World:
         ``PAIR_BUDGET``, else one obstacle at a time); then each kind's margin test
         (``segments_within``) once per kind with per-row parameters (one call, not one
         per obstacle: the iterative distances cost little per row but much per call).
-        Ellipsoids and cones decide most rows by cheap bounds inside that compiled
-        test; for the other kinds, the bounds of ``margin_bounds`` run first in numpy
-        when more than ``SCREEN_ROWS`` segments reach the obstacle (below that their
-        fixed cost exceeds the exact distances they would save)."""
+        Ellipsoids, cones and polytopes decide most rows by cheap bounds inside that
+        compiled test; for meshes and prisms, the bounds of ``margin_bounds`` run first
+        in numpy when more than ``SCREEN_ROWS`` segments reach the obstacle (below that
+        their fixed cost exceeds the exact distances they would save)."""
         cands = [ka for ka in self._kept_apart
                  if close[ka.index] and (only is None or ka.index == only)]
         if not cands:
