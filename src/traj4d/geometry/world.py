@@ -352,7 +352,8 @@ class World:
                 kd, a = kind_of(self.specs[i].kind), self._row_args[i]
                 m = self.specs[i].margin
                 if m > 0:
-                    outer, inner = kd.margin_bounds(a, m)
+                    # the numpy screen, for the kinds whose margin test has no bounds
+                    outer, inner = ([], None) if kd.bounds_within else kd.margin_bounds(a, m)
                     box = _grow(self._boxes[i], m)
                     self._kept_apart.append(_KeptApart(
                         i, kd, _one(a), [(f, _one(x)) for f, x in outer],

@@ -145,7 +145,8 @@ class ObstacleKind:
         raise NotImplementedError
 
     #: :meth:`segments_within` and :meth:`points_within` decide most rows by cheap
-    #: bounds in compiled code (no :meth:`margin_bounds` screen is needed before them)
+    #: bounds in compiled code (the world builds no :meth:`margin_bounds` screen for
+    #: such a kind)
     bounds_within: ClassVar[bool] = False
 
     def segments_within(self, p0: np.ndarray, p1: np.ndarray, margin: np.ndarray,

@@ -73,13 +73,6 @@ class CylinderKind(ObstacleKind):
                                        delta)
         return (base, args[1], rb, rt, L)
 
-    def margin_bounds(self, args, margin):
-        """Outer: :meth:`inflate`; inner: the same slab with both radii grown by ``m`` (a
-        point there is at most ``m`` across from the side at its height)."""
-        base, rot, rb, rt, L = args
-        outer = [(self.hit, self.inflate(args, np.array([margin])))]
-        return outer, (self.hit, (base, rot, rb + margin, rt + margin, L))
-
     def radius(self, dims):
         return np.maximum(dims[:, 0], np.hypot(dims[:, 1], dims[:, 2]))
 

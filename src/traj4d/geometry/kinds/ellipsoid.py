@@ -14,12 +14,10 @@ from ..distance import (
     ellipsoid_segment_within,
 )
 from ..kernels import (
-    CUBOID_NORMALS,
     ellipsoid_contains,
     ellipsoid_inflate,
     ellipsoid_segments_hit,
     ellipsoid_support,
-    polytope_segments_hit,
 )
 from .base import ObstacleKind, Param, rot_rows
 from .families import QUADRIC
@@ -71,17 +69,6 @@ class EllipsoidKind(ObstacleKind):
 
     def inflate(self, args, delta):
         return (args[0], args[1], ellipsoid_inflate(args[2], delta))
-
-    def margin_bounds(self, args, margin):
-        """Outer: the scaled ellipsoid of :meth:`inflate` and the principal-frame box of
-        half-sizes ``a + m`` (much tighter along a flat ellipsoid's long axes); inner:
-        the ellipsoid of semi-axes ``a + m``, whose support ``|diag(a + m) u| <=
-        |diag(a) u| + m`` is at most the grown ellipsoid's."""
-        center, rot, axes = args
-        box = (center, rot, CUBOID_NORMALS, np.repeat(axes + margin, 2, axis=-1))
-        outer = [(self.hit, self.inflate(args, np.array([margin]))),
-                 (polytope_segments_hit, box)]
-        return outer, (self.hit, (center, rot, axes + margin))
 
     def radius(self, dims):
         return np.abs(dims).max(-1)
