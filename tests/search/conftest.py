@@ -83,3 +83,27 @@ def random_scenario(seed: int) -> dict:
 @pytest.fixture
 def tiny_doc():
     return tiny()
+
+
+def fine_scenario(seed: int) -> dict:
+    """A random scenario on a grid fine for its vehicle's speed and the time step, so
+    that the time grid's speed chains bind (search/chains.py): random limits, start
+    speed, sometimes a goal speed, up to two ellipsoids."""
+    rng = np.random.default_rng(seed)
+    doc = tiny(grid={"nx": int(rng.integers(16, 36)), "ny": int(rng.integers(6, 14)),
+                     "nh": int(rng.integers(3, 7)), "nt": 150, "horizon": 150,
+                     "depth": int(rng.integers(1, 3))},
+               vehicle={"v_min": float(rng.choice([0, 10, 30])),
+                        "v_max": float(rng.uniform(60, 140)),
+                        "a_max": float(rng.uniform(2, 8)), "a_min": -float(rng.uniform(2, 8))},
+               start={"v": float(rng.uniform(20, 60))}, name=f"fine-{seed}")
+    doc["start"]["v"] = max(doc["start"]["v"], doc["vehicle"]["v_min"])
+    if rng.random() < 0.3:
+        doc["goal"]["v"] = float(rng.uniform(20, 60))
+    doc["obstacles"] = [
+        {"type": "ellipsoid", "name": f"e{q}",
+         "center": [float(rng.uniform(800, 2200)), float(rng.uniform(-400, 400)),
+                    float(rng.uniform(0, 500))],
+         "semi_axes": rng.uniform(60, 250, 3).tolist()}
+        for q in range(int(rng.integers(0, 3)))]
+    return doc

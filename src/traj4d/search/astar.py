@@ -82,6 +82,7 @@ from ..options import (
 )
 from ..scenario import Scenario
 from . import core
+from .chains import CHAIN_KERNELS, ChainBound, chain_bound
 from .core import Code, Par, Reg
 from .heuristic import TIME_TO_GO_TYPES, Heuristic
 from .relaxed import RELAX_TYPES, bytes_needed, relaxed_cost_to_go
@@ -97,6 +98,10 @@ INITIAL_CAPACITY = 4096  # records, heap entries and grid point rows before the 
 # W <= 1 the search floods the states near the top of the heap and expands most of
 # them, a weighted search dives and expands few
 PREFETCH_ASTAR, PREFETCH_WEIGHTED = 1024, 4
+USE_CHAIN_BOUND = True  # the speed-chain bound (chains.py) at W <= 1; off: eq. 60-79 and relaxed
+#: the relaxed path lengths are computed for the chain bound when its rate from the
+#: start's speed is this fraction of v_max or less
+CHAIN_WORTH = 0.9
 STATIC_CHUNK = 128  # prefetched windows whose exact tests run between two looks at the clock
 
 
@@ -229,6 +234,9 @@ class Search:
         self.scenario = scenario
         self._ready = False
         self._relaxed: np.ndarray | None = None
+        self._chains: ChainBound | None = None
+        self._chains_done = False
+        self._path_length: np.ndarray | None = None
 
     def _setup(self) -> None:
         scenario = self.scenario
@@ -254,11 +262,35 @@ class Search:
         self._ready = True
 
     def _relaxed_bound(self, deadline: float) -> np.ndarray | None:
-        """relaxed.py's cost-to-go, computed once (None: the deadline passed first)."""
+        """relaxed.py's cost-to-go, computed once (None: the deadline passed first).
+
+        Where the speed chains are well below v_max from the start (chains.py), the
+        relaxed graph's shortest path lengths L are computed instead, for the chain
+        bound to pair with its least time, and the cost-to-go taken from them is
+        ``kd L + kt L / v_top``: one Dijkstra, not two, and the chains' time is
+        the stronger there."""
         if self._relaxed is None:
-            self._relaxed = relaxed_cost_to_go(self.scenario, self.space, self.gen,
-                                               deadline=deadline)
+            scenario, chains = self.scenario, self._chain_bound()
+            if chains is not None and chains.slower_than(scenario.start.v, CHAIN_WORTH):
+                lengths = relaxed_cost_to_go(scenario, self.space, self.gen,
+                                             deadline=deadline, lengths=True)
+                if lengths is None:
+                    return None
+                v_top = max(chains.v_max, scenario.start.v)
+                cost = scenario.cost
+                self._path_length = lengths
+                self._relaxed = (cost.kd + cost.kt / v_top) * lengths
+            else:
+                self._relaxed = relaxed_cost_to_go(scenario, self.space, self.gen,
+                                                   deadline=deadline)
         return self._relaxed
+
+    def _chain_bound(self) -> ChainBound | None:
+        """chains.py's bound, computed once (None where it does not apply)."""
+        if not self._chains_done:
+            self._chains = chain_bound(self.gen) if USE_CHAIN_BOUND else None
+            self._chains_done = True
+        return self._chains
 
     def run(
         self,
@@ -280,6 +312,8 @@ class Search:
         compile_seconds += core.prepare(core.time_to_go_many, TIME_TO_GO_TYPES)
         compile_seconds += core.prepare(core.new_moves, NEW_MOVES_TYPES)
         compile_seconds += core.prepare(core.relax_buckets, RELAX_TYPES)
+        for kernel, types in CHAIN_KERNELS:
+            compile_seconds += core.prepare(kernel, types)
         # and the exact distances' (geometry/distance_kernels.py: the safety margins)
         for kernel, types in distance_kernels.PREPARE:
             compile_seconds += core.prepare(kernel, types)
@@ -362,7 +396,7 @@ def _search(setup: Search, opts: SearchOptions, watch: Stopwatch,
     # below), where a better bound changes only how fast the optimum is found;
     # weighted states keep eq. 60-79 as their guide, as in the paper
     relaxed = None
-    unit = min(dyn[:2] if dyn is not None else (opts.weight,)) <= 1
+    unit = wants_unit = min(dyn[:2] if dyn is not None else (opts.weight,)) <= 1
     if unit and setup._relaxed is None and watch.memory_reason(bytes_needed(space, gen)):
         # over the memory budget, the search goes on with eq. 60-79 alone (admissible
         # too, so the same optimum, found with more expansions)
@@ -376,6 +410,10 @@ def _search(setup: Search, opts: SearchOptions, watch: Stopwatch,
             return finish("no_path", "the goal is not connected to the start through"
                                      " the free grid points")
 
+    # the speed-chain bound of chains.py, for the same states (with the relaxed
+    # graph's path lengths where it took them)
+    chains = setup._chain_bound() if wants_unit else None
+    path_length = setup._path_length if relaxed is not None else None
     d0 = heur.distance_to_goal(space.start_point)
     f0 = float(heur.cost_from_distance(np.array([d0]), np.array([scenario.start.v]))[0])
     if relaxed is not None and float(np.max(weights(np.array([d0])))) <= 1:
@@ -408,6 +446,10 @@ def _search(setup: Search, opts: SearchOptions, watch: Stopwatch,
     par[Par.MERGE] = merge
     static = core.Static(gen.static_table.row_of_cell, gen.static_table.data)
     relaxed_arr = relaxed if relaxed is not None else np.zeros(0)
+    par[Par.CHAIN] = 1.0 / chains.bin_width if chains is not None else 0.0
+    chain_arrays = chains.arrays(path_length) if chains is not None else core.Chains(
+        np.zeros((0, 0)), np.zeros((0, 0)), np.zeros(3), np.zeros(3, np.int64),
+        np.ones(2, np.int64), np.zeros(0))
     rule, limits, profile = gen.rule, gen.limits, heur.profile
     next_report = t_start + PROGRESS_SECONDS
     proof_at = t_start + PROOF_AFTER_SECONDS
@@ -416,8 +458,8 @@ def _search(setup: Search, opts: SearchOptions, watch: Stopwatch,
     while True:
         static = static._replace(status=gen.static_table.data)  # a CellTable doubles too
         args = (reg, fr, tables.recs, tables.heap, tables.runs, tables.store, static, rule,
-                limits, gen.win_ptr, gen.win_idx, gen.goal_distance_at, relaxed_arr, par,
-                profile, tables.buf, tables.req)
+                limits, gen.win_ptr, gen.win_idx, gen.goal_distance_at, relaxed_arr,
+                chain_arrays, par, profile, tables.buf, tables.req)
         if loop is None:  # the compiled loop's load (or first compile) is not search time
             extra = core.prepare(core.run, args)
             stats["compile_seconds"] += extra

@@ -119,6 +119,7 @@ class Par(IntEnum):
     DOMINANCE = 6  # > 0: the dominance rule is on (static worlds)
     MOVING = 7  # > 0: successors wait for the moving-obstacle test
     MERGE = 8  # > 0: eq. 59 keeps one arrival per (grid point, time index); 0: every one
+    CHAIN = 9  # > 0: the speed-chain bound is in use for unit-weight states, 1 / bin width
 
 
 class Limit(IntEnum):
@@ -147,6 +148,7 @@ class Arrival(IntEnum):
 
 
 PER_RUN = 4  # entries of one run looked at by the static prefetch
+CHAIN_SAFETY = 1e-9  # relative: the speed-chain bound is shaded down against rounding
 
 # record flags
 CLOSED, SUPERSEDED, UNIT_WEIGHT = 1, 2, 4
@@ -257,6 +259,20 @@ class Rule(NamedTuple):
     heading: np.ndarray  # heading (rad), offsets sorted by it
     vmin_at: np.ndarray  # v_min per grid point, empty when constant
     vmax_at: np.ndarray  # v_max per grid point, empty when constant
+
+
+class Chains(NamedTuple):
+    """The speed-chain bound (``chains.ChainBound``): per measure of distance (the
+    straight line, then along the grid's three axes) and speed bin, the sustainable
+    rate (0: no bound) and the excess distance; and how to read a grid point's
+    distances along the axes to the goal."""
+
+    rate: np.ndarray  # (4, bins)
+    excess: np.ndarray  # (4, bins)
+    spacing: np.ndarray  # (3,) float: the grid's spacings dL, dD, dH
+    goal: np.ndarray  # (3,) int64: the goal grid point's indices
+    strides: np.ndarray  # (2,) int64: ny * nh, nh
+    path_length: np.ndarray  # (n_cells,) the relaxed graph's shortest path length (empty: none)
 
 
 class Profile(NamedTuple):
@@ -427,8 +443,42 @@ def _window(win_ptr, win_idx, heading):
 
 
 @njit(cache=True, error_model="numpy")
+def _chain_cost(chains, cell, d, v, inv_bin, n_bins, kd, kt):
+    """The speed-chain bound's least cost to go (chains.py) from grid point ``cell`` at
+    straight-line distance ``d`` from the goal and speed ``v``: ``kd`` times the
+    path's least length (``d``, or the relaxed graph's shortest path) plus ``kt``
+    times the most of the chains' least times over the measures."""
+    kb = int(v * inv_bin)
+    if kb >= n_bins:
+        return 0.0
+    far = d
+    if chains.path_length.size > 0:
+        far = max(far, chains.path_length[cell])
+    i = cell // chains.strides[0]
+    j = (cell - i * chains.strides[0]) // chains.strides[1]
+    k = cell - i * chains.strides[0] - j * chains.strides[1]
+    if i == chains.goal[0] and j == chains.goal[1] and k == chains.goal[2]:
+        return 0.0  # there: no step to take (the chains' bound is for one or more)
+    best = 0.0
+    for a in range(4):
+        rate = chains.rate[a, kb]
+        if rate <= 0:
+            continue
+        if a == 0:
+            x = far
+        elif a == 1:
+            x = abs(i - chains.goal[0]) * chains.spacing[0]
+        elif a == 2:
+            x = abs(j - chains.goal[1]) * chains.spacing[1]
+        else:
+            x = abs(k - chains.goal[2]) * chains.spacing[2]
+        best = max(best, (x - chains.excess[a, kb]) / rate)
+    return (kd * far + kt * best) * (1.0 - CHAIN_SAFETY)
+
+
+@njit(cache=True, error_model="numpy")
 def run(reg, fr, recs, heap, runs, store, static, rule, limits, win_ptr, win_idx, goal_dist,
-        relaxed, par, profile, buf, req):
+        relaxed, chains, par, profile, buf, req):
     """Run the search until it needs Python or ends; return a :class:`Code`.
 
     ``reg``: the :class:`Reg` registers; ``fr``: the float registers (``F_BEST``);
@@ -436,7 +486,8 @@ def run(reg, fr, recs, heap, runs, store, static, rule, limits, win_ptr, win_idx
     tables of those names above; ``rule``, ``limits`` (by :class:`Limit`): the
     successor rule's; ``win_ptr``, ``win_idx``: the turn windows of the offsets
     (the last: every offset); ``goal_dist``, ``relaxed``: per grid point, the
-    distance to the goal and the relaxed cost-to-go (empty: none); ``par``: the
+    distance to the goal and the relaxed cost-to-go (empty: none); ``chains``: the
+    speed-chain bound (:class:`Chains`, used when ``par[Par.CHAIN] > 0``); ``par``: the
     :class:`Par` numbers; ``profile``: the heuristic's :class:`Profile`.
     """
     g, v, t, heading, parent, cell, l, flags = (recs.g, recs.v, recs.t, recs.heading,
@@ -454,6 +505,8 @@ def run(reg, fr, recs, heap, runs, store, static, rule, limits, win_ptr, win_idx
                                      profile.mode)
     goal_cell = int(limits[Limit.GOAL])
     use_relaxed = par[Par.RELAXED] > 0
+    inv_bin = par[Par.CHAIN]
+    n_bins = chains.rate.shape[1] if inv_bin > 0 else 0
     done = 0
     while True:
         phase = reg[Reg.PHASE]
@@ -497,8 +550,11 @@ def run(reg, fr, recs, heap, runs, store, static, rule, limits, win_ptr, win_idx
                 slots[row, b_l[i]] = s + 1
                 h = kd * d + kt * max(time_to_go_one(d, b_v[i], v_max, a_max, a_min, vg, mode),
                                       0.0)
-                if use_relaxed and w <= 1:
-                    h = max(h, relaxed[tg])
+                if w <= 1:
+                    if use_relaxed:
+                        h = max(h, relaxed[tg])
+                    if n_bins > 0:
+                        h = max(h, _chain_cost(chains, tg, d, b_v[i], inv_bin, n_bins, kd, kt))
                 f_new[i] = b_g[i] + w * h  # eq. 54
             reg[Reg.NREC] = first + k
             # one run: the new records sorted by f (stable), numbered in that order
@@ -954,3 +1010,159 @@ def relax_buckets(h, settled, frontier, state, bucket, step, length, climb_time,
                     h[p] = cand
     state[0] = n_front
     return n_front == 0
+
+
+# -- the speed-chain bound (chains.py): the time grid's sustainable speed -------------
+CHAIN_SLACK = 1e-7  # relative: the chains' tests admit a little more than the rule
+
+
+@njit(cache=True)
+def _chain_bin(v, w, nb):
+    return min(int(max(v, 0.0) / w), nb - 1)
+
+
+@njit(cache=True, error_model="numpy")
+def chain_edges(length, climb_time, nb, w, vmin, vmax, amax, amin, dt, nt, best):
+    """The steps between speed bins that :func:`state_successors` can take: their least
+    time, ``best[k, k2, p]`` from bin k to bin k2 by step p (inf: none).
+
+    Bin k holds the speeds [k w, (k + 1) w). For each step (its ``length`` and least
+    ``climb_time``) and bin, every increment m whose rule (eq. 39, 44-53,
+    the real climb rate) holds for *some* speed of the bin gives an edge to every
+    bin its successor speeds can fall in, with its least real time: m dt when not
+    clipped, 2 L / (v + v_max) clipped to v_max (the lead), 2 L / (v + v_min)
+    clipped to v_min (the tail), v the bin's top. Each test is taken at the speed of
+    the bin most favourable to it, so every step of the rule is an edge (or a faster
+    one)."""
+    up, down = 1.0 + CHAIN_SLACK, 1.0 - CHAIN_SLACK
+    for p in range(length.size):
+        d, tc = length[p], climb_time[p]
+        two_d = 2.0 * d
+        for k in range(nb):
+            a, b = k * w, (k + 1) * w
+            if tc * a > d * up:  # eq. 39 at the bin's lowest speed
+                continue
+            v_acc = math.sqrt(b * b + 2.0 * amax * d)
+            v_dec = math.sqrt(max(a * a + 2.0 * amin * d, 0.0))
+            # eq. 48-49 at its least: the shortest step time falls with V_c up to v_max
+            # and rises above it
+            vt = min(b, vmax)
+            d_t1 = (vmax * vmax - vt * vt) / (2.0 * amax)
+            if d <= d_t1:
+                tau_min = (math.sqrt(vt * vt + 2.0 * amax * d) - vt) / amax
+            else:
+                tau_min = (vmax - vt) / amax + (d - d_t1) / vmax
+            # eq. 50-51 at its most: the longest rises with V_c up to v_min, then falls
+            vl = min(max(a, vmin), b)
+            d_t2 = (vmin * vmin - vl * vl) / (2.0 * amin)
+            if d <= d_t2:
+                tau_max = (math.sqrt(max(vl * vl + 2.0 * amin * d, 0.0)) - vl) / amin
+            elif vmin > 0:
+                tau_max = (vmin - vl) / amin + (d - d_t2) / vmin
+            else:
+                tau_max = math.inf
+            m_lo = max(1, int(math.ceil(tau_min * down / dt - TOL)))
+            m_hi = nt
+            if tau_max * up / dt + TOL < nt:
+                m_hi = int(math.floor(tau_max * up / dt + TOL))
+            slow = a + max(vmin, v_dec)
+            if slow > 0:
+                m_hi = min(m_hi, int(math.floor(two_d * up / (dt * slow) + TOL)) + 1)
+            for m in range(m_lo, m_hi + 1):  # not clipped: V_s = 2 L / (m dt) - V_c
+                if m * dt < tc * down:
+                    continue
+                s = two_d / (m * dt)
+                lo = max(max(s - b, vmin), v_dec) * down
+                hi = min(min(s - a, vmax), v_acc) * up
+                if lo > hi:
+                    continue
+                t = m * dt * down
+                for k2 in range(_chain_bin(lo, w, nb), _chain_bin(hi, w, nb) + 1):
+                    best[k, k2, p] = min(best[k, k2, p], t)
+            # clipped to v_max: some m >= m_lo with 2 L / (m dt) above v_c + v_max, so
+            # the step lasts 2 L / (v_c + v_max), more than m dt
+            if vmax <= v_acc * up and m_lo * dt * (vmax + a) < two_d * up:
+                k2 = _chain_bin(vmax, w, nb)
+                t = max(two_d / (b + vmax), m_lo * dt, tc) * down
+                best[k, k2, p] = min(best[k, k2, p], t)
+            # clipped to v_min
+            if vmin >= v_dec * down and b + vmin > 0:
+                k2 = _chain_bin(vmin, w, nb)
+                t = max(two_d / (b + vmin), tc) * down
+                best[k, k2, p] = min(best[k, k2, p], t)
+
+
+@njit(cache=True, error_model="numpy")
+def chain_excess(src, dst, dist, tau, rate, start):
+    """Per bin, the most ``start[end] + sum(L - rate[src] * t)`` over the walks of these
+    edges from it (``start``: what the walk's end adds), and whether that settled.
+
+    Bellman-Ford for longest paths: with every cycle losing (no cycle's L / t above
+    its bins' rate) it settles within a pass per bin; not settled after one more,
+    some cycle gains."""
+    nb = start.size
+    e = start.copy()
+    for _ in range(nb + 1):
+        changed = False
+        for i in range(src.size):
+            k = src[i]
+            x = dist[i] - rate[k] * tau[i] + e[dst[i]]
+            if x > e[k]:
+                e[k] = x
+                changed = True
+        if not changed:
+            return e, True
+    return e, False
+
+
+@njit(cache=True)
+def chain_reach(src, dst, nb):
+    """(nb, nb) bool: bin j is reachable from bin k (by zero or more steps)."""
+    step = np.zeros((nb, nb), np.bool_)
+    for i in range(src.size):
+        step[src[i], dst[i]] = True
+    reach = np.zeros((nb, nb), np.bool_)
+    stack = np.empty(nb, np.int64)
+    for k in range(nb):
+        reach[k, k] = True
+        stack[0], top = k, 1
+        while top > 0:  # each bin enters the stack once, when first reached
+            top -= 1
+            u = stack[top]
+            for v in range(nb):
+                if step[u, v] and not reach[k, v]:
+                    reach[k, v] = True
+                    stack[top] = v
+                    top += 1
+    return reach
+
+
+@njit(cache=True)
+def chain_front(best, gain):
+    """The edges of ``best`` (:func:`chain_edges`) that no other between the same bins
+    beats (as much gain, from ``gain`` per step, and no slower), as (src, dst, gain,
+    time) sorted by source: a step that gains more in no more time gains more at
+    every rate."""
+    nb, n_steps = best.shape[0], best.shape[2]
+    by_gain = np.argsort(-gain, kind="mergesort")
+    keep = np.zeros(best.shape, np.bool_)
+    n = 0
+    for k in range(nb):
+        for k2 in range(nb):
+            fastest = math.inf
+            for q in range(n_steps):
+                p = by_gain[q]
+                if best[k, k2, p] < fastest:
+                    fastest = best[k, k2, p]
+                    keep[k, k2, p] = True
+                    n += 1
+    src, dst = np.empty(n, np.int64), np.empty(n, np.int64)
+    dist, tau = np.empty(n), np.empty(n)
+    i = 0
+    for k in range(nb):
+        for k2 in range(nb):
+            for p in range(n_steps):
+                if keep[k, k2, p]:
+                    src[i], dst[i], dist[i], tau[i] = k, k2, gain[p], best[k, k2, p]
+                    i += 1
+    return src, dst, dist, tau

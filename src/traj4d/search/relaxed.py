@@ -71,12 +71,15 @@ ROUNDS = 32  # buckets settled between two looks at the clock
 
 
 def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGenerator,
-                       *, deadline: float = math.inf) -> np.ndarray | None:
+                       *, deadline: float = math.inf, lengths: bool = False
+                       ) -> np.ndarray | None:
     """(n_cells,) the relaxed graph's cheapest cost from each grid point to the goal
     grid point (inf where the goal cannot be reached even there); None when the
-    ``time.perf_counter()`` deadline passes first."""
+    ``time.perf_counter()`` deadline passes first. ``lengths``: the shortest path's
+    length instead (edges cost their length), which the speed-chain bound of
+    ``chains.py`` pairs with its own least time."""
     veh = scenario.vehicle
-    kd, kt = scenario.cost.kd, scenario.cost.kt
+    kd, kt = (1.0, 0.0) if lengths else (scenario.cost.kd, scenario.cost.kt)
     ni, nj, nk = space.shape
     n = int(max(np.max(np.abs(gen.di)), np.max(np.abs(gen.dj)), np.max(np.abs(gen.dk)), 1))
     shape = (ni + 2 * n, nj + 2 * n, nk + 2 * n)

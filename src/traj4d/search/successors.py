@@ -161,21 +161,24 @@ class SuccessorGenerator:
         known = self._point_state[cells]
         todo = known < 0
         if todo.any():
-            fresh = np.unique(cells[todo])
-            if self.static_world is None:
-                self._point_state[fresh] = 1
-            else:
-                self._point_state[fresh] = self.static_world.points_free(self.points[fresh], 0.0)
+            self._test_points(np.unique(cells[todo]))
             known = self._point_state[cells]
         return known > 0
+
+    def _test_points(self, fresh: np.ndarray) -> None:
+        """Test grid points not tested yet, each once (``fresh``: distinct)."""
+        if self.static_world is None:
+            self._point_state[fresh] = 1
+        else:
+            self._point_state[fresh] = self.static_world.points_free(self.points[fresh], 0.0)
 
     @property
     def point_free(self) -> np.ndarray:
         """(n_cells,) whether each grid point is outside every static obstacle (all of them)."""
         todo = np.flatnonzero(self._point_state < 0)
         chunk = 200_000
-        for a in range(0, todo.size, chunk):
-            self.points_free(todo[a : a + chunk])
+        for a in range(0, todo.size, chunk):  # distinct already: no np.unique
+            self._test_points(todo[a : a + chunk])
         return self._point_state > 0
 
     @property
