@@ -61,12 +61,13 @@ def test_every_step_of_the_rule_is_a_step_between_bins_no_faster(vehicle, depth)
     speeds = np.r_[rng.uniform(vmin, vmax, 150), vmin, vmax,
                    np.arange(1, chains.BINS - 1)[::9] * w]  # bin edges too
     climb = gen.dh_abs / gen.climb_rate_max
+    best, length, climb_time, gains = chains.step_table(gen)
+    rows = np.c_[length, climb_time, gains[:, 1:]]
     for measure in range(len(chains.MEASURES)):
-        best, length, climb_time, gain = chains.step_table(gen, measure)
-        kinds = {(a, b, c): p for p, (a, b, c) in
-                 enumerate(zip(length.tolist(), climb_time.tolist(), gain.tolist(), strict=True))}
-        of_offset = np.array([kinds[(a, b, c)] for a, b, c in zip(
-            gen.length.tolist(), climb.tolist(), _gains(gen, measure).tolist(), strict=True)])
+        # each offset's kind of step: its length, climb time and extents
+        mine = np.c_[gen.length, climb, *(_gains(gen, a) for a in (1, 2, 3))]
+        of_offset = np.array([int(np.flatnonzero(np.all(rows == r, axis=1))[0]) for r in mine])
+        np.testing.assert_array_equal(gains[of_offset, measure], _gains(gen, measure))
         checked = 0
         for v in speeds:
             succ = gen.expand(cell, 0, float(v), -1, 0.0)
@@ -181,7 +182,7 @@ def test_the_optimum_at_w1_is_the_same_with_the_bound_and_without(seed, monkeypa
     s = load_scenario(fine_scenario(seed))
     found = {}
     for use in (True, False):
-        monkeypatch.setattr(astar, "USE_CHAIN_BOUND", use)
+        monkeypatch.setattr(astar, "CHAIN_MIN_POINTS", 0 if use else 10**12)
         search = Search(s)
         found[use] = search.run(SearchOptions(weight=1.0, time_limit=30))
         assert found[use].status in ("ok", "no_path")
@@ -213,7 +214,7 @@ def test_the_bound_cuts_the_search_where_the_chains_bind(monkeypatch):
     s = load_scenario(doc)
     found = {}
     for use in (True, False):
-        monkeypatch.setattr(astar, "USE_CHAIN_BOUND", use)
+        monkeypatch.setattr(astar, "CHAIN_MIN_POINTS", 0 if use else 10**12)
         found[use] = Search(s).run(SearchOptions(weight=1.0, time_limit=60))
         assert found[use].status == "ok"
     assert _cost(s, found[True]) == pytest.approx(_cost(s, found[False]), rel=1e-9)

@@ -21,6 +21,7 @@ from pydantic_core import PydanticCustomError
 from ..errors import ScenarioError
 from .broken import _Rule
 from .document import _Document, _to_number
+from .large_yaml import read_large_yaml
 from .limits import FORMAT_VERSION, GRAVITY, MAX_DOCUMENT_NODES, MAX_FILE_BYTES
 from .messages import _validation_error
 from .model import Scenario
@@ -62,6 +63,9 @@ def _parse_text(text: str, file: str, is_json: bool) -> Any:
     try:
         if is_json:
             return json.loads(text, object_pairs_hook=unique_keys)
+        fast = read_large_yaml(text)  # a large file, when it means the same (large_yaml.py)
+        if fast is not None:
+            return fast
         return yaml.load(text, Loader=_YamlLoader)  # noqa: S506 - a safe loader
     except json.JSONDecodeError as exc:
         raise ScenarioError(

@@ -98,7 +98,10 @@ INITIAL_CAPACITY = 4096  # records, heap entries and grid point rows before the 
 # W <= 1 the search floods the states near the top of the heap and expands most of
 # them, a weighted search dives and expands few
 PREFETCH_ASTAR, PREFETCH_WEIGHTED = 1024, 4
-USE_CHAIN_BOUND = True  # the speed-chain bound (chains.py) at W <= 1; off: eq. 60-79 and relaxed
+#: the speed-chain bound (chains.py) at W <= 1 is built for grids of at least this
+#: many points: it takes 10-30 ms, more than it saves on a 30^3 grid, where a W = 1
+#: search of a paper example lasts about 0.1 s (a huge number: never)
+CHAIN_MIN_POINTS = 100_000
 #: the relaxed path lengths are computed for the chain bound when its rate from the
 #: start's speed is this fraction of v_max or less
 CHAIN_WORTH = 0.9
@@ -288,7 +291,8 @@ class Search:
     def _chain_bound(self) -> ChainBound | None:
         """chains.py's bound, computed once (None where it does not apply)."""
         if not self._chains_done:
-            self._chains = chain_bound(self.gen) if USE_CHAIN_BOUND else None
+            big = self.space.n_cells >= CHAIN_MIN_POINTS
+            self._chains = chain_bound(self.gen) if big else None
             self._chains_done = True
         return self._chains
 

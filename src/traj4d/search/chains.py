@@ -51,7 +51,7 @@ from .core import (
 from .successors import SuccessorGenerator
 
 BINS = 128  # speed bins over [0, v_max]: a bin is under 1 ft/s for fig10's vehicle
-BISECTIONS = 24  # halvings of the rate's interval: to 2^-24 of it
+BISECTIONS = 16  # halvings of the rate's interval: to 2^-16 of it
 MIN_RATE = 1e-3  # of the fastest step: the least rate a bin with a cycle is given
 RATE_SLACK = 1e-6  # relative: the rate used is above the cycle found, so walks settle
 
@@ -132,8 +132,9 @@ def chain_bound(gen: SuccessorGenerator) -> ChainBound | None:
     if gen.vmin_const is None or gen.vmax_const is None or not float(gen.vmax_const) > 0:
         return None
     rate, excess = np.zeros((len(MEASURES), BINS)), np.zeros((len(MEASURES), BINS))
+    table = step_table(gen)
     for a in range(len(MEASURES)):
-        found = _measure(gen, a)
+        found = _measure(gen, table, a)
         if found is None:  # a cycle above its rate: the bisection was wrong, no bound
             return None
         rate[a], excess[a] = found
@@ -156,28 +157,30 @@ def _speed_limits(gen: SuccessorGenerator) -> tuple[float, float]:
     return float(gen.vmin_const), float(gen.vmax_const)
 
 
-def step_table(gen: SuccessorGenerator, measure: int
+def step_table(gen: SuccessorGenerator
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The least time of a step between speed bins (``core.chain_edges``),
-    ``best[k, k2, p]``, and per kind of step p (each distinct length, least climb
-    time and gain in :data:`MEASURES` ``[measure]``) those three numbers."""
+    ``best[k, k2, p]``, per kind of step p (each distinct length, least climb time
+    and extents along the axes): those lengths, climb times and (kinds, 4) gains in
+    each of :data:`MEASURES`."""
     sp = gen.space
-    spacing = np.array([sp.dl, sp.dd, sp.dh], float)
-    gain = gen.length if measure == 0 else (
-        np.abs(np.c_[gen.di, gen.dj, gen.dk][:, measure - 1]) * spacing[measure - 1])
+    extents = np.abs(np.c_[gen.di, gen.dj, gen.dk]) * np.array([sp.dl, sp.dd, sp.dh], float)
     climb = gen.dh_abs / gen.climb_rate_max
-    groups = np.unique(np.c_[gen.length, climb, gain], axis=0)
-    length, climb_time, gain = (np.ascontiguousarray(c) for c in groups.T)
+    kinds = np.unique(np.c_[gen.length, climb, extents], axis=0)
+    length, climb_time = np.ascontiguousarray(kinds[:, 0]), np.ascontiguousarray(kinds[:, 1])
+    gains = np.c_[length, kinds[:, 2:]]
     best = np.full((BINS, BINS, length.size), np.inf)
     chain_edges(length, climb_time, BINS, _bin_width(gen), *_speed_limits(gen),
                 float(gen.a_max), float(gen.a_min), float(sp.dt),
                 int(sp.nt), best)
-    return best, length, climb_time, gain
+    return best, length, climb_time, gains
 
 
-def _measure(gen: SuccessorGenerator, measure: int) -> tuple[np.ndarray, np.ndarray] | None:
-    """One measure's (rate, excess) per bin."""
-    best, length, climb_time, gain = step_table(gen, measure)
+def _measure(gen: SuccessorGenerator, table: tuple, measure: int
+             ) -> tuple[np.ndarray, np.ndarray] | None:
+    """One measure's (rate, excess) per bin, from the :func:`step_table`."""
+    best, length, climb_time, gains = table
+    gain = np.ascontiguousarray(gains[:, measure])
     if not np.any(gain > 0):  # no step moves along this axis (a flat grid): no bound
         return np.zeros(BINS), np.zeros(BINS)
     w, vmax = _bin_width(gen), _speed_limits(gen)[1]
@@ -195,9 +198,13 @@ def _measure(gen: SuccessorGenerator, measure: int) -> tuple[np.ndarray, np.ndar
     if not settled:
         return None
     # a path to the goal takes at least one step: the most a first step and any walk
-    # after it gain, which is below 0 where every step loses (a slow start)
+    # after it gain, which is below 0 where every step loses (a slow start); the
+    # edges come sorted by source, so one reduceat per bin that has any
     excess = last.copy()
-    np.maximum.at(excess, src, dist - rate[src] * tau + walk[dst])
+    if src.size:
+        starts = np.flatnonzero(np.r_[True, src[1:] != src[:-1]])
+        first = np.maximum.reduceat(dist - rate[src] * tau + walk[dst], starts)
+        excess[src[starts]] = np.maximum(excess[src[starts]], first)
     return np.where(rate > 0, rate, 0.0), excess
 
 
