@@ -9,9 +9,9 @@ in 0.03 s. The two readers differ where YAML 1.1 and 1.2 differ (``yes``,
 merge keys, so the fast reader is used only where it provably gives what
 PyYAML gives:
 
-* the text holds none of ``&``, ``!``, ``<<``, tabs, directives or document
-  markers, complex keys, block scalars, no value starts with ``*``, and no
-  ``-.5`` (which rapidyaml writes as the number -0.5, PyYAML reads as a string);
+* the text holds none of ``&``, ``!``, ``%``, ``?``, ``<<``, tabs, document
+  markers, block scalars, no value starts with ``*``, and no ``-.5`` (which
+  rapidyaml writes as the number -0.5, PyYAML reads as a string);
 * every string (key or value) is one that PyYAML, seeing it as a plain scalar,
   would also read as a string, so that a quoted ``'010'`` and a plain ``010``
   cannot be told apart and both go to PyYAML;
@@ -36,17 +36,33 @@ import yaml
 
 FAST_BYTES = 256 * 1024  # files at least this large try the fast reader first
 
-#: what the fast reader leaves to PyYAML: anchors, tags, merge keys, tabs,
-#: directives and document markers, complex keys, aliases and block scalars
-_LEFT_TO_PYYAML = re.compile(
-    r"[&!\t]|<<|^[ ]*(?:%|---|\.\.\.|\?[ ]|\?$)|[:\[{,-][ ]*[*|>]"
-    # rapidyaml writes -.5 as -0.5, a number, where PyYAML reads the string "-.5"
-    r"|-\.[0-9]", re.MULTILINE)
+#: characters the fast reader leaves to PyYAML wherever they are: anchors, tags,
+#: tabs, directives, complex keys (a string holding one goes to PyYAML too)
+_LEFT_CHARS = "&!\t%?"
+_MARKERS = re.compile(r"^(?:---|\.\.\.)", re.MULTILINE)  # document markers
+_INDICATED = re.compile(r"[:\[{,-][ ]*[*|>]")  # an alias or a block scalar as a value
+
+
+def _left_to_pyyaml(text: str) -> bool:
+    """Whether ``text`` may hold YAML the fast reader does not read as PyYAML does
+    (merge keys ``<<`` too, and ``-.5``, which rapidyaml writes as the number -0.5
+    where PyYAML reads a string). Plain ``in`` tests first: they scan a megabyte in
+    a millisecond."""
+    if any(c in text for c in _LEFT_CHARS) or "<<" in text or "-." in text:
+        return True
+    if _MARKERS.search(text):
+        return True
+    return any(c in text for c in "*|>") and _INDICATED.search(text) is not None
+
 
 _STR = "tag:yaml.org,2002:str"
-_INT = "tag:yaml.org,2002:int"
 _FLOAT = "tag:yaml.org,2002:float"
-_RESOLVER = yaml.resolver.Resolver()
+#: PyYAML's own table of implicit tags for plain scalars, by first character
+_IMPLICIT = yaml.resolver.Resolver.yaml_implicit_resolvers
+#: a JSON string literal as rapidyaml writes it (escapes left as they are)
+_JSON_STRING = re.compile(r'"((?:[^"\\]|\\.)*)"')
+#: the commonest float, which PyYAML's float pattern always takes
+_PLAIN_DECIMAL = re.compile(r"-?[0-9]+\.[0-9]+\Z")
 
 
 class _Unsure(Exception):
@@ -54,16 +70,17 @@ class _Unsure(Exception):
 
 
 def _plain_tag(text: str) -> str:
-    """The tag PyYAML gives a plain scalar of this text."""
-    return _RESOLVER.resolve(yaml.ScalarNode, text, (True, False))
+    """The tag PyYAML gives a plain scalar of this text (``Resolver.resolve``)."""
+    for tag, pattern in _IMPLICIT.get(text[0] if text else "", []) + _IMPLICIT.get(None, []):
+        if pattern.match(text):
+            return tag
+    return _STR
 
 
-def _number(kind: str, convert):
-    def parse(text: str):
-        if _plain_tag(text) != kind:
-            raise _Unsure
-        return convert(text)
-    return parse
+def _float(text: str) -> float:
+    if _PLAIN_DECIMAL.match(text) is None and _plain_tag(text) != _FLOAT:
+        raise _Unsure  # 1e3, 1.5e3: strings to PyYAML
+    return float(text)
 
 
 def _refuse(_text: str):
@@ -77,26 +94,18 @@ def _mapping(pairs: list[tuple[str, Any]]) -> dict:
     return out
 
 
-def _strings_are_strings(doc: Any) -> bool:
-    """Whether every string of ``doc`` (keys too) reads as a string in PyYAML."""
-    stack = [doc]
-    while stack:
-        item = stack.pop()
-        if isinstance(item, dict):
-            for key, value in item.items():
-                if _plain_tag(key) != _STR:
-                    return False
-                stack.append(value)
-        elif isinstance(item, list):
-            stack.extend(item)
-        elif isinstance(item, str) and _plain_tag(item) != _STR:
+def _strings_are_strings(emitted: str) -> bool:
+    """Whether every string of the JSON text (keys too) reads as a string in PyYAML
+    (one with an escape is not looked into: PyYAML decides)."""
+    for text in set(_JSON_STRING.findall(emitted)):
+        if "\\" in text or _plain_tag(text) != _STR:
             return False
     return True
 
 
 def read_large_yaml(text: str) -> Any | None:
     """The document of ``text`` as PyYAML reads it, or None (then ask PyYAML)."""
-    if len(text) < FAST_BYTES or _LEFT_TO_PYYAML.search(text):
+    if len(text) < FAST_BYTES or _left_to_pyyaml(text):
         return None
     try:
         import ryml  # rapidyaml
@@ -104,12 +113,13 @@ def read_large_yaml(text: str) -> Any | None:
         return None
     try:
         emitted = _quietly(lambda: ryml.emit_json(ryml.parse_in_arena(text.encode())))
-        doc = json.loads(emitted, parse_int=_number(_INT, int),
-                         parse_float=_number(_FLOAT, float), parse_constant=_refuse,
-                         object_pairs_hook=_mapping)
+        if not _strings_are_strings(emitted):
+            return None
+        # a JSON integer is always one of PyYAML's decimal ints, with the same value
+        return json.loads(emitted, parse_int=int, parse_float=_float, parse_constant=_refuse,
+                          object_pairs_hook=_mapping)
     except Exception:  # noqa: BLE001 - whatever fails here (rapidyaml's ExceptionParse,
         return None  # bad JSON, _Unsure, deep nesting), PyYAML reads the file and says why
-    return doc if _strings_are_strings(doc) else None
 
 
 def _quietly(call):
