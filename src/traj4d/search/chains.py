@@ -7,28 +7,35 @@ step this chain cannot hold every speed. Fig. 10's vehicle on a 120^3 grid (cell
 of 83 ft, steps of at most 265 ft, dt = 1 s) starting at 60 ft/s never flies
 faster than 72 ft/s: from 60 the fastest step ends at 72.5, and from 72.5 every
 step ends at 60 or below. Its best path takes 161 s where eq. 60-79 bound 100 s,
-and at W = 1 every state within those 61 s of slack was expanded (288,232).
+and at W = 1 every state within that slack was expanded (288,232 of them).
 
-The bound: speeds are put in ``BINS`` bins, and a step of length L from bin k to
-bin k' taking at least t seconds is an edge (``core.chain_edges``: every test of
-the successor rule taken at the speed of the bin most favourable to it, so every
-step of the rule is an edge, or a faster one). Let ``rate[k]`` be the highest
-L / t ratio of any cycle of edges reachable from bin k, and ``excess[k]`` the
-most ``sum(L - rate[k] * t)`` over walks from k, a last step into the goal
-included. Every path from speed v in bin k that covers a distance D (no step
-covers more distance to the goal than its length) then lasts at least
+The bound: speeds are put in ``BINS`` bins, and a step from bin k to bin k' that
+takes at least t seconds is an edge (``core.chain_edges``: every test of the
+successor rule taken at the speed of the bin most favourable to it, so every
+step of the rule is an edge, or a faster one). Each step is credited a gain g:
+in the straight-line measure its length, in the measure along a grid axis its
+extent along that axis (:data:`MEASURES`); a path to the goal gains at least
+the straight-line distance D, or the distance along the axis. Per bin k,
+``rate[k]`` is (just above) the highest g / t of any cycle of edges reachable from
+k, and ``excess[k]`` the most ``sum(g - rate[k] t)`` over walks of one or more
+steps from k, a last step into the goal included. Then every path from a speed
+in bin k that gains D lasts at least
 
     (D - excess[k]) / rate[k]
 
-because each step adds to ``sum(L - rate t)`` no more than the walk's bound
-allows, and bins reached later have no faster cycle (what they reach, k
-reaches). The search takes ``kd * D + kt * max(that, eq. 60-79)`` for states of
-weight <= 1, the larger of it and the relaxed bound (``relaxed.py``). On the
-case above the bound from the start is 150 s.
+since no walk gains more than ``excess`` on that rate (bins reached later have
+no faster cycle: what they reach, k reaches). ``excess`` is below 0 where every
+first step loses, which is what a slow start costs. The search takes, for states
+of weight <= 1, ``kd`` times the least path length (the straight line, or the
+relaxed graph's shortest path where ``astar.py`` asked for it) plus ``kt`` times
+the largest of the four measures' times, and the larger of that and its other
+bounds. On the case above the bound from the start is 159 s.
 
 Dropped, so only lower: headings, the climb limits but for eq. 39 at the bin's
-lowest speed and the real climb rate, the horizon, the grid, obstacles. Off (no
-bound) under a speed field, where the limits differ per grid point.
+lowest speed and the real climb rate, the horizon, obstacles. At the goal grid
+point the bound is 0 (no step to take). Off (no bound) under a speed field,
+where the limits differ per grid point. Tested in ``tests/search/test_chains.py``
+against every successor of the rule and against walks of it.
 """
 
 from __future__ import annotations
