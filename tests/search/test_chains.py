@@ -62,21 +62,23 @@ def test_every_step_of_the_rule_is_a_step_between_bins_no_faster(vehicle, depth)
                    np.arange(1, chains.BINS - 1)[::9] * w]  # bin edges too
     climb = gen.dh_abs / gen.climb_rate_max
     best, length, climb_time, gains = chains.step_table(gen)
+    # each offset's kind of step (its length, climb time and extents), and the gain
+    # the table credits it in every measure
     rows = np.c_[length, climb_time, gains[:, 1:]]
+    mine = np.c_[gen.length, climb, *(_gains(gen, a) for a in (1, 2, 3))]
+    of_offset = np.array([int(np.flatnonzero(np.all(rows == r, axis=1))[0]) for r in mine])
     for measure in range(len(chains.MEASURES)):
-        # each offset's kind of step: its length, climb time and extents
-        mine = np.c_[gen.length, climb, *(_gains(gen, a) for a in (1, 2, 3))]
-        of_offset = np.array([int(np.flatnonzero(np.all(rows == r, axis=1))[0]) for r in mine])
         np.testing.assert_array_equal(gains[of_offset, measure], _gains(gen, measure))
-        checked = 0
-        for v in speeds:
-            succ = gen.expand(cell, 0, float(v), -1, 0.0)
-            k = min(int(v / w), chains.BINS - 1)
-            k2 = np.minimum((succ.v / w).astype(np.int64), chains.BINS - 1)
-            table = best[k, k2, of_offset[succ.offset]]
-            assert np.all(table <= succ.step_time), (measure, v)
-            checked += len(succ)
-        assert checked >= speeds.size  # about as many steps as speeds, or more
+    # the table is one for all measures: every successor's step is in it, no slower
+    checked = 0
+    for v in speeds:
+        succ = gen.expand(cell, 0, float(v), -1, 0.0)
+        k = min(int(v / w), chains.BINS - 1)
+        k2 = np.minimum((succ.v / w).astype(np.int64), chains.BINS - 1)
+        table = best[k, k2, of_offset[succ.offset]]
+        assert np.all(table <= succ.step_time), v
+        checked += len(succ)
+    assert checked >= speeds.size  # about as many steps as speeds, or more
 
 
 def _walk(gen, space, rng, bound, measure, steps):

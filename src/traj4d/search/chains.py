@@ -212,7 +212,7 @@ def _measure(gen: SuccessorGenerator, table: tuple, measure: int
         starts = np.flatnonzero(np.r_[True, src[1:] != src[:-1]])
         first = np.maximum.reduceat(dist - rate[src] * tau + walk[dst], starts)
         excess[src[starts]] = np.maximum(excess[src[starts]], first)
-    return np.where(rate > 0, rate, 0.0), excess
+    return rate, excess
 
 
 def _cycle_rates(src: np.ndarray, dst: np.ndarray, dist: np.ndarray, tau: np.ndarray,
@@ -227,9 +227,10 @@ def _cycle_rates(src: np.ndarray, dst: np.ndarray, dist: np.ndarray, tau: np.nda
         if not inner.any():
             continue  # a lone bin without a step back to itself: no cycle
         own[comp == c] = _component_rate(src[inner], dst[inner], dist[inner], tau[inner], nb)
-    # the fastest cycle reachable: the most over the components a bin reaches; a rate
-    # that was 0 (no cycle gains) is raised to MIN_RATE, which only weakens the bound
-    # (what a walk can gain is taken at the same rate), and keeps it finite
+    # the fastest cycle reachable: the most over the components a bin reaches (0:
+    # none). A rate near 0 (cycles that gain nothing along this measure) is raised to
+    # MIN_RATE of the fastest step, which only weakens the bound (what a walk can gain
+    # is taken at the same rate) and keeps it finite
     rate = (reach * own[None, :]).max(axis=1)
     return np.where(rate > 0, np.maximum(rate, MIN_RATE * float(np.max(dist / tau))), 0.0)
 
