@@ -10,7 +10,7 @@ trees alternating, so a shared machine's slow phases fall on both alike. Every
 process loads the compiled search code first (not timed) and then times
 ``plan_search`` ``--runs`` times; the table gives, per case, the median over all
 rounds for each tree, their ratio, and whether the results (status, expansions,
-cost) agree. Prints a Markdown table.
+cost, and the path's samples bit for bit) agree. Prints a Markdown table.
 """
 
 from __future__ import annotations
@@ -28,16 +28,26 @@ CASES = [(f"paper-fig{n}", w) for n in (10, 11, 12, 13, 14) for w in (None, 1.0,
 
 _CHILD = r"""
 import json, sys, time
+import hashlib
 from traj4d.scenario import load_scenario
-from traj4d.search.astar import SearchOptions, plan_search
+from traj4d.search.astar import plan_search
+try:  # the search's own options, then the stop condition
+    from traj4d.options import StopCondition
+    from traj4d.search.astar import Weighting
+    def search(s, w):
+        return plan_search(s, Weighting(weight=w), stop=StopCondition(time_limit=120))
+except ImportError:  # a tree from before the stop condition was one
+    from traj4d.search.astar import SearchOptions
+    def search(s, w):
+        return plan_search(s, SearchOptions(weight=w, time_limit=120))
 name, runs = sys.argv[1], int(sys.argv[3])
 s = load_scenario(name)
 w = s.search.weight if sys.argv[2] == "own" else float(sys.argv[2])
-plan_search(s, SearchOptions(weight=w, time_limit=120))  # loads the compiled code
+search(s, w)  # loads the compiled code
 times = []
 for _ in range(runs):
     t0 = time.perf_counter()
-    out = plan_search(s, SearchOptions(weight=w, time_limit=120))
+    out = search(s, w)
     times.append(time.perf_counter() - t0)
 cost = None
 if out.status == "ok":
@@ -45,8 +55,9 @@ if out.status == "ok":
     p = out.points
     d = float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
     cost = s.cost.kd * d + s.cost.kt * float(out.t[-1])
+samples = hashlib.sha256(b"".join(a.tobytes() for a in (out.t, out.points, out.v))).hexdigest()
 print(json.dumps({"W": w, "times": times, "status": str(out.status),
-                  "expansions": out.stats["expansions"], "cost": cost}))
+                  "expansions": out.stats["expansions"], "cost": cost, "samples": samples}))
 """
 
 
@@ -86,8 +97,8 @@ def main() -> None:
         tb = statistics.median(t for r in res["before"] for t in r["times"])
         ta = statistics.median(t for r in res["after"] for t in r["times"])
         b, a = res["before"][0], res["after"][0]
-        same = (b["status"], b["expansions"], b["cost"]) == (a["status"], a["expansions"],
-                                                              a["cost"])
+        keys = ("status", "expansions", "cost", "samples")  # samples: the path's bits
+        same = all(b[k] == a[k] for k in keys)
         cost = f"{a['cost']:.1f}" if a["cost"] is not None else a["status"]
         print(f"| {case[0]} | {w:g} | {tb:.4g} | {ta:.4g} | {ta / tb:.2f} | "
               f"{a['expansions']:,} | {cost} | {'yes' if same else 'NO'} |", flush=True)

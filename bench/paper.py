@@ -21,7 +21,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import traj4d  # noqa: E402
 from traj4d.scenario import load_scenario  # noqa: E402
-from traj4d.search.astar import SearchOptions, plan_search  # noqa: E402
+from traj4d.options import StopCondition
+from traj4d.search.astar import Weighting, plan_search  # noqa: E402
 
 PAPER_SECONDS = {"paper-fig10": 21.824, "paper-fig11": 22.0, "paper-fig12": 167.0}
 LOWER_BOUND_COST = 5051.2  # straight line at the fastest profile, fig10-12
@@ -34,7 +35,7 @@ def run(name: str, weight: float, runs: int, refine: bool) -> dict:
     load = 0.0
     for _ in range(runs):
         t0 = time.perf_counter()
-        out = plan_search(s, SearchOptions(weight=weight, time_limit=120))
+        out = plan_search(s, Weighting(weight=weight), stop=StopCondition(time_limit=120))
         times.append(time.perf_counter() - t0)
         load += out.stats.get("compile_seconds", 0.0)
     row = {

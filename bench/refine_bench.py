@@ -29,18 +29,16 @@ def polyline(points, speeds) -> Trajectory:
 
 
 def searched(scenario, weight: float | None, time_limit: float) -> Trajectory | None:
-    from traj4d.search.astar import SearchOptions, plan_search
+    from traj4d.options import StopCondition
+    from traj4d.search.astar import Weighting, plan_search
 
     dw = scenario.search.dynamic_weight
     if weight is not None:
-        opts = SearchOptions(weight=weight, time_limit=time_limit)
+        weighting = Weighting(weight=weight)
     else:
-        opts = SearchOptions(
-            weight=scenario.search.weight,
-            dynamic_weight=(dw.far, dw.near, dw.radius) if dw is not None else None,
-            time_limit=time_limit,
-        )
-    out = plan_search(scenario, opts)
+        weighting = Weighting(weight=scenario.search.weight,
+                              dynamic_weight=(dw.far, dw.near, dw.radius) if dw else None)
+    out = plan_search(scenario, weighting, stop=StopCondition(time_limit=time_limit))
     if out.status != "ok":
         print(f"  search: {out.status} ({out.message})", file=sys.stderr)
         return None

@@ -24,7 +24,7 @@ from traj4d.scenario import (  # noqa: E402
     Goal,
     Grid,
     Scenario,
-    SearchOptions,
+    SearchSettings,
     Space,
     Start,
 )
@@ -88,7 +88,7 @@ def make_scenario(obstacles=None, name="paper-fig12") -> Scenario:
         space=Space(10000.0, 2500.0, 2500.0),
         grid=Grid(30, 30, 30, 200, 200.0, 3),
         cost=Cost(0.5, 0.5),
-        search=SearchOptions(weight=100.0),
+        search=SearchSettings(weight=100.0),
         obstacles=fig12_obstacles() if obstacles is None else tuple(obstacles),
     )
 

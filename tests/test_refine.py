@@ -372,10 +372,11 @@ def test_nlp_solution_reports_solver_stats(tmp_path):
 def test_mesh_obstacles_searched_coarse_path():
     """The built-in downtown (closed building meshes, convex-hull outer bounds in the
     NLP), from the A* path."""
-    from traj4d.search.astar import SearchOptions, plan_search
+    from traj4d.options import StopCondition
+from traj4d.search.astar import Weighting, plan_search
 
     s = load_scenario("downtown")
-    found = plan_search(s, SearchOptions(weight=s.search.weight, time_limit=30))
+    found = plan_search(s, Weighting(weight=s.search.weight), stop=StopCondition(time_limit=30))
     assert found.status == "ok", found.message
     coarse = Trajectory.from_points(found.t, found.points, found.v)
     out = refine(s, coarse)

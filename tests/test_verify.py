@@ -16,7 +16,7 @@ import pytest
 
 from traj4d.expressions import parse_expression
 from traj4d.result import Result
-from traj4d.scenario import Cost, Goal, Grid, Scenario, SearchOptions, Space, Start
+from traj4d.scenario import Cost, Goal, Grid, Scenario, SearchSettings, Space, Start
 from traj4d.trajectory import Trajectory
 from traj4d.vehicle import SpeedField, VehicleLimits
 from traj4d.verification import check_metrics, grid_goal, verify, verify_result
@@ -118,7 +118,7 @@ def make_scenario(
         space=Space(*space),
         grid=Grid(nx=grid[0], ny=grid[1], nh=grid[2], nt=100, horizon=horizon, depth=2),
         cost=Cost(kd=0.5, kt=0.5),
-        search=SearchOptions(),
+        search=SearchSettings(),
     )
     return s
 

@@ -20,14 +20,11 @@ import time
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from .errors import InputError
+from .errors import ArgumentError, InputError
 from .options import (
     StopCondition,
     Stopwatch,
     check_flag,
-    check_max_expansions,
-    check_max_memory,
-    check_time_limit,
     check_weight,
     default_max_memory,
 )
@@ -36,6 +33,35 @@ from .scenario import Scenario, load_scenario
 from .trajectory import Trajectory
 
 DEFAULT_TIME_LIMIT = 60.0
+
+
+class _Unset:
+    """The default of an argument not given (so that ``stop`` can replace it)."""
+
+    def __repr__(self) -> str:
+        return "default"
+
+
+UNSET: Any = _Unset()
+
+
+def stop_condition(stop: StopCondition | None = None, *, time_limit: Any = UNSET,
+                   max_expansions: Any = UNSET, cancel: Any = UNSET,
+                   max_memory: Any = UNSET) -> StopCondition:
+    """The one :class:`StopCondition` of a plan: ``stop`` combined (``|``) with the
+    limits given by name; without ``stop``, the defaults fill the limits not given
+    (``time_limit`` 60 s, ``max_memory`` half of the machine's memory)."""
+    if stop is not None and not isinstance(stop, StopCondition):
+        raise ArgumentError("stop", f"must be a traj4d.StopCondition or None (got {stop!r})")
+    given = {k: v for k, v in (("time_limit", time_limit), ("max_expansions", max_expansions),
+                               ("cancel", cancel), ("max_memory", max_memory))
+             if v is not UNSET}
+    if "max_memory" in given and given["max_memory"] == "auto":
+        given["max_memory"] = default_max_memory()
+    if stop is None:
+        defaults = {"time_limit": DEFAULT_TIME_LIMIT, "max_memory": default_max_memory()}
+        return StopCondition(**{**defaults, **given})
+    return stop | StopCondition(**given) if given else stop
 
 
 class Planner:
@@ -56,37 +82,35 @@ class Planner:
         *,
         refine: bool = True,
         weight: float | None = None,
-        time_limit: float | None = DEFAULT_TIME_LIMIT,
-        max_expansions: int | None = None,
+        stop: StopCondition | None = None,
+        time_limit: float | None = UNSET,
+        max_expansions: int | None = UNSET,
         progress: Callable[[dict], None] | None = None,
-        cancel: Callable[[], bool] | None = None,
-        max_memory: int | float | str | None = "auto",
+        cancel: Callable[[], bool] | None = UNSET,
+        max_memory: int | float | str | None = UNSET,
     ) -> Result:
         """Plan a verified trajectory (see :func:`plan` for the arguments)."""
-        from .search.astar import SearchOptions
+        from .search.session import Weighting
 
         refine = check_flag(refine, "refine")
         weight = None if weight is None else check_weight(weight)
-        budget = default_max_memory() if max_memory == "auto" else check_max_memory(max_memory)
-        stop = StopCondition(check_time_limit(time_limit), check_max_expansions(max_expansions),
-                             cancel, budget)
+        condition = stop_condition(stop, time_limit=time_limit, max_expansions=max_expansions,
+                                   cancel=cancel, max_memory=max_memory)
         s = self.scenario
         dw = s.search.dynamic_weight
-        opts = SearchOptions(
+        weighting = Weighting(
             weight=weight if weight is not None else s.search.weight,
             # an explicit weight replaces the scenario's dynamic weighting too
             dynamic_weight=(dw.far, dw.near, dw.radius) if dw is not None and weight is None
             else None,
-            time_limit=stop.time_limit,
-            max_expansions=stop.max_expansions,
         )
-        watch = stop.start()
+        watch = condition.start()
         metrics: dict[str, Any] = {"coarse": _zero_metrics(), "refined": _zero_metrics(),
                                    "expansions": 0, "search_seconds": 0.0,
                                    "compile_seconds": 0.0, "refine_seconds": 0.0,
-                                   "successors_pushed": 0, "weight": opts.weight}
+                                   "successors_pushed": 0, "weight": weighting.weight}
         try:
-            return self._solve(opts, watch, metrics, refine, progress)
+            return self._solve(weighting, watch, metrics, refine, progress)
         except InputError:
             raise  # bad input found late (a file read on first use) stays bad input
         except MemoryError:
@@ -98,12 +122,12 @@ class Planner:
             return Result(s.name, Status.ERROR, _internal(f"{type(exc).__name__}: {exc}"),
                           metrics=metrics)
 
-    def _solve(self, opts, watch: Stopwatch, metrics: dict, refine: bool,
+    def _solve(self, weighting, watch: Stopwatch, metrics: dict, refine: bool,
                progress: Callable[[dict], None] | None) -> Result:
         from .verification import verify
 
         s = self.scenario
-        outcome = self._search.run(opts, progress=progress, stopwatch=watch)
+        outcome = self._search.run(weighting, stop=watch, progress=progress)
         st = outcome.stats
         metrics.update({
             "expansions": int(st.get("expansions", 0)),
@@ -113,7 +137,7 @@ class Planner:
             "successors_pushed": int(st.get("pushed", 0)),
         })
         if outcome.status != Status.OK:
-            return Result(s.name, Status(outcome.status), outcome.message, metrics=metrics)
+            return Result(s.name, outcome.status, outcome.message, metrics=metrics)
         coarse = Trajectory.from_points(outcome.t, outcome.points, outcome.v)
         check = verify(s, coarse, kind="coarse")
         if not check.ok:
@@ -132,34 +156,34 @@ def plan(
     *,
     refine: bool = True,
     weight: float | None = None,
-    time_limit: float | None = DEFAULT_TIME_LIMIT,
-    max_expansions: int | None = None,
+    stop: StopCondition | None = None,
+    time_limit: float | None = UNSET,
+    max_expansions: int | None = UNSET,
     progress: Callable[[dict], None] | None = None,
-    cancel: Callable[[], bool] | None = None,
-    max_memory: int | float | str | None = "auto",
+    cancel: Callable[[], bool] | None = UNSET,
+    max_memory: int | float | str | None = UNSET,
 ) -> Result:
     """Plan a verified 4-D trajectory for ``scenario`` (a Scenario, a file, a built-in name).
 
-    ``weight`` overrides the scenario's W (and its dynamic weighting);
-    ``time_limit`` (seconds, the whole plan: search, then refinement with what
-    is left), ``max_expansions``, ``cancel`` (called now and then; True
-    stops) and ``max_memory`` (bytes, or text such as ``"4G"``; ``"auto"``: half
-    of the machine's memory; None: no budget) end the plan in status ``timeout``,
-    the message saying which. Bad arguments raise
-    :class:`~traj4d.errors.ArgumentError` (a ``ValueError``). The returned
-    Result is truthy only when its status is ``ok``.
+    ``weight`` overrides the scenario's W (and its dynamic weighting). When to
+    stop: ``stop``, a :class:`~traj4d.options.StopCondition`, or its parts by
+    name: ``time_limit`` (seconds, the whole plan: search, then refinement with
+    what is left; default 60), ``max_expansions``, ``cancel`` (called now and
+    then; True stops) and ``max_memory`` (bytes, or text such as ``"4G"``;
+    ``"auto"``, the default: half of the machine's memory; None: no budget).
+    Given both, the plan stops at the first of ``stop`` and the parts named.
+    A stopped plan ends in status ``timeout``, the message saying which. Bad
+    arguments raise :class:`~traj4d.errors.ArgumentError` (a ``ValueError``).
+    The returned Result is truthy only when its status is ``ok``.
     """
     # the arguments are checked before a scenario file is read
     check_flag(refine, "refine")
     if weight is not None:
         check_weight(weight)
-    check_time_limit(time_limit)
-    check_max_expansions(max_expansions)
-    if max_memory != "auto":
-        check_max_memory(max_memory)
-    return Planner(scenario).solve(refine=refine, weight=weight, time_limit=time_limit,
-                                   max_expansions=max_expansions, progress=progress,
-                                   cancel=cancel, max_memory=max_memory)
+    condition = stop_condition(stop, time_limit=time_limit, max_expansions=max_expansions,
+                               cancel=cancel, max_memory=max_memory)
+    return Planner(scenario).solve(refine=refine, weight=weight, stop=condition,
+                                   progress=progress)
 
 
 def _refine(s: Scenario, coarse: Trajectory, metrics: dict, watch: Stopwatch) -> Result:

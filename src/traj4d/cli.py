@@ -134,7 +134,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _cmd_plan(args) -> int:
-    from .api import plan
+    from .api import plan, stop_condition
     from .io import result_to_json, write_result
     from .scenario import load_scenario
 
@@ -143,15 +143,11 @@ def _cmd_plan(args) -> int:
     if out != "-":
         _refuse_input_as_output(out, scenario)
     progress = _progress_printer() if sys.stderr.isatty() else None
-    result = plan(
-        scenario,
-        refine=not args.no_refine,
-        weight=args.weight,
-        time_limit=args.time_limit,
-        max_expansions=args.max_expansions,
-        progress=progress,
-        max_memory=args.max_memory,
-    )
+    # the flags are the parts of the plan's one stop condition
+    stop = stop_condition(time_limit=args.time_limit, max_expansions=args.max_expansions,
+                          max_memory=args.max_memory)
+    result = plan(scenario, refine=not args.no_refine, weight=args.weight, stop=stop,
+                  progress=progress)
     if progress is not None:
         progress(None)
     if out == "-":

@@ -6,8 +6,8 @@ message in Python (an :class:`~traj4d.errors.ArgumentError`, a ``ValueError``)
 as on the command line (exit 2).
 
 :class:`StopCondition` is termination as a value (OMPL's
-PlannerTerminationCondition): a time budget, an expansion budget and a
-caller's cancel. :meth:`StopCondition.start` turns it into a running
+PlannerTerminationCondition): a time budget, an expansion budget, a memory
+budget and a caller's cancel, combined with ``|``. :meth:`StopCondition.start` turns it into a running
 :class:`Stopwatch` that the search and the refinement both consult, so one
 ``time_limit`` bounds the whole plan: the search may spend all of it, the
 refinement gets what the search left.
@@ -156,6 +156,33 @@ class StopCondition:
     def start(self) -> Stopwatch:
         """A running clock for this condition, started now."""
         return Stopwatch(self)
+
+    def __or__(self, other: StopCondition) -> StopCondition:
+        """Stop when either condition would: the smaller of each budget, and either
+        cancel (OMPL's ``plannerOrTerminationCondition``)."""
+        if not isinstance(other, StopCondition):
+            return NotImplemented
+        cancels = [c for c in (self.cancel, other.cancel) if c is not None]
+        cancel = None
+        if len(cancels) == 1:
+            cancel = cancels[0]
+        elif cancels:
+            first, second = cancels
+            def cancel() -> bool:
+                return bool(first()) or bool(second())
+        return StopCondition(time_limit=_least(self.time_limit, other.time_limit),
+                             max_expansions=_least(self.max_expansions, other.max_expansions),
+                             cancel=cancel,
+                             max_memory=_least(self.max_memory, other.max_memory))
+
+
+def _least(a, b):
+    """The smaller of two budgets, None standing for none."""
+    if a is None:
+        return b
+    if b is None:
+        return a
+    return min(a, b)
 
 
 @dataclass(slots=True)

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from traj4d.search.astar import _meets_goal_speed
+from traj4d.search.astar import meets_goal_speed
 from traj4d.search.space import SearchSpace
 from traj4d.search.successors import SuccessorGenerator
 
@@ -47,7 +47,7 @@ def uniform_cost(scenario, max_states: int = 2_000_000, *, complete: bool = Fals
             raise RuntimeError("reference search too large")
         cell, l = key[:2]
         # the start is the goal only when it meets the goal speed (as in the search)
-        if cell == gen.goal_cell and (key != start or _meets_goal_speed(scenario)):
+        if cell == gen.goal_cell and (key != start or meets_goal_speed(scenario)):
             return g, len(closed)
         _, v, psi, t = best[key]
         succ = gen.expand(cell, l, v, psi, t)

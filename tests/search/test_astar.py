@@ -13,7 +13,8 @@ import yaml
 import traj4d
 from traj4d.io import result_to_json
 from traj4d.scenario import load_scenario
-from traj4d.search.astar import SearchOptions, plan_search
+from traj4d.options import StopCondition
+from traj4d.search.astar import Weighting, plan_search
 from traj4d.verification import verify
 
 from .conftest import random_scenario, tiny
@@ -51,7 +52,7 @@ def _cost(outcome, s):
 @pytest.mark.parametrize("case", sorted(TINY_CASES))
 def test_w1_matches_exhaustive_uniform_cost(case):
     s = load_scenario(TINY_CASES[case])
-    out = plan_search(s, SearchOptions(weight=1.0))
+    out = plan_search(s, Weighting(weight=1.0))
     best, _ = uniform_cost(s)
     assert out.status == "ok"
     assert _cost(out, s) == pytest.approx(best, rel=1e-9)
@@ -61,7 +62,7 @@ def test_w1_matches_exhaustive_uniform_cost(case):
 def test_weighted_cost_within_w_times_optimum(w):
     s = load_scenario(TINY_CASES["ellipsoid"])
     best, _ = uniform_cost(s)
-    out = plan_search(s, SearchOptions(weight=w))
+    out = plan_search(s, Weighting(weight=w))
     assert out.status == "ok"
     assert best - 1e-9 <= _cost(out, s) <= w * best + 1e-9
 
@@ -92,7 +93,7 @@ def test_moving_obstacle_path_passes_verifier():
 def test_no_path_when_a_wall_blocks_the_space():
     wall = {"type": "cuboid", "center": [1500, 0, 500], "size": [100, 3000, 2000]}
     s = load_scenario(tiny(obstacles=[wall]))
-    out = plan_search(s, SearchOptions(weight=1.0))
+    out = plan_search(s, Weighting(weight=1.0))
     assert out.status == "no_path"
     assert "not connected" in out.message or "exhausted" in out.message
 
@@ -107,7 +108,7 @@ def test_no_path_through_a_thin_wall_on_the_paper_grid_is_proven_not_exhausted()
         grid={"nx": 30, "ny": 30, "nh": 30, "nt": 200, "horizon": 200, "depth": 3},
         obstacles=[wall],
     )
-    out = plan_search(load_scenario(paper), SearchOptions(weight=1.0, time_limit=60))
+    out = plan_search(load_scenario(paper), Weighting(weight=1.0), stop=StopCondition(time_limit=60))
     assert out.status == "no_path"
     assert "obstacle-free grid segments" in out.message
     assert out.stats["expansions"] < 200_000
@@ -115,7 +116,7 @@ def test_no_path_through_a_thin_wall_on_the_paper_grid_is_proven_not_exhausted()
 
 def test_no_path_when_the_horizon_is_too_short():
     s = load_scenario(tiny(grid={"horizon": 20, "nt": 20}))
-    out = plan_search(s, SearchOptions(weight=1.0))
+    out = plan_search(s, Weighting(weight=1.0))
     assert out.status == "no_path"
     assert "horizon" in out.message
 
@@ -124,14 +125,14 @@ def test_no_path_by_exhaustion_agrees_with_reference():
     # reachable in space and in the time bound of the heuristic, but not with the turn
     # limits: the goal sits behind the start at the end of a too-short horizon
     s = load_scenario(tiny(grid={"horizon": 36, "nt": 36}))
-    out = plan_search(s, SearchOptions(weight=1.0))
+    out = plan_search(s, Weighting(weight=1.0))
     best, _ = uniform_cost(s)
     assert (out.status == "no_path") == math.isinf(best)
 
 
 def test_expansion_limit_ends_in_timeout():
     s = load_scenario(TINY_CASES["ellipsoid"])
-    out = plan_search(s, SearchOptions(weight=1.0, max_expansions=3))
+    out = plan_search(s, Weighting(weight=1.0), stop=StopCondition(max_expansions=3))
     assert out.status == "timeout"
     assert "expansion limit" in out.message
     assert out.stats["expansions"] == 3
@@ -139,7 +140,7 @@ def test_expansion_limit_ends_in_timeout():
 
 def test_time_limit_ends_in_timeout_promptly():
     s = load_scenario("paper-fig13")
-    out = plan_search(s, SearchOptions(weight=1.0, time_limit=0.05))
+    out = plan_search(s, Weighting(weight=1.0), stop=StopCondition(time_limit=0.05))
     assert out.status == "timeout"
     assert "time limit" in out.message
     assert out.stats["seconds"] < 1.0
@@ -184,10 +185,10 @@ def test_dynamic_weighting_plans_between_greedy_and_optimal():
 def test_weights_switch_at_the_radius():
     s = load_scenario(TINY_CASES["ellipsoid"])
     # radius 0: "far" everywhere, the greedy search; a huge radius: "near", the optimal one
-    everywhere_far = plan_search(s, SearchOptions(dynamic_weight=(100.0, 1.0, 0.0)))
-    everywhere_near = plan_search(s, SearchOptions(dynamic_weight=(100.0, 1.0, 1e12)))
-    greedy = plan_search(s, SearchOptions(weight=100.0))
-    optimal = plan_search(s, SearchOptions(weight=1.0))
+    everywhere_far = plan_search(s, Weighting(dynamic_weight=(100.0, 1.0, 0.0)))
+    everywhere_near = plan_search(s, Weighting(dynamic_weight=(100.0, 1.0, 1e12)))
+    greedy = plan_search(s, Weighting(weight=100.0))
+    optimal = plan_search(s, Weighting(weight=1.0))
     assert np.array_equal(everywhere_far.points, greedy.points)
     assert everywhere_far.stats["expansions"] == greedy.stats["expansions"]
     assert np.array_equal(everywhere_near.points, optimal.points)
@@ -196,11 +197,12 @@ def test_weights_switch_at_the_radius():
 
 def test_progress_reports_for_long_searches(monkeypatch):
     import traj4d.search.astar as astar
+    import traj4d.search.session as session
 
     s = load_scenario("paper-fig13")  # about 1 s: reports every 50 ms instead of every 1 s
-    monkeypatch.setattr(astar, "PROGRESS_SECONDS", 0.05)
+    monkeypatch.setattr(session, "PROGRESS_SECONDS", 0.05)
     seen = []
-    out = plan_search(s, SearchOptions(weight=1.0, time_limit=10), progress=seen.append)
+    out = plan_search(s, Weighting(weight=1.0), stop=StopCondition(time_limit=10), progress=seen.append)
     assert out.status == "ok"
     assert len(seen) >= 2 and {"expansions", "elapsed", "f"} <= set(seen[0])
     assert all(r["f"] <= 176.3 and r["elapsed"] > 0.04 for r in seen)
@@ -222,7 +224,10 @@ def test_progress_reports_for_long_searches(monkeypatch):
 )
 def test_search_options_refuse_nonsense(kwargs):
     with pytest.raises(ValueError):
-        SearchOptions(**kwargs)
+        if {"time_limit", "max_expansions"} & kwargs.keys():
+            StopCondition(**kwargs)
+        else:
+            Weighting(**kwargs)
     if "dynamic_weight" not in kwargs:  # the API passes its limits through the same check
         with pytest.raises(ValueError):
             traj4d.plan(TINY_CASES["free"], refine=False, **kwargs)
@@ -230,7 +235,7 @@ def test_search_options_refuse_nonsense(kwargs):
 
 def _assert_matches_exhaustive(s) -> None:
     """W = 1 finds the exhaustive uniform-cost search's cost, or both find nothing."""
-    out = plan_search(s, SearchOptions(weight=1.0))
+    out = plan_search(s, Weighting(weight=1.0))
     best, _ = uniform_cost(s)
     if out.status == "ok":
         assert _cost(out, s) == pytest.approx(best, rel=1e-9)
@@ -254,14 +259,15 @@ def test_the_compiled_loop_resumes_exactly_wherever_it_returns(case, monkeypatch
     # one expansion per call and tables that must double again and again: the loop
     # returns to Python far more often, and must expand the same states all the same
     import traj4d.search.astar as astar
+    import traj4d.search.session as session
 
     s = load_scenario(TINY_CASES[case])
-    normal = plan_search(s, SearchOptions(weight=1.0))
-    monkeypatch.setattr(astar, "FIRST_BUDGET", 1)
-    monkeypatch.setattr(astar, "MIN_BUDGET", 1)
-    monkeypatch.setattr(astar, "CALL_SECONDS", 0.0)
-    monkeypatch.setattr(astar, "INITIAL_CAPACITY", 1)
-    stressed = plan_search(s, SearchOptions(weight=1.0))
+    normal = plan_search(s, Weighting(weight=1.0))
+    monkeypatch.setattr(session, "FIRST_BUDGET", 1)
+    monkeypatch.setattr(session, "MIN_BUDGET", 1)
+    monkeypatch.setattr(session, "CALL_SECONDS", 0.0)
+    monkeypatch.setattr(session, "INITIAL_CAPACITY", 1)
+    stressed = plan_search(s, Weighting(weight=1.0))
     assert normal.status == stressed.status == "ok"
     assert normal.stats["expansions"] > 10
     for key in ("expansions", "pushed", "popped", "stale", "reopened", "dominated"):
@@ -275,13 +281,13 @@ def test_dominated_arrivals_are_skipped_only_without_moving_obstacles(monkeypatc
     # guided so well that no arrival is ever dominated
     monkeypatch.setattr("traj4d.search.relaxed.FINE_BUDGET", 0)
     static = load_scenario(TINY_CASES["ellipsoid"])
-    out = plan_search(static, SearchOptions(weight=1.0))
+    out = plan_search(static, Weighting(weight=1.0))
     best, _ = uniform_cost(static)
     assert out.stats["dominated"] > 0
     assert _cost(out, static) == pytest.approx(best, rel=1e-9)
-    mover = plan_search(load_scenario(TINY_CASES["mover"]), SearchOptions(weight=1.0))
+    mover = plan_search(load_scenario(TINY_CASES["mover"]), Weighting(weight=1.0))
     assert mover.stats["dominated"] == 0
-    greedy = plan_search(static, SearchOptions(weight=100.0))
+    greedy = plan_search(static, Weighting(weight=100.0))
     assert greedy.stats["dominated"] == 0
 
 
@@ -308,8 +314,8 @@ def test_loading_the_compiled_loop_is_not_search_time():
     from traj4d.search import core
 
     s = load_scenario(TINY_CASES["ellipsoid"])
-    plan_search(s, SearchOptions(weight=1.0))  # loaded (or compiled) in this process now
-    again = plan_search(s, SearchOptions(weight=1.0))
+    plan_search(s, Weighting(weight=1.0))  # loaded (or compiled) in this process now
+    again = plan_search(s, Weighting(weight=1.0))
     assert again.stats["compile_seconds"] == 0.0
     assert core.prepare(core.heap_push, core.HEAP_PUSH_TYPES) == 0.0
     # the types prepared are the types the search passes: each is compiled once
@@ -334,7 +340,7 @@ def test_w1_finds_the_path_one_arrival_per_state_dropped():
     # a verified path; the search now takes that exhaustion as no proof and searches
     # again keeping every arrival
     s = load_scenario(_MERGE_MISS)
-    out = plan_search(s, SearchOptions(weight=1.0, time_limit=30))
+    out = plan_search(s, Weighting(weight=1.0), stop=StopCondition(time_limit=30))
     assert out.status == "ok", out.message
     assert out.stats["merged_pass_expansions"] > 0  # the merged search came first
     traj = traj4d.Trajectory.from_points(out.t, out.points, out.v)
@@ -346,10 +352,10 @@ def test_a_search_keeping_every_arrival_proves_no_path():
     doc = yaml.safe_load(_MERGE_MISS.read_text())
     doc["grid"]["horizon"] = 100.0
     s = load_scenario(doc)
-    out = plan_search(s, SearchOptions(weight=1.0, time_limit=30))
+    out = plan_search(s, Weighting(weight=1.0), stop=StopCondition(time_limit=30))
     assert out.status == "no_path" and "every arrival kept" in out.message, out.message
     for weight in (1.5, 100.0):  # nor does any other order find one
-        assert plan_search(s, SearchOptions(weight=weight, time_limit=30)).status != "ok"
+        assert plan_search(s, Weighting(weight=weight), stop=StopCondition(time_limit=30)).status != "ok"
 
 
 def test_the_expansion_limit_holds_for_both_searches_together():
@@ -357,7 +363,7 @@ def test_the_expansion_limit_holds_for_both_searches_together():
     # a limit of 36 leaves one for the search keeping every arrival, which needs more
     s = load_scenario(_MERGE_MISS)
     for limit, first_only in ((30, True), (36, False)):
-        out = plan_search(s, SearchOptions(weight=1.0, max_expansions=limit, time_limit=30))
+        out = plan_search(s, Weighting(weight=1.0), stop=StopCondition(max_expansions=limit, time_limit=30))
         assert out.status == "timeout", out.message
         if first_only:  # the merged search itself hit the limit
             assert "expansion limit (30)" in out.message
@@ -375,7 +381,7 @@ def test_w1_cost_is_the_optimum_of_every_arrival():
         "weighted-search-beats-the-w1-optimum.yaml")
     s = load_scenario(path)
     best, _ = uniform_cost(s, complete=True)
-    out = plan_search(s, SearchOptions(weight=1.0))
+    out = plan_search(s, Weighting(weight=1.0))
     assert out.status == "ok"
     cost = s.cost.kd * float(np.sum(np.linalg.norm(np.diff(out.points, axis=0), axis=1))) \
         + s.cost.kt * float(out.t[-1] - out.t[0])

@@ -10,7 +10,8 @@ import pytest
 
 from traj4d.scenario import load_scenario
 from traj4d.search import astar, chains, core
-from traj4d.search.astar import Search, SearchOptions
+from traj4d.options import StopCondition
+from traj4d.search.astar import Search, Weighting
 from traj4d.search.space import SearchSpace
 from traj4d.search.successors import SuccessorGenerator
 
@@ -186,10 +187,10 @@ def test_the_optimum_at_w1_is_the_same_with_the_bound_and_without(seed, monkeypa
     for use in (True, False):
         monkeypatch.setattr(astar, "CHAIN_MIN_POINTS", 0 if use else 10**12)
         search = Search(s)
-        found[use] = search.run(SearchOptions(weight=1.0, time_limit=30))
+        found[use] = search.run(Weighting(weight=1.0), stop=StopCondition(time_limit=30))
         assert found[use].status in ("ok", "no_path")
         if use and found[use].status == "ok":
-            bound = search._chain_bound()
+            bound = search.chain_bound()
             assert bound is not None
             # along the optimal path, the bound never exceeds the cost still to fly
             out = found[use]
@@ -198,7 +199,7 @@ def test_the_optimum_at_w1_is_the_same_with_the_bound_and_without(seed, monkeypa
             left = (s.cost.kd * np.r_[np.cumsum(seg[::-1])[::-1], 0.0]
                     + s.cost.kt * (out.t[-1] - out.t))
             h = bound.cost_to_go(cells, search.gen.goal_distance_at[cells], out.v,
-                                 s.cost.kd, s.cost.kt, search._path_length)
+                                 s.cost.kd, s.cost.kt, search.path_length)
             assert np.all(h <= left + 1e-9 * (1 + left))
     assert found[True].status == found[False].status
     if found[True].status == "ok":
@@ -217,7 +218,7 @@ def test_the_bound_cuts_the_search_where_the_chains_bind(monkeypatch):
     found = {}
     for use in (True, False):
         monkeypatch.setattr(astar, "CHAIN_MIN_POINTS", 0 if use else 10**12)
-        found[use] = Search(s).run(SearchOptions(weight=1.0, time_limit=60))
+        found[use] = Search(s).run(Weighting(weight=1.0), stop=StopCondition(time_limit=60))
         assert found[use].status == "ok"
     assert _cost(s, found[True]) == pytest.approx(_cost(s, found[False]), rel=1e-9)
     assert found[True].stats["expansions"] * 20 < found[False].stats["expansions"]

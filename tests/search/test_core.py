@@ -18,7 +18,10 @@ from numba.core.registry import CPUDispatcher
 import traj4d.search
 from traj4d.scenario import load_scenario
 from traj4d.search import core
-from traj4d.search.astar import Search, SearchOptions, _Tables
+from traj4d.options import StopCondition
+from traj4d.search.astar import Search, Weighting
+import traj4d.search.session as session
+from traj4d.search.session import _Tables
 
 from .conftest import tiny
 
@@ -124,7 +127,7 @@ def test_the_heap_pops_in_f_then_insertion_order():
 def test_the_loop_returns_named_codes_and_grows_its_tables(monkeypatch):
     from traj4d.search import astar
 
-    monkeypatch.setattr(astar, "INITIAL_CAPACITY", 1)  # every table grows
+    monkeypatch.setattr(session, "INITIAL_CAPACITY", 1)  # every table grows
     seen = []
     real_entry_point = core.entry_point
 
@@ -138,7 +141,7 @@ def test_the_loop_returns_named_codes_and_grows_its_tables(monkeypatch):
         return spy
 
     monkeypatch.setattr(core, "entry_point", spying)
-    out = Search(load_scenario(tiny())).run(SearchOptions(weight=1.0))
+    out = Search(load_scenario(tiny())).run(Weighting(weight=1.0))
     assert out.status == "ok"
     assert all(isinstance(c, core.Code) for c in seen)
     assert core.Code.GROW in seen and seen[-1] is core.Code.GOAL
@@ -148,11 +151,11 @@ def test_tables_grow_keep_what_was_written():
     tables = _Tables(n_cells=10, nt=4, buffer=8)
     tables.recs.g[:3] = [1.0, 2.0, 3.0]
     size = tables.recs.g.size
-    reg = np.zeros(core.N_REG, np.int64)
+    reg = tables.reg
     reg[core.Reg.NREC], reg[core.Reg.NBUF] = size, 5
     reg[core.Reg.NROWS] = tables.store.slots.shape[0]
     tables.store.slots[0, 1] = 7
-    tables.grow(reg)
+    tables.grow()
     assert isinstance(tables.recs, core.Records) and tables.recs.g.size >= size + 5
     assert tables.recs.g[:3].tolist() == [1.0, 2.0, 3.0]
     assert isinstance(tables.store, core.Store) and tables.store.slots[0, 1] == 7

@@ -9,7 +9,8 @@ import pytest
 
 from traj4d.scenario import load_scenario
 from traj4d.search import relaxed
-from traj4d.search.astar import SearchOptions, plan_search
+from traj4d.options import StopCondition
+from traj4d.search.astar import Weighting, plan_search
 from traj4d.search.relaxed import relaxed_cost_to_go
 from traj4d.search.space import SearchSpace
 from traj4d.search.successors import SuccessorGenerator
@@ -173,7 +174,7 @@ def test_a_start_cut_off_in_the_relaxed_graph_is_no_path_at_once():
     # a slab across the whole space, thicker than the depth-2 reach: no free point beyond
     wall = {"type": "cuboid", "center": [1500, 0, 500], "size": [1400, 4000, 4000]}
     s = load_scenario(tiny(obstacles=[wall]))
-    out = plan_search(s, SearchOptions(weight=1.0))
+    out = plan_search(s, Weighting(weight=1.0))
     assert out.status == "no_path"
     assert "not connected" in out.message
     assert out.stats["expansions"] == 0
@@ -254,11 +255,10 @@ def test_a_bound_over_the_memory_budget_is_skipped_and_the_optimum_stays(monkeyp
 
     def search():
         watch = StopCondition(max_memory=1 << 40).start()
-        return plan_search(load_scenario(CASES["ellipsoid"]), SearchOptions(weight=1.0),
-                           stopwatch=watch)
+        return plan_search(load_scenario(CASES["ellipsoid"]), Weighting(weight=1.0), stop=watch)
 
     guided = search()
-    monkeypatch.setattr("traj4d.search.astar.bytes_needed", lambda space, gen: 1 << 41)
+    monkeypatch.setattr("traj4d.search.session.bytes_needed", lambda space, gen: 1 << 41)
     unguided = search()
     assert "relaxed_skipped" not in guided.stats
     assert unguided.stats["relaxed_skipped"] == 1

@@ -42,7 +42,7 @@ from .model import (
     Grid,
     Point,
     Scenario,
-    SearchOptions,
+    SearchSettings,
     Space,
     Start,
 )
@@ -65,7 +65,7 @@ __all__ = [
     "Grid",
     "Point",
     "Scenario",
-    "SearchOptions",
+    "SearchSettings",
     "Space",
     "Start",
     "builtin_scenarios",

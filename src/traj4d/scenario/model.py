@@ -22,7 +22,7 @@ __all__ = [
     "Grid",
     "Point",
     "Scenario",
-    "SearchOptions",
+    "SearchSettings",
     "Space",
     "Start",
 ]
@@ -82,7 +82,9 @@ class DynamicWeight:
 
 
 @dataclass(frozen=True, slots=True)
-class SearchOptions:
+class SearchSettings:
+    """The scenario's ``search`` block: its weight W (eq. 54) or dynamic weighting."""
+
     weight: float = 1.0
     dynamic_weight: DynamicWeight | None = None
 
@@ -99,7 +101,7 @@ class Scenario:
     space: Space
     grid: Grid
     cost: Cost
-    search: SearchOptions
+    search: SearchSettings
     obstacles: tuple[ObstacleSpec, ...] = field(default=())
     #: ``safety.margin``: the separation kept from every obstacle without its own margin
     margin: float = 0.0

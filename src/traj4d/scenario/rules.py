@@ -47,7 +47,7 @@ from .limits import (
     MAX_STATES,
     MAX_TIME_INTERVALS,
 )
-from .model import Cost, DynamicWeight, Goal, Grid, Scenario, SearchOptions, Space, Start
+from .model import Cost, DynamicWeight, Goal, Grid, Scenario, SearchSettings, Space, Start
 from .quoting import _count, _fmt_point, _show
 
 
@@ -526,7 +526,7 @@ def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Sc
             depth=doc.grid.depth,
         ),
         cost=Cost(kd=doc.cost.kd, kt=doc.cost.kt),
-        search=SearchOptions(
+        search=SearchSettings(
             weight=doc.search.weight,
             dynamic_weight=None
             if dw is None

@@ -33,7 +33,8 @@ Python whenever it needs something only Python has:
   for the moving-obstacle test (``Buffer.free``), which runs in Python.
 * ``GROW``: a table is full; ``astar.py`` doubles it and calls again.
 * ``YIELD``: ``budget`` expansions are done; the caller checks its clock.
-* ``GOAL``, ``EXHAUSTED``, ``LIMIT``: the search ends.
+* ``GOAL``, ``EXHAUSTED``: the search ends. ``LIMIT``: the expansion limit is
+  reached; the next state stays on the heap, so a call with a higher limit goes on.
 
 Every return leaves the search in a state from which a call resumes it
 exactly: the loop keeps its position in ``reg`` (the phase, the state whose
@@ -63,6 +64,7 @@ import numba
 import numpy as np
 from numba import njit
 
+MAX_EXPANSIONS = 2**62  # no expansion limit (the counters are int64)
 TOL = 1e-9  # relative and absolute slack of the successor rule's comparisons
 
 
@@ -476,20 +478,53 @@ def _chain_cost(chains, cell, d, v, inv_bin, n_bins, kd, kt):
     return (kd * far + kt * best) * (1.0 - CHAIN_SAFETY)
 
 
+class SearchState(NamedTuple):
+    """Everything :func:`run` changes: its registers and its tables. Between two calls
+    it is the whole search (``search/session.py`` keeps it)."""
+    reg: np.ndarray  # the :class:`Reg` registers (int64)
+    fr: np.ndarray  # the float registers (``F_BEST``)
+    recs: Records
+    heap: Heap
+    runs: Runs
+    store: Store
+    buf: Buffer
+    req: Requests
+
+
+class MoveRule(NamedTuple):
+    """The successor rule :func:`run` expands states by."""
+    static: Static  # the static move table
+    rule: Rule
+    limits: np.ndarray  # by :class:`Limit`
+    win_ptr: np.ndarray  # the turn windows of the offsets (the last: every offset)
+    win_idx: np.ndarray
+
+
+class Guide(NamedTuple):
+    """What orders the open list: per grid point, the distance to the goal and the
+    relaxed cost-to-go (empty: none); the speed-chain bound (used when
+    ``par[Par.CHAIN] > 0``); the heuristic's speed profile."""
+    goal_dist: np.ndarray
+    relaxed: np.ndarray
+    chains: Chains
+    profile: Profile
+
+
 @njit(cache=True, error_model="numpy")
-def run(reg, fr, recs, heap, runs, store, static, rule, limits, win_ptr, win_idx, goal_dist,
-        relaxed, chains, par, profile, buf, req):
+def run(state, moves, guide, par):
     """Run the search until it needs Python or ends; return a :class:`Code`.
 
-    ``reg``: the :class:`Reg` registers; ``fr``: the float registers (``F_BEST``);
-    ``recs``, ``heap``, ``runs``, ``store``, ``static``, ``buf``, ``req``: the
-    tables of those names above; ``rule``, ``limits`` (by :class:`Limit`): the
-    successor rule's; ``win_ptr``, ``win_idx``: the turn windows of the offsets
-    (the last: every offset); ``goal_dist``, ``relaxed``: per grid point, the
-    distance to the goal and the relaxed cost-to-go (empty: none); ``chains``: the
-    speed-chain bound (:class:`Chains`, used when ``par[Par.CHAIN] > 0``); ``par``: the
-    :class:`Par` numbers; ``profile``: the heuristic's :class:`Profile`.
+    ``state``: the :class:`SearchState` (registers and tables) it advances;
+    ``moves``: the :class:`MoveRule`; ``guide``: the :class:`Guide` bounds;
+    ``par``: the :class:`Par` numbers.
     """
+    reg, fr, recs, heap, runs, store, buf, req = (state.reg, state.fr, state.recs, state.heap,
+                                                  state.runs, state.store, state.buf,
+                                                  state.req)
+    static, rule, limits, win_ptr, win_idx = (moves.static, moves.rule, moves.limits,
+                                              moves.win_ptr, moves.win_idx)
+    goal_dist, relaxed, chains, profile = (guide.goal_dist, guide.relaxed, guide.chains,
+                                           guide.profile)
     g, v, t, heading, parent, cell, l, flags = (recs.g, recs.v, recs.t, recs.heading,
                                                 recs.parent, recs.cell, recs.l, recs.flags)
     dom_next, order, order_f = recs.dom_next, recs.order, recs.order_f
@@ -590,9 +625,7 @@ def run(reg, fr, recs, heap, runs, store, static, rule, limits, win_ptr, win_idx
             reg[Reg.RESULT] = r
             return Code.GOAL
         if reg[Reg.EXPANSIONS] >= reg[Reg.MAX_EXP]:
-            reg[Reg.HEAP] = _consume(heap, reg[Reg.HEAP], runs, order_f)
-            reg[Reg.POPPED] += 1
-            return Code.LIMIT
+            return Code.LIMIT  # the state stays at the top: a call with a higher limit goes on
         c = cell[r]
         offs = _window(win_ptr, win_idx, heading[r])
         srow = st_row[c]
@@ -930,31 +963,73 @@ def step_time_bound(length, climb_time, inv_cap_p, inv_cap_q, vmin_q, dt, vg):
     return max(t, length * min(inv_cap_p, inv_cap_q), climb_time)
 
 
+class Frontier(NamedTuple):
+    """The relaxed Dijkstra's state (:func:`relax_buckets`), over the padded grid."""
+    h: np.ndarray  # (points,) tentative cost-to-go
+    settled: np.ndarray  # (points,) bool: final, or unusable
+    frontier: np.ndarray  # (points,) int64: the reached points not settled, ``[:count[0]]``
+    count: np.ndarray  # (1,) int64
+    bucket: np.ndarray  # (points,) int64 scratch
+
+
+class Edges(NamedTuple):
+    """The relaxed graph's edges ``p -> p + step[o]``, one per offset ``o``."""
+    step: np.ndarray  # int64: flat offset on the padded grid
+    length: np.ndarray
+    climb_time: np.ndarray  # |altitude step| / climb rate
+    inv_cap: np.ndarray  # (points,) 1 / the speed cap at each point
+    const_cost: np.ndarray  # per offset, with a constant v_max (empty: computed per edge)
+    goal_cost: np.ndarray  # per offset into the goal, with a goal speed (empty: none)
+
+
+class Lattice(NamedTuple):
+    """Sample points along the edges that must be free (``free`` empty: no test)."""
+    free: np.ndarray  # bool, over the lattice of ``samples`` points per grid step
+    index: np.ndarray  # int64 (points,): a grid point's lattice index
+    samples: int
+
+
+class Costing(NamedTuple):
+    """The numbers an edge's cost is read with (:func:`step_time_bound`)."""
+    kd: float
+    kt: float
+    delta: float  # the cheapest edge: the bucket width
+    dt: float
+    vmin: float  # v_min when constant
+    vmin_at: np.ndarray  # v_min per point (empty: constant)
+    goal: int  # the goal's padded index
+    vg: float  # the goal speed (NaN: any)
+
+
 @njit(cache=True, error_model="numpy")
-def relax_buckets(h, settled, frontier, state, bucket, step, length, climb_time, inv_cap,
-                  const_cost, kd, kt, delta, lattice_free, lattice, samples, max_rounds,
-                  dt, vmin_at, vmin, goal, vg, goal_cost):
+def relax_buckets(state, edges, lattice, costing, max_rounds):
     """Up to ``max_rounds`` buckets of relaxed.py's Dijkstra; return True when done.
 
-    ``h``: the tentative cost-to-go per padded grid point; ``settled``: final (or
-    unusable); ``frontier[:state[0]]``: the reached points not yet settled, each
-    once; ``bucket``: scratch of ``frontier``'s size. A round settles every open
-    point within ``delta`` (the cheapest edge) of the lowest, all at once (none of
-    them can improve another), then relaxes each edge ``p -> q = p + step[o]`` into
-    them from an unsettled ``p``: cost ``const_cost[o]`` when given (a constant
-    ``v_max``; ``goal_cost[o]`` into the ``goal`` when given), else ``kd * L + kt *``
-    :func:`step_time_bound` with the caps ``1 / inv_cap`` and ``v_min`` (``vmin_at``
-    per point, or ``vmin``).
-    With ``lattice_free`` given, an edge whose sample points ``k / samples`` of the
-    way (``(samples - k) * lattice[p] + k * lattice[q]``) are not all free is no edge.
+    ``state`` (:class:`Frontier`): the tentative cost-to-go ``h`` per padded grid
+    point, the settled points, and the reached points not yet settled, each once.
+    A round settles every open point within ``delta`` (the cheapest edge) of the
+    lowest, all at once (none of them can improve another), then relaxes each
+    edge ``p -> q = p + step[o]`` (:class:`Edges`) into them from an unsettled
+    ``p``: cost ``const_cost[o]`` when given (a constant ``v_max``; ``goal_cost[o]``
+    into the goal when given), else ``kd * L + kt *`` :func:`step_time_bound` with
+    the caps ``1 / inv_cap`` and ``v_min`` (:class:`Costing`).
+    With a :class:`Lattice`, an edge whose sample points ``k / samples`` of the
+    way (``(samples - k) * index[p] + k * index[q]``) are not all free is no edge.
     The operations are those of a plain bucketed Dijkstra, so the result does not
     depend on ``max_rounds``."""
+    h, settled, frontier, count, bucket = (state.h, state.settled, state.frontier,
+                                           state.count, state.bucket)
+    step, length, climb_time, inv_cap = edges.step, edges.length, edges.climb_time, edges.inv_cap
+    const_cost, goal_cost = edges.const_cost, edges.goal_cost
+    lattice_free, lattice_index, samples = lattice.free, lattice.index, lattice.samples
+    kd, kt, delta, dt = costing.kd, costing.kt, costing.delta, costing.dt
+    vmin, vmin_at, goal, vg = costing.vmin, costing.vmin_at, costing.goal, costing.vg
     use_const = const_cost.size > 0
     use_lattice = lattice_free.size > 0
-    n_front = state[0]
+    n_front = count[0]
     for _ in range(max_rounds):
         if n_front == 0:
-            state[0] = 0
+            count[0] = 0
             return True
         tau = math.inf
         arg = -1
@@ -978,13 +1053,13 @@ def relax_buckets(h, settled, frontier, state, bucket, step, length, climb_time,
         for b in range(nb):
             q = bucket[b]
             hq = h[q]
-            lq = lattice[q] if use_lattice else 0
+            lq = lattice_index[q] if use_lattice else 0
             for o in range(step.size):
                 p = q - step[o]
                 if settled[p]:
                     continue
                 if use_lattice:
-                    lp = lattice[p]
+                    lp = lattice_index[p]
                     ok = True
                     for k in range(1, samples):
                         if not lattice_free[(samples - k) * lp + k * lq]:
@@ -1008,7 +1083,7 @@ def relax_buckets(h, settled, frontier, state, bucket, step, length, climb_time,
                         frontier[n_front] = p
                         n_front += 1
                     h[p] = cand
-    state[0] = n_front
+    count[0] = n_front
     return n_front == 0
 
 

@@ -58,14 +58,23 @@ import time
 import numpy as np
 
 from ..scenario import Scenario
-from .core import relax_buckets, step_time_bound
+from .core import (
+    Costing,
+    Edges,
+    Frontier,
+    Lattice,
+    entry_point,
+    relax_buckets,
+    step_time_bound,
+)
 from .space import SearchSpace
 from .successors import SuccessorGenerator
 
 #: arguments of the types relaxed_cost_to_go passes to core.relax_buckets (core.prepare)
 _I, _F = np.zeros(1, np.int64), np.zeros(1)
-RELAX_TYPES = (_F, np.zeros(1, bool), _I, _I, _I, _I, _F, _F, _F, _F, 1.0, 1.0, 1.0,
-               np.zeros(1, bool), _I, 2, 1, 1.0, _F, 0.0, 1, 1.0, _F)
+RELAX_TYPES = (Frontier(_F, np.zeros(1, bool), _I, _I, _I), Edges(_I, _F, _F, _F, _F, _F),
+               Lattice(np.zeros(1, bool), _I, 2), Costing(1.0, 1.0, 1.0, 1.0, 0.0, _F, 1, 1.0),
+               1)
 SAFETY = 1e-9  # relative: the bound is shaded down so float rounding never overestimates
 ROUNDS = 32  # buckets settled between two looks at the clock
 
@@ -137,18 +146,21 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
     settled = ~free
     frontier = np.empty(free.size, np.int64)  # each point enters once, when first reached
     frontier[0] = goal
-    state = np.array([1 if free[goal] else 0], np.int64)
-    args = (h, settled, frontier, state, np.empty_like(frontier), step.astype(np.int64),
-            gen.length.astype(float), climb_time.astype(float), inv_cap,
-            const_cost if const_cost is not None else np.zeros(0), float(kd), float(kt), delta,
-            lattice_free if lattice_free is not None else np.zeros(0, bool),
-            lattice if lattice is not None else np.zeros(0, np.int64), samples, ROUNDS,
-            dt, vmin_at, float(vmin_c or 0.0), int(goal), vg,
-            goal_cost if goal_cost is not None else np.zeros(0))
+    state = Frontier(h, settled, frontier, np.array([1 if free[goal] else 0], np.int64),
+                     np.empty_like(frontier))
+    edges = Edges(step.astype(np.int64), gen.length.astype(float), climb_time.astype(float),
+                  inv_cap, const_cost if const_cost is not None else np.zeros(0),
+                  goal_cost if goal_cost is not None else np.zeros(0))
+    on_lattice = Lattice(lattice_free if lattice_free is not None else np.zeros(0, bool),
+                         lattice if lattice is not None else np.zeros(0, np.int64), samples)
+    costing = Costing(float(kd), float(kt), delta, dt, float(vmin_c or 0.0), vmin_at,
+                      int(goal), vg)
+    args = (state, edges, on_lattice, costing, ROUNDS)
+    relax = entry_point(relax_buckets, args)  # numba's typing of the tuples once, not per call
     while True:
         if time.perf_counter() > deadline:
             return None
-        if relax_buckets(*args):
+        if relax(*args):
             break
     out = h.reshape(shape)[inner].ravel()
     return out * (1.0 - SAFETY)

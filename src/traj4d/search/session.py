@@ -1,0 +1,538 @@
+"""A resumable search: the A* loop's state kept between calls (OMPL's ``Planner::solve(ptc)``).
+
+A :class:`SearchSession` is one search of a :class:`~traj4d.search.astar.Search`'s
+set-up with one :class:`Weighting`. :meth:`SearchSession.solve` runs it until it
+finds the goal, proves there is no path, or its stop condition fires; in the
+last case the session keeps every table and register, and the next ``solve``
+goes on from there. The compiled loop (``core.run``) leaves the search, at
+every return, in a state from which a call resumes it exactly, and an
+expansion limit leaves the next state on the heap, so a search stopped and
+continued expands the same states in the same order as one uninterrupted
+search, and ends with the same path, cost and expansion count.
+
+The search runs in up to two passes. The first keeps one arrival per (grid
+point, time index), the paper's eq. 59 (PAPER-NOTES 10). When it runs out of
+states after dropping arrivals, that proves nothing, and a second pass keeping
+every arrival starts; its exhaustion is a proof. A stop condition's expansion
+budget counts the expansions of one ``solve`` call, over both passes.
+
+The loop returns to Python for what only Python has: the exact static segment
+tests of states about to be expanded (cached per grid point and offset in the
+successor generator), the moving-obstacle test of each expansion's
+successors, larger tables, and the clock (time limit, progress,
+unreachability proofs) every ``budget`` expansions, a budget sized so that a
+call lasts about ``CALL_SECONDS``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, TypeVar
+
+import numpy as np
+
+from ..geometry import distance_kernels
+from ..options import StopCondition, Stopwatch, check_weight
+from ..result import Status
+from . import core
+from .chains import CHAIN_KERNELS
+from .core import Code, Par, Reg
+from .heuristic import TIME_TO_GO_TYPES
+from .relaxed import RELAX_TYPES, bytes_needed
+from .successors import NEW_MOVES_TYPES, SuccessorGenerator
+
+if TYPE_CHECKING:
+    from .astar import Search
+
+PROOF_AFTER_SECONDS = 1.0  # search time before the unreachability proofs run
+PROGRESS_SECONDS = 1.0  # between progress reports (the first after this long)
+CALL_SECONDS = 0.02  # how long one call of the compiled loop should last, about
+FIRST_BUDGET, MIN_BUDGET = 64, 16  # expansions per call: the first call's, the fewest
+INITIAL_CAPACITY = 4096  # records, heap entries and grid point rows before the first doubling
+# heap entries whose static moves are computed together when one is missing: at
+# W <= 1 the search floods the states near the top of the heap and expands most of
+# them, a weighted search dives and expands few
+PREFETCH_ASTAR, PREFETCH_WEIGHTED = 1024, 4
+STATIC_CHUNK = 128  # prefetched windows whose exact tests run between two looks at the clock
+
+#: why a search that ran out of states after eq. 59 dropped arrivals is not a no_path
+NO_PROOF = ("the search ran out of states, but keeping one arrival per grid point and time"
+            " step (eq. 59) had dropped some, which proves nothing;")
+
+
+@dataclass(frozen=True, slots=True)
+class Weighting:
+    """How states are weighted (eq. 54): one ``weight`` W, or a dynamic weighting
+    ``(far, near, radius)``: W = far beyond ``radius`` of the goal, near within."""
+
+    weight: float = 1.0
+    dynamic_weight: tuple[float, float, float] | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "weight", check_weight(self.weight))
+        if self.dynamic_weight is not None:
+            far, near, radius = self.dynamic_weight
+            check_weight(far, "dynamic_weight.far")
+            check_weight(near, "dynamic_weight.near")
+            if not (math.isfinite(radius) and radius >= 0):
+                raise ValueError(f"dynamic_weight.radius must be finite and >= 0, got {radius!r}")
+
+    @property
+    def lowest(self) -> float:
+        """The lowest weight any state gets."""
+        dyn = self.dynamic_weight
+        return min(dyn[:2]) if dyn is not None else self.weight
+
+    def at(self, d: np.ndarray) -> np.ndarray | float:
+        """The weight of states ``d`` from the goal."""
+        if self.dynamic_weight is None:
+            return self.weight
+        far, near, radius = self.dynamic_weight
+        return np.where(d > radius, far, near)
+
+
+@dataclass(frozen=True)
+class SearchOutcome:
+    """Where a search stands: ``status`` ok, no_path or timeout (resumable)."""
+
+    status: Status
+    message: str
+    t: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    points: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    v: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    grid_l: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    stats: dict = field(default_factory=dict)
+    exhausted: bool = False  # no_path because the search ran out of states (no other proof)
+
+
+class _Tables:
+    """The tables the compiled loop works on (``core.SearchState``; their layout is
+    in ``core.py``), doubled when one is full.
+
+    Records are arrivals, append-only (a record never changes once written, but
+    for its flags). ``store.slots`` holds the current record (plus one, 0 for
+    none) of each (grid point, time index) for the grid points reached only: a
+    dense map from grid point to a row, rows handed out on first reach (not
+    arrays over the 4-D grid).
+    """
+
+    def __init__(self, n_cells: int, nt: int, buffer: int) -> None:
+        cap = INITIAL_CAPACITY
+        self.reg = np.zeros(core.N_REG, np.int64)
+        self.fr = np.zeros(1)
+        self.recs = core.allocate(core.Records, cap)
+        runs = max(cap // 16, 1)  # one per expansion that pushed anything
+        self.heap = core.allocate(core.Heap, runs)
+        self.runs = core.allocate(core.Runs, runs)
+        rows = max(cap // 16, 1)  # a row is a whole grid time axis
+        self.store = core.Store(row_of_cell=np.full(n_cells, -1, np.int32),
+                                slots=np.zeros((rows, nt + 1), np.int32),  # record + 1
+                                dom_head=np.full(rows, -1, np.int32))
+        self.buf = core.allocate(core.Buffer, buffer, filled=False)
+        self.req = core.allocate(core.Requests, max(PREFETCH_ASTAR, PREFETCH_WEIGHTED))
+
+    def state(self) -> core.SearchState:
+        """The tables as the loop takes them (rebuilt after a table grows)."""
+        return core.SearchState(self.reg, self.fr, self.recs, self.heap, self.runs,
+                                self.store, self.buf, self.req)
+
+    def nbytes(self) -> int:
+        """Bytes the growing tables hold now (doubling takes at most as many more)."""
+        return sum(int(a.nbytes) for t in (self.recs, self.runs, self.heap) for a in t) + int(
+            self.store.slots.nbytes + self.store.dom_head.nbytes)
+
+    def grow(self) -> None:
+        """Room for the ``reg[Reg.NBUF]`` successors waiting to be pushed."""
+        reg = self.reg
+        k = int(reg[Reg.NBUF])
+        # records and heap entries are written before they are read: the new halves
+        # stay unwritten (np.empty), and only the part in use is copied
+        self.recs = _doubled(self.recs, int(reg[Reg.NREC]), k, limit=core.MAX_RECORDS)
+        # a run per expansion that pushed; the heap holds at most one entry per run
+        n_runs, in_heap = int(reg[Reg.NRUNS]), int(reg[Reg.HEAP])
+        self.runs = _doubled(self.runs, n_runs, 1)
+        self.heap = _doubled(self.heap, in_heap, n_runs + 1 - in_heap)
+        n_rows = int(reg[Reg.NROWS])
+        slots, dom_head = self.store.slots, self.store.dom_head
+        while n_rows + k > slots.shape[0]:
+            bigger = np.zeros((2 * slots.shape[0], slots.shape[1]), slots.dtype)
+            bigger[:n_rows] = slots[:n_rows]
+            slots = bigger
+            dom_head = np.concatenate([dom_head, np.full_like(dom_head, -1)])
+        self.store = self.store._replace(slots=slots, dom_head=dom_head)
+
+
+_Columns = TypeVar("_Columns", core.Records, core.Heap, core.Runs)
+
+
+def _doubled(arrays: _Columns, used: int, more: int, limit: int | None = None) -> _Columns:
+    """``arrays`` with room for ``more`` beyond ``used``, doubling their size as needed
+    (to at most ``limit`` entries, when that is room enough: the caller checks it)."""
+    size = arrays[0].size
+    if used + more <= size:
+        return arrays
+    while used + more > size:
+        size *= 2
+    if limit is not None and used + more <= limit:
+        size = min(size, limit)
+    out = []
+    for a in arrays:
+        b = np.empty(size, a.dtype)
+        b[:used] = a[:used]
+        out.append(b)
+    return type(arrays)(*out)
+
+
+def prepare_kernels() -> float:
+    """Load (or, on a machine's first use, compile) the search's compiled helpers and
+    the exact distances of the safety margins; the seconds it took (0 once loaded)."""
+    seconds = core.prepare(core.heap_push, core.HEAP_PUSH_TYPES)
+    seconds += core.prepare(core.time_to_go_many, TIME_TO_GO_TYPES)
+    seconds += core.prepare(core.new_moves, NEW_MOVES_TYPES)
+    seconds += core.prepare(core.relax_buckets, RELAX_TYPES)
+    for kernel, types in CHAIN_KERNELS:
+        seconds += core.prepare(kernel, types)
+    for kernel, types in distance_kernels.PREPARE:
+        seconds += core.prepare(kernel, types)
+    return seconds
+
+
+class _Pass:
+    """One pass of the loop: its tables, its numbers, and its bounds."""
+
+    def __init__(self, setup: Search, weighting: Weighting, relaxed: np.ndarray | None,
+                 merge: bool) -> None:
+        scenario, space, gen, heur = setup.scenario, setup.space, setup.gen, setup.heur
+        self.merge = merge
+        chains = setup.chain_bound() if weighting.lowest <= 1 else None
+        path_length = setup.path_length if relaxed is not None else None
+        start_cell = setup.start_cell
+        d0 = heur.distance_to_goal(space.start_point)
+        f0 = float(heur.cost_from_distance(np.array([d0]), np.array([scenario.start.v]))[0])
+        if relaxed is not None and float(np.max(weighting.at(np.array([d0])))) <= 1:
+            f0 = max(f0, float(relaxed[start_cell]))
+        self.tables = tables = _Tables(space.n_cells, space.nt, gen.max_successors())
+        reg = tables.reg
+        # the start: record 0, its own grid point's row 0, the first heap entry
+        recs = tables.recs
+        recs.v[0], recs.heading[0], recs.parent[0] = scenario.start.v, -1, -1
+        recs.cell[0], recs.order[0], recs.order_f[0] = start_cell, 0, f0
+        tables.store.row_of_cell[start_cell] = 0
+        tables.store.slots[0, 0] = 1  # record 0
+        tables.runs.pos[0], tables.runs.end[0], tables.runs.base[0] = 0, 1, 0  # run 0: record 0
+        reg[Reg.HEAP] = core.heap_push(tables.heap, 0, f0, 0, 0)
+        reg[Reg.NREC], reg[Reg.NROWS], reg[Reg.SEQ], reg[Reg.NRUNS] = 1, 1, 1, 1
+        reg[Reg.BUDGET] = FIRST_BUDGET
+        reg[Reg.PREFETCH] = PREFETCH_ASTAR if relaxed is not None else PREFETCH_WEIGHTED
+        reg[Reg.MAX_EXP] = core.MAX_EXPANSIONS
+        par = self.par = np.zeros(len(Par))
+        par[Par.KD], par[Par.KT] = scenario.cost.kd, scenario.cost.kt
+        dyn = weighting.dynamic_weight
+        if dyn is None:
+            par[Par.W_FAR] = par[Par.W_NEAR] = weighting.weight
+            par[Par.RADIUS] = math.inf
+        else:
+            par[Par.W_FAR], par[Par.W_NEAR], par[Par.RADIUS] = dyn
+        moving = gen.moving_world
+        par[Par.RELAXED] = relaxed is not None
+        par[Par.DOMINANCE], par[Par.MOVING] = moving is None, moving is not None
+        par[Par.MERGE] = merge
+        par[Par.CHAIN] = 1.0 / chains.bin_width if chains is not None else 0.0
+        chain_arrays = chains.arrays(path_length) if chains is not None else core.Chains(
+            np.zeros((0, 0)), np.zeros((0, 0)), np.zeros(3), np.zeros(3, np.int64),
+            np.ones(2, np.int64), np.zeros(0))
+        self.guide = core.Guide(gen.goal_distance_at,
+                                relaxed if relaxed is not None else np.zeros(0),
+                                chain_arrays, heur.profile)
+        self.gen = gen
+        self.loop: Callable[..., int] | None = None  # core.run's machine code
+
+    def args(self) -> tuple:
+        """``core.run``'s arguments now (the tables and the static table may have grown)."""
+        gen = self.gen
+        static = core.Static(gen.static_table.row_of_cell, gen.static_table.data)
+        moves = core.MoveRule(static, gen.rule, gen.limits, gen.win_ptr, gen.win_idx)
+        return (self.tables.state(), moves, self.guide, self.par)
+
+
+class SearchSession:
+    """One search of ``setup`` with ``weighting``, solved in as many calls as asked.
+
+    ``solve(stop)`` returns a :class:`SearchOutcome`: ``ok`` with the path,
+    ``no_path`` with the proof, or ``timeout`` with the reason it stopped; after
+    a timeout, ``solve`` again goes on where it stopped. After ``ok`` or
+    ``no_path`` the outcome is final, and ``solve`` returns it again.
+    """
+
+    def __init__(self, setup: Search, weighting: Weighting, *,
+                 progress: Callable[[dict], None] | None = None) -> None:
+        self.setup = setup
+        self.weighting = weighting
+        self.progress = progress
+        self.stats: dict = {"expansions": 0, "pushed": 0, "popped": 0, "stale": 0,
+                            "reopened": 0, "dominated": 0, "merged": 0, "cells_cached": 0,
+                            "compile_seconds": 0.0, "seconds": 0.0}
+        self._pass: _Pass | None = None
+        self._final: SearchOutcome | None = None
+        self._earlier_expansions = 0  # of a first pass that gave way to a second
+        self._relaxed: np.ndarray | None = None
+        self._search_seconds = 0.0  # over every call: when the proofs run
+        self._proofs_done = False
+
+    @property
+    def done(self) -> bool:
+        """Whether the search has ended (found the goal or proven there is no path)."""
+        return self._final is not None
+
+    def solve(self, stop: StopCondition | Stopwatch | None = None) -> SearchOutcome:
+        """Run until the goal, a proof, or ``stop`` (a condition started now, or a
+        running :class:`~traj4d.options.Stopwatch` shared with later stages)."""
+        if self._final is not None:
+            return self._final
+        watch = stop if isinstance(stop, Stopwatch) else (stop or StopCondition()).start()
+        compile_seconds = prepare_kernels()  # not search time
+        self.stats["compile_seconds"] += compile_seconds
+        watch.pause(compile_seconds)
+        setup = self.setup
+        calls = _Call(self, watch)  # the set-up, on a first solve, counts as search time
+        if not setup.is_ready:
+            t0 = time.perf_counter()
+            setup.ready()
+            self.stats["setup_seconds"] = time.perf_counter() - t0
+        out = self._first_call(calls) if self._pass is None else None
+        if out is None:
+            out = self._run(calls)
+        calls.close()
+        if out.status != Status.TIMEOUT:
+            self._final = out
+        return out
+
+    # -- the start of a search: proofs before any loop, the bounds, the first pass
+    def _first_call(self, calls: _Call) -> SearchOutcome | None:
+        from .astar import meets_goal_speed, unreachable
+
+        setup, weighting = self.setup, self.weighting
+        scenario, space = setup.scenario, setup.space
+        if setup.start_cell == setup.gen.goal_cell and meets_goal_speed(scenario):
+            # the nearest grid point to the goal is the start's: the coarse path is the
+            # start alone (the refinement flies the rest to the exact goal)
+            return calls.finish(Status.OK, "", t=np.zeros(1),
+                                points=space.start_point.reshape(1, 3),
+                                v=np.array([scenario.start.v]), grid_l=np.zeros(1, np.int64))
+        reason = unreachable(setup)  # cheap proofs before any search
+        if reason:
+            return calls.finish(Status.NO_PATH, reason)
+        # the obstacle-aware bound of relaxed.py, for states pushed with weight 1 (or
+        # below), where a better bound changes only how fast the optimum is found;
+        # weighted states keep eq. 60-79 as their guide, as in the paper
+        relaxed = None
+        unit = weighting.lowest <= 1
+        if unit and not setup.has_relaxed_bound and calls.watch.memory_reason(
+                bytes_needed(space, setup.gen)):
+            # over the memory budget, the search goes on with eq. 60-79 alone (admissible
+            # too, so the same optimum, found with more expansions)
+            self.stats["relaxed_skipped"] = 1
+            unit = False
+        if unit:
+            relaxed = setup.relaxed_bound(calls.watch.deadline)
+            if relaxed is None:
+                return calls.finish(Status.TIMEOUT,
+                                    calls.watch.reason() or "stopped by the time limit")
+            if not np.isfinite(relaxed[setup.start_cell]):
+                return calls.finish(Status.NO_PATH, "the goal is not connected to the start"
+                                                    " through the free grid points")
+        self._relaxed = relaxed
+        self._pass = _Pass(setup, weighting, relaxed, merge=True)
+        return None
+
+    def _run(self, calls: _Call) -> SearchOutcome:
+        assert self._pass is not None
+        out = calls.loop(self._pass)
+        if out.exhausted and self._pass.merge and self.stats["merged"] > 0:
+            # eq. 59 dropped arrivals whose own successors were never seen, so running
+            # out of states proves nothing: search again keeping every arrival. Its
+            # exhaustion is a proof; a limit is a timeout.
+            self._earlier_expansions = int(self.stats["expansions"])
+            self.stats["merged_pass_expansions"] = self._earlier_expansions
+            self._pass = _Pass(self.setup, self.weighting, self._relaxed, merge=False)
+            out = calls.loop(self._pass)
+        if (out.status == Status.TIMEOUT and not self._pass.merge
+                and not out.message.startswith(NO_PROOF)):
+            out = calls.with_message(out, f"{NO_PROOF} the search keeping every arrival"
+                                          f" then {out.message}")
+        return out
+
+
+class _Call:
+    """One :meth:`SearchSession.solve` call: its clock, its expansion budget, its stats."""
+
+    def __init__(self, session: SearchSession, watch: Stopwatch) -> None:
+        self.session = session
+        self.watch = watch
+        self.t_start = time.perf_counter()
+        self.expanded_before = session._earlier_expansions + _expansions(session)
+        limit = watch.condition.max_expansions
+        self.limit = limit
+        self.reported = self.t_start + PROGRESS_SECONDS
+
+    def close(self) -> None:
+        stats = self.session.stats
+        stats["cells_cached"] = self.session.setup.gen.cells_cached
+
+    def finish(self, status: Status, message: str, **extra) -> SearchOutcome:
+        session = self.session
+        stats = session.stats
+        stats["cells_cached"] = session.setup.gen.cells_cached
+        now = time.perf_counter()
+        stats["seconds"] += now - self.t_start
+        session._search_seconds += now - self.t_start
+        self.t_start = now
+        return SearchOutcome(status=status, message=message, stats=dict(stats), **extra)
+
+    def with_message(self, out: SearchOutcome, message: str) -> SearchOutcome:
+        return SearchOutcome(status=out.status, message=message, stats=out.stats)
+
+    def loop(self, p: _Pass) -> SearchOutcome:
+        """Run ``p`` until it ends or this call must stop."""
+        session, watch = self.session, self.watch
+        setup = session.setup
+        gen, space = setup.gen, setup.space
+        tables = p.tables
+        reg = tables.reg
+        stats = session.stats
+        clock = time.perf_counter
+        earlier = session._earlier_expansions if not p.merge else 0
+        if self.limit is not None:  # this call's expansions, over both passes
+            done_here = earlier + int(reg[Reg.EXPANSIONS]) - self.expanded_before
+            left = self.limit - done_here
+            if left <= 0:
+                return self.finish(Status.TIMEOUT, self._limit_message(p, no_room=True))
+            reg[Reg.MAX_EXP] = int(reg[Reg.EXPANSIONS]) + left
+        else:
+            reg[Reg.MAX_EXP] = core.MAX_EXPANSIONS
+        proof_at = math.inf if session._proofs_done else (
+            self.t_start + max(PROOF_AFTER_SECONDS - session._search_seconds, 0.0))
+        while True:
+            args = p.args()
+            if p.loop is None:  # the compiled loop's load (or first compile) is not search time
+                extra = core.prepare(core.run, args)
+                stats["compile_seconds"] += extra
+                watch.pause(extra)
+                self.t_start += extra
+                self.reported += extra
+                proof_at += extra
+                p.loop = core.entry_point(core.run, args)
+            t_call = clock()
+            code = Code(p.loop(*args))
+            _copy_stats(reg, stats, earlier)
+            if code == Code.GOAL:
+                return self.finish(Status.OK, "", **_path(tables, int(reg[Reg.RESULT]), space))
+            if code == Code.EXHAUSTED:
+                kept = "" if p.merge else ", every arrival kept"
+                return self.finish(Status.NO_PATH, "the search space holds no feasible"
+                                   f" trajectory (search exhausted{kept})", exhausted=True)
+            if code == Code.LIMIT:
+                return self.finish(Status.TIMEOUT, self._limit_message(p))
+            if code == Code.GROW:
+                stop = watch.memory_reason(tables.nbytes())  # growing may double the tables
+                if not stop and reg[Reg.NREC] + reg[Reg.NBUF] > core.MAX_RECORDS:
+                    stop = (f"stopped by the table size: the search holds at most"
+                            f" {core.MAX_RECORDS:,} arrivals")
+                if stop:
+                    return self.finish(Status.TIMEOUT, stop)
+                tables.grow()
+            elif code == Code.NEED_STATIC:
+                # the state at the top first (request 0), then the prefetch, a chunk at a
+                # time so that a time limit is honoured within a chunk's exact tests
+                n = int(reg[Reg.NREQ])
+                for a in range(0, n, STATIC_CHUNK):
+                    b = min(a + STATIC_CHUNK, n)
+                    cells, heads = tables.req.cell[a:b], tables.req.heading[a:b]
+                    wins = [gen.window(h) for h in heads.tolist()]
+                    gen.static_ok(np.repeat(cells, [w.size for w in wins]),
+                                  np.concatenate(wins))
+                    if clock() > watch.deadline:
+                        break
+            elif code == Code.NEED_MOVING:
+                tables.buf.free[: reg[Reg.NBUF]] = _moving_free(tables, gen)
+            now = clock()
+            if code == Code.YIELD:  # size the next call to last about CALL_SECONDS
+                rate = reg[Reg.BUDGET] / max(now - t_call, 1e-6)
+                reg[Reg.BUDGET] = int(min(max(rate * CALL_SECONDS, MIN_BUDGET), 1 << 20))
+            stop = watch.reason()
+            if stop:
+                return self.finish(Status.TIMEOUT, stop)
+            if now > proof_at:
+                proof_at = math.inf
+                session._proofs_done = True  # the proofs run once a session
+                from .astar import disconnected
+
+                reason = disconnected(setup, watch.deadline)
+                if reason:
+                    return self.finish(Status.NO_PATH, reason)
+            if session.progress is not None and now >= self.reported:
+                session.progress({"expansions": stats["expansions"],
+                                  "elapsed": stats["seconds"] + now - self.t_start,
+                                  "f": float(tables.fr[core.F_BEST])})
+                self.reported = now + PROGRESS_SECONDS
+
+    def _limit_message(self, p: _Pass, no_room: bool = False) -> str:
+        if no_room and not p.merge:
+            return (f"{NO_PROOF} the expansion limit ({self.limit}) leaves no room to search"
+                    " again keeping every arrival")
+        return f"stopped by the expansion limit ({self.limit})"
+
+
+_STAT_REGISTERS = {"expansions": Reg.EXPANSIONS, "pushed": Reg.PUSHED,
+                   "popped": Reg.POPPED, "stale": Reg.STALE,
+                   "reopened": Reg.REOPENED, "dominated": Reg.DOMINATED,
+                   "merged": Reg.MERGED}
+
+
+def _expansions(session: SearchSession) -> int:
+    p = session._pass
+    return 0 if p is None else int(p.tables.reg[Reg.EXPANSIONS])
+
+
+def _copy_stats(reg: np.ndarray, stats: dict, earlier: int) -> None:
+    """The pass's counters as the session's (``earlier``: a first pass's expansions)."""
+    for name, i in _STAT_REGISTERS.items():
+        stats[name] = int(reg[i])
+    stats["expansions"] += earlier
+
+
+def _moving_free(tables: _Tables, gen: SuccessorGenerator) -> np.ndarray:
+    """Whether each waiting successor's step misses every moving obstacle, flown
+    from the parent's real time and speed (eq. 56-57)."""
+    reg = tables.reg
+    k, r = int(reg[Reg.NBUF]), int(reg[Reg.PARENT])
+    buf, recs = tables.buf, tables.recs
+    off, vs, step_time = buf.offset[:k], buf.v[:k], buf.step_time[:k]
+    p0 = np.repeat(gen.points[recs.cell[r]][None, :], k, axis=0)
+    t0 = float(recs.t[r])
+    world = gen.moving_world
+    assert world is not None, "the loop asks for moving tests only when obstacles move"
+    return world.segments_free(p0, p0 + gen.disp[off], np.full(k, t0), t0 + step_time,
+                               np.full(k, recs.v[r]), vs)
+
+
+def _path(tables: _Tables, rec: int, space) -> dict:
+    """The path to record ``rec``, read back through parent records."""
+    recs = tables.recs
+    parent = recs.parent
+    back: list[int] = []
+    s = rec
+    while s >= 0:
+        back.append(s)
+        s = int(parent[s])
+    chain = np.array(back[::-1])
+    i, j, k = space.unravel(recs.cell[chain])
+    return {
+        "t": recs.t[chain].copy(),
+        "points": space.to_world(i, j, k),
+        "v": recs.v[chain].copy(),
+        "grid_l": recs.l[chain].astype(np.int64),
+    }
