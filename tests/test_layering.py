@@ -38,7 +38,7 @@ DESIGN_LAYERS = [
     "scenario",
     "result",
     "geometry | vehicle | trajectory | geography",
-    "grid | kinematics",
+    "grid | kinematics | state",
     "expressions | options | units",
     "errors",
 ]

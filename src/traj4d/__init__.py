@@ -18,6 +18,7 @@ __all__ = [
     "Status",
     "StopCondition",
     "Scenario",
+    "State",
     "Trajectory",
     "builtin_scenarios",
     "load_scenario",
@@ -37,6 +38,7 @@ _LAZY = {
     "load_scenario": ("scenario", "load_scenario"),
     "builtin_scenarios": ("scenario", "builtin_scenarios"),
     "Scenario": ("scenario", "Scenario"),
+    "State": ("state", "State"),
     "Result": ("result", "Result"),
     "Trajectory": ("trajectory", "Trajectory"),
     "verify": ("verification", "verify"),
@@ -50,6 +52,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .options import StopCondition
     from .result import Result, Status
     from .scenario import Scenario, builtin_scenarios, load_scenario
+    from .state import State
     from .trajectory import Trajectory
     from .verification import verify
 

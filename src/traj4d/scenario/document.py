@@ -210,11 +210,25 @@ class _Vehicle(_Model):
     ]
 
 
+#: a start's heading: degrees clockwise from north, 0 <= heading < 360 (traj4d.state)
+Heading = Annotated[float, PlainValidator(_to_number), AfterValidator(_compare(">=", 0)),
+                    AfterValidator(_compare("<", 360))]
+#: a start's path angle: degrees, positive climbing, -90 <= angle <= 90
+PathAngle = Annotated[float, PlainValidator(_to_number), AfterValidator(_compare(">=", -90)),
+                      AfterValidator(_compare("<=", 90))]
+
+
 class _Start(_Model):
+    """Where and how the flight starts: position, speed and, for a replanned start, its
+    heading, path angle and time t (docs/scenario-format.md, Start)."""
+
     x: Num
     y: Num
     h: Num
     v: NonNegNum
+    heading: Heading | None = None
+    path_angle: PathAngle | None = None
+    t: NonNegNum = 0.0
 
 
 class _Goal(_Model):

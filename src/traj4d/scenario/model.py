@@ -13,6 +13,7 @@ from functools import cached_property
 from ..geography import Origin
 from ..geometry.motion import ObstacleSpec
 from ..grid import SearchGrid
+from ..state import State
 from ..vehicle import VehicleLimits
 
 __all__ = [
@@ -35,12 +36,9 @@ class Point:
     h: float
 
 
-@dataclass(frozen=True, slots=True)
-class Start:
-    x: float
-    y: float
-    h: float
-    v: float
+#: The scenario's start is a :class:`traj4d.state.State`: position, speed, and the optional
+#: heading, path angle and time ``t`` (default: none, none, 0) of a replanned start.
+Start = State
 
 
 @dataclass(frozen=True, slots=True)

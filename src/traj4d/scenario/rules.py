@@ -21,6 +21,7 @@ from ..geography import Origin
 from ..geometry.kinds import kind_of
 from ..geometry.motion import Constant, ObstacleSpec, TimeExpression, Track, load_mesh
 from ..grid import GridError, SearchFrame, SearchGrid, check_extents, point_counts, search_frame
+from ..state import StateError
 from ..vehicle import SpeedField, VehicleLimits
 from .broken import _Rule
 from .document import (
@@ -169,6 +170,29 @@ def _check_speed_at(
             f"must be within [v_min, v_max] = [{_show(lo)}, {_show(hi)}] at the {what}"
             f" (got {_show(speed)})",
         )
+
+
+def _start_state(doc: _Document) -> Start:
+    """The start as a :class:`traj4d.state.State`: its rules, then the ones it shares with
+    the rest of the scenario. Its time lies on the scenario's clock before the horizon
+    (which every flight ends by: obstacles are proven defined on ``[0, horizon]``), and
+    its path angle within the vehicle's ``max_path_angle`` (every step's limit, eq. 38),
+    to the coarse verifier's relative 1e-6."""
+    st = doc.start
+    try:
+        start = Start(x=st.x, y=st.y, h=st.h, v=st.v, heading=st.heading,
+                      path_angle=st.path_angle, t=st.t)
+    except StateError as exc:
+        raise _Rule(f"start.{exc.field}", exc.rule) from None
+    if not start.t < doc.grid.horizon:
+        raise _Rule("start.t", f"must be < grid.horizon {_show(doc.grid.horizon)}: the flight"
+                               f" ends by the horizon (got {_show(start.t)})")
+    limit = doc.vehicle.max_path_angle
+    if start.path_angle is not None and abs(start.path_angle) > limit * (1 + 1e-6):
+        raise _Rule("start.path_angle", f"must be within [-max_path_angle, max_path_angle] ="
+                                        f" [{_show(-limit)}, {_show(limit)}] (got"
+                                        f" {_show(start.path_angle)})")
+    return start
 
 
 def _check_in_space(what: str, p: _Start | _Goal, frame: SearchFrame, space: _Space) -> None:
@@ -418,7 +442,7 @@ def _check_cost_range(doc: _Document, v_max: SpeedField) -> None:
 
 def _check_clearance(obstacles: tuple[ObstacleSpec, ...], where: list[str], start: Start,
                      goal: Goal) -> Any:
-    """The start is free at t = 0 (of the obstacles there then) and the goal is free of
+    """The start is free at its time (of the obstacles there then) and the goal is free of
     every static obstacle (each at least its margin away; one with a time window is not
     static: the vehicle may arrive outside it). ``where[i]``: the entry of obstacle
     ``i`` (``obstacles[3]``). Returns the scenario's :class:`World` (built once, here)."""
@@ -428,21 +452,21 @@ def _check_clearance(obstacles: tuple[ObstacleSpec, ...], where: list[str], star
 
     world = World(obstacles)
 
-    def relation(i: int, p: np.ndarray) -> str:
+    def relation(i: int, p: np.ndarray, t: float = 0.0) -> str:
         o = obstacles[i]
-        touching = not bool(np.asarray(World((replace(o, margin=0.0),)).points_free(p, 0.0))[0])
+        touching = not bool(np.asarray(World((replace(o, margin=0.0),)).points_free(p, t))[0])
         if touching or o.margin <= 0:
             return "is inside"
         return f"is closer than its margin {o.margin:g} to"
 
     p = np.array([[start.x, start.y, start.h]], dtype=float)
-    held = world.obstacles_at(p[0], 0.0)
+    held = world.obstacles_at(p[0], start.t)
     if held:
         i = held[0]
         raise _Rule(
             "start",
-            f"start {_fmt_point(start.x, start.y, start.h)} {relation(i, p)} obstacle"
-            f" {obstacles[i].name!r} ({where[i]}) at t = 0",
+            f"start {_fmt_point(start.x, start.y, start.h)} {relation(i, p, start.t)} obstacle"
+            f" {obstacles[i].name!r} ({where[i]}) at t = {_show(start.t)}",
         )
     p = np.array([[goal.x, goal.y, goal.h]], dtype=float)
     held = [i for i in world.obstacles_at(p[0], 0.0, static_only=True)]
@@ -503,7 +527,7 @@ def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Sc
         max_path_angle=v.max_path_angle * _DEG,
         max_heading_change=v.max_heading_change * _DEG,
     )
-    start = Start(x=doc.start.x, y=doc.start.y, h=doc.start.h, v=doc.start.v)
+    start = _start_state(doc)
     goal = Goal(x=doc.goal.x, y=doc.goal.y, h=doc.goal.h, v=doc.goal.v)
     _check_cost_range(doc, vehicle.v_max)
     world = _check_clearance(tuple(obstacles), where, start, goal)
