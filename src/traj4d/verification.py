@@ -25,6 +25,12 @@ Conventions (docs/result-format.md, PAPER-NOTES.md):
 * the climb rate of a segment is ``|dh| / dt`` with its eq. 57 time (note 8);
 * coarse only: the per-step path angle ``|dh| <= tan(max_path_angle) * step``
   (note 7) and heading change ``|dpsi| <= max_heading_change`` (eq. 38);
+* a start with a heading (:class:`traj4d.state.State`) is a first turn: the heading
+  change from it to the first segment obeys the yaw and heading-change rules
+  above as at an inner sample (sample 0, the first segment leaving it); a start
+  path angle adds no rule, as no rule limits a change of path angle;
+* the trajectory starts at the start's time ``t`` (the scenario's clock), and
+  every obstacle is checked at the trajectory's own times;
 * the coarse goal is the nearest grid point of the search grid (note 2), the
   refined goal the scenario's goal itself.
 
@@ -222,6 +228,7 @@ class _Checker:
             self._check_acceleration()
             self._check_climb()
             self._check_turns()
+            self._check_first_turn()
             if self.coarse:
                 self._check_path_angle()
         self._check_collisions()
@@ -230,10 +237,13 @@ class _Checker:
     # -- time ---------------------------------------------------------------------------
 
     def _check_time(self) -> None:
-        """t starts at 0, strictly increases, obeys eq. 57, and ends within the horizon."""
+        """t starts at the start's t, strictly increases, obeys eq. 57, and ends within
+        the horizon."""
         t, eps_t = self.t, _EPS * max(1.0, float(np.max(np.abs(self.t))))
-        if abs(t[0]) > eps_t:
-            self.add("time_start", 0, f"sample 0: t starts at {_fmt(t[0])} s, not 0")
+        t_start = self.s.start.t
+        if abs(t[0] - t_start) > eps_t:
+            self.add("time_start", 0,
+                     f"sample 0: t starts at {_fmt(t[0])} s, not at the start's t {_fmt(t_start)} s")
         for k in np.flatnonzero(~self.forward):
             self.add(
                 "monotonic_time",
@@ -427,6 +437,36 @@ class _Checker:
                     f"sample {k}: heading change {_fmt(math.degrees(dpsi[i]))} deg > "
                     f"max_heading_change {_fmt(math.degrees(limit))} deg",
                 )
+
+    def _check_first_turn(self) -> None:
+        """The turn from the start's heading to the first segment's: the yaw rate (the
+        eq. 43 form for coarse) and, for coarse, ``max_heading_change``, as at an
+        inner sample. Nothing when the start has no heading or the first segment no
+        horizontal motion."""
+        heading = self.s.start.heading
+        if heading is None or not self.horiz[0] > self.eps_len:
+            return
+        psi = math.atan2(self.d[0, 0], self.d[0, 1])
+        dpsi = abs((psi - math.radians(heading) + math.pi) % (2 * math.pi) - math.pi)
+        leave = float(self.dt[0])
+        if self.coarse:
+            vc = float(self.v[0])
+            allowed_time = max(self.length[0] / vc if vc > 0 else math.inf, leave)
+        else:
+            allowed_time = leave
+        yaw_max = self.veh.yaw_rate_max
+        turn = (f"turn {_fmt(math.degrees(dpsi))} deg from the start heading {_fmt(heading)}"
+                f" deg")
+        if self.forward[0] and self.over(np.array(dpsi), yaw_max * allowed_time, _EPS):
+            self.add("yaw_rate", 0,
+                     f"sample 0: yaw rate {_fmt(math.degrees(dpsi / allowed_time))} deg/s >"
+                     f" yaw_rate_max {_fmt(math.degrees(yaw_max))} deg/s ({turn} in"
+                     f" {_fmt(allowed_time)} s)")
+        limit = self.veh.max_heading_change
+        if self.coarse and self.over(np.array(dpsi), limit, _EPS):
+            self.add("heading_change", 0,
+                     f"sample 0: heading change {_fmt(math.degrees(dpsi))} deg >"
+                     f" max_heading_change {_fmt(math.degrees(limit))} deg ({turn})")
 
     def _check_path_angle(self) -> None:
         """Coarse only (eq. 38, note 7): ``|dh| <= tan(max_path_angle) * horizontal step``."""

@@ -13,7 +13,8 @@ on the output samples (:mod:`.pieces`), tightened by ``shrink = 1 - limit_margin
   time of the leaving sample interval);
 * climb rate ``|sin gamma_k| * vbar <= climb_rate_max`` for the fastest output
   piece of the segment (the first or the last: speed is monotone in time);
-* ``|gamma_k| <= max_path_angle``; inside the search rectangle and above ground
+* ``|gamma_k| <= max_path_angle``, except for a start's own path angle, which the
+  scenario holds within it and the NLP keeps; inside the search rectangle and above ground
   (convex, so nodes suffice); ``t_f <= horizon``.
 """
 
@@ -52,7 +53,8 @@ def add_limits(nlp: RefineNLP, shrink: float) -> None:
     yaw = veh.yaw_rate_max * shrink * ((first if pc.long else dt) * nlp.T)
     opti.subject_to(opti.bounded(-yaw, psi[1:] - psi[:-1], yaw))  # N >= 2 (NlpOptions)
     gmax = min(veh.max_path_angle, math.radians(89.0)) * shrink
-    opti.subject_to(opti.bounded(-gmax, gam, gmax))
+    free = gam if nlp.scenario.start.path_angle is None else gam[1:]  # N >= 2 (NlpOptions)
+    opti.subject_to(opti.bounded(-gmax, free, gmax))
     # climb rate on the fastest sample interval of each segment: speed is monotone
     # in time, so the first or the last piece (the shortest last piece if not fixed)
     climb = veh.climb_rate_max * shrink / nlp.V

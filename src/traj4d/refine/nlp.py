@@ -31,6 +31,16 @@ samples (:mod:`.limits`), tightened by a relative :attr:`NlpOptions.limit_margin
 Objective (eq. 1): ``kd * sum_k dt (V_k + V_{k+1}) / 2 + kt * t_f``; the first
 term is the integral of ``V dt`` (exact for a speed linear in time).
 
+Boundary conditions: the start's position and speed, and, for a start that has
+them (a replanned one, :class:`traj4d.state.State`), its heading and path angle
+as ``psi_0`` and ``gamma_0``: the direction of the first interval is the
+direction the vehicle flies at the start. The goal's position, and speed when
+given.
+
+Clock: the NLP's time runs from 0 at the start (:mod:`.clock`): for a start at
+``t0`` it sees every obstacle as it is at ``t0 + t`` and the horizon left, and
+its samples are put back on the scenario's clock.
+
 Obstacles: a separating plane per (segment, obstacle) pair near the path
 (:mod:`.keepout`, support functions in :mod:`.shapes`). Initial guess: the
 coarse path resampled at the nodes (:mod:`.warm`). Scaling: lengths in units of
@@ -39,6 +49,7 @@ positions relative to the start.
 
 The modules of the problem
 --------------------------
+``clock``   the scenario from the start's instant;
 ``pieces``  output sampling (:class:`.Pieces`, node counts, samples from nodes);
 ``warm``    the initial guess; ``limits`` eq. 37 and the space; ``field`` the
 speed-field surrogate; ``shapes`` obstacle supports; ``keepout`` the planes;
@@ -47,8 +58,9 @@ this module the problem itself, in labelled sections, and its solution.
 
 from __future__ import annotations
 
+import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import casadi as ca
@@ -56,6 +68,7 @@ import numpy as np
 
 from ..scenario import Scenario
 from ..trajectory import Trajectory
+from .clock import from_zero, on_start_clock
 from .keepout import add_separating_planes
 from .limits import add_limits
 from .pieces import Pieces, choose_pieces
@@ -120,7 +133,9 @@ class RefineNLP:
     Its attributes are the problem under construction that :mod:`.limits`,
     :mod:`.keepout` and :mod:`.warm` add to: ``opti``, the variables ``P``, ``Vn``,
     ``psi``, ``gam``, ``acc``, ``Tf``, the expressions ``dt``, ``vbar``, the scaling
-    ``L``, ``V``, ``T``, ``A``, ``start``, ``goal``, ``warm``, ``pieces``.
+    ``L``, ``V``, ``T``, ``A``, ``start``, ``goal``, ``warm``, ``pieces``;
+    ``scenario`` is the scenario on the NLP's clock (:func:`.clock.on_start_clock`)
+    and ``t0`` the start's time on the scenario's own.
     """
 
     def __init__(
@@ -135,7 +150,9 @@ class RefineNLP:
         separating planes (e.g. the coarse path when warm-starting from a solution
         that collided)."""
         t_build = time.perf_counter()
-        self.scenario = scenario
+        self.t0 = scenario.start.t
+        self.scenario = scenario = on_start_clock(scenario)
+        coarse, select_from = from_zero(coarse), tuple(from_zero(q) for q in select_from)
         self.options = options
         self.N = N = options.nodes
         veh = scenario.vehicle
@@ -151,7 +168,8 @@ class RefineNLP:
         self.T = self.L / self.V  # time unit
         self.A = self.V / self.T  # acceleration unit
         fields = not (veh.v_min.is_constant and veh.v_max.is_constant)
-        self.pieces = choose_pieces(self.warm.t_f, N, scenario.grid.horizon, fields)
+        self.pieces = replace(choose_pieces(self.warm.t_f, N, scenario.grid.horizon, fields),
+                              start=self.t0)
 
         opti = self.opti = ca.Opti()
 
@@ -188,6 +206,12 @@ class RefineNLP:
         opti.subject_to(P[:, N] == (self.goal - self.start) / self.L)
         if gl.v is not None:
             opti.subject_to(Vn[N] == gl.v / self.V)
+        if st.heading is not None:  # the turn of 360 degrees nearest the warm start's
+            psi0 = math.radians(st.heading)
+            psi0 += 2 * math.pi * round((float(self.warm.headings[0]) - psi0) / (2 * math.pi))
+            opti.subject_to(psi[0] == psi0)
+        if st.path_angle is not None:
+            opti.subject_to(gam[0] == math.radians(st.path_angle))
 
         # -- initial guess ---------------------------------------------------------
         set_initial_guess(self)

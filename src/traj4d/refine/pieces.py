@@ -30,12 +30,14 @@ class Pieces:
     limits the NLP imposes at those very samples), else as few as possible.
     ``short`` mode (``dt <= first`` enforced): one piece, the whole interval.
     The yaw rate at a node is the heading change over the first piece.
+    ``start``: the first node's time on the scenario's clock (the start's ``t``).
     """
 
     long: bool
     first: float  # seconds
     count: int  # pieces per interval in long mode (>= 2); 1 in short mode
     fixed: bool
+    start: float = 0.0
 
     def boundaries(self, dt: float) -> np.ndarray:
         """Piece boundary times ``0 = tau_0 < ... = dt`` of an interval of ``dt`` s."""
@@ -79,7 +81,8 @@ def samples_from_nodes(points: np.ndarray, speeds: np.ndarray, pieces: Pieces) -
     (:mod:`traj4d.kinematics`) in time ``2 |dp| / (v0 + v1)``; it is cut at the times
     ``pieces.boundaries(time)``, so the pieces obey the same law exactly (the
     distance covered by time ``tau`` is ``v0 tau + a tau^2 / 2``, its share of the
-    interval normalized by the interval's length) and are at most 1 s long.
+    interval normalized by the interval's length) and are at most 1 s long. The
+    first sample is at ``pieces.start``.
     """
     p = np.asarray(points, float)
     v = np.maximum(np.asarray(speeds, float), 0.0)
@@ -92,7 +95,7 @@ def samples_from_nodes(points: np.ndarray, speeds: np.ndarray, pieces: Pieces) -
         raise ValueError(f"segment {stopped[0]}: both end speeds are 0")
     dt = kinematics.duration(length, v0, v1)
     acc = kinematics.acceleration(v0, v1, dt)
-    t_node = np.concatenate([[0.0], np.cumsum(dt)])
+    t_node = pieces.start + np.concatenate([[0.0], np.cumsum(dt)])
     # the inner cut times of each interval, and the interval each belongs to
     inner = [pieces.boundaries(x)[1:-1] for x in dt]
     counts = np.array([a.size for a in inner], dtype=int)

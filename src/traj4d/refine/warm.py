@@ -34,11 +34,12 @@ class WarmStart:
 
 
 def warm_start(scenario: Scenario, coarse: Trajectory, nodes: int) -> WarmStart:
-    """Resample ``coarse`` at ``k t_f / N`` (``Trajectory.position_at``), speeds linear in
-    time; the end is moved onto the scenario goal (the coarse one ends at a grid point)
-    by a shift growing linearly along the path."""
+    """Resample ``coarse`` at ``t[0] + k t_f / N`` (``Trajectory.position_at``), speeds
+    linear in time; the end is moved onto the scenario goal (the coarse one ends at a
+    grid point) by a shift growing linearly along the path. ``t_f`` is its duration:
+    the node times count from its start."""
     t_f = max(coarse.duration, 1e-6)
-    times = np.linspace(0.0, t_f, nodes + 1)
+    times = np.linspace(0.0, t_f, nodes + 1) + (coarse.t[0] if len(coarse) else 0.0)
     p = coarse.position_at(times)
     v = np.interp(times, coarse.t, coarse.v)
     g = scenario.goal
