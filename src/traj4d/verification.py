@@ -242,8 +242,8 @@ class _Checker:
         t, eps_t = self.t, _EPS * max(1.0, float(np.max(np.abs(self.t))))
         t_start = self.s.start.t
         if abs(t[0] - t_start) > eps_t:
-            self.add("time_start", 0,
-                     f"sample 0: t starts at {_fmt(t[0])} s, not at the start's t {_fmt(t_start)} s")
+            self.add("time_start", 0, f"sample 0: t starts at {_fmt(t[0])} s, not at the"
+                                      f" start's t {_fmt(t_start)} s")
         for k in np.flatnonzero(~self.forward):
             self.add(
                 "monotonic_time",
