@@ -29,6 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # Issue 13: geography.py (the ENU frame at an origin, the RFC 3339 clock) sits beside
 # geometry, below scenario, which holds an Origin; units.py (ft <-> m) at the bottom;
 # export/ (traj4d export) beside api and io: it reads results, scenarios and verifies.
+# validity.py (the MotionValidator interface, Combined) beside result, above geometry.
 DESIGN_LAYERS = [
     "__main__",
     "cli",
@@ -36,7 +37,7 @@ DESIGN_LAYERS = [
     "refine",
     "search | verification",
     "scenario",
-    "result",
+    "result | validity",
     "geometry | vehicle | trajectory | geography",
     "grid | kinematics",
     "expressions | options | units",
