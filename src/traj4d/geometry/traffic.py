@@ -27,12 +27,13 @@ distance ``Q`` is a quartic; with the piece's time scaled to ``w in [0, 1]``, ``
 is a cubic whose monotone stretches lie between the real roots of ``Q''`` (a
 quadratic, solved in closed form), and each stretch on which ``Q'`` rises through 0
 holds one minimum, found by bisection to the last bit. The smallest distance over
-the candidates (the ends of the piece, the roots of ``Q''``, the minima), each
-evaluated by the flight law itself, is the piece's minimum up to rounding: no
-sampling, and no dependence on the polynomial solver's conditioning (degenerate
-pieces, constant relative motion, zero length or zero duration, need no branch).
-Everything is vectorized over segments and pieces; ``segments_free`` first drops the
-pieces whose bounding boxes are already ``S`` apart.
+the piece's ends and those minima, each evaluated by the flight law itself, is the
+piece's minimum up to rounding: no sampling, and no dependence on a polynomial
+solver's conditioning (degenerate pieces, constant relative motion, zero length or
+zero duration, need no branch). Everything is vectorized over segments and pieces;
+pieces that cannot hold a segment's minimum (their bounding boxes farther apart
+than a distance already reached, or than ``S`` where only ``S`` matters) are left
+out before the minima are sought.
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from numbers import Real
 from typing import Any, Protocol
 
 import numpy as np
@@ -90,28 +92,32 @@ class _Track:
     def __init__(self, index: int, vehicle: OtherVehicle) -> None:
         where = f"vehicles[{index}]"
         if not isinstance(vehicle.name, str) or not vehicle.name:
-            raise ArgumentError(f"{where}.name", f"must be a non-empty string (got {vehicle.name!r})")
+            raise ArgumentError(f"{where}.name",
+                                f"must be a non-empty string (got {vehicle.name!r})")
         s = vehicle.separation
-        if isinstance(s, bool) or not isinstance(s, int | float) or not math.isfinite(s) or s <= 0:
+        if isinstance(s, bool) or not isinstance(s, Real) or not math.isfinite(s) or s <= 0:
             raise ArgumentError(f"{where}.separation", f"must be a finite number > 0 (got {s!r})")
         for flag in ("hold_start", "hold_end"):
             if not isinstance(getattr(vehicle, flag), bool):
                 raise ArgumentError(f"{where}.{flag}",
                                     f"must be True or False (got {getattr(vehicle, flag)!r})")
         t, p, v = _samples(f"{where}.trajectory", vehicle.trajectory)
-        self.index, self.name = index, vehicle.name
-        self.separation = float(s)
-        self.start, self.end = float(t[0]), float(t[-1])
-        self.hold_start, self.hold_end = vehicle.hold_start, vehicle.hold_end
-        self.bounds = np.concatenate([[-np.inf], t, [np.inf]])
+        self.index: int = index
+        self.name: str = vehicle.name
+        self.separation: float = float(s)
+        self.start: float = float(t[0])
+        self.end: float = float(t[-1])
+        self.hold_start: bool = vehicle.hold_start
+        self.hold_end: bool = vehicle.hold_end
+        self.bounds: np.ndarray = np.concatenate([[-np.inf], t, [np.inf]])
         zero = np.zeros(1)
-        self.flight = Flight.make(
+        self.flight: Flight = Flight.make(
             np.concatenate([p[:1], p[:-1], p[-1:]]), np.concatenate([p[:1], p[1:], p[-1:]]),
             np.concatenate([t[:1], t[:-1], t[-1:]]), np.concatenate([t[:1], t[1:], t[-1:]]),
             np.concatenate([zero, v[:-1], zero]), np.concatenate([zero, v[1:], zero]))
-        lo, hi = np.minimum(self.flight.p0, self.flight.p1), np.maximum(self.flight.p0,
-                                                                        self.flight.p1)
-        self.boxes = (lo, hi)  # (m, 3) each: a box holding each piece
+        # (m, 3) each: a box holding each piece
+        self.boxes: tuple[np.ndarray, np.ndarray] = (
+            np.minimum(self.flight.p0, self.flight.p1), np.maximum(self.flight.p0, self.flight.p1))
 
     def present(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``[lo, hi]`` clipped to the times the vehicle is there (``lo > hi``: never)."""
@@ -193,18 +199,18 @@ def _cubic(c: tuple[np.ndarray, ...], w: np.ndarray) -> np.ndarray:
     return ((c3 * w + c2) * w + c1) * w + c0
 
 
-def _minimizers(e0: np.ndarray, e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
-    """``(k, 7)`` candidates ``w in [0, 1]`` among which every minimum of
-    ``|e0 + e1 w + e2 w^2|^2`` over ``[0, 1]`` lies (up to rounding): the ends, the
-    real roots of its second derivative, and one bisected root of its derivative on
-    each stretch between those where the derivative rises through 0."""
+def _interior_minima(e0: np.ndarray, e1: np.ndarray, e2: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """Every interior minimum ``w in [0, 1]`` of ``Q(w) = |e0 + e1 w + e2 w^2|^2``
+    (``(k, 3)`` rows), as ``(row, w)`` pairs: ``Q'`` is a cubic, monotone on each
+    stretch between the real roots of ``Q''`` (a quadratic, by the stable formula:
+    a vanishing leading term gives an infinite root, dropped), and each stretch on
+    which it rises through 0 holds one minimum, bisected to the last bit. With the
+    ends of ``[0, 1]`` these are all the candidates for the smallest ``Q``."""
     dot = lambda a, b: np.einsum("ij,ij->i", a, b)  # noqa: E731
-    e00, e01, e02 = dot(e0, e0), dot(e0, e1), dot(e0, e2)
-    e11, e12, e22 = dot(e1, e1), dot(e1, e2), dot(e2, e2)
-    del e00
-    slope = (e01, e11 + 2.0 * e02, 3.0 * e12, 2.0 * e22)  # Q'(w) / 2
-    # Q''(w) / 2 = A w^2 + B w + C, its roots by the stable quadratic formula
-    qa, qb, qc = 6.0 * e22, 6.0 * e12, e11 + 2.0 * e02
+    e01, e02, e11, e12, e22 = dot(e0, e1), dot(e0, e2), dot(e1, e1), dot(e1, e2), dot(e2, e2)
+    slope = (e01, e11 + 2.0 * e02, 3.0 * e12, 2.0 * e22)  # Q'(w) / 2, from c0 up
+    qa, qb, qc = 6.0 * e22, 6.0 * e12, e11 + 2.0 * e02  # Q''(w) / 2 = qa w^2 + qb w + qc
     disc = qb * qb - 4.0 * qa * qc
     with np.errstate(divide="ignore", invalid="ignore"):
         q = -0.5 * (qb + np.copysign(np.sqrt(np.maximum(disc, 0.0)), qb))
@@ -212,21 +218,25 @@ def _minimizers(e0: np.ndarray, e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
     r = np.where((disc >= 0)[:, None] & np.isfinite(r) & (r > 0) & (r < 1), r, 0.0)
     k = e0.shape[0]
     ends = np.sort(np.column_stack([np.zeros(k), r, np.ones(k)]), axis=1)  # (k, 4)
-    lo, hi = ends[:, :-1].copy(), ends[:, 1:].copy()  # three stretches each
-    cols = [c[:, None] for c in slope]
+    lo, hi = ends[:, :-1], ends[:, 1:]  # three stretches each
+    cols = tuple(c[:, None] for c in slope)
     rises = (_cubic(cols, lo) <= 0) & (_cubic(cols, hi) >= 0) & (hi > lo)
-    pair, stretch = np.nonzero(rises)
-    if pair.size:
-        a, b = lo[pair, stretch], hi[pair, stretch]
-        cs = tuple(c[pair] for c in slope)
-        for _ in range(BISECTIONS):
-            mid = 0.5 * (a + b)
-            up = _cubic(cs, mid) >= 0
-            b = np.where(up, mid, b)
-            a = np.where(up, a, mid)
-        lo[pair, stretch] = 0.5 * (a + b)
-    lo[~rises] = 0.0
-    return np.column_stack([ends, lo])
+    row, stretch = np.nonzero(rises)
+    a, b = lo[row, stretch], hi[row, stretch]
+    cs = tuple(c[row] for c in slope)
+    for _ in range(BISECTIONS):
+        mid = 0.5 * (a + b)
+        up = _cubic(cs, mid) >= 0
+        b = np.where(up, mid, b)
+        a = np.where(up, a, mid)
+    return row, 0.5 * (a + b)
+
+
+def _row_minimum(row: np.ndarray, value: np.ndarray, n: int) -> np.ndarray:
+    """``(n,)`` the smallest ``value`` of each row (``inf`` for a row without any)."""
+    out = np.full(n, np.inf)
+    np.minimum.at(out, row, value)
+    return out
 
 
 class Traffic:
@@ -251,13 +261,15 @@ class Traffic:
     def _approach(self, tr: _Track, fl: Flight, rows: np.ndarray, below: float | None = None
                   ) -> tuple[np.ndarray, np.ndarray]:
         """Closest approach ``(k,)`` distances and times of the flights ``rows`` to one
-        vehicle (``inf``, ``nan`` where never flown while it is there). With ``below``,
-        pieces whose boxes are at least that far apart are left out (their rows'
-        distances are then only known to be ``>= below``, or exact if smaller)."""
-        dist = np.full(rows.size, np.inf)
-        when = np.full(rows.size, np.nan)
-        if rows.size == 0:
-            return dist, when
+        vehicle (``inf``, ``nan`` where never flown while it is there).
+
+        Pieces that cannot hold a row's minimum are left out: those whose bounding
+        boxes are farther apart than the smaller end distance of one of the row's
+        pieces. With ``below``, only whether a distance is under ``below`` matters:
+        pieces whose boxes are that far apart are left out, and so are the rows whose
+        end distances already fall under it (their distance is then one of those)."""
+        n = rows.size
+        dist, when = np.full(n, np.inf), np.full(n, np.nan)
         t0 = fl.t0[rows]
         lo, hi = tr.present(t0, np.maximum(fl.t1[rows], t0))
         there = np.flatnonzero(lo <= hi)
@@ -266,28 +278,40 @@ class Traffic:
         local, piece, a, b = _pieces(lo[there], hi[there], tr.bounds)
         row = there[local]
         seg = rows[row]
+        p0, p1 = fl.p0[seg], fl.p1[seg]
+        gap = np.maximum(np.maximum(np.minimum(p0, p1) - tr.boxes[1][piece],
+                                    tr.boxes[0][piece] - np.maximum(p0, p1)), 0.0)
+        floor = np.sqrt(np.einsum("ij,ij->i", gap, gap))  # no distance on the piece is less
         if below is not None:
-            p0, p1 = fl.p0[seg], fl.p1[seg]
-            blo, bhi = tr.boxes[0][piece], tr.boxes[1][piece]
-            gap = np.maximum(np.maximum(np.minimum(p0, p1) - bhi, blo - np.maximum(p0, p1)), 0.0)
-            near = np.einsum("ij,ij->i", gap, gap) < below * below
-            row, seg, piece, a, b = row[near], seg[near], piece[near], a[near], b[near]
+            keep = floor < below
+            row, seg, piece, a, b, floor = (x[keep] for x in (row, seg, piece, a, b, floor))
             if row.size == 0:
                 return dist, when
         q, vel, half = _taylor(fl, seg, a)
         r, rvel, rhalf = _taylor(tr.flight, piece, a)
-        span = b - a
-        e0, e1, e2 = q - r, (vel - rvel) * span[:, None], (half - rhalf) * (span * span)[:, None]
-        w = _minimizers(e0, e1, e2)  # (k, 7)
-        times = np.minimum(a[:, None] + w * span[:, None], b[:, None]).ravel()
-        many = np.repeat(np.arange(seg.size), w.shape[1])
-        gaps = fl.position(seg[many], times) - tr.flight.position(piece[many], times)
-        d = np.sqrt(np.einsum("ij,ij->i", gaps, gaps)).reshape(w.shape)
-        best = np.argmin(d, axis=1)
-        pd = d[np.arange(d.shape[0]), best]
-        pt = times.reshape(w.shape)[np.arange(d.shape[0]), best]
-        # each row's smallest over its pieces (pieces are grouped by row, in time order)
-        order = np.lexsort((pd, row))
+        ends = np.stack([np.linalg.norm(q - r, axis=1), np.linalg.norm(
+            fl.position(seg, b) - tr.flight.position(piece, b), axis=1)], axis=1)
+        end = np.argmin(ends, axis=1)
+        pd = ends[np.arange(end.size), end]
+        pt = np.where(end == 0, a, b)
+        # the interior minima of the pieces that may still hold their row's minimum
+        bound = _row_minimum(row, pd, n)
+        open_ = floor <= bound[row]
+        if below is not None:
+            open_ &= bound[row] >= below
+        k = np.flatnonzero(open_)
+        span = (b - a)[k]
+        e0 = (q - r)[k]
+        e1 = (vel - rvel)[k] * span[:, None]
+        e2 = (half - rhalf)[k] * (span * span)[:, None]
+        j, w = _interior_minima(e0, e1, e2)
+        j = k[j]
+        tm = np.minimum(a[j] + w * (b - a)[j], b[j])
+        dm = np.linalg.norm(fl.position(seg[j], tm) - tr.flight.position(piece[j], tm), axis=1)
+        row, pd, pt = np.concatenate([row, row[j]]), np.concatenate([pd, dm]), np.concatenate(
+            [pt, tm])
+        # each row's smallest, the earliest of equals
+        order = np.lexsort((pt, pd, row))
         first = order[np.r_[True, row[order][1:] != row[order][:-1]]]
         dist[row[first]] = pd[first]
         when[row[first]] = pt[first]
