@@ -341,7 +341,7 @@ class Traffic:
             rows = np.flatnonzero(lo <= hi)
             if rows.size:
                 gap = pts[rows] - tr.positions(tt[rows])
-                free[rows[np.einsum("ij,ij->i", gap, gap) < tr.separation ** 2]] = False
+                free[rows[np.sqrt(np.einsum("ij,ij->i", gap, gap)) < tr.separation]] = False
         return free
 
     def segments_free(self, p0: np.ndarray, p1: np.ndarray, t0, t1, v0, v1) -> np.ndarray:
