@@ -36,6 +36,7 @@ DESIGN_LAYERS = [
     "api | io | plotting | schema | export",
     "refine",
     "search | verification",
+    "problem",
     "scenario",
     "result | validity",
     "geometry | vehicle | trajectory | geography",

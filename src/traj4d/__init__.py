@@ -13,8 +13,11 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 __all__ = [
+    "OtherVehicle",
     "Planner",
+    "PlanningProblem",
     "Result",
+    "Traffic",
     "Status",
     "StopCondition",
     "Scenario",
@@ -33,6 +36,9 @@ __version__ = "0.1.0"
 _LAZY = {
     "plan": ("api", "plan"),
     "Planner": ("api", "Planner"),
+    "PlanningProblem": ("problem", "PlanningProblem"),
+    "OtherVehicle": ("geometry.traffic", "OtherVehicle"),
+    "Traffic": ("geometry.traffic", "Traffic"),
     "Status": ("result", "Status"),
     "StopCondition": ("options", "StopCondition"),
     "load_scenario": ("scenario", "load_scenario"),
@@ -48,6 +54,8 @@ _LAZY = {
 
 if TYPE_CHECKING:  # pragma: no cover
     from .api import Planner, plan
+    from .geometry.traffic import OtherVehicle, Traffic
+    from .problem import PlanningProblem
     from .io import read_result, write_result
     from .options import StopCondition
     from .result import Result, Status

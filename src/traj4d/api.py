@@ -28,8 +28,10 @@ from .options import (
     check_weight,
     default_max_memory,
 )
+from .problem import PlanningProblem
 from .result import Result, Status
 from .scenario import Scenario, load_scenario
+from .state import State
 from .trajectory import Trajectory
 
 DEFAULT_TIME_LIMIT = 60.0
@@ -71,17 +73,25 @@ class Planner:
     the grid, the successor generator and its static segment cache once.
     """
 
-    def __init__(self, scenario: Scenario | str | os.PathLike | Mapping) -> None:
+    def __init__(self, scenario: PlanningProblem | Scenario | str | os.PathLike | Mapping
+                 ) -> None:
         from .search.astar import Search
 
-        self.scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-        self._search = Search(self.scenario)
+        if isinstance(scenario, PlanningProblem):
+            self.problem = scenario
+        else:
+            loaded = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+            self.problem = PlanningProblem.from_scenario(loaded)
+        self.scenario = self.problem.scenario
+        self._search = Search.for_problem(self.problem)
 
     def solve(
         self,
         *,
         refine: bool = True,
         weight: float | None = None,
+        start: State | None = None,
+        problem: PlanningProblem | None = None,
         stop: StopCondition | None = None,
         time_limit: float | None = UNSET,
         max_expansions: int | None = UNSET,
@@ -89,10 +99,22 @@ class Planner:
         cancel: Callable[[], bool] | None = UNSET,
         max_memory: int | float | str | None = UNSET,
     ) -> Result:
-        """Plan a verified trajectory (see :func:`plan` for the arguments)."""
+        """Plan a verified trajectory (see :func:`plan` for the arguments).
+
+        ``problem``: a problem derived from this planner's (``planner.problem
+        .with_obstacles(...)``, ``.with_start(...)``), solved on the same set-up;
+        ``start``: this planner's problem (or ``problem``) from another start
+        state, e.g. ``result.refined.state_at(40.0)`` to replan mid-flight."""
         from .search.session import Weighting
 
         refine = check_flag(refine, "refine")
+        problem = self.problem if problem is None else problem
+        if not isinstance(problem, PlanningProblem) or problem.shared is not self.problem.shared:
+            raise ArgumentError("problem", "must be derived from this planner's problem"
+                                           " (planner.problem.with_start(...) or"
+                                           " .with_obstacles(...))")
+        if start is not None:
+            problem = problem.with_start(start)
         weight = None if weight is None else check_weight(weight)
         condition = stop_condition(stop, time_limit=time_limit, max_expansions=max_expansions,
                                    cancel=cancel, max_memory=max_memory)
@@ -110,7 +132,7 @@ class Planner:
                                    "compile_seconds": 0.0, "refine_seconds": 0.0,
                                    "successors_pushed": 0, "weight": weighting.weight}
         try:
-            return self._solve(weighting, watch, metrics, refine, progress)
+            return self._solve(problem, weighting, watch, metrics, refine, progress)
         except InputError:
             raise  # bad input found late (a file read on first use) stays bad input
         except MemoryError:
@@ -122,12 +144,13 @@ class Planner:
             return Result(s.name, Status.ERROR, _internal(f"{type(exc).__name__}: {exc}"),
                           metrics=metrics)
 
-    def _solve(self, weighting, watch: Stopwatch, metrics: dict, refine: bool,
-               progress: Callable[[dict], None] | None) -> Result:
+    def _solve(self, problem: PlanningProblem, weighting, watch: Stopwatch, metrics: dict,
+               refine: bool, progress: Callable[[dict], None] | None) -> Result:
         from .verification import verify
 
-        s = self.scenario
-        outcome = self._search.run(weighting, stop=watch, progress=progress)
+        s = problem.as_scenario()
+        world = problem.world if problem.extra else None
+        outcome = self._search.run(weighting, stop=watch, problem=problem, progress=progress)
         st = outcome.stats
         metrics.update({
             "expansions": int(st.get("expansions", 0)),
@@ -139,7 +162,7 @@ class Planner:
         if outcome.status != Status.OK:
             return Result(s.name, outcome.status, outcome.message, metrics=metrics)
         coarse = Trajectory.from_points(outcome.t, outcome.points, outcome.v)
-        check = verify(s, coarse, kind="coarse")
+        check = verify(s, coarse, kind="coarse", world=world)
         if not check.ok:
             # never return an unverified path: this is a bug, reported as such
             return Result(s.name, Status.ERROR, _internal(
@@ -148,7 +171,16 @@ class Planner:
         metrics["coarse"] = trajectory_metrics(s, coarse)
         if not refine:
             return Result(s.name, Status.OK, "", coarse=coarse, metrics=metrics)
-        return _refine(s, coarse, metrics, watch)
+        result = _refine(s, coarse, metrics, watch)
+        if world is not None and result.status == Status.OK:
+            # the refinement keeps clear of the scenario's obstacles; what the problem
+            # adds (other vehicles) is checked here, exactly, before the result is ok
+            check = verify(s, result.refined, kind="refined", world=world)
+            if not check.ok:
+                return Result(s.name, Status.REFINE_FAILED, "the refined trajectory fails the"
+                              f" problem's world: {check.violations[0].message}",
+                              coarse=coarse, metrics=metrics)
+        return result
 
 
 def plan(

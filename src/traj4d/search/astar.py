@@ -65,7 +65,9 @@ from collections.abc import Callable
 import numpy as np
 
 from ..options import StopCondition, Stopwatch
+from ..problem import PlanningProblem
 from ..scenario import Scenario
+from ..state import State
 from .chains import ChainBound, chain_bound
 from .heuristic import Heuristic
 from .relaxed import relaxed_cost_to_go
@@ -76,8 +78,8 @@ from .successors import SuccessorGenerator
 __all__ = ["Search", "SearchOutcome", "SearchSession", "Weighting", "plan_search"]
 
 #: the speed-chain bound (chains.py) at W <= 1 is built for grids of at least this
-#: many points: it takes 10-30 ms, more than it saves on a 30^3 grid, where a W = 1
-#: search of a paper example lasts about 0.1 s (a huge number: never)
+#: many points: on small grids building it costs more than it saves (a huge number:
+#: never; docs/architecture.md, "Lower bounds at W <= 1")
 CHAIN_MIN_POINTS = 100_000
 #: the relaxed path lengths are computed for the chain bound when its rate from the
 #: start's speed is this fraction of v_max or less
@@ -187,18 +189,30 @@ class Search:
             self._chains_done = True
         return self._chains
 
+    @classmethod
+    def for_problem(cls, problem: PlanningProblem) -> Search:
+        """The set-up of ``problem``'s scenario, shared by every problem derived from it."""
+        if problem.shared.search is None:
+            problem.shared.search = cls(problem.scenario)
+        return problem.shared.search
+
     def session(self, weighting: Weighting | None = None, *,
+                problem: PlanningProblem | None = None,
                 progress: Callable[[dict], None] | None = None) -> SearchSession:
-        """A new, resumable search with ``weighting`` (the scenario's W by default)
-        on this set-up."""
+        """A new, resumable search with ``weighting`` (the scenario's W by default) on
+        this set-up, for ``problem`` (the scenario's own by default: one derived from
+        this set-up's scenario)."""
+        if problem is not None and problem.scenario is not self.scenario:
+            raise ValueError("the problem must be derived from this set-up's scenario")
         return SearchSession(self, weighting or Weighting(self.scenario.search.weight),
-                             progress=progress)
+                             problem=problem, progress=progress)
 
     def run(self, weighting: Weighting | None = None, *,
             stop: StopCondition | Stopwatch | None = None,
+            problem: PlanningProblem | None = None,
             progress: Callable[[dict], None] | None = None) -> SearchOutcome:
         """One search with ``weighting``, run until found, proven or ``stop``."""
-        return self.session(weighting, progress=progress).solve(stop)
+        return self.session(weighting, problem=problem, progress=progress).solve(stop)
 
 
 def _arrival_cap(vehicle, gen: SuccessorGenerator) -> float | None:
@@ -215,46 +229,51 @@ def _field(gen: SuccessorGenerator) -> np.ndarray:
     return gen.vmax_at
 
 
-def meets_goal_speed(scenario: Scenario) -> bool:
-    """Whether the start speed is an arrival speed the goal accepts (any, or goal.v)."""
+def meets_goal_speed(scenario: Scenario, v: float | None = None) -> bool:
+    """Whether speed ``v`` (the scenario's start speed by default) is an arrival speed
+    the goal accepts (any, or goal.v)."""
     vg = scenario.goal.v
-    return vg is None or math.isclose(scenario.start.v, vg, rel_tol=1e-9, abs_tol=1e-12)
+    v = scenario.start.v if v is None else v
+    return vg is None or math.isclose(v, vg, rel_tol=1e-9, abs_tol=1e-12)
 
 
-def unreachable(setup: Search) -> str:
-    """A reason the goal cannot be reached, proven at once and cheaply, or ''."""
-    scenario, space, gen, heur = setup.scenario, setup.space, setup.gen, setup.heur
+def unreachable(setup: Search, start: State, point: np.ndarray) -> str:
+    """A reason the goal cannot be reached from ``start`` (at ``point``), proven at once
+    and cheaply, or ''."""
+    space, gen, heur = setup.space, setup.gen, setup.heur
     goal_cell = gen.goal_cell
     if not gen.points_free(np.array([goal_cell]))[0]:
         return "the goal grid point lies inside a static obstacle"
-    d0 = float(heur.distance_to_goal(space.start_point))
-    t_min = float(heur.time_to_go(np.array([d0]), np.array([scenario.start.v]))[0])
-    if t_min > space.horizon * (1 + 1e-9):
+    d0 = float(heur.distance_to_goal(point))
+    t_min = float(heur.time_to_go(np.array([d0]), np.array([start.v]))[0])
+    left = space.horizon - start.t
+    if t_min > left * (1 + 1e-9):
+        at = f" from t = {start.t:g} s" if start.t else ""
         return (
             f"the goal is {d0:.1f} away: even the fastest speed profile needs {t_min:.1f} s,"
-            f" more than the horizon of {space.horizon:g} s"
+            f" more than the {left:g} s left{at} to the horizon of {space.horizon:g} s"
         )
     return ""
 
 
-def disconnected(setup: Search, deadline: float) -> str:
+def disconnected(setup: Search, sources: list[int], deadline: float) -> str:
     """A proof that no path exists in a superset of the search graph, or ''.
 
     Run once a search has gone long (``PROOF_AFTER_SECONDS``): first over
     free grid points alone, then over obstacle-free segments. Each proof gives
     up (no claim, the search goes on) when the ``perf_counter`` deadline passes.
     """
-    space, gen, start_cell = setup.space, setup.gen, setup.start_cell
+    space, gen = setup.space, setup.gen
     goal_cell = gen.goal_cell
-    if _connected(space, gen.point_free, space.shape, start_cell, goal_cell, gen,
+    if _connected(space, gen.point_free, space.shape, sources, goal_cell, gen,
                   deadline) is False:
         return "the goal is not connected to the start through the free grid points"
-    if _moves_connected(gen, start_cell, goal_cell, deadline) is False:
+    if _moves_connected(gen, sources, goal_cell, deadline) is False:
         return "the goal is not connected to the start by obstacle-free grid segments"
     return ""
 
 
-def _connected(space, free_flat, shape, start_cell, goal_cell, gen,
+def _connected(space, free_flat, shape, sources: list[int], goal_cell, gen,
                deadline: float = math.inf) -> bool | None:
     """Whether the goal is reachable in a superset of the search graph (None: out of time).
 
@@ -265,7 +284,7 @@ def _connected(space, free_flat, shape, start_cell, goal_cell, gen,
     free = free_flat.reshape(shape)
     n = gen.di.max() if gen.di.size else 0
     reach = np.zeros(shape, dtype=bool)
-    reach[np.unravel_index(start_cell, shape)] = True
+    reach[np.unravel_index(np.asarray(sources, np.int64), shape)] = True
     goal = np.unravel_index(goal_cell, shape)
     while True:
         if time.perf_counter() > deadline:
@@ -282,7 +301,7 @@ def _connected(space, free_flat, shape, start_cell, goal_cell, gen,
         reach = grown
 
 
-def _moves_connected(gen: SuccessorGenerator, start_cell: int, goal_cell: int,
+def _moves_connected(gen: SuccessorGenerator, sources: list[int], goal_cell: int,
                      deadline: float = math.inf) -> bool | None:
     """Whether the goal is reachable through obstacle-free static segments (None: out of time).
 
@@ -295,8 +314,9 @@ def _moves_connected(gen: SuccessorGenerator, start_cell: int, goal_cell: int,
     # greedy best-first toward the goal: quick to find a connection when there is
     # one, exhaustive over the start's component when there is none
     seen = np.zeros(gen.space.n_cells, dtype=bool)
-    seen[start_cell] = True
-    heap = [(0.0, start_cell)]
+    seen[sources] = True
+    heap = [(0.0, int(c)) for c in sources]
+    heapq.heapify(heap)
     popped = 0
     while heap:
         _, cell = heapq.heappop(heap)

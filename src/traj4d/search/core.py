@@ -48,8 +48,7 @@ successors, sorted by f once, form one run, and a binary heap holds each
 unfinished run's next entry (f, number, run). Popping takes a run's head and
 puts its next entry in its place. The order of pops is exactly that of a heap
 of every pushed entry, but the heap holds one entry per expansion rather than
-one per successor (fig14: thousands instead of 1.6 million), so it stays in
-cache.
+one per successor, so it stays in cache.
 """
 
 from __future__ import annotations
@@ -323,14 +322,13 @@ def entry_point(dispatcher, args: tuple) -> Callable[..., Code]:
     called without numba's type dispatch: only with arguments of these types.
 
     numba types the arguments of every call of a dispatcher, and a NamedTuple of
-    arrays costs it far more than a tuple: about 40 us per call of :func:`run`
-    with its tables, against 5 us for the machine code's own unboxing. The loop
+    arrays costs it far more than the machine code's own unboxing. The loop
     returns to Python once per expansion when obstacles move, so the search
     looks its code up once per search and calls it directly; the tables' types
     never change within a search (a table grows with its own dtypes).
 
-    numba's own typing of the arguments costs about 4 ms for :func:`run`'s tables,
-    a sixth of a short weighted search, so the entry point is kept per
+    numba's own typing of the arguments costs milliseconds for :func:`run`'s
+    tables, a large part of a short weighted search, so the entry point is kept per
     ``_type_key`` of the arguments: the facts numba's type of an array depends on
     (dtype, dimensions, layout, writability, alignment), structure for tuples,
     the Python type for scalars."""

@@ -45,8 +45,8 @@ Computed by Dijkstra's algorithm backward from the goal, in buckets: every
 edge costs at least ``delta`` (the cheapest edge), so the grid points whose
 tentative cost lies within ``delta`` of the smallest open one are final
 together, and each bucket relaxes all their edges at once (``core.relax_buckets``,
-compiled: about 300 edges per grid point, half a billion on a 120^3 grid, which a
-numpy pass per bucket took 7 s over). The grid is padded by N unusable points on every side so
+compiled: about 300 edges per grid point, half a billion on a 120^3 grid, far too
+many for a numpy pass per bucket). The grid is padded by N unusable points on every side so
 that flat index arithmetic never wraps around an edge of the grid.
 """
 
@@ -169,7 +169,7 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
 #: an edge is tested at the fractions 1/r, ..., (r-1)/r of its length, r = 4 (quarter
 #: points) when at most FINE_BUDGET points of that lattice lie near obstacles, else 2
 #: (midpoints) when at most LATTICE_BUDGET do, else not at all. Quarter points prune
-#: far more around margins (fig14 with margin 100 at W = 1: 4,549 -> 165 expansions)
+#: far more around margins (docs/architecture.md, "Lower bounds at W <= 1")
 #: but test 8 times the points: on 60^3 worlds that was about a second more, so they
 #: are kept to the small grids where they cost tens of milliseconds
 FINE_BUDGET = 150_000

@@ -36,12 +36,15 @@ import numpy as np
 
 from ..geometry import distance_kernels
 from ..options import StopCondition, Stopwatch, check_weight
+from ..problem import PlanningProblem
 from ..result import Status
+from ..validity import Combined, MotionValidator
 from . import core
 from .chains import CHAIN_KERNELS
 from .core import Code, Par, Reg
 from .heuristic import TIME_TO_GO_TYPES
 from .relaxed import RELAX_TYPES, bytes_needed
+from .start import Placement, place
 from .successors import NEW_MOVES_TYPES, SuccessorGenerator
 
 if TYPE_CHECKING:
@@ -203,31 +206,15 @@ def prepare_kernels() -> float:
 class _Pass:
     """One pass of the loop: its tables, its numbers, and its bounds."""
 
-    def __init__(self, setup: Search, weighting: Weighting, relaxed: np.ndarray | None,
-                 merge: bool) -> None:
+    def __init__(self, setup: Search, start: Placement, mover: MotionValidator | None,
+                 weighting: Weighting, relaxed: np.ndarray | None, merge: bool) -> None:
         scenario, space, gen, heur = setup.scenario, setup.space, setup.gen, setup.heur
         self.merge = merge
+        self.start = start
+        self.mover = mover
         chains = setup.chain_bound() if weighting.lowest <= 1 else None
         path_length = setup.path_length if relaxed is not None else None
-        start_cell = setup.start_cell
-        d0 = heur.distance_to_goal(space.start_point)
-        f0 = float(heur.cost_from_distance(np.array([d0]), np.array([scenario.start.v]))[0])
-        if relaxed is not None and float(np.max(weighting.at(np.array([d0])))) <= 1:
-            f0 = max(f0, float(relaxed[start_cell]))
         self.tables = tables = _Tables(space.n_cells, space.nt, gen.max_successors())
-        reg = tables.reg
-        # the start: record 0, its own grid point's row 0, the first heap entry
-        recs = tables.recs
-        recs.v[0], recs.heading[0], recs.parent[0] = scenario.start.v, -1, -1
-        recs.cell[0], recs.order[0], recs.order_f[0] = start_cell, 0, f0
-        tables.store.row_of_cell[start_cell] = 0
-        tables.store.slots[0, 0] = 1  # record 0
-        tables.runs.pos[0], tables.runs.end[0], tables.runs.base[0] = 0, 1, 0  # run 0: record 0
-        reg[Reg.HEAP] = core.heap_push(tables.heap, 0, f0, 0, 0)
-        reg[Reg.NREC], reg[Reg.NROWS], reg[Reg.SEQ], reg[Reg.NRUNS] = 1, 1, 1, 1
-        reg[Reg.BUDGET] = FIRST_BUDGET
-        reg[Reg.PREFETCH] = PREFETCH_ASTAR if relaxed is not None else PREFETCH_WEIGHTED
-        reg[Reg.MAX_EXP] = core.MAX_EXPANSIONS
         par = self.par = np.zeros(len(Par))
         par[Par.KD], par[Par.KT] = scenario.cost.kd, scenario.cost.kt
         dyn = weighting.dynamic_weight
@@ -236,9 +223,8 @@ class _Pass:
             par[Par.RADIUS] = math.inf
         else:
             par[Par.W_FAR], par[Par.W_NEAR], par[Par.RADIUS] = dyn
-        moving = gen.moving_world
         par[Par.RELAXED] = relaxed is not None
-        par[Par.DOMINANCE], par[Par.MOVING] = moving is None, moving is not None
+        par[Par.DOMINANCE], par[Par.MOVING] = mover is None, mover is not None
         par[Par.MERGE] = merge
         par[Par.CHAIN] = 1.0 / chains.bin_width if chains is not None else 0.0
         chain_arrays = chains.arrays(path_length) if chains is not None else core.Chains(
@@ -248,13 +234,91 @@ class _Pass:
                                 relaxed if relaxed is not None else np.zeros(0),
                                 chain_arrays, heur.profile)
         self.gen = gen
+        self.rule = gen.rule._replace(heading=start.heading)
         self.loop: Callable[..., int] | None = None  # core.run's machine code
+        reg = tables.reg
+        # the start: record 0
+        recs = tables.recs
+        v0, t0 = float(start.state.v), float(start.state.t)
+        recs.v[0], recs.heading[0], recs.parent[0] = v0, start.came, -1
+        recs.t[0], recs.l[0], recs.cell[0] = t0, start.l0, start.cell
+        reg[Reg.BUDGET] = FIRST_BUDGET
+        reg[Reg.PREFETCH] = PREFETCH_ASTAR if relaxed is not None else PREFETCH_WEIGHTED
+        reg[Reg.MAX_EXP] = core.MAX_EXPANSIONS
+        if start.on_grid:
+            # on its grid point: its own row 0, the first heap entry, expanded first
+            d0 = heur.distance_to_goal(start.point)
+            f0 = float(heur.cost_from_distance(np.array([d0]), np.array([v0]))[0])
+            if relaxed is not None and float(np.max(weighting.at(np.array([d0])))) <= 1:
+                f0 = max(f0, float(relaxed[start.cell]))
+            recs.order[0], recs.order_f[0] = 0, f0
+            tables.store.row_of_cell[start.cell] = 0
+            tables.store.slots[0, start.l0] = 1  # record 0
+            tables.runs.pos[0], tables.runs.end[0], tables.runs.base[0] = 0, 1, 0
+            reg[Reg.HEAP] = core.heap_push(tables.heap, 0, f0, 0, 0)
+            reg[Reg.NREC], reg[Reg.NROWS], reg[Reg.SEQ], reg[Reg.NRUNS] = 1, 1, 1, 1
+            return
+        # between grid points: its first steps are the first arrivals, run 0
+        first = start.first
+        assert first is not None
+        reg[Reg.NREC], reg[Reg.NROWS], reg[Reg.SEQ], reg[Reg.NRUNS] = 1, 0, 0, 0
+        keep = np.ones(first.target.size, bool)
+        if relaxed is not None:
+            unit = np.asarray(weighting.at(gen.goal_distance_at[first.target])) <= 1
+            keep = ~(unit & ~np.isfinite(relaxed[first.target]))  # no arrival: no way on
+        idx = np.flatnonzero(keep)
+        k = idx.size
+        if k == 0:
+            return  # an empty heap: the loop reports the search exhausted
+        while k + 1 > recs.g.size:
+            reg[Reg.NBUF] = k
+            tables.grow()
+            recs = tables.recs
+        target = first.target[idx]
+        d = gen.goal_distance_at[target]
+        h = heur.cost_from_distance(d, first.v[idx])
+        w = np.broadcast_to(np.asarray(weighting.at(d), float), d.shape)
+        if relaxed is not None:
+            h = np.where(w <= 1, np.maximum(h, relaxed[target]), h)
+        f = first.g[idx] + w * h
+        rec = 1 + np.arange(k)
+        recs.g[rec], recs.v[rec], recs.t[rec] = first.g[idx], first.v[idx], t0 + first.step_time[idx]
+        recs.heading[rec] = start.first_heading + idx
+        recs.parent[rec], recs.cell[rec], recs.l[rec] = 0, target, first.l[idx]
+        recs.flags[rec] = np.where(w <= 1, core.UNIT_WEIGHT, 0)
+        recs.dom_next[rec] = -1
+        store = tables.store
+        while k > store.slots.shape[0]:
+            reg[Reg.NBUF] = k
+            tables.grow()
+            store, recs = tables.store, tables.recs
+        rows = 0
+        for r, c, li in zip(rec.tolist(), target.tolist(), first.l[idx].tolist(), strict=True):
+            row = int(store.row_of_cell[c])
+            if row < 0:
+                row = store.row_of_cell[c] = rows
+                rows += 1
+            old = int(store.slots[row, li]) - 1 if merge else -1
+            if old < 0 or recs.g[r] < recs.g[old]:  # eq. 59 among the first arrivals
+                if old >= 0:
+                    recs.flags[old] |= core.SUPERSEDED
+                    reg[Reg.MERGED] += 1
+                store.slots[row, li] = r + 1
+            else:
+                recs.flags[r] |= core.SUPERSEDED
+                reg[Reg.MERGED] += 1
+        order = np.argsort(f, kind="mergesort")
+        recs.order[1:1 + k], recs.order_f[1:1 + k] = rec[order], f[order]
+        tables.runs.pos[0], tables.runs.end[0], tables.runs.base[0] = 1, 1 + k, -1
+        reg[Reg.HEAP] = core.heap_push(tables.heap, 0, float(f[order[0]]), 0, 0)
+        reg[Reg.NREC], reg[Reg.NROWS], reg[Reg.SEQ], reg[Reg.NRUNS] = 1 + k, rows, k, 1
+        reg[Reg.PUSHED], reg[Reg.NBUF] = k, 0
 
     def args(self) -> tuple:
         """``core.run``'s arguments now (the tables and the static table may have grown)."""
-        gen = self.gen
+        gen, start = self.gen, self.start
         static = core.Static(gen.static_table.row_of_cell, gen.static_table.data)
-        moves = core.MoveRule(static, gen.rule, gen.limits, gen.win_ptr, gen.win_idx)
+        moves = core.MoveRule(static, self.rule, gen.limits, start.win_ptr, start.win_idx)
         return (self.tables.state(), moves, self.guide, self.par)
 
 
@@ -268,9 +332,13 @@ class SearchSession:
     """
 
     def __init__(self, setup: Search, weighting: Weighting, *,
+                 problem: PlanningProblem | None = None,
                  progress: Callable[[dict], None] | None = None) -> None:
         self.setup = setup
+        self.problem = problem or PlanningProblem.from_scenario(setup.scenario)
         self.weighting = weighting
+        self._start: Placement | None = None
+        self._mover: MotionValidator | None = None
         self.progress = progress
         self.stats: dict = {"expansions": 0, "pushed": 0, "popped": 0, "stale": 0,
                             "reopened": 0, "dominated": 0, "merged": 0, "cells_cached": 0,
@@ -281,6 +349,7 @@ class SearchSession:
         self._relaxed: np.ndarray | None = None
         self._search_seconds = 0.0  # over every call: when the proofs run
         self._proofs_done = False
+        self._sources: list[int] = []
 
     @property
     def done(self) -> bool:
@@ -314,24 +383,38 @@ class SearchSession:
     def _first_call(self, calls: _Call) -> SearchOutcome | None:
         from .astar import meets_goal_speed, unreachable
 
-        setup, weighting = self.setup, self.weighting
-        scenario, space = setup.scenario, setup.space
-        if setup.start_cell == setup.gen.goal_cell and meets_goal_speed(scenario):
+        setup, weighting, problem = self.setup, self.weighting, self.problem
+        space, gen = setup.space, setup.gen
+        parts = [p for p in (gen.moving_world, *problem.extra) if p is not None]
+        self._mover = mover = None if not parts else parts[0] if len(parts) == 1 else (
+            Combined(*parts))
+        start = self._start = place(problem.start, space, gen,
+                                    tan_path_angle=setup.scenario.vehicle.tan_path_angle,
+                                    kd=setup.scenario.cost.kd, kt=setup.scenario.cost.kt,
+                                    moving_free=None if mover is None else mover.segments_free)
+        st = problem.start
+        if start.on_grid and start.cell == gen.goal_cell and meets_goal_speed(
+                setup.scenario, st.v):
             # the nearest grid point to the goal is the start's: the coarse path is the
             # start alone (the refinement flies the rest to the exact goal)
-            return calls.finish(Status.OK, "", t=np.zeros(1),
-                                points=space.start_point.reshape(1, 3),
-                                v=np.array([scenario.start.v]), grid_l=np.zeros(1, np.int64))
-        reason = unreachable(setup)  # cheap proofs before any search
+            return calls.finish(Status.OK, "", t=np.array([float(st.t)]),
+                                points=start.point.reshape(1, 3),
+                                v=np.array([st.v]), grid_l=np.array([start.l0], np.int64))
+        reason = unreachable(setup, st, start.point)  # cheap proofs before any search
         if reason:
             return calls.finish(Status.NO_PATH, reason)
+        self._sources = [start.cell] if start.on_grid else (
+            sorted(set(start.first.target.tolist())) if start.first is not None else [])
+        if not self._sources:
+            return calls.finish(Status.NO_PATH, "no first step from the start is feasible:"
+                                " every one breaks a limit or meets an obstacle")
         # the obstacle-aware bound of relaxed.py, for states pushed with weight 1 (or
         # below), where a better bound changes only how fast the optimum is found;
         # weighted states keep eq. 60-79 as their guide, as in the paper
         relaxed = None
         unit = weighting.lowest <= 1
         if unit and not setup.has_relaxed_bound and calls.watch.memory_reason(
-                bytes_needed(space, setup.gen)):
+                bytes_needed(space, gen)):
             # over the memory budget, the search goes on with eq. 60-79 alone (admissible
             # too, so the same optimum, found with more expansions)
             self.stats["relaxed_skipped"] = 1
@@ -341,11 +424,11 @@ class SearchSession:
             if relaxed is None:
                 return calls.finish(Status.TIMEOUT,
                                     calls.watch.reason() or "stopped by the time limit")
-            if not np.isfinite(relaxed[setup.start_cell]):
+            if not np.isfinite(relaxed[self._sources]).any():
                 return calls.finish(Status.NO_PATH, "the goal is not connected to the start"
                                                     " through the free grid points")
         self._relaxed = relaxed
-        self._pass = _Pass(setup, weighting, relaxed, merge=True)
+        self._pass = _Pass(setup, start, mover, weighting, relaxed, merge=True)
         return None
 
     def _run(self, calls: _Call) -> SearchOutcome:
@@ -357,7 +440,9 @@ class SearchSession:
             # exhaustion is a proof; a limit is a timeout.
             self._earlier_expansions = int(self.stats["expansions"])
             self.stats["merged_pass_expansions"] = self._earlier_expansions
-            self._pass = _Pass(self.setup, self.weighting, self._relaxed, merge=False)
+            assert self._start is not None
+            self._pass = _Pass(self.setup, self._start, self._mover, self.weighting,
+                               self._relaxed, merge=False)
             out = calls.loop(self._pass)
         if (out.status == Status.TIMEOUT and not self._pass.merge
                 and not out.message.startswith(NO_PROOF)):
@@ -429,7 +514,8 @@ class _Call:
             code = Code(p.loop(*args))
             _copy_stats(reg, stats, earlier)
             if code == Code.GOAL:
-                return self.finish(Status.OK, "", **_path(tables, int(reg[Reg.RESULT]), space))
+                return self.finish(Status.OK, "", **_path(tables, int(reg[Reg.RESULT]), space,
+                                                         p.start))
             if code == Code.EXHAUSTED:
                 kept = "" if p.merge else ", every arrival kept"
                 return self.finish(Status.NO_PATH, "the search space holds no feasible"
@@ -451,13 +537,14 @@ class _Call:
                 for a in range(0, n, STATIC_CHUNK):
                     b = min(a + STATIC_CHUNK, n)
                     cells, heads = tables.req.cell[a:b], tables.req.heading[a:b]
-                    wins = [gen.window(h) for h in heads.tolist()]
+                    wins = [p.start.window(h) for h in heads.tolist()]
                     gen.static_ok(np.repeat(cells, [w.size for w in wins]),
                                   np.concatenate(wins))
                     if clock() > watch.deadline:
                         break
             elif code == Code.NEED_MOVING:
-                tables.buf.free[: reg[Reg.NBUF]] = _moving_free(tables, gen)
+                assert p.mover is not None, "the loop asks for moving tests only when some"
+                tables.buf.free[: reg[Reg.NBUF]] = _moving_free(tables, gen, p.mover)
             now = clock()
             if code == Code.YIELD:  # size the next call to last about CALL_SECONDS
                 rate = reg[Reg.BUDGET] / max(now - t_call, 1e-6)
@@ -470,7 +557,7 @@ class _Call:
                 session._proofs_done = True  # the proofs run once a session
                 from .astar import disconnected
 
-                reason = disconnected(setup, watch.deadline)
+                reason = disconnected(setup, session._sources, watch.deadline)
                 if reason:
                     return self.finish(Status.NO_PATH, reason)
             if session.progress is not None and now >= self.reported:
@@ -504,7 +591,8 @@ def _copy_stats(reg: np.ndarray, stats: dict, earlier: int) -> None:
     stats["expansions"] += earlier
 
 
-def _moving_free(tables: _Tables, gen: SuccessorGenerator) -> np.ndarray:
+def _moving_free(tables: _Tables, gen: SuccessorGenerator, mover: MotionValidator
+                 ) -> np.ndarray:
     """Whether each waiting successor's step misses every moving obstacle, flown
     from the parent's real time and speed (eq. 56-57)."""
     reg = tables.reg
@@ -513,14 +601,13 @@ def _moving_free(tables: _Tables, gen: SuccessorGenerator) -> np.ndarray:
     off, vs, step_time = buf.offset[:k], buf.v[:k], buf.step_time[:k]
     p0 = np.repeat(gen.points[recs.cell[r]][None, :], k, axis=0)
     t0 = float(recs.t[r])
-    world = gen.moving_world
-    assert world is not None, "the loop asks for moving tests only when obstacles move"
-    return world.segments_free(p0, p0 + gen.disp[off], np.full(k, t0), t0 + step_time,
+    return mover.segments_free(p0, p0 + gen.disp[off], np.full(k, t0), t0 + step_time,
                                np.full(k, recs.v[r]), vs)
 
 
-def _path(tables: _Tables, rec: int, space) -> dict:
-    """The path to record ``rec``, read back through parent records."""
+def _path(tables: _Tables, rec: int, space, start: Placement) -> dict:
+    """The path to record ``rec``, read back through parent records (from the start
+    itself, which is record 0)."""
     recs = tables.recs
     parent = recs.parent
     back: list[int] = []
@@ -530,9 +617,11 @@ def _path(tables: _Tables, rec: int, space) -> dict:
         s = int(parent[s])
     chain = np.array(back[::-1])
     i, j, k = space.unravel(recs.cell[chain])
+    points = space.to_world(i, j, k)
+    points[0] = start.point  # exactly the start, on its grid point or not
     return {
         "t": recs.t[chain].copy(),
-        "points": space.to_world(i, j, k),
+        "points": points,
         "v": recs.v[chain].copy(),
         "grid_l": recs.l[chain].astype(np.int64),
     }

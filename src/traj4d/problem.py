@@ -1,0 +1,124 @@
+"""A planning problem: what one search solves (OMPL's ``ProblemDefinition``).
+
+A :class:`PlanningProblem` is a scenario's grid frame, vehicle, cost and goal,
+a start :class:`~traj4d.state.State`, and the world to keep clear of: the
+scenario's obstacles and any number of further
+:class:`~traj4d.validity.MotionValidator` parts (another vehicle's planned
+trajectory as :class:`~traj4d.geometry.traffic.Traffic`, for instance).
+
+Rules:
+
+* **The frame is the scenario's.** The grid stays the paper's rectangle around
+  the scenario's own start-goal line (:mod:`traj4d.grid`); a later start is
+  placed in it, on the scenario's clock, without moving it. A start that is
+  not a grid point is joined to the grid by an exactly checked first step
+  (``search/start.py``), never moved onto one.
+* **One clock.** Moving obstacles, time windows and the horizon are read on the
+  scenario's clock, so a problem starting at ``t = 40`` meets every obstacle
+  where it is at 40 s and later; the horizon is an instant on that clock.
+* **Derived problems share what did not change.** :meth:`with_start` and
+  :meth:`with_obstacles` return new problems that share the grid, the static
+  world and the search's caches built for it (the static move table, the
+  broadphase, the relaxed bound), held in one :class:`SharedCaches`. A
+  further part of the world is tested at the times it is flown, as moving
+  obstacles are, so it never invalidates a static cache.
+* **Frozen.** A problem never changes; every derived one is a new object.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from .errors import ArgumentError
+from .scenario import Scenario
+from .state import State
+from .validity import Combined, MotionValidator
+
+__all__ = ["PlanningProblem", "SharedCaches"]
+
+
+class SharedCaches:
+    """What every problem derived from one scenario shares: the search's set-up for
+    its grid and static world (filled by the search on first use)."""
+
+    __slots__ = ("search",)
+
+    def __init__(self) -> None:
+        self.search: Any = None
+
+
+@dataclass(frozen=True, eq=False)
+class PlanningProblem:
+    """Plan from ``start`` to the scenario's goal, clear of the scenario's world and of
+    every part of ``extra`` (module docstring)."""
+
+    scenario: Scenario
+    start: State
+    extra: tuple[MotionValidator, ...] = ()
+    shared: SharedCaches = field(default_factory=SharedCaches, repr=False)
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario) -> PlanningProblem:
+        """The scenario's own problem: its start, its obstacles."""
+        return cls(scenario, scenario.start)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.start, State):
+            raise ArgumentError("start", f"must be a traj4d.State (got {self.start!r})")
+        for i, part in enumerate(self.extra):
+            if not isinstance(part, MotionValidator):
+                raise ArgumentError(f"extra[{i}]", "must have points_free, segments_free,"
+                                    f" segment_collisions and clearance (got {part!r})")
+        horizon = self.scenario.grid.horizon
+        if not self.start.t < horizon:
+            raise ArgumentError("start.t", f"must be before the horizon {horizon:g} s"
+                                           f" (got {self.start.t:g})")
+
+    # -- derived problems ----------------------------------------------------------
+    def with_start(self, start: State) -> PlanningProblem:
+        """The same problem from ``start`` (a state on the scenario's clock)."""
+        return replace(self, start=start)
+
+    def with_obstacles(self, *extra: MotionValidator) -> PlanningProblem:
+        """The same problem, also clear of ``extra`` (tested at the times flown)."""
+        return replace(self, extra=self.extra + tuple(extra))
+
+    # -- what the search, the verifier and the refinement read ----------------------
+    @property
+    def is_scenario_start(self) -> bool:
+        """Whether the start is the scenario's own (the search's grid is laid from it)."""
+        return self.start == self.scenario.start
+
+    @property
+    def world(self) -> MotionValidator:
+        """Everything to keep clear of: the scenario's obstacles and ``extra``."""
+        if not self.extra:
+            return self.scenario.world
+        return Combined(self.scenario.world, *self.extra)
+
+    @property
+    def time_left(self) -> float:
+        """Seconds from the start to the horizon."""
+        return self.scenario.grid.horizon - self.start.t
+
+    def as_scenario(self) -> Scenario:
+        """The scenario with this problem's start, sharing the original's world and grid
+        (what the verifier and the refinement read)."""
+        s = self.scenario
+        if self.is_scenario_start:
+            return s
+        view = replace(s, start=self.start)
+        # the frame stays the original's, and the obstacles are the same objects
+        view.__dict__["world"] = s.world
+        view.__dict__["search_grid"] = s.search_grid
+        return view
+
+    def describe(self) -> str:
+        """One line: where the problem starts and what else it keeps clear of."""
+        st = self.start
+        heading = "" if st.heading is None else f", heading {st.heading:g} deg"
+        where = f"start ({st.x:g}, {st.y:g}, {st.h:g}) at {st.v:g} at t = {st.t:g} s{heading}"
+        more = f"; {len(self.extra)} more part(s) of the world" if self.extra else ""
+        return where + more
+
