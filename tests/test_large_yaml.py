@@ -52,14 +52,56 @@ TOKENS = ["yes", "Yes", "no", "NO", "on", "Off", "y", "n", "true", "True", "TRUE
           "190:20:30.15", "2001-01-01", "2001-12-14t21:59:43.10-05:00", ".inf", "-.inf",
           ".nan", "=", "<<", "1.0", "3", "-3", "-1.5e-3", "1.50", "b#c", "x y", "2 * t",
           "'q'", '"dq"', "'010'", "'yes'", "''", '"1.5"', '"caf\\u00e9"', "'it''s'",
-          "a: b", "[1, 2]", "{a: 1}", "*x", "&x 1", "!!str 10", "|", ">-", "- 1"]
+          "a: b", "[1, 2]", "{a: 1}", "*x", "&x 1", "!!str 10", "|", ">-", "- 1",
+          # characters PyYAML's reader refuses, or its scanner reads as a line break,
+          # or skips (U+FEFF), bare, quoted and in comments; escapes; wide characters
+          "x\x7fy", "\x80", "'x\x90'", '"\x9f"', "\ufffe", "'\uffff'", "x\x00", "\x1b",
+          "\x0b", "\x0c", "\ud800", "'\udfff'", "x\x85y", "x\x85 y", "'x\x85 y'", "x\u2028y",
+          "survey\u2028 north", '"x\u2028 y"', "x\u2029 y", "'x\u2029y'", "x\ry", "'x\r y'",
+          "\ufeffx", "x\ufeffy", "'\ufeff'", "1 # c\x7f", "1 # c\x85d", "1 # c\u2028b: 2",
+          "1 # c\u2029- 2", "1 # c\rb: 2", "1 # c\ufeff", "1 # c\x9f", '"\\N"', '"\\L"',
+          '"\\P"', '"\\_"', '"\\x85"', '"\\u2028"', '"\\x7f"', '"\\0"', '"\\uD800"',
+          '"\\U0001F600"', '"x\\\n  y"', "C:\\x", "x\xa0y", "\xa0", "x\u3000 y", "\u200b",
+          "caf\u00e9", "\U0001F600", "'\U0010FFFF'", "x\U000E0001", "\ud7ff", "\ue000",
+          "\ufffd", "\u2027", "\u202a",
+          # a colon where the three parsers may disagree on it
+          ":x", "x:", "x::y", "x:#y", '"q":1', "'q':1", "x :y", ":", "x:[1]", "x:{a}", "x:]"]
+
+#: line breaks between the lines of a text: LF, and each one PyYAML also reads as one
+LINE_BREAKS = ["\n", "\r\n", "\r", "\x85", "\u2028", "\u2029", "\r\r\n"]
 
 
 @pytest.mark.parametrize("token", TOKENS)
 def test_a_scalar_reads_the_same_in_every_place(token, any_size):
     for text in (f"a: {token}\n", f"a:\n  - {token}\n", f"a: [{token}, 1]\n",
-                 f"{{k: {token}}}\n", f"{token}: 1\n", f"m:\n  {token}: [1]\n"):
-        same_or_refused(text)
+                 f"{{k: {token}}}\n", f"{token}: 1\n", f"m:\n  {token}: [1]\n",
+                 f"a: 1\nb: {token}\nc: [1,\n  {token}]\n"):
+        for lines in LINE_BREAKS:
+            for bom in ("", "\ufeff"):
+                same_or_refused(bom + text.replace("\n", lines))
+
+
+def _code_point_classes() -> list[int]:
+    """Every code point up to U+02FF, and each edge of the classes PyYAML's reader
+    and scanner tell apart (printable, C1, surrogates, LS/PS, BOM, U+FFFE/F, astral)."""
+    edges = [0xD7FF, 0xD800, 0xDBFF, 0xDC00, 0xDFFF, 0xE000, 0x2027, 0x2028, 0x2029,
+             0x202A, 0xFEFE, 0xFEFF, 0xFF00, 0xFFFD, 0xFFFE, 0xFFFF, 0x10000, 0x1F600,
+             0x10FFFF]
+    return [*range(0x300), *edges]
+
+
+def test_every_class_of_code_point_reads_the_same_or_goes_to_pyyaml(any_size):
+    taken = set()
+    for code in _code_point_classes():
+        c = chr(code)
+        for text in (f"a: x{c}y\nb: 1\n", f"a: 'x{c} y'\nb: 1\n", f'a: "{c}"\nb: 1\n',
+                     f"a: 1 # note{c}b: 2\nc: 3\n", f"a: [x{c}, 1]\n", f"k{c}: 1\n"):
+            if same_or_refused(text):
+                taken.add(code)
+    special = {*range(0x0A), *range(0x0B, 0x20), 0x7F, *range(0x80, 0xA0), 0x2028, 0x2029,
+               0xD800, 0xDBFF, 0xDC00, 0xDFFF, 0xFEFF, 0xFFFE, 0xFFFF, ord("\\")}
+    assert not taken & special  # refused by PyYAML, or read another way: never fast
+    assert {ord("a"), 0xA0, 0xE9, 0xD7FF, 0xE000, 0xFFFD, 0x10000, 0x10FFFF} <= taken
 
 
 def _random_scalar(rng) -> object:
@@ -74,7 +116,23 @@ def _random_scalar(rng) -> object:
         return bool(rng.integers(2))
     if kind == 4:
         return None
-    return "".join(rng.choice(list("abcxyz 0123456789.-_:#'\"*+/()"), rng.integers(0, 12)))
+    return _random_text(rng, int(rng.integers(0, 12)))
+
+
+#: one character of each class PyYAML's reader refuses, its scanner breaks lines at
+#: or skips, and the backslash: a text holding one (CRLF aside) is never read fast
+SPECIAL = ["\\", "\r", "\x7f", "\x85", "\x90", "\u2028", "\u2029", "\ufeff", "\ufffe", "\x0b"]
+#: wide characters that PyYAML takes as they are
+WIDE = ["\xa0", "\xe9", "\u3000", "\U0001F600"]
+
+
+def _random_text(rng, length: int) -> str:
+    """``length`` characters, mostly letters, digits and YAML's indicators, and in
+    a third of the texts one special or wide character."""
+    chars = list(rng.choice(list("abcxyz 0123456789.-_:#'\"*+/()"), length))
+    if chars and rng.random() < 1 / 3:
+        chars[rng.integers(length)] = str(rng.choice(SPECIAL + WIDE))
+    return "".join(chars)
 
 
 def _random_doc(rng, depth=0):
@@ -87,17 +145,34 @@ def _random_doc(rng, depth=0):
     return _random_scalar(rng)
 
 
+def _noted(text: str, rng) -> str:
+    """``text`` with a comment after one of its lines, of random characters."""
+    lines = text.split("\n")
+    k = int(rng.integers(len(lines)))
+    lines[k] += " # " + _random_text(rng, 6)
+    return "\n".join(lines)
+
+
 def test_random_documents_in_every_style_read_the_same(any_size):
     rng = np.random.default_rng(11)
-    taken = 0
+    taken = special = 0
     for i in range(400):
         doc = {"format": 1, "body": _random_doc(rng)}
         for flow in (False, True, None):
             text = yaml.safe_dump(doc, default_flow_style=flow, sort_keys=bool(i % 2),
-                                  width=int(rng.choice([40, 80, 10**6])))
-            taken += same_or_refused(text)
-            taken += same_or_refused(json.dumps(doc))  # JSON is YAML too
-    assert taken > 300  # the fast reader is not declining everything
+                                  width=int(rng.choice([40, 80, 10**6])),
+                                  allow_unicode=bool(i % 3))
+            lines = str(rng.choice(LINE_BREAKS))
+            for variant in (text, _noted(text, rng), text.replace("\n", lines),
+                            json.dumps(doc), json.dumps(doc, ensure_ascii=False)):
+                # JSON is YAML too, and with ensure_ascii=False it holds the raw characters
+                fast = same_or_refused(variant)
+                if any(c in variant.replace("\r\n", "\n") for c in SPECIAL):
+                    assert not fast, repr(variant)
+                    special += 1
+                taken += fast
+    assert taken > 800  # the fast reader is not declining everything
+    assert special > 2000  # and the special characters were there to be declined
 
 
 def _world(count: int) -> str:
@@ -147,3 +222,85 @@ def test_a_broken_large_file_gets_pyyamls_message_and_nothing_else(tmp_path, cap
 
 def test_small_files_keep_the_one_reader():
     assert large_yaml.read_large_yaml("a: 1\n") is None
+
+
+def _large_file(tmp_path, text: str) -> Path:
+    assert len(text) >= large_yaml.FAST_BYTES
+    path = tmp_path / "world.yaml"
+    path.write_bytes(text.encode())
+    return path
+
+
+def _pyyaml_alone(path: Path, monkeypatch):
+    """``load_scenario(path)`` with the fast reader off: the scenario, or the message."""
+    with monkeypatch.context() as m:
+        m.setattr(large_yaml, "FAST_BYTES", 10**12)
+        try:
+            return load_scenario(path)
+        except ScenarioError as exc:
+            return str(exc)
+
+
+@pytest.mark.parametrize("before, after, code", [
+    ("# the obstacles, checked\n", "# the obstacles, checked\x7f\n", 0x7F),  # DEL, a comment
+    ("name: paper-fig10", 'name: "paper\x90fig10"', 0x90),  # C1, a quoted string
+    ("name: paper-fig10", "name: 'paper\x80fig10'", 0x80),
+    ("name: paper-fig10", "name: paper\ufffefig10", 0xFFFE),  # a non-character, plain
+])
+def test_a_character_pyyaml_refuses_is_refused_in_a_large_file(tmp_path, monkeypatch,
+                                                                 before, after, code):
+    text = _world(3000).replace("obstacles:\n", "# the obstacles, checked\nobstacles:\n")
+    text = text.replace(before, after, 1)
+    assert after in text
+    path = _large_file(tmp_path, text)
+    assert large_yaml.read_large_yaml(text) is None
+    with pytest.raises(ScenarioError, match=f"unacceptable character #x{code:04x}"):
+        load_scenario(path)
+
+
+@pytest.mark.parametrize("brk", ["\u2028", "\u2029", "\x85", "\r"])
+def test_a_line_break_of_yaml_1_1_ends_a_comment_in_a_large_file(tmp_path, brk):
+    """PyYAML reads the line after the break: a safety margin, which must not be lost."""
+    text = _world(3000).replace("obstacles:\n",
+                                f"# separation{brk}safety: {{margin: 300}}\nobstacles:\n", 1)
+    assert load_scenario(_large_file(tmp_path, text)).margin == 300
+
+
+@pytest.mark.parametrize("name, read", [
+    ("survey\u2028 north", "survey\u2028north"), ("survey\u2029 north", "survey\u2029north"),
+    ("survey\x85 north", "survey north"), ("survey\r north", "survey north"),
+])
+def test_a_line_break_of_yaml_1_1_folds_a_plain_name_in_a_large_file(tmp_path, monkeypatch,
+                                                                      name, read):
+    text = _world(3000).replace("name: paper-fig10", f"name: {name}", 1)
+    path = _large_file(tmp_path, text)
+    assert load_scenario(path).name == read == _pyyaml_alone(path, monkeypatch).name
+
+
+@pytest.mark.parametrize("before, after", [
+    ("name: paper-fig10", 'name: "paper\\uD800"'),  # an escaped surrogate: PyYAML refuses it
+    ("name: paper-fig10", 'name: "paper\\Nfig10"'),  # an escaped NEL: PyYAML's own reading
+    ("center: [", "center: [c:, "),  # PyYAML's C parser refuses a ':' before ',' in flow
+    ("{name: B7,", "{name: :B7,"),  # PyYAML reads a value indicator, rapidyaml a scalar
+])
+def test_escapes_and_flow_colons_in_a_large_file_are_read_by_pyyaml(tmp_path, monkeypatch,
+                                                                     before, after):
+    text = _world(3000).replace(before, after, 1)
+    assert after in text
+    path = _large_file(tmp_path, text)
+    try:
+        got = load_scenario(path)
+    except ScenarioError as exc:
+        got = str(exc)
+    alone = _pyyaml_alone(path, monkeypatch)
+    assert got == alone or repr(got) == repr(alone)
+    assert large_yaml.read_large_yaml(text) is None
+
+
+def test_a_large_file_with_crlf_line_ends_takes_the_fast_road(tmp_path, monkeypatch):
+    text = _world(3000).replace("\n", "\r\n")
+    assert same_or_refused(text)
+    path = _large_file(tmp_path, text)
+    fast = load_scenario(path)
+    slow = _pyyaml_alone(path, monkeypatch)
+    assert fast == slow or repr(fast) == repr(slow)

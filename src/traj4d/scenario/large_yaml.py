@@ -2,16 +2,26 @@
 
 PyYAML is the reader of record (YAML 1.1, as the format says): its C parser
 builds a Python object with marks for every event and node, which for a world
-of 10,000 obstacles is 1.5 s before validation starts. rapidyaml parses the
-same text in 0.04 s and writes it out as JSON, which the standard library reads
-in 0.03 s. The two readers differ where YAML 1.1 and 1.2 differ (``yes``,
-``010``, ``1e3``, ``~``), and rapidyaml's JSON keeps neither anchors, tags nor
-merge keys, so the fast reader is used only where it provably gives what
-PyYAML gives:
+of thousands of obstacles takes many times longer than rapidyaml parsing the
+same text and writing it out as JSON for the standard library to read. The two
+readers differ where YAML 1.1 and 1.2 differ (``yes``, ``010``, ``1e3``, ``~``,
+and which characters break a line), and rapidyaml's JSON keeps neither anchors,
+tags nor merge keys, so the fast reader is used only where it provably gives
+what PyYAML gives:
 
-* the text holds none of ``&``, ``!``, ``%``, ``?``, ``<<``, tabs, document
-  markers, block scalars, no value starts with ``*``, and no ``-.5`` (which
-  rapidyaml writes as the number -0.5, PyYAML reads as a string);
+* the text holds no character PyYAML's reader refuses (its own
+  ``Reader.NON_PRINTABLE``: C0 and C1 controls, DEL, surrogates, U+FFFE,
+  U+FFFF), none of the line breaks YAML 1.1 has beyond LF (a CR not followed
+  by LF, U+0085, U+2028, U+2029: PyYAML ends comments and folds scalars there,
+  rapidyaml does not) and no U+FEFF (each of PyYAML's two parsers skips it in
+  places of its own); CRLF is read as LF first, as PyYAML reads it everywhere;
+* the text holds none of ``&``, ``!``, ``%``, ``?``, ``<<``, ``\\``, tabs,
+  document markers, block scalars, no value starts with ``*``, no ``-.5``
+  (which rapidyaml writes as the number -0.5, PyYAML reads as a string), and
+  every ``:`` stands between two characters of a scalar or ends a key (where
+  the three parsers agree on it); no backslash means no escapes, so every
+  character of the document is one of the text's own, which the first rule
+  has already looked at;
 * every string (key or value) is one that PyYAML, seeing it as a plain scalar,
   would also read as a string, so that a quoted ``'010'`` and a plain ``010``
   cannot be told apart and both go to PyYAML;
@@ -37,20 +47,34 @@ import yaml
 FAST_BYTES = 256 * 1024  # files at least this large try the fast reader first
 
 #: characters the fast reader leaves to PyYAML wherever they are: anchors, tags,
-#: tabs, directives, complex keys (a string holding one goes to PyYAML too)
-_LEFT_CHARS = "&!\t%?"
+#: tabs, directives, complex keys, escapes (a string holding one goes to PyYAML too)
+_LEFT_CHARS = "&!\t%?\\"
+#: what PyYAML's reader refuses anywhere in a stream (its own pattern)
+_NON_PRINTABLE = yaml.reader.Reader.NON_PRINTABLE
+#: what PyYAML accepts but reads unlike rapidyaml: YAML 1.1's line breaks other than
+#: LF (PyYAML's scanner breaks lines at each of "\r\n\x85\u2028\u2029"; CRLF is
+#: made LF before this is looked for) and the byte order mark
+_BREAKS_AND_BOM = "\r\x85\u2028\u2029\ufeff"
 _MARKERS = re.compile(r"^(?:---|\.\.\.)", re.MULTILINE)  # document markers
 _INDICATED = re.compile(r"[:\[{,-][ ]*[*|>]")  # an alias or a block scalar as a value
+#: a ``:`` that starts a scalar or follows a space or a quote (PyYAML reads a value
+#: indicator there in flow context, rapidyaml a plain scalar or a key), or that is
+#: followed by a flow indicator (PyYAML's C parser refuses ``[x:, 1]``, its Python
+#: one and rapidyaml read ``[{x: null}, 1]``)
+_COLONS = re.compile(r""":(?:(?<=[\s\[{,:"']:)|(?=[,\[\]{}]))""")
 
 
 def _left_to_pyyaml(text: str) -> bool:
     """Whether ``text`` may hold YAML the fast reader does not read as PyYAML does
-    (merge keys ``<<`` too, and ``-.5``, which rapidyaml writes as the number -0.5
-    where PyYAML reads a string). Plain ``in`` tests first: they scan a megabyte in
-    a millisecond."""
+    (the characters of the module's first two rules, merge keys ``<<``, and ``-.5``,
+    which rapidyaml writes as the number -0.5 where PyYAML reads a string). Plain
+    ``in`` tests first, as they are the cheapest (one for a character wider than any
+    of the text's is answered without a scan), then PyYAML's pattern."""
     if any(c in text for c in _LEFT_CHARS) or "<<" in text or "-." in text:
         return True
-    if _MARKERS.search(text):
+    if any(c in text for c in _BREAKS_AND_BOM) or _NON_PRINTABLE.search(text):
+        return True
+    if _MARKERS.search(text) or _COLONS.search(text):
         return True
     return any(c in text for c in "*|>") and _INDICATED.search(text) is not None
 
@@ -105,7 +129,11 @@ def _strings_are_strings(emitted: str) -> bool:
 
 def read_large_yaml(text: str) -> Any | None:
     """The document of ``text`` as PyYAML reads it, or None (then ask PyYAML)."""
-    if len(text) < FAST_BYTES or _left_to_pyyaml(text):
+    if len(text) < FAST_BYTES:
+        return None
+    if "\r\n" in text:
+        text = text.replace("\r\n", "\n")  # one line break to PyYAML, wherever it is
+    if _left_to_pyyaml(text):
         return None
     try:
         import ryml  # rapidyaml
