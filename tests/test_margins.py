@@ -163,7 +163,7 @@ def test_margins_against_random_segments_and_fcl_distances(screened, monkeypatch
                                  rng.uniform(-50, 50, 3), dims, angles)
             spec = dataclasses.replace(spec, margin=m)
             world = World([spec])
-            prim = traj4d.geometry.motion.obstacle_at(spec)
+            prim = traj4d.geometry.kinds.obstacle_at(spec)
             obj = prim.to_fcl()
             p0 = rng.uniform(-600, 600, (60, 3))
             p1 = p0 + rng.normal(0, 400, (60, 3))
@@ -286,7 +286,7 @@ def test_clearance_is_the_exact_distance_fcl_measures() -> None:
         if spec.kind not in ("ellipsoid", "cuboid"):
             d = np.inf  # FCL's cone is a polygon: not an exact reference
         else:
-            obj = traj4d.geometry.motion.obstacle_at(spec).to_fcl()
+            obj = traj4d.geometry.kinds.obstacle_at(spec).to_fcl()
             d = min(fcl.distance(obj, fcl_segment(p[k], p[k + 1]), fcl.DistanceRequest(),
                                  fcl.DistanceResult()) for k in range(len(p) - 1))
         best = min(best, d)

@@ -16,6 +16,7 @@ matplotlib.use("Agg")
 
 from traj4d import plotting  # noqa: E402
 from traj4d.expressions import parse_expression  # noqa: E402
+from traj4d.geometry.kinds import obstacle_at  # noqa: E402
 from traj4d.geometry.motion import Constant, ObstacleSpec, TimeExpression  # noqa: E402
 from traj4d.plotting import layout, snapshots  # noqa: E402
 from traj4d.result import Result  # noqa: E402
@@ -240,11 +241,8 @@ def test_surface_vertices_lie_on_the_obstacle(kind, anchor, dims, angles):
 )
 def test_surface_agrees_with_the_geometry_primitives(kind, anchor, dims, angles):
     """Drawn vertices pulled 2 % inward are inside ``obstacle_at``, pushed out are outside."""
-    motion = pytest.importorskip("traj4d.geometry.motion")
-    if not hasattr(motion, "obstacle_at"):
-        pytest.skip("obstacle_at not there yet")
     o = spec(kind, "o", anchor, dims, angles)
-    prim = motion.obstacle_at(o, 0.0)
+    prim = obstacle_at(o, 0.0)
     v = plotting.obstacle_surface(o, 0.0).vertices
     c = v.mean(axis=0)
     assert np.all(prim.contains(c + 0.98 * (v - c)))

@@ -13,13 +13,13 @@ import trimesh
 from traj4d.expressions import parse_expression
 from traj4d.geometry.frames import rotation
 from traj4d.geometry.kernels import segments_cross_triangles
+from traj4d.geometry.kinds import obstacle_at
 from traj4d.geometry.motion import (
     Constant,
     ObstacleSpec,
     TimeExpression,
     constant_spec,
     load_mesh,
-    obstacle_at,
     params_at,
 )
 from traj4d.geometry.primitives import Cuboid, MeshObstacle, fcl_segment

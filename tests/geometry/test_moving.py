@@ -12,13 +12,12 @@ import numpy as np
 import pytest
 
 from traj4d.expressions import parse_expression
-from traj4d.geometry.kinds import KINDS
+from traj4d.geometry.kinds import KINDS, obstacle_at
 from traj4d.geometry.motion import (
     Constant,
     ObstacleSpec,
     TimeExpression,
     Track,
-    obstacle_at,
     params_at,
 )
 from traj4d.geometry.world import World

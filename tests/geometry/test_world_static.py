@@ -7,7 +7,8 @@ import time
 import numpy as np
 import pytest
 
-from traj4d.geometry.motion import constant_spec, obstacle_at
+from traj4d.geometry.kinds import obstacle_at
+from traj4d.geometry.motion import constant_spec
 from traj4d.geometry.world import World
 
 D = np.pi / 180

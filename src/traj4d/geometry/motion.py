@@ -237,15 +237,6 @@ def constant_spec(kind: str, name: str, anchor, dims, angles=(0.0, 0.0, 0.0),
     )
 
 
-def obstacle_at(spec: ObstacleSpec, t: float = 0.0):
-    """The static primitive (``primitives.Ellipsoid`` ... ``MeshObstacle``) at time ``t``,
-    as the spec's kind (:mod:`.kinds`) places it."""
-    from .kinds import kind_of
-
-    p = params_at(spec, t)
-    return kind_of(spec.kind).primitive(p.anchor[0], p.dims[0], p.angles[0], spec.shape_data)
-
-
 def load_mesh(path: str) -> Any:
     """Load a closed triangle mesh (``trimesh.Trimesh``) from a file.
 

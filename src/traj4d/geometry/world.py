@@ -31,8 +31,8 @@ from .clearance import Clearance, measure
 from .distance import mesh_point_distance, mesh_segment_distance
 from .flight import Flight
 from .kernels import mesh_segments_hit
-from .kinds import Family, ObstacleKind, kind_of
-from .motion import Constant, ObstacleParams, ObstacleSpec, obstacle_at, params_at
+from .kinds import Family, ObstacleKind, kind_of, obstacle_at
+from .motion import Constant, ObstacleParams, ObstacleSpec, params_at
 from .moving import MovingObstacle
 from .parts import ConvexParts
 from .primitives import MeshObstacle

@@ -6,6 +6,7 @@ here (a subclass of :class:`ObstacleKind`) and register it in ``_ALL``.
 
 from __future__ import annotations
 
+from ..motion import ObstacleSpec, params_at
 from .base import Family, ObstacleKind, Param, rot_rows
 from .cuboid import CuboidKind
 from .cylinder import CylinderKind
@@ -28,4 +29,11 @@ def kind_of(name: str) -> ObstacleKind:
         raise ValueError(f"unknown obstacle kind {name!r}") from None
 
 
-__all__ = ["KINDS", "Family", "ObstacleKind", "Param", "kind_of", "rot_rows"]
+def obstacle_at(spec: ObstacleSpec, t: float = 0.0):
+    """The static primitive (``primitives.Ellipsoid`` ... ``MeshObstacle``) of ``spec`` at
+    time ``t``, as its kind places it."""
+    p = params_at(spec, t)
+    return kind_of(spec.kind).primitive(p.anchor[0], p.dims[0], p.angles[0], spec.shape_data)
+
+
+__all__ = ["KINDS", "Family", "ObstacleKind", "Param", "kind_of", "obstacle_at", "rot_rows"]
