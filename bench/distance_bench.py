@@ -8,22 +8,22 @@ For every kind and every row count, a batch of random segments around one
 obstacle (shared parameters) and around a different obstacle per row (per-row
 parameters, as for a moving obstacle at many times, or the margins' one call
 per kind); prints the best of ``--repeats`` runs of the public (compiled)
-function and of its numpy reference (``distance._numpy_*``), in microseconds
-per call and per row, and the ratio. The search calls these on batches of
-30-200 rows, where the per-call cost is what counts. Then the meshes (numpy
-only), per segment.
+function and of its numpy twin (``tests/geometry/reference_distance.py``), in
+microseconds per call and per row, and the ratio. The search calls these on
+batches of 30-200 rows, where the per-call cost is what counts. Then the meshes
+(numpy only), per segment.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
-from traj4d.geometry import distance
 from traj4d.geometry import distance as D
 from traj4d.geometry.distance import mesh_segment_distance
 from traj4d.geometry.frames import rotation
@@ -31,6 +31,8 @@ from traj4d.geometry.kinds import KINDS
 from traj4d.geometry.motion import ObstacleParams
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # the numpy references live with the tests
+from tests.geometry import reference_distance  # noqa: E402
 
 DIMS = {
     "ellipsoid": lambda rng, n: rng.uniform(20, 200, (n, 3)),
@@ -52,7 +54,7 @@ def _best(fn, repeats: int) -> float:
 
 def _numpy(fn):
     """The numpy reference of a public distance function."""
-    return getattr(distance, f"_numpy_{fn.__name__}")
+    return getattr(reference_distance, fn.__name__)
 
 
 def _kind_args(kind: str, rng: np.random.Generator, n: int) -> tuple[tuple, tuple]:

@@ -607,21 +607,17 @@ def test_kind_tables_take_the_kinds_kernel_arguments(kind: str) -> None:
 
 
 def test_chunking_does_not_change_results(monkeypatch) -> None:
+    """The mesh distances split rows into chunks of ``_CHUNK_ELEMS`` pairs (the numpy
+    references' row chunks are held in test_distance_kernels.py)."""
     rng = np.random.default_rng(1)
     tgt = make_target("torus", rng)
     p0, p1 = random_segments(tgt.prim, 500, rng)
     d, a = tgt.seg(p0, p1)
     pts = tgt.pt(p0)
-    ell = make_target("ellipsoid", rng)
-    q0, q1 = random_segments(ell.prim, 500, rng)
-    e = ell.seg(q0, q1)
     monkeypatch.setattr(dist_mod, "_CHUNK_ELEMS", 1000)
-    monkeypatch.setattr(dist_mod, "_ROWS", 64)
     d2, a2 = tgt.seg(p0, p1)
     assert np.array_equal(d, d2) and np.array_equal(a, a2)
     assert np.array_equal(pts, tgt.pt(p0))
-    e2 = ell.seg(q0, q1)
-    assert np.array_equal(e[0], e2[0]) and np.array_equal(e[1], e2[1])
 
 
 def test_empty_and_degenerate_input_without_warnings() -> None:

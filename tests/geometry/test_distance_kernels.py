@@ -1,10 +1,10 @@
 """The compiled exact distances (geometry/distance_kernels.py) against the numpy ones.
 
-The public functions of geometry/distance.py run the compiled kernels; the numpy
-implementations stay as ``_numpy_*``, the reference. Both run the same steps,
-so they agree up to the rounding of the local coordinates (numpy rotates by a
-matrix product, the kernels by explicit sums): an absolute error of a few ulps
-of the coordinates, so the tolerance is ``1e-12 max(distance, R)`` (``R`` the
+The public functions of geometry/distance.py run the compiled kernels; their numpy
+twins in ``reference_distance.py`` (beside this file) are the reference. Both run
+the same steps, so they agree up to the rounding of the local coordinates (numpy
+rotates by a matrix product, the kernels by explicit sums): an absolute error of a
+few ulps of the coordinates, so the tolerance is ``1e-12 max(distance, R)`` (``R`` the
 obstacle's bounding radius; seen: under 1e-15 R, 1e-11 of the distance itself
 near the surface). Which segments are at 0 must agree exactly.
 """
@@ -22,16 +22,17 @@ from traj4d.geometry.kinds import KINDS
 from traj4d.geometry.motion import ObstacleParams
 from traj4d.geometry.primitives import Cylinder, Ellipsoid
 
+from . import reference_distance as reference
 from .conftest import random_angles, random_segments
 from .test_distance import CONVEX, _kernel_args, _params_row, make_target
 
 REFERENCE = {
-    dist_mod.ellipsoid_segment_distance: dist_mod._numpy_ellipsoid_segment_distance,
-    dist_mod.ellipsoid_point_distance: dist_mod._numpy_ellipsoid_point_distance,
-    dist_mod.cone_segment_distance: dist_mod._numpy_cone_segment_distance,
-    dist_mod.cone_point_distance: dist_mod._numpy_cone_point_distance,
-    dist_mod.polytope_segment_distance: dist_mod._numpy_polytope_segment_distance,
-    dist_mod.polytope_point_distance: dist_mod._numpy_polytope_point_distance,
+    dist_mod.ellipsoid_segment_distance: reference.ellipsoid_segment_distance,
+    dist_mod.ellipsoid_point_distance: reference.ellipsoid_point_distance,
+    dist_mod.cone_segment_distance: reference.cone_segment_distance,
+    dist_mod.cone_point_distance: reference.cone_point_distance,
+    dist_mod.polytope_segment_distance: reference.polytope_segment_distance,
+    dist_mod.polytope_point_distance: reference.polytope_point_distance,
 }
 WITHIN = {dist_mod.ellipsoid_segment_distance: (dist_mod.ellipsoid_segment_within,
                                                 dist_mod.ellipsoid_point_within),
@@ -71,7 +72,7 @@ def _compare(fns, args, p0, p1, size: float, same_alpha: bool = True) -> None:
 
 def test_iteration_counts_are_those_of_the_numpy_versions() -> None:
     assert (dk.BISECT_ROOT, dk.NEWTON_ROOT, dk.BISECT_CONE) == (
-        dist_mod._BISECT_ROOT, dist_mod._NEWTON_ROOT, dist_mod._BISECT_CONE)
+        reference.BISECT_ROOT, reference.NEWTON_ROOT, reference.BISECT_CONE)
 
 
 @pytest.mark.parametrize("kind", CONVEX)
@@ -184,8 +185,8 @@ def test_parameters_that_do_not_broadcast_are_refused() -> None:
 
 
 def test_the_numpy_references_chunk_rows_without_changing_results(monkeypatch) -> None:
-    """The numpy versions split batches over ``_ROWS`` rows (per-row parameters
-    sliced along); the public functions no longer do, so this holds them."""
+    """The numpy versions split batches over ``ROWS`` rows (per-row parameters
+    sliced along); the public functions do not, so this holds them."""
     rng = np.random.default_rng(3)
     for kind in ("ellipsoid", "pyramid", "frustum"):
         prims = [make_target(kind, rng).prim for _ in range(3)]
@@ -197,7 +198,7 @@ def test_the_numpy_references_chunk_rows_without_changing_results(monkeypatch) -
         seg, pt = REFERENCE[fns[0]], REFERENCE[fns[1]]
         whole = seg(p0, p1, *per_row), pt(p0, *per_row)
         with monkeypatch.context() as m:
-            m.setattr(dist_mod, "_ROWS", 64)
+            m.setattr(reference, "ROWS", 64)
             chunked = seg(p0, p1, *per_row), pt(p0, *per_row)
         for a, b in zip((*whole[0], whole[1]), (*chunked[0], chunked[1]), strict=True):
             assert np.array_equal(a, b)

@@ -101,8 +101,9 @@ def _excess3(t, a0, a1, a2, e0, e1, e2):
 
 @njit(cache=True, error_model="numpy")
 def _quadric_root3(a0, a1, a2, e0, e1, e2):
-    """``distance._quadric_root`` in 3-D: ``t >= 0`` with ``sum (a_i / (t + e_i))^2 = 1``
-    where the sum at 0 exceeds 1, else 0; never above the root."""
+    """``reference_distance._quadric_root`` in 3-D: ``t >= 0`` with
+    ``sum (a_i / (t + e_i))^2 = 1`` where the sum at 0 exceeds 1, else 0; never above
+    the root."""
     a0, a1, a2 = abs(a0), abs(a1), abs(a2)
     outside = _excess3(0.0, a0, a1, a2, e0, e1, e2) > 0
     if not outside:
@@ -211,8 +212,8 @@ def _perpendicular_basis(ux, uy, uz):
 
 @njit(cache=True, error_model="numpy")
 def _ellipsoid_line(x0, x1, x2, d0, d1, d2, dl2, e0, e1, e2):
-    """``distance._ellipsoid_line`` for one row: the line's distance, the ``alpha``
-    of its closest point and whether it meets the closed ellipsoid."""
+    """``reference_distance._ellipsoid_line`` for one row: the line's distance, the
+    ``alpha`` of its closest point and whether it meets the closed ellipsoid."""
     dl = math.sqrt(dl2)
     u0, u1, u2 = d0 / dl, d1 / dl, d2 / dl
     v1x, v1y, v1z, v2x, v2y, v2z = _perpendicular_basis(u0, u1, u2)
@@ -394,8 +395,8 @@ def ellipsoid_within(p0, p1, center, rot, axes, margin, points):
 # -- truncated cone --------------------------------------------------------------
 @njit(cache=True, error_model="numpy")
 def _trapezoid_closest(rho, h, rb, rt, L):
-    """``distance._trapezoid_closest``: the closest point ``(rho', h')`` of the
-    meridian trapezoid to ``(rho, h)``, ``rho >= 0``; itself inside."""
+    """``reference_distance._trapezoid_closest``: the closest point ``(rho', h')`` of
+    the meridian trapezoid to ``(rho, h)``, ``rho >= 0``; itself inside."""
     k = rt - rb
     if h >= 0 and h <= L and rho <= rb + k * (h / L):
         return rho, h
@@ -443,8 +444,8 @@ def _big_d(a, px, py, dx, dy, r0, kd):
 
 @njit(cache=True, error_model="numpy")
 def _cone_deepest(px, py, ph, dx, dy, dh, rb, rt, L):
-    """``distance._cone_deepest`` for one row: whether the segment meets the open
-    cone, and the ``alpha`` of its most-inside point."""
+    """``reference_distance._cone_deepest`` for one row: whether the segment meets the
+    open cone, and the ``alpha`` of its most-inside point."""
     if dh == 0.0:
         in_slab = ph > 0 and ph < L
         lo, hi = 0.0, 1.0
@@ -572,7 +573,7 @@ def cone_within(p0, p1, base, rot, dims, margin, points):
 # -- convex polytope ----------------------------------------------------------------
 @njit(cache=True, error_model="numpy")
 def _unit_planes(normals, offsets, jn, jo, nh, bh):
-    """``distance._unit_planes`` of one row into ``nh (k, 3)``, ``bh (k,)``."""
+    """``reference_distance._unit_planes`` of one row into ``nh (k, 3)``, ``bh (k,)``."""
     for p in range(nh.shape[0]):
         a, b, c = normals[jn, p, 0], normals[jn, p, 1], normals[jn, p, 2]
         size = math.sqrt(a * a + b * b + c * c)
@@ -586,9 +587,9 @@ def _unit_planes(normals, offsets, jn, jo, nh, bh):
 
 @njit(cache=True, error_model="numpy")
 def _polytope_edges(nh, bh, ea, eab, evalid):
-    """``distance._polytope_edges``: every plane pair's common line clipped by the
-    other (closed) half-spaces, into ends ``ea (E, 3)``, directions ``eab (E, 3)``
-    and ``evalid (E,)``, the pairs in ``np.triu_indices`` order."""
+    """``reference_distance._polytope_edges``: every plane pair's common line clipped
+    by the other (closed) half-spaces, into ends ``ea (E, 3)``, directions
+    ``eab (E, 3)`` and ``evalid (E,)``, the pairs in ``np.triu_indices`` order."""
     k = nh.shape[0]
     e = 0
     for i in range(k):
@@ -649,8 +650,8 @@ def _point_segment(x0, x1, x2, ea, eab, e):
 
 @njit(cache=True, error_model="numpy")
 def _polytope_local(x0, x1, x2, nh, bh, gram, ea, eab, evalid, sd):
-    """``distance._Polytope.point_distance`` for one principal-frame point (``sd``:
-    scratch ``(k,)``)."""
+    """``reference_distance._Polytope.point_distance`` for one principal-frame point
+    (``sd``: scratch ``(k,)``)."""
     k = nh.shape[0]
     inside = True
     for p in range(k):
