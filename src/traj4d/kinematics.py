@@ -10,7 +10,7 @@ for every caller: ``Trajectory`` (timing and interpolation of samples),
 (the refined output samples). It sits below all of them and imports only numpy.
 
 The callers normalize the fraction ``s / S`` differently, and each keeps its own
-rule (:func:`fraction`'s arguments; their results stay as they were, bit for bit):
+rule (:func:`fraction`'s arguments):
 
 * samples whose times come from their positions (``Trajectory``, ``refine.pieces``)
   divide by the segment's straight length, 0 for a segment of no length;
@@ -53,9 +53,9 @@ def distance(v0: Values, acc: Values, tau: Values, *, square_first: bool = False
     """Distance flown by ``tau`` after the start: ``v0 tau + acc tau^2 / 2``.
 
     Evaluated as ``v0 tau + ((acc / 2) tau) tau``, or as ``v0 tau + (acc / 2) (tau
-    tau)`` with ``square_first``. Both are the same law; they round differently
-    (by an ulp, on a few percent of inputs). ``Trajectory.position_at`` has always
-    used the second, and keeps it so that its results stay bit for bit."""
+    tau)`` with ``square_first``. Both are the same law and may differ in the last
+    bit; each caller keeps one order, so that its positions are reproducible
+    (``Trajectory.position_at`` and the export samples square first)."""
     if square_first:
         return v0 * tau + 0.5 * acc * (tau * tau)
     return v0 * tau + 0.5 * acc * tau * tau

@@ -45,10 +45,12 @@ class Broadphase:
 
     * ``"sweep"`` (the default): the boxes sorted by their lower x; a query takes
       the slice whose lower x lies in ``[lo_x - widest, hi_x]`` by binary search and
-      tests the other axes on that slice in numpy. About 20 µs for a few boxes
-      and well under a millisecond for 10,000 (``bench/scale.py``).
-    * ``"tree"``: FCL's dynamic AABB tree; a query costs about 0.1 ms plus a
-      Python callback per box it meets (25 ms for a query meeting thousands).
+      tests the other axes on that slice in numpy, so its cost follows the slice,
+      not the world.
+    * ``"tree"``: FCL's dynamic AABB tree; every box a query meets costs a Python
+      callback, so it is slow for queries meeting many boxes.
+
+    docs/architecture.md ("Measurements behind the geometry code") has their costs.
     """
 
     def __init__(self, boxes: dict[int, np.ndarray], method: str = "sweep") -> None:
@@ -56,7 +58,8 @@ class Broadphase:
         self.method = method
         ids = np.array(list(boxes), dtype=np.int64)
         b = np.stack([boxes[i] for i in ids])
-        pad = 1e-6 * np.max(np.abs(b), axis=(1, 2)) + 1e-6  # per box, as before
+        # each box grown by a pad of its own size, as :meth:`near` grows the query
+        pad = 1e-6 * np.max(np.abs(b), axis=(1, 2)) + 1e-6
         b = np.stack([b[:, 0] - pad[:, None], b[:, 1] + pad[:, None]], axis=1)
         if method == "sweep":
             order = np.argsort(b[:, 0, 0], kind="stable")

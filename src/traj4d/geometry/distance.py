@@ -1,7 +1,7 @@
-"""Exact distances from points and segments to each obstacle kind (issue 11).
+"""Exact distances from points and segments to each obstacle kind.
 
-The safety margin of issue 11 asks that, at every instant, the vehicle stays at
-least ``margin`` from an obstacle's surface. For a straight segment ``p0 -> p1``
+A safety margin asks that, at every instant, the vehicle stays at least
+``margin`` from an obstacle's surface. For a straight segment ``p0 -> p1``
 these functions give the minimum distance to the closed obstacle set (0 when
 the segment touches it or passes inside) and ``alpha`` in [0, 1], the parameter
 of a closest point ``p0 + alpha (p1 - p0)``.

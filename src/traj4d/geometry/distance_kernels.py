@@ -1,17 +1,19 @@
-"""The iterative exact distances of :mod:`.distance`, compiled row by row (issue 11).
+"""The iterative exact distances of :mod:`.distance`, compiled row by row.
 
-The safety margins call the exact distances on small batches (30-200 rows),
-once per obstacle kind per batch. In numpy the ellipsoid's root (44 bisections
-and 3 Newton steps, several roots per segment) and the cone's bisection (48
-steps) pay numpy's call overhead on every step, 2-5 ms per call whatever the
-row count; here each row runs the same steps in compiled code.
+The safety margins call the exact distances on small batches, once per obstacle
+kind per batch. Vectorized in numpy, the ellipsoid's root (44 bisections and 3
+Newton steps, several roots per segment) and the cone's bisection (48 steps)
+would pay numpy's call overhead on every step, whatever the row count; here each
+row runs the same steps in compiled code (docs/architecture.md, "Measurements
+behind the geometry code").
 
-Every kernel is the numpy algorithm of :mod:`.distance` for one row: the same
-brackets, iteration counts, candidates and guards, so the results agree with
-the numpy versions to rounding and keep their "never above the true distance"
-property (``tests/geometry/test_distance_kernels.py`` compares the two). The
-``np.minimum``/``np.maximum``/``np.clip`` of the numpy code become :func:`_min`,
-:func:`_max` and :func:`_clip01`, which propagate NaN the same way.
+Every kernel is, for one row, the algorithm of its numpy twin in
+``tests/geometry/reference_distance.py`` (named ``reference_distance`` below):
+the same brackets, iteration counts, candidates and guards, so the results agree
+with the numpy versions to rounding and keep their "never above the true
+distance" property (``tests/geometry/test_distance_kernels.py`` compares the
+two). The ``np.minimum``/``np.maximum``/``np.clip`` of the numpy code become
+:func:`_min`, :func:`_max` and :func:`_clip01`, which propagate NaN the same way.
 
 Like ``search/core.py`` this file imports nothing of the project, and every
 constant its kernels read is defined here: numba keys a cached function on its
@@ -30,8 +32,8 @@ import math
 import numpy as np
 from numba import njit
 
-# the numpy versions' iteration counts (distance.py keeps its own copies; a test
-# holds the two equal)
+# the numpy versions' iteration counts (reference_distance.py keeps its own copies;
+# a test holds the two equal)
 BISECT_ROOT = 44  # bisections of the ellipsoid root bracket (then Newton polishes)
 NEWTON_ROOT = 3
 BISECT_CONE = 48  # bisections of alpha for the cone: 2^-48 of the segment
