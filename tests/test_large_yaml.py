@@ -104,6 +104,17 @@ def test_every_class_of_code_point_reads_the_same_or_goes_to_pyyaml(any_size):
     assert {ord("a"), 0xA0, 0xE9, 0xD7FF, 0xE000, 0xFFFD, 0x10000, 0x10FFFF} <= taken
 
 
+def test_the_guard_refuses_what_pyyamls_reader_refuses():
+    for code in _code_point_classes() + [*range(0x300, 0x3000, 7), 0xE0001, 0x10FFFE]:
+        text = f"a: x{chr(code)}\n"
+        try:
+            yaml.reader.Reader(text)
+            refused = False
+        except yaml.reader.ReaderError:
+            refused = True
+        assert large_yaml._refused_by_pyyaml(text) == refused, hex(code)
+
+
 def _random_scalar(rng) -> object:
     kind = rng.integers(6)
     if kind == 0:

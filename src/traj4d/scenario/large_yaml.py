@@ -49,8 +49,10 @@ FAST_BYTES = 256 * 1024  # files at least this large try the fast reader first
 #: characters the fast reader leaves to PyYAML wherever they are: anchors, tags,
 #: tabs, directives, complex keys, escapes (a string holding one goes to PyYAML too)
 _LEFT_CHARS = "&!\t%?\\"
-#: what PyYAML's reader refuses anywhere in a stream (its own pattern)
+#: what PyYAML's reader refuses anywhere in a stream (its own pattern), and the ASCII
+#: characters it accepts, taken from that pattern
 _NON_PRINTABLE = yaml.reader.Reader.NON_PRINTABLE
+_PRINTABLE_ASCII = bytes(c for c in range(128) if not _NON_PRINTABLE.match(chr(c)))
 #: what PyYAML accepts but reads unlike rapidyaml: YAML 1.1's line breaks other than
 #: LF (PyYAML's scanner breaks lines at each of "\r\n\x85\u2028\u2029"; CRLF is
 #: made LF before this is looked for) and the byte order mark
@@ -69,14 +71,23 @@ def _left_to_pyyaml(text: str) -> bool:
     (the characters of the module's first two rules, merge keys ``<<``, and ``-.5``,
     which rapidyaml writes as the number -0.5 where PyYAML reads a string). Plain
     ``in`` tests first, as they are the cheapest (one for a character wider than any
-    of the text's is answered without a scan), then PyYAML's pattern."""
+    of the text's is answered without a scan), then the patterns."""
     if any(c in text for c in _LEFT_CHARS) or "<<" in text or "-." in text:
         return True
-    if any(c in text for c in _BREAKS_AND_BOM) or _NON_PRINTABLE.search(text):
+    if any(c in text for c in _BREAKS_AND_BOM) or _refused_by_pyyaml(text):
         return True
     if _MARKERS.search(text) or _COLONS.search(text):
         return True
     return any(c in text for c in "*|>") and _INDICATED.search(text) is not None
+
+
+def _refused_by_pyyaml(text: str) -> bool:
+    """Whether PyYAML's reader refuses a character of ``text``. An ASCII text (which
+    ``isascii`` tells without a scan) is looked at as bytes, deleting the accepted
+    ones: the same answer as PyYAML's pattern, in a fraction of the time."""
+    if text.isascii():
+        return bool(text.encode("ascii").translate(None, _PRINTABLE_ASCII))
+    return _NON_PRINTABLE.search(text) is not None
 
 
 _STR = "tag:yaml.org,2002:str"
