@@ -65,7 +65,8 @@ TOKENS = ["yes", "Yes", "no", "NO", "on", "Off", "y", "n", "true", "True", "TRUE
           "caf\u00e9", "\U0001F600", "'\U0010FFFF'", "x\U000E0001", "\ud7ff", "\ue000",
           "\ufffd", "\u2027", "\u202a",
           # a colon where the three parsers may disagree on it
-          ":x", "x:", "x::y", "x:#y", '"q":1', "'q':1", "x :y", ":", "x:[1]", "x:{a}", "x:]"]
+          ":x", "x:", "x::y", "x:#y", '"q":1', "'q':1", '"q": 1', '{"q":1}', "x :y", ":",
+          "x:[1]", "x:{a}", "x:]"]
 
 #: line breaks between the lines of a text: LF, and each one PyYAML also reads as one
 LINE_BREAKS = ["\n", "\r\n", "\r", "\x85", "\u2028", "\u2029", "\r\r\n"]
@@ -166,7 +167,7 @@ def _noted(text: str, rng) -> str:
 
 def test_random_documents_in_every_style_read_the_same(any_size):
     rng = np.random.default_rng(11)
-    taken = special = 0
+    taken = special = json_taken = 0
     for i in range(400):
         doc = {"format": 1, "body": _random_doc(rng)}
         for flow in (False, True, None):
@@ -174,15 +175,18 @@ def test_random_documents_in_every_style_read_the_same(any_size):
                                   width=int(rng.choice([40, 80, 10**6])),
                                   allow_unicode=bool(i % 3))
             lines = str(rng.choice(LINE_BREAKS))
-            for variant in (text, _noted(text, rng), text.replace("\n", lines),
-                            json.dumps(doc), json.dumps(doc, ensure_ascii=False)):
+            variants = (text, _noted(text, rng), text.replace("\n", lines),
+                        json.dumps(doc), json.dumps(doc, ensure_ascii=False))
+            for k, variant in enumerate(variants):
                 # JSON is YAML too, and with ensure_ascii=False it holds the raw characters
                 fast = same_or_refused(variant)
                 if any(c in variant.replace("\r\n", "\n") for c in SPECIAL):
                     assert not fast, repr(variant)
                     special += 1
                 taken += fast
-    assert taken > 800  # the fast reader is not declining everything
+                json_taken += fast and k >= 3
+    assert taken > 1500  # the fast reader is not declining everything
+    assert json_taken > 700  # JSON's '"key": value' among what it reads
     assert special > 2000  # and the special characters were there to be declined
 
 

@@ -18,10 +18,10 @@ what PyYAML gives:
 * the text holds none of ``&``, ``!``, ``%``, ``?``, ``<<``, ``\\``, tabs,
   document markers, block scalars, no value starts with ``*``, no ``-.5``
   (which rapidyaml writes as the number -0.5, PyYAML reads as a string), and
-  every ``:`` stands between two characters of a scalar or ends a key (where
-  the three parsers agree on it); no backslash means no escapes, so every
-  character of the document is one of the text's own, which the first rule
-  has already looked at;
+  every ``:`` stands between two characters of a scalar or ends a key before a
+  space or a line end (where the three parsers agree on it); no backslash means
+  no escapes, so every character of the document is one of the text's own,
+  which the first rule has already looked at;
 * every string (key or value) is one that PyYAML, seeing it as a plain scalar,
   would also read as a string, so that a quoted ``'010'`` and a plain ``010``
   cannot be told apart and both go to PyYAML;
@@ -59,11 +59,11 @@ _PRINTABLE_ASCII = bytes(c for c in range(128) if not _NON_PRINTABLE.match(chr(c
 _BREAKS_AND_BOM = "\r\x85\u2028\u2029\ufeff"
 _MARKERS = re.compile(r"^(?:---|\.\.\.)", re.MULTILINE)  # document markers
 _INDICATED = re.compile(r"[:\[{,-][ ]*[*|>]")  # an alias or a block scalar as a value
-#: a ``:`` that starts a scalar or follows a space or a quote (PyYAML reads a value
-#: indicator there in flow context, rapidyaml a plain scalar or a key), or that is
-#: followed by a flow indicator (PyYAML's C parser refuses ``[x:, 1]``, its Python
-#: one and rapidyaml read ``[{x: null}, 1]``)
-_COLONS = re.compile(r""":(?:(?<=[\s\[{,:"']:)|(?=[,\[\]{}]))""")
+#: a ``:`` that starts a scalar or follows a space (PyYAML reads a value indicator
+#: there in flow context, rapidyaml a plain scalar or a key), that ends a quoted key
+#: without a space after it, or that is followed by a flow indicator (PyYAML's C
+#: parser refuses ``[x:, 1]``, its Python one and rapidyaml read ``[{x: null}, 1]``)
+_COLONS = re.compile(r""":(?:(?<=[\s\[{,:]:)|(?<=["']:)(?![ \n])|(?=[,\[\]{}]))""")
 
 
 def _left_to_pyyaml(text: str) -> bool:
