@@ -238,8 +238,8 @@ def _bad_cases() -> list[tuple[str, Any, str, str]]:
          "features[0].geometry.coordinates[0]", "at least 4 positions (got 3 positions)"),
         ("self-intersecting", collection(feature(ok), feature(bowtie)), "features[1].geometry",
          "must be a valid Polygon: Self-intersection"),
-        ("holes", collection(feature(holed)), "features[0].geometry.coordinates",
-         "a polygon with holes is not supported"),
+        ("hole-outside", collection(feature(holed)), "features[0].geometry",
+         "must be a valid Polygon: Hole lies outside shell at longitude"),
         ("latitude", collection(feature({"type": "Polygon", "coordinates": [
             [[8.5, 95], [8.6, 47], [8.6, 48], [8.5, 95]]]})),
          "features[0].geometry.coordinates[0][0]", "latitude must be within [-90, 90] (got 95)"),

@@ -21,7 +21,7 @@ as the radius's) must be written, and the times must be RFC 3339 with an offset.
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 from ..geography import to_local
@@ -29,6 +29,7 @@ from ..geometry.kinds import kind_of
 from ..geometry.kinds.prism import prism_spec
 from ..geometry.motion import Constant, ObstacleSpec
 from ..units import from_metres
+from .areas import AreaError, joined_areas, unwrapped
 from .geofile import Entry, Place, lat_lon, mapping, number, read_json, scenario_time
 from .quoting import _show, _type_name
 
@@ -106,20 +107,20 @@ def _local(place: Place, lat: list[float], lon: list[float]) -> tuple[list[float
 
 
 def _polygon(entry: Entry, where: str, outline: dict[str, Any], place: Place
-             ) -> tuple[tuple[float, float], ...]:
+             ) -> list[tuple[float, float]]:
+    """The outline's vertices as (lon, lat), checked to be simple in the local frame."""
     vertices = outline.get("vertices")
     if not isinstance(vertices, list) or len(vertices) < 3:
         got = f"{len(vertices)} vertices" if isinstance(vertices, list) else _type_name(vertices)
         entry.refuse(f"{where}.vertices", f"must hold at least 3 vertices (got {got})")
     lat, lon = zip(*(lat_lon(entry, f"{where}.vertices[{k}]", v.get("lat"), v.get("lng"))
                      for k, v in enumerate(vertices)), strict=True)
-    x, y = _local(place, list(lat), list(lon))
-    polygon = tuple(zip(x, y, strict=True))
+    x, y = _local(place, list(lat), [unwrapped(b, place.origin.lon) for b in lon])
     try:
-        kind_of("prism").check(polygon)
+        kind_of("prism").check(tuple(zip(x, y, strict=True)))
     except ValueError as exc:
         entry.refuse(f"{where}.vertices", f"in the local frame: {exc}")
-    return polygon
+    return list(zip(lon, lat, strict=True))
 
 
 def _circle(entry: Entry, where: str, outline: dict[str, Any], place: Place
@@ -139,7 +140,19 @@ def _circle(entry: Entry, where: str, outline: dict[str, Any], place: Place
     return x[0], y[0], from_metres(r, place.units)
 
 
-def _volume_spec(entry: Entry, where: str, raw: Any, place: Place) -> ObstacleSpec:
+@dataclass(frozen=True, slots=True)
+class _Outline:
+    """A polygon volume before it is joined: where it is, its vertices (lon, lat),
+    its band and its window."""
+
+    where: str
+    vertices: list[tuple[float, float]]
+    band: tuple[float, float]
+    active: tuple[float, float]
+
+
+def _volume(entry: Entry, where: str, raw: Any, place: Place) -> ObstacleSpec | _Outline:
+    """A circle volume's cylinder, or a polygon volume's outline (joined later)."""
     _parsed(entry, where, raw)  # the standard's types: shape, value types, enumerations
     v3 = mapping(entry, f"{where}.volume", raw.get("volume"), "a Volume3D")
     active = _window(entry, where, raw, place)
@@ -148,30 +161,66 @@ def _volume_spec(entry: Entry, where: str, raw: Any, place: Place) -> ObstacleSp
     if (polygon is None) == (circle is None):
         entry.refuse(f"{where}.volume", "must have exactly one of outline_polygon and"
                                         " outline_circle" + (" (got both)" if polygon else ""))
-    name = entry.name(where)
     if polygon is not None:
-        outline = _polygon(entry, f"{where}.volume.outline_polygon", polygon, place)
-        return replace(prism_spec(name, outline, low, high, entry.margin), active=active)
+        vertices = _polygon(entry, f"{where}.volume.outline_polygon", polygon, place)
+        return _Outline(where, vertices, (low, high), active)
     x, y, r = _circle(entry, f"{where}.volume.outline_circle",
                       mapping(entry, f"{where}.volume.outline_circle", circle, "a Circle"), place)
     zero = Constant(0.0)
-    return ObstacleSpec(kind="cylinder", name=name,
+    return ObstacleSpec(kind="cylinder", name=entry.name(where),
                         anchor=(Constant(x), Constant(y), Constant(low)),
                         dims=(Constant(r), Constant(r), Constant(high - low)),
                         angles=(zero, zero, zero), margin=entry.margin, active=active)
 
 
+def _joined(entry: Entry, outlines: list[tuple[int, _Outline]], place: Place
+            ) -> list[tuple[int, ObstacleSpec]]:
+    """The prisms of polygon volumes that share band and window (:mod:`.areas`), each
+    with the position of its first volume; named by the volumes joined into it."""
+    low, high = outlines[0][1].band
+    active = outlines[0][1].active
+    try:
+        areas = joined_areas([[o.vertices] for _, o in outlines], place.origin, place.units)
+    except AreaError as exc:
+        entry.refuse(f"{outlines[0][1].where}.volume.outline_polygon", str(exc))
+    out = []
+    for area in areas:
+        first, outline = outlines[area.sources[0]]
+        label = "+".join(outlines[k][1].where for k in area.sources)
+        for n, piece in enumerate(area.pieces, 1):
+            try:
+                kind_of("prism").check(piece)
+            except ValueError as exc:
+                entry.refuse(f"{outline.where}.volume.outline_polygon",
+                             f"joined as {label}, in the local frame: {exc}")
+            name = entry.name(label if len(area.pieces) == 1 else f"{label}/{n}")
+            out.append((first, replace(prism_spec(name, piece, low, high, entry.margin),
+                                       active=active)))
+    return out
+
+
 def intent_specs(entry: Entry, place: Place) -> list[ObstacleSpec]:
-    """One obstacle per Volume4D of the entry's file: ``volumes``, then off-nominal."""
+    """The obstacles of the entry's file (``volumes``, then off-nominal), in that order:
+    one cylinder per circle volume, one prism per joined area of polygon volumes."""
     doc = mapping(entry, "", read_json(entry), "an operational intent (a JSON object)")
     if "volumes" not in doc:
         entry.refuse("volumes", "is required: a list of Volume4D")
-    specs = []
+    volumes: list[ObstacleSpec | _Outline] = []
     for key in _LISTS:
         items = doc.get(key)
         if items is None and key != "volumes":
             continue
         if not isinstance(items, list):
             entry.refuse(key, f"must be a list of Volume4D (got {_type_name(items)})")
-        specs += [_volume_spec(entry, f"{key}[{i}]", raw, place) for i, raw in enumerate(items)]
-    return specs
+        volumes += [_volume(entry, f"{key}[{i}]", raw, place) for i, raw in enumerate(items)]
+    placed: list[tuple[int, ObstacleSpec]] = []
+    alike: dict[tuple[tuple[float, float], tuple[float, float]], list[tuple[int, _Outline]]] = {}
+    for i, volume in enumerate(volumes):
+        if isinstance(volume, _Outline):
+            alike.setdefault((volume.band, volume.active), []).append((i, volume))
+        else:
+            placed.append((i, volume))
+    for outlines in alike.values():
+        placed += _joined(entry, outlines, place)
+    placed.sort(key=lambda item: item[0])  # stable: a volume's pieces keep their order
+    return [spec for _, spec in placed]

@@ -2,14 +2,19 @@
 
 The file must be a GeoJSON FeatureCollection (RFC 7946): positions are
 ``[longitude, latitude]`` (a third number, an altitude, is ignored), rings are
-closed (the last position repeats the first). Each feature's geometry is read
+closed (the last position repeats the first). Each polygon of a feature is read
 with shapely (``shapely.geometry.shape``) and must be valid (``is_valid``; the
-reason from ``explain_validity`` otherwise). A Polygon becomes one prism, a
-MultiPolygon one prism per polygon. A polygon with a hole is refused: a prism
-has no courtyard, and filling the hole in silently would change the zone.
+reason from ``explain_validity`` otherwise); holes are allowed.
+
+A feature is one area: its polygons are joined (:mod:`.areas`) before they
+become prisms, so polygons that share an edge or overlap, and the two halves of
+a zone cut at the antimeridian as RFC 7946 asks, make prisms over their union
+with no seam between them; polygons that do not touch, or touch only at a
+point, stay separate prisms. An area with holes becomes overlapping prisms.
 
 Vertices go to the scenario's local frame with :func:`traj4d.geography.to_local`
-at the origin's height (``x``, ``y``: metres east and north, in the scenario's
+at the origin's height, their longitudes first taken to the origin's side of the
+antimeridian (:func:`.areas.unwrapped`) (``x``, ``y``: metres east and north, in the scenario's
 units). Feature properties, all optional:
 
 * ``floor``, ``ceiling``: metres above ``origin.alt``. Without ``floor`` the zone
@@ -19,8 +24,10 @@ units). Feature properties, all optional:
 * ``active_from``, ``active_to``: RFC 3339 instants (they need ``start_time``);
   the zone exists only between them. One alone leaves the other side open
   (:func:`window`).
-* ``name`` (or the feature's ``id``): names the prisms, ``<prefix>#<name>``;
-  without either, ``<prefix>#features[i]``.
+* ``name`` (or the feature's ``id``): names the prisms, ``<prefix>#<name>`` when
+  the feature is one area, else ``<prefix>#<name>[k]`` for the area of polygon
+  ``k`` (``[j+k]`` for one joined from polygons ``j`` and ``k``); the pieces of an
+  area with holes add ``/1``, ``/2``, ...; without either, ``<prefix>#features[i]``.
 """
 
 from __future__ import annotations
@@ -29,11 +36,11 @@ import re
 from dataclasses import replace
 from typing import Any
 
-from ..geography import to_local
 from ..geometry.kinds import kind_of
 from ..geometry.kinds.prism import prism_spec
 from ..geometry.motion import ObstacleSpec
 from ..units import from_metres
+from .areas import AreaError, joined_areas
 from .geofile import Entry, Place, lat_lon, mapping, number, read_json, scenario_time
 from .quoting import _show, _type_name
 
@@ -92,8 +99,9 @@ def _rings(entry: Entry, where: str, coordinates: Any) -> list[list[tuple[float,
 
 
 def _polygons(entry: Entry, where: str, geometry: dict[str, Any]
-              ) -> list[list[tuple[float, float]]]:
-    """The outer rings (lon, lat, closing position dropped) of a valid (Multi)Polygon."""
+              ) -> list[list[list[tuple[float, float]]]]:
+    """The polygons of a (Multi)Polygon, each its rings (lon, lat; the outer first, then
+    its holes; closing positions dropped), each polygon valid for shapely."""
     from shapely import validation
     from shapely.geometry import shape
 
@@ -105,22 +113,20 @@ def _polygons(entry: Entry, where: str, geometry: dict[str, Any]
     parts = [raw] if kind == "Polygon" else raw
     if not isinstance(parts, list) or not parts:
         entry.refuse(f"{where}.coordinates", "must be a list of polygons")
-    outers = []
+    polygons = []
     for p, coordinates in enumerate(parts):
-        at = f"{where}.coordinates" + ("" if kind == "Polygon" else f"[{p}]")
-        rings = _rings(entry, at, coordinates)
-        if len(rings) > 1:
-            entry.refuse(at, f"a polygon with holes is not supported (got {len(rings) - 1}"
-                             " interior rings): a prism has no courtyard; split the zone")
-        outers.append(rings[0])
-    try:
-        shaped = shape({"type": kind, "coordinates": [[o] for o in outers]
-                        if kind == "MultiPolygon" else [outers[0]]})
-    except Exception as exc:  # shapely raises several kinds for malformed coordinates
-        entry.refuse(f"{where}.coordinates", f"not a GeoJSON {kind}: {exc}")
-    if not shaped.is_valid:
-        entry.refuse(where, f"must be a valid {kind}: {_why(validation.explain_validity(shaped))}")
-    return [o[:-1] for o in outers]
+        at = where if kind == "Polygon" else f"{where}.coordinates[{p}]"
+        rings = _rings(entry, f"{where}.coordinates" + ("" if kind == "Polygon" else f"[{p}]"),
+                       coordinates)
+        try:
+            shaped = shape({"type": "Polygon", "coordinates": rings})
+        except Exception as exc:  # shapely raises several kinds for malformed coordinates
+            entry.refuse(f"{where}.coordinates", f"not a GeoJSON {kind}: {exc}")
+        if not shaped.is_valid:
+            entry.refuse(at, f"must be a valid Polygon:"
+                             f" {_why(validation.explain_validity(shaped))}")
+        polygons.append([ring[:-1] for ring in rings])
+    return polygons
 
 
 def _why(reason: str) -> str:
@@ -184,20 +190,24 @@ def zone_specs(entry: Entry, place: Place) -> list[ObstacleSpec]:
         if label in seen:
             entry.refuse(where, f"name {label!r} is already used by features[{seen[label]}]")
         seen[label] = i
-        outers = _polygons(entry, f"{where}.geometry", geometry)
+        polygons = _polygons(entry, f"{where}.geometry", geometry)
         floor, ceiling = _heights(entry, f"{where}.properties", props, place)
         active = _times(entry, f"{where}.properties", props, place)
-        for p, outer in enumerate(outers):
-            lon, lat = zip(*outer, strict=True)
-            x, y, _ = to_local(list(lat), list(lon), [place.origin.alt] * len(lat),
-                               place.origin, place.units)
-            polygon = tuple(zip(x.tolist(), y.tolist(), strict=True))
-            at = where if len(outers) == 1 else f"{where}.geometry.coordinates[{p}]"
-            try:
-                prism.check(polygon)
-            except ValueError as exc:
-                entry.refuse(at, f"in the local frame: {exc}")
-            name = entry.name(label if len(outers) == 1 else f"{label}[{p}]")
-            spec = prism_spec(name, polygon, floor, ceiling, entry.margin)
-            specs.append(replace(spec, active=active))
+        try:
+            areas = joined_areas(polygons, place.origin, place.units)
+        except AreaError as exc:
+            entry.refuse(f"{where}.geometry", str(exc))
+        for area in areas:
+            alone = len(areas) == 1
+            at = (where if alone or len(polygons) == 1
+                  else f"{where}.geometry.coordinates[{'+'.join(map(str, area.sources))}]")
+            base = label if alone else f"{label}[{'+'.join(map(str, area.sources))}]"
+            for k, piece in enumerate(area.pieces, 1):
+                try:
+                    prism.check(piece)
+                except ValueError as exc:
+                    entry.refuse(at, f"in the local frame: {exc}")
+                name = entry.name(base if len(area.pieces) == 1 else f"{base}/{k}")
+                spec = prism_spec(name, piece, floor, ceiling, entry.margin)
+                specs.append(replace(spec, active=active))
     return specs
