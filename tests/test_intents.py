@@ -190,3 +190,62 @@ def test_an_intent_needs_an_origin_and_a_start_time(tmp_path: Path, missing: str
     err = refused(intent_scenario(tmp_path, {"volumes": [volume(circle())]}, **{missing: None}))
     assert err.field == missing
     assert "is required by obstacles[0] (type operational_intent)" in err.rule
+
+
+# -- joined volumes: one area per band and window ----------------------------------------
+
+LEFT = [(1000, 500), (1200, 500), (1200, 900), (1000, 900)]
+RIGHT = [(1200, 500), (1400, 500), (1400, 900), (1200, 900)]
+
+
+def _free(s: Any, x: float, y: float, t: float = 100.0) -> bool:
+    return bool(s.world.points_free(np.array([[x, y, 60.0]]), t)[0])
+
+
+def test_volumes_side_by_side_with_one_band_and_window_are_one_prism(tmp_path: Path) -> None:
+    intent = {"volumes": [volume(polygon(LEFT)), volume(circle(3000, -500)),
+                          volume(polygon(RIGHT))]}
+    s = load_scenario(intent_scenario(tmp_path, intent))
+    assert [o.name for o in s.obstacles] == ["i.json#volumes[0]+volumes[2]",
+                                             "i.json#volumes[1]"]
+    prism = s.obstacles[0]
+    assert prism.kind == "prism" and prism.active == (60.0, 150.0)
+    assert prism.dims[0].c == pytest.approx(-10.0) and prism.dims[1].c == pytest.approx(120.0)
+    # the edge the two volumes share is inside the intent, not a wall between two
+    assert not _free(s, 1200.0, 700.0) and not _free(s, 1200.0, 501.0)
+    assert _free(s, 1200.0, 700.0, t=151.0)
+
+
+def test_volumes_of_different_bands_or_windows_or_apart_stay_separate(tmp_path: Path) -> None:
+    later = volume(polygon(RIGHT), start="2026-12-15T09:01:30Z")
+    higher = volume(polygon(RIGHT), high=700.0)
+    apart = volume(polygon([(2000, 500), (2400, 500), (2400, 900)]))
+    for other in (later, higher, apart):
+        s = load_scenario(intent_scenario(tmp_path, {"volumes": [volume(polygon(LEFT)),
+                                                                 other]}))
+        assert [o.name for o in s.obstacles] == ["i.json#volumes[0]", "i.json#volumes[1]"]
+
+
+def test_nominal_and_off_nominal_volumes_alike_are_joined(tmp_path: Path) -> None:
+    intent = {"volumes": [volume(polygon(LEFT))], "off_nominal_volumes": [volume(polygon(RIGHT))]}
+    (o,) = load_scenario(intent_scenario(tmp_path, intent)).obstacles
+    assert o.name == "i.json#volumes[0]+off_nominal_volumes[0]"
+
+
+def test_volumes_cut_at_the_antimeridian_are_one_prism(tmp_path: Path) -> None:
+    def outline(corners: list[tuple[float, float]]) -> dict[str, Any]:
+        return {"outline_polygon": {"vertices": [{"lng": lon, "lat": lat}
+                                                 for lon, lat in corners]}}
+
+    west = outline([(179.97, 59.99), (180.0, 59.99), (180.0, 60.01), (179.97, 60.01)])
+    east = outline([(-180.0, 59.99), (-179.97, 59.99), (-179.97, 60.01), (-180.0, 60.01)])
+    intent = {"volumes": [volume(west, low=0.0, high=200.0), volume(east, low=0.0, high=200.0)]}
+    s = load_scenario(intent_scenario(tmp_path, intent,
+                                      origin={"lat": 60.0, "lon": 180.0, "alt": 0.0},
+                                      start={"x": 0, "y": -3000, "h": 60, "v": 15},
+                                      goal={"x": 0, "y": 3000, "h": 60},
+                                      space={"length": 6000, "width": 4000, "height": 150}))
+    (o,) = s.obstacles
+    assert o.name == "i.json#volumes[0]+volumes[1]"
+    assert not _free(s, 0.0, 0.0) and not _free(s, 0.0, -1000.0)
+    assert not _free(s, -1000.0, 0.0) and not _free(s, 1000.0, 0.0)

@@ -297,3 +297,166 @@ def test_a_start_inside_a_zone_names_the_zone_and_its_entry(tmp_path: Path) -> N
                                                                  (100, 100)]), name="home"))))
     assert err.field == "start"
     assert "'z.geojson#home' (obstacles[0])" in err.rule
+
+
+# -- joined areas: one feature is one area, the antimeridian no edge ----------------------
+
+#: on the antimeridian, where the tester's zone lay
+DATELINE = {"lat": 60.0, "lon": 180.0, "alt": 0.0}
+#: a zone 0.06 degrees wide (3.3 km) and 0.02 high (2.2 km) centred on 180 degrees,
+#: cut there into two polygons as RFC 7946 (section 3.1.9) asks
+WEST = [[179.97, 59.99], [180.0, 59.99], [180.0, 60.01], [179.97, 60.01], [179.97, 59.99]]
+EAST = [[-180.0, 59.99], [-179.97, 59.99], [-179.97, 60.01], [-180.0, 60.01],
+        [-180.0, 59.99]]
+
+
+def multi(*polygons: list[list[list[float]]]) -> dict[str, Any]:
+    return {"type": "MultiPolygon", "coordinates": [list(p) for p in polygons]}
+
+
+def dateline(tmp_path: Path, geometry: dict[str, Any], **top: Any) -> Path:
+    """A flight due north along 180 degrees (x = 0), through the middle of the zone,
+    with no margin: the seam between the halves lies on its straight line."""
+    return scenario(tmp_path, collection(feature(geometry, name="nfz")), origin=DATELINE,
+                    safety={"margin": 0}, start={"x": 0, "y": -3000, "h": 60, "v": 15},
+                    goal={"x": 0, "y": 3000, "h": 60},
+                    space={"length": 6000, "width": 4000, "height": 150},
+                    grid={"nx": 20, "ny": 10, "nh": 3, "nt": 150, "horizon": 900, "depth": 2},
+                    **top)
+
+
+def unwrapped_area(*polygons: list[list[list[float]]]) -> Any:
+    """The zone in longitude and latitude with longitudes taken to [0, 360): shapely's
+    area of it, one polygon across 180 degrees."""
+    import shapely
+
+    return shapely.union_all([shapely.Polygon([(lon % 360.0, lat) for lon, lat in ring[0]],
+                                              [[(lo % 360.0, la) for lo, la in r]
+                                               for r in ring[1:]]) for ring in polygons])
+
+
+def seam_free(s: Any, x: float, y: float, h: float = 60.0) -> bool:
+    return bool(s.world.points_free(np.array([[x, y, h]]), 0.0)[0])
+
+
+def test_a_zone_cut_at_the_antimeridian_is_one_prism_with_no_seam(tmp_path: Path) -> None:
+    s = load_scenario(dateline(tmp_path, multi([WEST], [EAST])))
+    (o,) = s.obstacles  # one prism over both halves, not one per half
+    assert o.name == "z.geojson#nfz"
+    # the seam (x = 0, 180 degrees) runs through the zone's inside, not along two walls
+    assert not seam_free(s, 0.0, 0.0) and not seam_free(s, 0.0, 1000.0)
+    assert not seam_free(s, -800.0, 0.0) and not seam_free(s, 800.0, 0.0)
+    assert seam_free(s, 0.0, 1200.0)  # north of the zone
+    # its outline: the halves' outer corners (and the two seam ends), no wall at x = 0
+    xs = np.array(o.polygon)[:, 0]
+    assert xs.min() == pytest.approx(-1674.5, abs=0.1) and xs.max() == pytest.approx(1674.5,
+                                                                                     abs=0.1)
+
+
+def test_the_planned_path_never_enters_the_zone_cut_at_the_antimeridian(tmp_path: Path
+                                                                       ) -> None:
+    import shapely
+
+    from traj4d import plan
+    from traj4d.geography import to_geodetic
+
+    s = load_scenario(dateline(tmp_path, multi([WEST], [EAST])))
+    result = plan(s, refine=False, time_limit=120)  # the search's path: the one at fault
+    assert result.status == "ok", result.message
+    traj = result.coarse
+    t = np.linspace(traj.t[0], traj.t[-1], 20001)
+    x, y, h = (np.interp(t, traj.t, c) for c in (traj.x, traj.y, traj.h))
+    lat, lon, _ = to_geodetic(x, y, h, s.origin, s.units)
+    inside = shapely.contains_xy(unwrapped_area([WEST], [EAST]), np.mod(lon, 360.0), lat)
+    assert not inside.any(), f"{inside.sum()} of {t.size} instants inside the zone"
+    assert result.metrics["coarse"]["clearance"] > 1.0
+
+
+def test_halves_with_different_seam_vertices_or_a_hair_apart_are_joined(tmp_path: Path
+                                                                       ) -> None:
+    # the east half is taller and has a vertex on the seam that the west half lacks
+    east = [[-180.0, 59.98], [-179.97, 59.98], [-179.97, 60.02], [-180.0, 60.02],
+            [-180.0, 60.0], [-180.0, 59.98]]
+    s = load_scenario(dateline(tmp_path, multi([WEST], [east])))
+    (o,) = s.obstacles
+    for y in (-1000.0, 0.0, 1000.0, 1500.0):
+        assert not seam_free(s, 0.0, y), y
+    # the west half's cut written 2e-10 degrees short of 180 (about 0.01 mm): snapped
+    west = [[lon - 2e-10 if lon == 180.0 else lon, lat] for lon, lat in WEST]
+    s = load_scenario(dateline(tmp_path, multi([west], [EAST])))
+    (o,) = s.obstacles
+    assert not seam_free(s, 0.0, 0.0) and not seam_free(s, -1e-6, 0.0)
+
+
+def test_polygons_sharing_an_edge_are_one_prism_and_disjoint_ones_stay_two(tmp_path: Path
+                                                                          ) -> None:
+    left = [(1000, 500), (1200, 500), (1200, 900), (1000, 900)]
+    right = [(1200, 500), (1400, 500), (1400, 900), (1200, 900)]
+    # shapely calls such a MultiPolygon invalid (its parts share an edge): it is one area
+    shared = multi([ring(left)], [ring(right)])
+    s = load_scenario(scenario(tmp_path, collection(feature(shared, name="pair"))))
+    (o,) = s.obstacles
+    assert o.name == "z.geojson#pair"
+    assert not seam_free(s, 1200.0, 700.0)
+    apart = multi([ring(SQUARE)], [ring(TRIANGLE)])
+    s = load_scenario(scenario(tmp_path, collection(feature(apart, name="pair"))))
+    assert [o.name for o in s.obstacles] == ["z.geojson#pair[0]", "z.geojson#pair[1]"]
+
+
+def test_polygons_touching_at_a_point_stay_two_prisms(tmp_path: Path) -> None:
+    low = [(1000, 500), (1200, 500), (1200, 700), (1000, 700)]
+    high = [(1200, 700), (1400, 700), (1400, 900), (1200, 900)]
+    s = load_scenario(scenario(tmp_path, collection(feature(multi([ring(low)], [ring(high)]),
+                                                            name="pair"))))
+    a, b = s.obstacles
+    assert (a.name, b.name) == ("z.geojson#pair[0]", "z.geojson#pair[1]")
+    # the corner both touch is in neither inside (their union has no inside there)
+    corner = to_local_xy(geodetic(1200, 700))
+    assert seam_free(s, *corner)
+    assert not seam_free(s, 1100.0, 600.0) and not seam_free(s, 1300.0, 800.0)
+
+
+def to_local_xy(lon_lat: list[float]) -> tuple[float, float]:
+    """Where a position of the file lands in the local frame (as the reader places it)."""
+    from traj4d.geography import Origin, to_local
+
+    x, y, _ = to_local(lon_lat[1], lon_lat[0], ORIGIN["alt"], Origin(**ORIGIN))
+    return x, y
+
+
+def test_a_zone_with_a_hole_is_overlapping_prisms_that_leave_the_hole_free(tmp_path: Path
+                                                                          ) -> None:
+    outer = [(1000, 500), (2000, 500), (2000, 1500), (1000, 1500)]
+    hole = [(1400, 900), (1600, 900), (1600, 1100), (1400, 1100)]
+    yard = {"type": "Polygon", "coordinates": [ring(outer), ring(hole[::-1])]}
+    s = load_scenario(scenario(tmp_path, collection(feature(yard, name="yard"))))
+    assert [o.name for o in s.obstacles] == ["z.geojson#yard/1", "z.geojson#yard/2"]
+    assert seam_free(s, 1500.0, 1000.0) and seam_free(s, 1401.0, 1099.0)
+    # the ring around it is inside everywhere, on the lines the pieces were cut along too
+    # (x = 1450 and 1550: the hole's middle plus and minus a quarter of its width)
+    for x, y in ((1200, 1000), (1800, 1000), (1500, 700), (1500, 1300), (1450, 700),
+                 (1550, 700), (1450, 1300), (1550, 1300), (1399, 1000), (1601, 1000)):
+        assert not seam_free(s, float(x), float(y)), (x, y)
+
+
+def test_two_halves_closing_into_a_ring_are_joined_around_the_hole(tmp_path: Path) -> None:
+    west = [(1000, 500), (1500, 500), (1500, 900), (1200, 900), (1200, 1100), (1500, 1100),
+            (1500, 1500), (1000, 1500)]
+    east = [(3000 - x, y) for x, y in west]  # its mirror about x = 1500
+    s = load_scenario(scenario(tmp_path, collection(feature(multi([ring(west)],
+                                                                  [ring(east[::-1])]),
+                                                            name="ring"))))
+    assert all(o.name.startswith("z.geojson#ring/") for o in s.obstacles)
+    assert seam_free(s, 1500.0, 1000.0)  # the courtyard the two C shapes enclose
+    for y in (600.0, 700.0, 1300.0, 1400.0):  # the seams at x = 1500
+        assert not seam_free(s, 1500.0, y), y
+
+
+def test_a_zone_alone_is_placed_exactly_as_its_vertices_project(tmp_path: Path) -> None:
+    from traj4d.geography import Origin, to_local
+
+    doc = collection(feature(polygon()))
+    (o,) = load_scenario(scenario(tmp_path, doc)).obstacles
+    lon, lat = np.array(doc["features"][0]["geometry"]["coordinates"][0][:-1]).T
+    x, y, _ = to_local(lat, lon, np.full(lat.shape, ORIGIN["alt"]), Origin(**ORIGIN))
+    np.testing.assert_array_equal(np.array(o.polygon), np.column_stack([x, y]))
