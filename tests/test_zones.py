@@ -460,3 +460,13 @@ def test_a_zone_alone_is_placed_exactly_as_its_vertices_project(tmp_path: Path) 
     lon, lat = np.array(doc["features"][0]["geometry"]["coordinates"][0][:-1]).T
     x, y, _ = to_local(lat, lon, np.full(lat.shape, ORIGIN["alt"]), Origin(**ORIGIN))
     np.testing.assert_array_equal(np.array(o.polygon), np.column_stack([x, y]))
+
+
+def test_an_area_of_too_many_pieces_is_refused_naming_the_feature(tmp_path: Path) -> None:
+    outer = [(1000, 500), (2800, 500), (2800, 1500), (1000, 1500)]
+    # 70 holes side by side: one cut opens one hole, so 71 pieces
+    holes = [ring([(x, 900), (x, 1000), (x + 10, 1000), (x + 10, 900)])
+             for x in range(1010, 2760, 25)]
+    sieve = {"type": "Polygon", "coordinates": [ring(outer), *holes]}
+    err = refused(scenario(tmp_path, collection(feature(sieve))))
+    assert err.rule.startswith("z.geojson: features[0].geometry: has too many holes"), err.rule

@@ -54,7 +54,12 @@ Point = tuple[float, float]
 
 
 class AreaError(ValueError):
-    """Parts that cannot be made into prisms; the text is the rule broken."""
+    """Parts that cannot be made into prisms; the text is the rule broken, ``part``
+    the index of the part it concerns (the first of the area's)."""
+
+    def __init__(self, rule: str, part: int) -> None:
+        super().__init__(rule)
+        self.part = part
 
 
 @dataclass(frozen=True, slots=True)
@@ -82,40 +87,50 @@ def _project(ring: Ring, origin: Origin, units: str) -> list[Point]:
     return list(zip(x.tolist(), y.tolist(), strict=True))
 
 
-def _groups(polygons: list[Any]) -> list[list[int]]:
-    """Indices of the parts within :data:`JOIN_TOLERANCE` of each other, transitively;
-    each group ascending, the groups by their first index."""
+def _neighbours(polygons: list[Any]) -> list[list[int]]:
+    """For each part, the other parts within :data:`JOIN_TOLERANCE` of it, ascending."""
     import shapely
 
-    parent = list(range(len(polygons)))
-
-    def root(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
+    near: list[set[int]] = [set() for _ in polygons]
     pairs = shapely.STRtree(polygons).query(polygons, predicate="dwithin",
                                             distance=JOIN_TOLERANCE)
     for i, j in zip(*pairs.tolist(), strict=True):
-        a, b = root(i), root(j)
-        if a != b:
-            parent[max(a, b)] = min(a, b)
-    groups: dict[int, list[int]] = {}
-    for i in range(len(polygons)):
-        groups.setdefault(root(i), []).append(i)
-    return sorted(groups.values())
+        if i != j:
+            near[i].add(j)
+            near[j].add(i)
+    return [sorted(n) for n in near]
 
 
-def _snapped(polygons: list[Any]) -> list[Any]:
-    """The group's parts snapped onto each other (step 2), in order, twice: the second
-    round inserts into the earlier parts the vertices the later ones moved to."""
+def _groups(near: list[list[int]]) -> list[list[int]]:
+    """The parts joined through neighbours, transitively: each group ascending, the
+    groups by their first part."""
+    group = [-1] * len(near)
+    groups: list[list[int]] = []
+    for first in range(len(near)):
+        if group[first] >= 0:
+            continue
+        members, stack = [], [first]
+        group[first] = len(groups)
+        while stack:
+            i = stack.pop()
+            members.append(i)
+            for j in near[i]:
+                if group[j] < 0:
+                    group[j] = len(groups)
+                    stack.append(j)
+        groups.append(sorted(members))
+    return groups
+
+
+def _snapped(polygons: dict[int, Any], near: list[list[int]]) -> dict[int, Any]:
+    """A group's parts snapped onto their neighbours (step 2), in order, twice: the
+    second round inserts into the earlier parts the vertices the later ones moved to."""
     import shapely
 
-    out = list(polygons)
+    out = dict(polygons)
     for _ in range(2):
-        for i in range(len(out)):
-            others = shapely.GeometryCollection(out[:i] + out[i + 1:])
+        for i in out:
+            others = shapely.GeometryCollection([out[j] for j in near[i]])
             out[i] = shapely.snap(out[i], others, JOIN_TOLERANCE)
     return out
 
@@ -139,15 +154,16 @@ def _polygons_of(geometry: Any) -> list[Any]:
             if g.geom_type == "Polygon" and g.area > 0.0]
 
 
-def simple_pieces(polygon: Any) -> list[Any]:
+def simple_pieces(polygon: Any, part: int = 0) -> list[Any]:
     """Simple (hole-free) polygons whose open insides together are ``polygon``'s.
 
     Each round takes the piece's widest hole (``x0 <= x <= x1``) and cuts the piece
     into the part left of ``c + w`` and the part right of ``c - w`` (``c`` the hole's
     middle, ``w`` a quarter of its width): both lines cross the hole, which opens it
-    in both parts, and the parts overlap in a strip ``2 w`` wide, so no point of the
-    piece's inside lies on the border of both. A part holds no hole the piece did
-    not, so every round removes one. :class:`AreaError` beyond :data:`MAX_PIECES`.
+    in both parts, and the parts overlap in a strip ``2 w`` wide, so every point of
+    the piece's inside is inside one part or the other (none lies only on their
+    borders). A part holds no hole the piece did not, so every round removes one.
+    :class:`AreaError` (about ``part``) beyond :data:`MAX_PIECES`.
     """
     import shapely
 
@@ -168,7 +184,7 @@ def simple_pieces(polygon: Any) -> list[Any]:
         todo = _polygons_of(left) + _polygons_of(right) + todo
         if len(done) + len(todo) > MAX_PIECES:
             raise AreaError(f"has too many holes: it would be more than {MAX_PIECES}"
-                            " prisms; split the zone")
+                            " prisms; split the area", part)
     return done
 
 
@@ -177,7 +193,7 @@ def _piece_points(polygon: Any) -> tuple[Point, ...]:
 
 
 def _area(sources: tuple[int, ...], polygon: Any) -> Area:
-    return Area(sources, tuple(_piece_points(p) for p in simple_pieces(polygon)))
+    return Area(sources, tuple(_piece_points(p) for p in simple_pieces(polygon, sources[0])))
 
 
 def joined_areas(parts: Sequence[Sequence[Ring]], origin: Origin, units: str) -> list[Area]:
@@ -188,8 +204,9 @@ def joined_areas(parts: Sequence[Sequence[Ring]], origin: Origin, units: str) ->
 
     rings = [[[(unwrapped(lon, origin.lon), lat) for lon, lat in r] for r in p] for p in parts]
     lonlat = [shapely.Polygon(p[0], p[1:]) for p in rings]
+    near = _neighbours(lonlat)
     areas: list[Area] = []
-    for group in _groups(lonlat):
+    for group in _groups(near):
         if len(group) == 1:
             (i,) = group
             if len(rings[i]) == 1:  # alone and simple: as written
@@ -197,16 +214,15 @@ def joined_areas(parts: Sequence[Sequence[Ring]], origin: Origin, units: str) ->
             else:
                 areas.append(_area((i,), _local_polygon(rings[i], origin, units)))
             continue
-        local = [_local_polygon(_rings_of(p), origin, units)
-                 for p in _snapped([lonlat[i] for i in group])]
-        for i, p in zip(group, local, strict=True):
+        snapped = _snapped({i: lonlat[i] for i in group}, near)
+        local = {i: _local_polygon(_rings_of(p), origin, units) for i, p in snapped.items()}
+        for i, p in local.items():
             if not p.is_valid:
-                raise AreaError(f"part {i} is not a valid polygon in the local frame once"
-                                f" joined: {shapely.is_valid_reason(p)}")
-        for polygon in _polygons_of(shapely.union_all(local)):
-            sources = tuple(i for i, p in zip(group, local, strict=True)
+                raise AreaError(f"is not a valid polygon in the local frame once snapped to"
+                                f" its neighbours: {shapely.is_valid_reason(p)}", i)
+        for polygon in _polygons_of(shapely.union_all(list(local.values()))):
+            sources = tuple(i for i, p in local.items()
                             if polygon.relate_pattern(p, "2********"))  # insides overlap
             areas.append(_area(sources, polygon))
     areas.sort(key=lambda a: a.sources)
     return areas
-

@@ -182,7 +182,7 @@ def _joined(entry: Entry, outlines: list[tuple[int, _Outline]], place: Place
     try:
         areas = joined_areas([[o.vertices] for _, o in outlines], place.origin, place.units)
     except AreaError as exc:
-        entry.refuse(f"{outlines[0][1].where}.volume.outline_polygon", str(exc))
+        entry.refuse(f"{outlines[exc.part][1].where}.volume.outline_polygon", str(exc))
     out = []
     for area in areas:
         first, outline = outlines[area.sources[0]]

@@ -196,7 +196,8 @@ def zone_specs(entry: Entry, place: Place) -> list[ObstacleSpec]:
         try:
             areas = joined_areas(polygons, place.origin, place.units)
         except AreaError as exc:
-            entry.refuse(f"{where}.geometry", str(exc))
+            entry.refuse(f"{where}.geometry" if len(polygons) == 1
+                         else f"{where}.geometry.coordinates[{exc.part}]", str(exc))
         for area in areas:
             alone = len(areas) == 1
             at = (where if alone or len(polygons) == 1
