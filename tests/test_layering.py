@@ -55,8 +55,10 @@ DESIGN_EXTERNAL = {
     "pymap3d": {"traj4d.geography"},
     "fastkml": {"traj4d.export.**"},
     "uas_standards": {"traj4d.export.**", "traj4d.scenario.intents"},
-    # planar geometry: the prism's footprint, the F3548 outlines, reading GeoJSON zones
-    "shapely": {"traj4d.geometry.**", "traj4d.export.**", "traj4d.scenario.zones"},
+    # planar geometry: the prism's footprint, the F3548 outlines, reading GeoJSON zones,
+    # joining the parts of a zone or an intent into whole areas
+    "shapely": {"traj4d.geometry.**", "traj4d.export.**", "traj4d.scenario.zones",
+                "traj4d.scenario.areas"},
 }
 
 HEAVY = ("numpy", "casadi", "matplotlib", "fcl", "trimesh", "pydantic", "yaml", "pymap3d",
