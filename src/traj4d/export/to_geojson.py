@@ -68,9 +68,9 @@ def cut_at_antimeridian(rows: list[Row]) -> list[list[Row]]:
         points.append((b, rows[i + 1]))
     along = [a == b and (a - 180.0) % 360.0 == 0.0  # a stretch on the meridian itself
              for (a, _), (b, _) in zip(points, points[1:], strict=False)]
-    off = [_cell(0.5 * (a[0] + b[0])) for a, b, on in zip(points, points[1:], along,
-                                                          strict=False) if not on]
-    side = off[0] if off else _cell(u[0])
+    first = next((k for k, on in enumerate(along) if not on), None)
+    side = _cell(u[0]) if first is None else _cell(0.5 * (points[first][0]
+                                                         + points[first + 1][0]))
     cells = []
     for k, on in enumerate(along):  # a stretch on the meridian: the side before it
         if not on:

@@ -203,8 +203,8 @@ def joined_areas(parts: Sequence[Sequence[Ring]], origin: Origin, units: str) ->
     import shapely
 
     rings = [[[(unwrapped(lon, origin.lon), lat) for lon, lat in r] for r in p] for p in parts]
-    lonlat = [shapely.Polygon(p[0], p[1:]) for p in rings]
-    near = _neighbours(lonlat)
+    lonlat = [shapely.Polygon(p[0], p[1:]) for p in rings] if len(rings) > 1 else []
+    near = _neighbours(lonlat) if lonlat else [[] for _ in rings]
     areas: list[Area] = []
     for group in _groups(near):
         if len(group) == 1:
