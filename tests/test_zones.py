@@ -470,3 +470,16 @@ def test_an_area_of_too_many_pieces_is_refused_naming_the_feature(tmp_path: Path
     sieve = {"type": "Polygon", "coordinates": [ring(outer), *holes]}
     err = refused(scenario(tmp_path, collection(feature(sieve))))
     assert err.rule.startswith("z.geojson: features[0].geometry: has too many holes"), err.rule
+
+
+def test_a_polygon_written_across_the_antimeridian_is_read_the_short_way(tmp_path: Path
+                                                                        ) -> None:
+    across = {"type": "Polygon", "coordinates": [[[179.97, 59.99], [-179.97, 59.99],
+                                                  [-179.97, 60.01], [179.97, 60.01],
+                                                  [179.97, 59.99]]]}
+    s = load_scenario(dateline(tmp_path, across))
+    (o,) = s.obstacles
+    assert not seam_free(s, 0.0, 0.0)
+    xs = np.array(o.polygon)[:, 0]
+    assert xs.min() == pytest.approx(-1674.5, abs=0.1) and xs.max() == pytest.approx(1674.5,
+                                                                                     abs=0.1)
