@@ -10,8 +10,8 @@ not one prism each. :func:`joined_areas` does that, in four steps:
    180 degrees of the origin's (:func:`unwrapped`), so a ring around the
    antimeridian is continuous around the origin's meridian and the two halves of
    a cut zone share their cut edge exactly (180 and -180 become one number).
-2. **Snap.** Parts within :data:`JOIN_TOLERANCE` degrees of each other are one
-   group; in a group, each part's vertices within that tolerance of another
+2. **Snap.** Parts within :data:`JOIN_TOLERANCE` degrees of each other (and, in
+   turn, of those) are one group; in a group, each part's vertices within that tolerance of another
    part's vertices move onto them and the other part's vertices within it of an
    edge are inserted into that edge (``shapely.snap``, both ways), so a hair of a
    gap in the file's numbers closes and edges that meet share their vertices.

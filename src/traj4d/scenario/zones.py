@@ -199,15 +199,19 @@ def zone_specs(entry: Entry, place: Place) -> list[ObstacleSpec]:
             entry.refuse(f"{where}.geometry" if len(polygons) == 1
                          else f"{where}.geometry.coordinates[{exc.part}]", str(exc))
         for area in areas:
-            alone = len(areas) == 1
-            at = (where if alone or len(polygons) == 1
-                  else f"{where}.geometry.coordinates[{'+'.join(map(str, area.sources))}]")
-            base = label if alone else f"{label}[{'+'.join(map(str, area.sources))}]"
+            joined = "+".join(map(str, area.sources))
+            if len(polygons) == 1:
+                at, what = where, ""
+            elif len(area.sources) == 1:
+                at, what = f"{where}.geometry.coordinates[{joined}]", ""
+            else:
+                at, what = f"{where}.geometry", f"polygons {joined} joined, "
+            base = label if len(areas) == 1 else f"{label}[{joined}]"
             for k, piece in enumerate(area.pieces, 1):
                 try:
                     prism.check(piece)
                 except ValueError as exc:
-                    entry.refuse(at, f"in the local frame: {exc}")
+                    entry.refuse(at, f"{what}in the local frame: {exc}")
                 name = entry.name(base if len(area.pieces) == 1 else f"{base}/{k}")
                 spec = prism_spec(name, piece, floor, ceiling, entry.margin)
                 specs.append(replace(spec, active=active))
