@@ -26,6 +26,10 @@ diagonal between them, so its grid runs at 45 degrees to the streets: with
 grid's points lie on lines every ``PITCH / 8`` ft across each street. The city
 extends ``START_AT`` blocks beyond start and goal so that the whole corridor is
 downtown. The vehicle is a small multirotor (45 degree turns per step, 0.3 g).
+It keeps ``MARGIN`` (30 ft, about 10 m) from every building, the order of a
+small UAS's horizontal navigation error plus a gust's drift: a street's free
+band is then at least ``STREET - 2 MARGIN`` = 30 ft wide (plus the buildings'
+setbacks), and a grid line runs along each street's centre line.
 """
 
 from __future__ import annotations
@@ -49,6 +53,9 @@ CEILING = 400.0  # ft: the space's height
 ALTITUDE = 50.0  # ft: start and goal
 BASE = -10.0  # ft: buildings stand from below the ground, so no path slides under one
 CORRIDOR = 60  # ny: grid lines across the corridor (the grid spacing is PITCH / (4 sqrt 2))
+#: ft kept from every building (about 10 m: a small UAS's horizontal navigation error
+#: plus a gust's drift); a street leaves STREET - 2 MARGIN ft (and the setbacks) to fly in
+MARGIN = 30.0
 
 #: file -> (footprint along x, along y, height) at scale 1 (scripts/make_meshes.py)
 MESHES = {
@@ -82,6 +89,7 @@ space: {{length: {length}, width: {width}, height: {ceil:g}}}
 grid: {{nx: {nx}, ny: {ny}, nh: 16, nt: 800, horizon: 400, depth: 3}}
 cost: {{kd: 0.5, kt: 0.5}}
 search: {{weight: 2}}
+safety: {{margin: {margin:g}}}          # ft from every building: navigation error and gusts
 obstacles:
 """
 
@@ -205,7 +213,7 @@ def city_yaml(seed: int = SEED) -> str:
     width = length / nx * CORRIDOR
     meshes = sum(b["type"] == "mesh" for b in found)
     head = HEADER.format(n=len(found), meshes=meshes, b=BLOCKS, seed=seed, alt=ALTITUDE,
-                         ceil=CEILING, sx=start, gx=goal, length=f"{length:.6f}",
+                         ceil=CEILING, margin=MARGIN, sx=start, gx=goal, length=f"{length:.6f}",
                          width=f"{width:.6f}", nx=nx, ny=CORRIDOR)
     return head + "\n".join(flow(b) for b in found) + "\n"
 

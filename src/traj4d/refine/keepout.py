@@ -45,6 +45,7 @@ import numpy as np
 from ..geometry.motion import ObstacleSpec
 from ..geometry.world import World
 from ..trajectory import Trajectory
+from .corridor import add_trust_region, segments_that_can_bind, shape_box, trust_centres
 from .shapes import Shape, shapes_of
 
 if TYPE_CHECKING:
@@ -67,7 +68,9 @@ def add_separating_planes(nlp: RefineNLP, paths: tuple[Trajectory, ...]) -> int:
     """Add the planes of every obstacle to ``nlp``'s problem; return the pair count.
 
     ``paths``: the warm start's path first, then more paths whose neighbourhoods
-    also get planes (their nodes resampled uniformly in time).
+    also get planes (their nodes resampled uniformly in time; with a trust region
+    only the warm start's counts, as it alone bounds where the nodes go). Sets
+    ``nlp.trust_radius``: the trust region's radius in length units, or None.
     """
     opti, N, P = nlp.opti, nlp.N, nlp.P
     options = nlp.options
@@ -77,7 +80,6 @@ def add_separating_planes(nlp: RefineNLP, paths: tuple[Trajectory, ...]) -> int:
         q.position_at(times) for q, times in zip(paths[1:], times_of[1:], strict=True)
     ]
     scaled = (nlp.warm.points - nlp.start) / nlp.L  # the warm start's nodes
-    horizon = nlp.scenario.grid.horizon
     shapes = [(spec, shape) for spec in nlp.scenario.obstacles
               for shape in shapes_of(spec, nlp.start, nlp.L)]
 
@@ -94,17 +96,26 @@ def add_separating_planes(nlp: RefineNLP, paths: tuple[Trajectory, ...]) -> int:
                 out.append((spec, shape, ks))
         return out
 
-    # a crowded world (a city) narrows the neighbourhood until the pairs fit the budget:
-    # the verifier then says whether the narrower planes were enough
-    neighbourhood = options.neighbourhood
-    selected = select(neighbourhood)
-    total = sum(ks.size for _, _, ks in selected)
-    for _ in range(NARROWINGS):
-        if total <= options.max_pairs or neighbourhood is None:
-            break
-        neighbourhood /= 2
+    if options.trust_radius is not None:
+        # a trust region: the pairs that can bind inside it, exactly (:mod:`.corridor`)
+        centres = trust_centres(nlp)
+        radius, selected = _select_in_trust(nlp, shapes, centres, warm_times)
+        total = sum(ks.size for _, _, ks in selected)
+        add_trust_region(nlp, centres, radius)
+        nlp.trust_radius = radius * nlp.L
+    else:
+        nlp.trust_radius = None
+        # a crowded world (a city) narrows the neighbourhood until the pairs fit the
+        # budget: the verifier then says whether the narrower planes were enough
+        neighbourhood = options.neighbourhood
         selected = select(neighbourhood)
         total = sum(ks.size for _, _, ks in selected)
+        for _ in range(NARROWINGS):
+            if total <= options.max_pairs or neighbourhood is None:
+                break
+            neighbourhood /= 2
+            selected = select(neighbourhood)
+            total = sum(ks.size for _, _, ks in selected)
     if total > options.max_pairs:  # before CasADi is asked for it: memory grows with pairs
         raise PairBudgetError(total, options.max_pairs)
     pairs = 0
@@ -115,9 +126,7 @@ def add_separating_planes(nlp: RefineNLP, paths: tuple[Trajectory, ...]) -> int:
             ks = ks[~cross]
             if ks.size == 0:
                 continue
-        speed = shape.top_speed(horizon)
-        # the obstacle's safety margin, plus the solver's own buffer (grown on retries)
-        margin = spec.margin + options.margin + speed * options.moving_margin_time
+        margin = _plane_margin(nlp, spec, shape)
         K = ks.size
         n = opti.variable(3, K)
         b = opti.variable(1, K)
@@ -148,6 +157,66 @@ def add_separating_planes(nlp: RefineNLP, paths: tuple[Trajectory, ...]) -> int:
                 opti.subject_to(term <= b)
         pairs += K
     return pairs
+
+
+def _plane_margin(nlp: RefineNLP, spec: ObstacleSpec, shape: Shape) -> float:
+    """The distance a plane keeps the path's nodes from the obstacle: its safety margin,
+    plus the solver's own buffer (grown on retries) and a moving obstacle's allowance."""
+    options = nlp.options
+    speed = shape.top_speed(nlp.scenario.grid.horizon)
+    return spec.margin + options.margin + speed * options.moving_margin_time
+
+
+def _select_in_trust(nlp: RefineNLP, shapes: list[tuple[ObstacleSpec, Shape]],
+                     centres: np.ndarray, warm_times: np.ndarray
+                     ) -> tuple[float, list[tuple[ObstacleSpec, Shape, np.ndarray]]]:
+    """The scaled trust radius and, for it, every (obstacle, segments) pair whose plane can
+    bind (a fixed obstacle within the radius plus its margin of a warm segment; a moving
+    one with every segment), each narrowed to its time window. The radius starts at
+    ``NlpOptions.trust_radius`` and is halved (at most ``NARROWINGS`` times) until the
+    pairs fit ``max_pairs``."""
+    options = nlp.options
+    N = nlp.N
+    every = np.arange(N)
+    a, d = centres[:-1], np.diff(centres, axis=0)
+    dd = np.einsum("ij,ij->i", d, d)
+    near: list[tuple[ObstacleSpec, Shape, float, float, np.ndarray | None]] = []
+    radius = float(options.trust_radius)
+    widest = radius + max((_plane_margin(nlp, sp, sh) for sp, sh in shapes), default=0.0) / nlp.L
+    for spec, shape in shapes:
+        m_hat = _plane_margin(nlp, spec, shape) / nlp.L
+        if not spec.is_fixed:
+            near.append((spec, shape, m_hat, 0.0, None))
+            continue
+        # the bounding sphere holds the shape: a cheap first cut, as sound as the box
+        c, r = shape.bounding_sphere(warm_times[:1])
+        cs = (c[0] - nlp.start) / nlp.L
+        s = np.clip(np.einsum("ij,ij->i", cs - a, d) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
+        gap = float(np.min(np.linalg.norm(a + s[:, None] * d - cs, axis=1))) - r / nlp.L
+        if gap <= widest:
+            near.append((spec, shape, m_hat, gap, shape_box(shape)))
+
+    def select(rad: float) -> list[tuple[ObstacleSpec, Shape, np.ndarray]]:
+        out = []
+        for spec, shape, m_hat, gap, box in near:
+            if box is None:
+                ks = every
+            elif gap > rad + m_hat:
+                continue
+            else:
+                ks = segments_that_can_bind(box, centres, rad + m_hat)
+            ks = in_window(spec, warm_times, ks, options.index_window)
+            if ks.size:
+                out.append((spec, shape, ks))
+        return out
+
+    selected = select(radius)
+    for _ in range(NARROWINGS):
+        if sum(ks.size for _, _, ks in selected) <= options.max_pairs:
+            break
+        radius /= 2
+        selected = select(radius)
+    return radius, selected
 
 
 def select_segments(shape: Shape, p: np.ndarray, warm_times: np.ndarray, moving: bool,

@@ -73,6 +73,9 @@ class NlpOptions:
     fraction of ``nodes``; ``neighbourhood=None`` pairs every segment with every
     obstacle. ``max_pairs``: the most (segment, obstacle) pairs one NLP may hold
     (CasADi's memory grows with them; a city needs this bound, PairBudgetError).
+    ``trust_radius`` (a fraction of the reference length, or None): keep each node
+    within it of its warm-start node and pair exactly the obstacles that can bind
+    there (:mod:`.corridor`), instead of the neighbourhood.
     """
 
     nodes: int = 50
@@ -82,6 +85,7 @@ class NlpOptions:
     neighbourhood: float | None = 0.08
     index_window: float = 0.1
     max_pairs: int = 4000
+    trust_radius: float | None = None
     max_iter: int = 400
     max_cpu_time: float = 10.0
     tol: float = 1e-8

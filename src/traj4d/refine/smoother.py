@@ -23,10 +23,19 @@ from ..options import Stopwatch
 from ..scenario import Scenario
 from ..trajectory import Trajectory
 from .keepout import PairBudgetError
-from .nlp import NlpOptions, NlpSolution, solve_nlp
+from .corridor import trust_centres
+from .nlp import NlpOptions, NlpSolution, RefineNLP
 from .pieces import node_count, samples_from_nodes
 
 STATUSES = ("ok", "refine_failed")
+
+
+#: the share of the time left that one attempt's IPOPT may use: the rest is for its
+#: build and verification and for the attempts after it
+ATTEMPT_SHARE = 0.5
+
+#: IPOPT's time cap when nothing bounds the refinement (its own default)
+UNBOUNDED_SECONDS = 1e6
 
 
 @dataclass(frozen=True, slots=True)
@@ -36,12 +45,25 @@ class RefineOptions:
     ``nodes``: NLP intervals of the first attempt (``None``: about one per 2 s
     of the coarse flight, clipped to 30..70). ``margin``: obstacle clearance of
     the first attempt in length units (``None``: 5e-5 of the space's largest
-    side). After a failed verification the next attempt starts from that
+    side). ``trust_radius``: each node stays within this fraction of the coarse
+    path's length of its warm-start node, and exactly the obstacles that can bind
+    there get planes (:mod:`.corridor`); halved until the planes number at most
+    ``pairs_per_node`` per node. None: no trust region, the obstacles near the path
+    (a neighbourhood, the verifier catching what it misses).
+
+    A verified solution that presses against its trust region is the warm start
+    of the next attempt (a step: the region moves with it), the cheapest verified
+    one returned. After a failed verification the next attempt starts from that
     solution, pairs obstacles near it as well as near the coarse path and
-    multiplies the margin by ``margin_growth``; the last attempt also pairs every
-    segment with every obstacle and has ``node_growth`` times the nodes. After
-    IPOPT fails the next attempt restarts from the coarse path with every pair and
-    more nodes. ``max_iter``/``max_cpu_time``: IPOPT's caps per attempt.
+    multiplies the margin by ``margin_growth``; the last attempt also has
+    ``node_growth`` times the nodes (and, without a trust region, every pair).
+    After IPOPT fails the next attempt restarts from the coarse path with more
+    nodes (and, without a trust region, every pair).
+
+    Time: each attempt's IPOPT gets ``ATTEMPT_SHARE`` of the time left when it
+    starts (of ``time_limit`` and the plan's stopwatch), so a longer limit gives
+    the refinement more; ``max_cpu_time`` (seconds, or None) caps it further.
+    ``max_iter``: IPOPT's iteration cap per attempt.
     """
 
     nodes: int | None = None
@@ -50,13 +72,21 @@ class RefineOptions:
     margin_growth: float = 4.0
     node_growth: float = 1.5
     max_iter: int = 400
-    max_cpu_time: float = 10.0
+    max_cpu_time: float | None = None
+    trust_radius: float | None = 0.25
+    pairs_per_node: float = 8.0
 
     def __post_init__(self) -> None:
         if self.attempts < 1:
             raise ValueError(f"attempts must be >= 1, got {self.attempts}")
         if self.max_iter < 0:
             raise ValueError(f"max_iter must be >= 0, got {self.max_iter}")
+        if self.max_cpu_time is not None and not self.max_cpu_time > 0:
+            raise ValueError(f"max_cpu_time must be > 0 or None, got {self.max_cpu_time}")
+        if self.trust_radius is not None and not self.trust_radius > 0:
+            raise ValueError(f"trust_radius must be > 0 or None, got {self.trust_radius}")
+        if not self.pairs_per_node > 0:
+            raise ValueError(f"pairs_per_node must be > 0, got {self.pairs_per_node}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -140,31 +170,34 @@ def refine(
     margin0 = opts.margin if opts.margin is not None else 5e-5 * max(sp.length, sp.width,
                                                                      sp.height, 1.0)
     nodes = opts.nodes or _default_nodes(coarse)
+    trust = opts.trust_radius is not None
     nlp_opts = NlpOptions(nodes=nodes, margin=margin0, max_iter=opts.max_iter,
-                          max_cpu_time=opts.max_cpu_time)
+                          trust_radius=opts.trust_radius)
     reasons: list[str] = []
     guess, select_from = coarse, ()
-    best: tuple[Trajectory, int] | None = None  # a verified result costlier than the coarse
+    best: tuple[Trajectory, int] | None = None  # the cheapest verified result so far
     kd, kt = scenario.cost.kd, scenario.cost.kt
     for attempt in range(1, opts.attempts + 1):
         stop = stopwatch.reason() if stopwatch is not None else ""
         if stop:
             reasons.append(stop)
             break
-        if time_limit is not None:
-            left = time_limit - (time.perf_counter() - t_start)
-            if left <= 0:
-                reasons.append("time limit reached")
-                break
-            nlp_opts = replace(nlp_opts, max_cpu_time=min(opts.max_cpu_time, left))
+        budget = attempt_budget(time_limit, t_start, stopwatch, opts.max_cpu_time)
+        if budget <= 0:
+            reasons.append("time limit reached")
+            break
+        nlp_opts = replace(nlp_opts, max_cpu_time=budget)
+        if trust:
+            nlp_opts = replace(nlp_opts, max_pairs=int(opts.pairs_per_node * nlp_opts.nodes))
         try:
-            sol = solve_nlp(scenario, guess, nlp_opts, select_from)
+            nlp = RefineNLP(scenario, guess, nlp_opts, select_from)
         except PairBudgetError as exc:
             reasons.append(f"attempt {attempt}: {exc}")
             if nlp_opts.neighbourhood is None:  # every pair was too many: back to the near ones
                 nlp_opts = replace(nlp_opts, neighbourhood=NlpOptions().neighbourhood)
                 continue
             break
+        sol = nlp.solve()
         stats.update(
             ipopt_status=sol.status,
             iterations=stats["iterations"] + sol.iterations,
@@ -174,16 +207,21 @@ def refine(
             nodes=nlp_opts.nodes,
             pairs=sol.pairs,
         )
+        if nlp.trust_radius is not None:
+            stats["trust_radius"] = nlp.trust_radius
         last = attempt == opts.attempts
         if not sol.success:
             reasons.append(
                 f"attempt {attempt}: IPOPT did not converge ({sol.status}, "
                 f"{sol.iterations} iterations)"
             )
-            # retry from the coarse path with more nodes and every (segment, obstacle) pair
+            if best is not None:  # a step from a verified result: keep that one
+                break
+            # retry from the coarse path with more nodes (and, without a trust region,
+            # every (segment, obstacle) pair)
             guess, select_from = coarse, ()
             nlp_opts = replace(nlp_opts, nodes=int(math.ceil(nlp_opts.nodes * opts.node_growth)),
-                               neighbourhood=None)
+                               neighbourhood=nlp_opts.neighbourhood if trust else None)
             continue
         try:
             traj = _to_trajectory(scenario, sol)
@@ -192,7 +230,13 @@ def refine(
             continue
         check = verify(scenario, traj, kind="refined")
         if check.ok:
-            if traj.cost(kd, kt) <= coarse.cost(kd, kt) or last:
+            cheaper = traj.cost(kd, kt) <= coarse.cost(kd, kt)
+            if cheaper and not last and _presses_on_trust_region(nlp, sol):
+                # the region held the solution back: step on from it, the region with it
+                best = _cheaper((traj, attempt), best, kd, kt)
+                guess, select_from = traj, ()
+                continue
+            if cheaper or last:
                 return _accepted(scenario, coarse, *_cheaper((traj, attempt), best, kd, kt),
                                  stats, reasons)
             # verified but no better than the coarse path: a poor local optimum; keep it
@@ -207,20 +251,48 @@ def refine(
             f"attempt {attempt}: verification failed ({len(check.violations)} "
             f"violations, rules {', '.join(check.rules)}; first: {first})"
         )
-        if last:
+        if last or best is not None:
             break
         # tighten: warm-start from this solution with planes near both it and the coarse
         # path (its nodes may have slid past the obstacles paired with them) and larger
-        # margins; on the last attempt every (segment, obstacle) pair and more nodes
+        # margins; on the last attempt more nodes (and, without a trust region, every
+        # (segment, obstacle) pair)
         guess, select_from = traj, (coarse,)
         nlp_opts = replace(nlp_opts, margin=nlp_opts.margin * opts.margin_growth)
         if attempt + 1 == opts.attempts:
-            nlp_opts = replace(nlp_opts, neighbourhood=None,
-                               nodes=int(math.ceil(nlp_opts.nodes * opts.node_growth)))
+            nlp_opts = replace(nlp_opts, nodes=int(math.ceil(nlp_opts.nodes * opts.node_growth)),
+                               neighbourhood=nlp_opts.neighbourhood if trust else None)
     if best is not None:
         return _accepted(scenario, coarse, *best, stats, reasons)
     return RefineOutcome("refine_failed", message="refinement failed: " + "; ".join(reasons),
                          stats=stats)
+
+
+def attempt_budget(time_limit: float | None, t_start: float, stopwatch: Stopwatch | None,
+                   cap: float | None) -> float:
+    """Seconds of IPOPT for the attempt starting now: ``ATTEMPT_SHARE`` of what is left
+    of ``time_limit`` (counted from ``t_start``) and of the stopwatch, at most ``cap``;
+    ``UNBOUNDED_SECONDS`` (or ``cap``) when nothing bounds the refinement; 0 when no
+    time is left."""
+    left = math.inf
+    if time_limit is not None:
+        left = time_limit - (time.perf_counter() - t_start)
+    if stopwatch is not None:
+        left = min(left, stopwatch.remaining())
+    if left <= 0:
+        return 0.0
+    budget = ATTEMPT_SHARE * left if math.isfinite(left) else UNBOUNDED_SECONDS
+    return budget if cap is None else min(budget, cap)
+
+
+def _presses_on_trust_region(nlp: RefineNLP, sol: NlpSolution) -> bool:
+    """Whether some node of ``sol`` ended on the boundary of ``nlp``'s trust region (so a
+    step from it may lower the cost further)."""
+    if nlp.trust_radius is None:
+        return False
+    centres = trust_centres(nlp) * nlp.L + nlp.start
+    moved = np.linalg.norm(np.asarray(sol.points, float) - centres, axis=1)
+    return bool(moved.max() >= (1 - 1e-3) * nlp.trust_radius)
 
 
 def _hop_to_goal(scenario: Scenario) -> Trajectory | None:

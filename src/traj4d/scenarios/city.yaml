@@ -21,6 +21,7 @@ space: {length: 10182.337649, width: 2545.584412, height: 400}
 grid: {nx: 240, ny: 60, nh: 16, nt: 800, horizon: 400, depth: 3}
 cost: {kd: 0.5, kt: 0.5}
 search: {weight: 2}
+safety: {margin: 30}          # ft from every building: navigation error and gusts
 obstacles:
   - {name: b00-00a, type: cuboid, center: [120, 79.5, 29.4], size: [143.8, 54.8, 78.7]}
   - {name: b00-00b, type: cuboid, center: [120, 160.5, 71.4], size: [130.8, 50.7, 162.8]}

@@ -1,6 +1,7 @@
 # Built-in scenario: a small downtown of closed building meshes (scripts/make_meshes.py)
 # plus a water tower (cylinder) and a tethered balloon (ellipsoid). Small grid, so a
-# planner solves it in seconds. Start and goal are clear of every obstacle.
+# planner solves it in seconds. Start and goal are clear of every obstacle. The flight
+# keeps 30 ft (about 10 m: a small UAS's navigation error plus a gust's drift) from each.
 format: 1
 name: downtown
 units: ft
@@ -19,6 +20,7 @@ space: {length: 4000, width: 2000, height: 1000}
 grid: {nx: 20, ny: 20, nh: 10, nt: 120, horizon: 120, depth: 3}
 cost: {kd: 0.5, kt: 0.5}
 search: {weight: 10}
+safety: {margin: 30}
 obstacles:
   - {name: tower, type: mesh, file: meshes/tower.stl, position: [1000, 0, 0]}
   - {name: octagon-tower, type: mesh, file: meshes/octagon_tower.stl, position: [1600, -350, 0]}
