@@ -69,17 +69,14 @@ def segment_box_distances(a: np.ndarray, b: np.ndarray, box: np.ndarray,
     return np.maximum(nearest - half_step, 0.0)
 
 
-def segments_that_can_bind(box: np.ndarray, nodes: np.ndarray, reach: float) -> np.ndarray:
-    """Indices of the segments of ``nodes (N+1, 3)`` whose distance to ``box`` may be
-    ``<= reach`` (the trust radius plus the plane's margin, scaled): only their planes
-    can bind."""
-    lo = np.minimum(nodes[:-1], nodes[1:]) - reach
-    hi = np.maximum(nodes[:-1], nodes[1:]) + reach
-    near = np.flatnonzero(np.all((lo <= box[1]) & (hi >= box[0]), axis=1))
-    if near.size == 0:
-        return near
-    dist = segment_box_distances(nodes[near], nodes[near + 1], box)
-    return near[dist <= reach]
+def point_segment_distances(points: np.ndarray, nodes: np.ndarray) -> np.ndarray:
+    """``(P, N)`` the distance from each of ``points (P, 3)`` to each segment of
+    ``nodes (N+1, 3)``."""
+    a, d = nodes[:-1], np.diff(nodes, axis=0)
+    dd = np.einsum("ij,ij->i", d, d)
+    rel = points[:, None, :] - a[None, :, :]
+    s = np.clip(np.einsum("pni,ni->pn", rel, d) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
+    return np.linalg.norm(rel - s[:, :, None] * d[None, :, :], axis=2)
 
 
 def add_trust_region(nlp: RefineNLP, centres: np.ndarray, radius: float) -> None:

@@ -45,7 +45,13 @@ import numpy as np
 from ..geometry.motion import ObstacleSpec
 from ..geometry.world import World
 from ..trajectory import Trajectory
-from .corridor import add_trust_region, segments_that_can_bind, shape_box, trust_centres
+from .corridor import (
+    add_trust_region,
+    point_segment_distances,
+    segment_box_distances,
+    shape_box,
+    trust_centres,
+)
 from .shapes import Shape, shapes_of
 
 if TYPE_CHECKING:
@@ -53,6 +59,9 @@ if TYPE_CHECKING:
 
 
 NARROWINGS = 6  # halvings of the neighbourhood a crowded world may take (down to 1/64)
+#: a trust radius whose bounding spheres meet more than this many times the pair budget
+#: is halved before any box is computed (the spheres overcount the boxes' pairs)
+SPHERE_SLACK = 4
 
 
 class PairBudgetError(ValueError):
@@ -153,8 +162,8 @@ def add_separating_planes(nlp: RefineNLP, paths: tuple[Trajectory, ...]) -> int:
                 opti.subject_to(radial**2 >= shape.radial_sq(n, tt))
                 rho0 = np.sqrt(np.asarray(ca.evalf(shape.radial_sq(ca.DM(n0), tw))).ravel())
                 opti.set_initial(radial, rho0.reshape(1, -1))
-            for term in shape.support_terms(n, tt, radial):
-                opti.subject_to(term <= b)
+            terms = shape.support_terms(n, tt, radial)
+            opti.subject_to(ca.vec(ca.vertcat(*terms) - ca.repmat(b, len(terms), 1)) <= 0)
         pairs += K
     return pairs
 
@@ -178,42 +187,45 @@ def _select_in_trust(nlp: RefineNLP, shapes: list[tuple[ObstacleSpec, Shape]],
     options = nlp.options
     N = nlp.N
     every = np.arange(N)
-    a, d = centres[:-1], np.diff(centres, axis=0)
-    dd = np.einsum("ij,ij->i", d, d)
-    near: list[tuple[ObstacleSpec, Shape, float, float, np.ndarray | None]] = []
-    radius = float(options.trust_radius)
-    widest = radius + max((_plane_margin(nlp, sp, sh) for sp, sh in shapes), default=0.0) / nlp.L
-    for spec, shape in shapes:
-        m_hat = _plane_margin(nlp, spec, shape) / nlp.L
-        if not spec.is_fixed:
-            near.append((spec, shape, m_hat, 0.0, None))
-            continue
-        # the bounding sphere holds the shape: a cheap first cut, as sound as the box
-        c, r = shape.bounding_sphere(warm_times[:1])
-        cs = (c[0] - nlp.start) / nlp.L
-        s = np.clip(np.einsum("ij,ij->i", cs - a, d) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
-        gap = float(np.min(np.linalg.norm(a + s[:, None] * d - cs, axis=1))) - r / nlp.L
-        if gap <= widest:
-            near.append((spec, shape, m_hat, gap, shape_box(shape)))
+    margins = np.array([_plane_margin(nlp, sp, sh) for sp, sh in shapes]) / nlp.L
+    fixed = np.array([sp.is_fixed for sp, _ in shapes], bool)
+    # the bounding spheres hold the shapes: a cheap lower bound of every (shape, segment)
+    # distance at once, which spares the boxes of the shapes it already rules out
+    sphere_gap = np.full((len(shapes), N), -np.inf)
+    idx = np.flatnonzero(fixed)
+    if idx.size:
+        spheres = [shapes[i][1].bounding_sphere(warm_times[:1]) for i in idx]
+        cs = (np.stack([c[0] for c, _ in spheres]) - nlp.start) / nlp.L
+        r = np.array([rad for _, rad in spheres]) / nlp.L
+        sphere_gap[idx] = point_segment_distances(cs, centres) - r[:, None]
+    box_gap: dict[int, np.ndarray] = {}
+
+    def gaps(i: int) -> np.ndarray:  # lower bounds of shape i's distance to each segment
+        if i not in box_gap:
+            box = shape_box(shapes[i][1])
+            box_gap[i] = np.maximum(segment_box_distances(centres[:-1], centres[1:], box),
+                                    sphere_gap[i])
+        return box_gap[i]
 
     def select(rad: float) -> list[tuple[ObstacleSpec, Shape, np.ndarray]]:
         out = []
-        for spec, shape, m_hat, gap, box in near:
-            if box is None:
-                ks = every
-            elif gap > rad + m_hat:
-                continue
-            else:
-                ks = segments_that_can_bind(box, centres, rad + m_hat)
+        reach = rad + margins
+        for i in np.flatnonzero(np.any(sphere_gap <= reach[:, None], axis=1)):
+            spec, shape = shapes[i]
+            ks = np.flatnonzero(gaps(i) <= reach[i]) if fixed[i] else every
             ks = in_window(spec, warm_times, ks, options.index_window)
             if ks.size:
                 out.append((spec, shape, ks))
         return out
 
-    selected = select(radius)
-    for _ in range(NARROWINGS):
-        if sum(ks.size for _, _, ks in selected) <= options.max_pairs:
+    radius = float(options.trust_radius)
+    for _ in range(NARROWINGS):  # skip the radii whose spheres alone are far too many
+        if np.sum(sphere_gap <= (radius + margins)[:, None]) <= SPHERE_SLACK * options.max_pairs:
             break
+        radius /= 2
+    selected = select(radius)
+    while (sum(ks.size for _, _, ks in selected) > options.max_pairs
+           and radius > options.trust_radius / 2**NARROWINGS):
         radius /= 2
         selected = select(radius)
     return radius, selected
@@ -315,11 +327,12 @@ def _guess_planes(shape: Shape, ks: np.ndarray, warm_times: np.ndarray, m_hat: f
     norm = np.linalg.norm(dirs, axis=1)
     dirs = np.where(norm[:, None] > 1e-12, dirs / np.where(norm > 0, norm, 1)[:, None],
                     np.array([0.0, 0.0, 1.0]))
-    n0 = ca.DM(dirs.T)
+    fixed = shape.spec.is_fixed  # then numbers in, numbers out (no CasADi evaluation)
+    n0 = dirs.T if fixed else ca.DM(dirs.T)
     sup = np.full(ks.size, -np.inf)
     for tt in _warm_time_sets(shape.spec, ks, warm_times):
         for term in shape.support_terms(n0, tt):
-            sup = np.maximum(sup, np.asarray(ca.evalf(term)).ravel())
+            sup = np.maximum(sup, np.asarray(term if fixed else ca.evalf(term), float).ravel())
     side = np.minimum(np.einsum("ij,ij->i", dirs, a), np.einsum("ij,ij->i", dirs, a + d))
     b0 = np.where(side - m_hat > sup, 0.5 * (side - m_hat + sup), sup)
     return dirs.T, b0.reshape(1, -1)
