@@ -20,8 +20,9 @@
 # `scripts/make_city.py` from a seed: cuboids of varied footprint and height and
 # scaled building meshes from `meshes/` on a 38 x 38 street grid, taller toward the
 # centre, many above the 400 ft ceiling of the search space. A small multirotor
-# flies from one corner to the other at low altitude, so the path must weave
-# through the streets or climb over the low blocks. This notebook loads it, plans
+# flies from one corner to the other at low altitude, keeping 30 ft (about 10 m)
+# from every building, so the path must weave along the middle of the streets or
+# climb over the low blocks. This notebook loads it, plans
 # the coarse path (the A* search, W = 2) and shows where it goes and what it cost.
 
 # %%
@@ -96,7 +97,8 @@ ax.set_title(f"city: {len(city.obstacles):,} buildings, search {m['search_second
 plt.show()
 
 # %% [markdown]
-# The path keeps to the streets at 50 ft where it can and climbs over low
-# blocks where a street ends. The refinement (`traj4d.plan(city)`) does not yet
-# smooth a path through this many buildings: it reports `refine_failed` and
-# keeps this verified coarse path.
+# The path keeps to the streets at 50 ft where it can, at least 30 ft from the
+# buildings, and climbs over low blocks where a street ends. The refinement
+# (`traj4d.plan(city)`, left out here for time) smooths it within a trust region
+# around this path, pairing only the buildings that can bind there
+# (docs/architecture.md, "Refining in large worlds").
