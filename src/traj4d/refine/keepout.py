@@ -20,8 +20,12 @@ stays outside at every time; for other motions (track knots inside an interval,
 rotation, growth) the plane holds at the interval ends only and the margin plus
 the verifier close the gap (the smoother re-solves with larger margins).
 
-Pairs far from the warm start (further than ``NlpOptions.neighbourhood`` times
-the reference length) are left out; every moving obstacle is paired with every
+With a trust region (``NlpOptions.trust_radius``, :mod:`.corridor`) exactly the
+pairs that can bind in it are kept: a fixed obstacle farther from a warm segment
+than the region's radius plus its plane margin cannot be reached by that
+segment. Without one, pairs far from the warm start (further than
+``NlpOptions.neighbourhood`` times the reference length) are left out, the
+verifier catching what that misses. Every moving obstacle is paired with every
 segment. An obstacle with a time window (``ObstacleSpec.active``) is paired only
 with the segments whose times on a path (padded by ``index_window`` of its
 duration and one node interval, as the nodes slide in time too) can meet its
@@ -210,7 +214,7 @@ def _select_in_trust(nlp: RefineNLP, shapes: list[tuple[ObstacleSpec, Shape]],
     def select(rad: float) -> list[tuple[ObstacleSpec, Shape, np.ndarray]]:
         out = []
         reach = rad + margins
-        for i in np.flatnonzero(np.any(sphere_gap <= reach[:, None], axis=1)):
+        for i in np.flatnonzero(np.any(sphere_gap <= reach[:, None], axis=1)).tolist():
             spec, shape = shapes[i]
             ks = np.flatnonzero(gaps(i) <= reach[i]) if fixed[i] else every
             ks = in_window(spec, warm_times, ks, options.index_window)
@@ -218,14 +222,15 @@ def _select_in_trust(nlp: RefineNLP, shapes: list[tuple[ObstacleSpec, Shape]],
                 out.append((spec, shape, ks))
         return out
 
-    radius = float(options.trust_radius)
+    assert options.trust_radius is not None
+    radius = start = float(options.trust_radius)
     for _ in range(NARROWINGS):  # skip the radii whose spheres alone are far too many
         if np.sum(sphere_gap <= (radius + margins)[:, None]) <= SPHERE_SLACK * options.max_pairs:
             break
         radius /= 2
     selected = select(radius)
     while (sum(ks.size for _, _, ks in selected) > options.max_pairs
-           and radius > options.trust_radius / 2**NARROWINGS):
+           and radius > start / 2**NARROWINGS):
         radius /= 2
         selected = select(radius)
     return radius, selected

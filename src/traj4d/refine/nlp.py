@@ -184,6 +184,7 @@ class RefineNLP:
         add_limits(self, 1.0 - options.limit_margin)
 
         # -- obstacles: separating planes per (segment, obstacle) -----------------
+        self.trust_radius: float | None = None  # length units; set with the planes
         self.pairs = add_separating_planes(self, (coarse, *select_from))
 
         # -- boundary conditions ---------------------------------------------------

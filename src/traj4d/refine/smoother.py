@@ -4,10 +4,13 @@
 turns its node solution into docs/result-format.md samples (at most 1 s apart, each
 interval a straight constant-acceleration segment with
 ``t[k+1] - t[k] = 2 |dp| / (v[k] + v[k+1])`` exactly), and checks them with
-:func:`traj4d.verification.verify` (kind ``refined``). When verification fails it
-re-solves with larger obstacle margins, more nodes and every (segment,
-obstacle) pair, a bounded number of times; when IPOPT does not converge or every
-attempt fails verification the outcome is ``refine_failed`` with the reason.
+:func:`traj4d.verification.verify` (kind ``refined``). The nodes move within a
+trust region around the warm start, and a verified solution held back by it is
+the warm start of the next attempt. When verification fails it re-solves with
+larger obstacle margins and more nodes, a bounded number of times; when IPOPT
+does not converge or every attempt fails verification the outcome is
+``refine_failed`` with the reason. Each attempt's IPOPT gets a share of the time
+the plan has left.
 """
 
 from __future__ import annotations
@@ -22,8 +25,8 @@ import numpy as np
 from ..options import Stopwatch
 from ..scenario import Scenario
 from ..trajectory import Trajectory
-from .keepout import PairBudgetError
 from .corridor import trust_centres
+from .keepout import PairBudgetError
 from .nlp import NlpOptions, NlpSolution, RefineNLP
 from .pieces import node_count, samples_from_nodes
 
@@ -54,8 +57,8 @@ class RefineOptions:
     A verified solution that presses against its trust region is the warm start
     of the next attempt (a step: the region moves with it), the cheapest verified
     one returned. After a failed verification the next attempt starts from that
-    solution, pairs obstacles near it as well as near the coarse path and
-    multiplies the margin by ``margin_growth``; the last attempt also has
+    solution (without a trust region pairing obstacles near the coarse path too)
+    and multiplies the margin by ``margin_growth``; the last attempt also has
     ``node_growth`` times the nodes (and, without a trust region, every pair).
     After IPOPT fails the next attempt restarts from the coarse path with more
     nodes (and, without a trust region, every pair).
