@@ -185,7 +185,8 @@ def refine(
         if stop:
             reasons.append(stop)
             break
-        budget = attempt_budget(time_limit, t_start, stopwatch, opts.max_cpu_time)
+        budget = attempt_budget(time_limit, t_start, stopwatch, opts.max_cpu_time,
+                                reserve=stats["build_seconds"] / max(attempt - 1, 1))
         if budget <= 0:
             reasons.append("time limit reached")
             break
@@ -272,9 +273,10 @@ def refine(
 
 
 def attempt_budget(time_limit: float | None, t_start: float, stopwatch: Stopwatch | None,
-                   cap: float | None) -> float:
+                   cap: float | None, reserve: float = 0.0) -> float:
     """Seconds of IPOPT for the attempt starting now: ``ATTEMPT_SHARE`` of what is left
-    of ``time_limit`` (counted from ``t_start``) and of the stopwatch, at most ``cap``;
+    of ``time_limit`` (counted from ``t_start``) and of the stopwatch once ``reserve``
+    seconds (the time an NLP takes to build) are set aside, at most ``cap``;
     ``UNBOUNDED_SECONDS`` (or ``cap``) when nothing bounds the refinement; 0 when no
     time is left."""
     left = math.inf
@@ -282,6 +284,7 @@ def attempt_budget(time_limit: float | None, t_start: float, stopwatch: Stopwatc
         left = time_limit - (time.perf_counter() - t_start)
     if stopwatch is not None:
         left = min(left, stopwatch.remaining())
+    left -= reserve
     if left <= 0:
         return 0.0
     budget = ATTEMPT_SHARE * left if math.isfinite(left) else UNBOUNDED_SECONDS
