@@ -86,6 +86,9 @@ class NlpOptions:
     fraction of ``nodes``; ``neighbourhood=None`` pairs every segment with every
     obstacle. ``max_pairs``: the most (segment, obstacle) pairs one NLP may hold
     (CasADi's memory grows with them; a city needs this bound, PairBudgetError).
+    ``trust_radius`` (a fraction of the reference length, or None): keep each node
+    within it of its warm-start node and pair exactly the obstacles that can bind
+    there (:mod:`.corridor`), instead of the neighbourhood.
     """
 
     nodes: int = 50
@@ -95,6 +98,7 @@ class NlpOptions:
     neighbourhood: float | None = 0.08
     index_window: float = 0.1
     max_pairs: int = 4000
+    trust_radius: float | None = None
     max_iter: int = 400
     max_cpu_time: float = 10.0
     tol: float = 1e-8
@@ -198,6 +202,7 @@ class RefineNLP:
         add_limits(self, 1.0 - options.limit_margin)
 
         # -- obstacles: separating planes per (segment, obstacle) -----------------
+        self.trust_radius: float | None = None  # length units; set with the planes
         self.pairs = add_separating_planes(self, (coarse, *select_from))
 
         # -- boundary conditions ---------------------------------------------------
