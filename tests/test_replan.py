@@ -98,26 +98,49 @@ def test_a_second_solve_from_a_new_start_reuses_the_set_up(fig12):
     assert search.gen.cells_cached >= cached
 
 
+def _head_on(traj: Trajectory) -> Trajectory:
+    """The same route flown the other way, on the same clock: it meets ``traj`` midway."""
+    dt = np.diff(traj.t)[::-1]
+    return Trajectory(np.r_[traj.t[0], traj.t[0] + np.cumsum(dt)], traj.x[::-1], traj.y[::-1],
+                      traj.h[::-1], traj.v[::-1])
+
+
 def test_another_vehicle_is_kept_its_separation_at_every_instant():
     planner = Planner("paper-fig10")
-    other = planner.solve(weight=100, refine=False)
-    assert other.status is Status.OK
-    traffic = Traffic([OtherVehicle("uav2", other.coarse, separation=200.0)])
-    problem = planner.problem.with_obstacles(traffic)
-    out = planner.solve(weight=100, problem=problem, refine=False)
+    ours = planner.solve(weight=100, refine=False)
+    assert ours.status is Status.OK
+    other = _head_on(ours.coarse)
+    traffic = Traffic([OtherVehicle("uav2", other, separation=200.0)])
+    # the plan made without the traffic flies into the other vehicle
+    p = ours.coarse
+    assert not traffic.segments_free(p.points[:-1], p.points[1:], p.t[:-1], p.t[1:],
+                                     p.v[:-1], p.v[1:]).all()
+    out = planner.solve(weight=100, problem=planner.problem.with_obstacles(traffic),
+                        refine=False)
     assert out.status is Status.OK, out.message
-    assert not np.allclose(out.coarse.points[:len(other.coarse.t)][:5],
-                           other.coarse.points[:5]) or out.coarse.t[1] != other.coarse.t[1]
-    # dense sampling of both flights on a common clock
-    t = np.linspace(0.0, max(out.coarse.t[-1], other.coarse.t[-1]), 20001)
-    ours = out.coarse.position_at(np.clip(t, out.coarse.t[0], out.coarse.t[-1]))
-    theirs = other.coarse.position_at(np.clip(t, other.coarse.t[0], other.coarse.t[-1]))
-    gap = np.linalg.norm(ours - theirs, axis=1)
-    assert gap.min() >= 200.0 - 1e-6
-    # and without the traffic, the same search flies right through the other vehicle
-    assert traffic.segments_free(other.coarse.points[:-1], other.coarse.points[1:],
-                                 other.coarse.t[:-1], other.coarse.t[1:], other.coarse.v[:-1],
-                                 other.coarse.v[1:]).sum() < len(other.coarse.t) - 1
+    # dense sampling of both flights on a common clock (each holds its end points)
+    t = np.linspace(0.0, max(out.coarse.t[-1], other.t[-1]), 40001)
+    ours_at = out.coarse.position_at(np.clip(t, out.coarse.t[0], out.coarse.t[-1]))
+    theirs = other.position_at(np.clip(t, other.t[0], other.t[-1]))
+    assert np.linalg.norm(ours_at - theirs, axis=1).min() >= 200.0 - 1e-6
+    # refined too: verified against the traffic before it is ok
+    refined = planner.solve(weight=100, problem=planner.problem.with_obstacles(traffic))
+    assert refined.status in (Status.OK, Status.REFINE_FAILED)
+    if refined.status is Status.OK:
+        flown = refined.refined
+        t = np.linspace(0.0, max(flown.t[-1], other.t[-1]), 40001)
+        gap = (flown.position_at(np.clip(t, flown.t[0], flown.t[-1]))
+               - other.position_at(np.clip(t, other.t[0], other.t[-1])))
+        assert np.linalg.norm(gap, axis=1).min() >= 200.0 - 1e-6
+
+
+def test_a_start_too_close_to_another_vehicle_is_no_path_with_the_reason():
+    planner = Planner("paper-fig10")
+    ours = planner.solve(weight=100, refine=False).coarse
+    traffic = Traffic([OtherVehicle("uav2", ours, separation=200.0)])  # on our own start
+    out = planner.solve(weight=100, problem=planner.problem.with_obstacles(traffic),
+                        refine=False)
+    assert out.status is Status.NO_PATH and "the start itself" in out.message
 
 
 def test_adding_traffic_keeps_the_static_caches():
@@ -125,7 +148,7 @@ def test_adding_traffic_keeps_the_static_caches():
     planner.solve(weight=100, refine=False)
     gen = planner._search.gen
     table = gen.static_table
-    other = planner.solve(weight=100, refine=False).coarse
+    other = _head_on(planner.solve(weight=100, refine=False).coarse)
     problem = planner.problem.with_obstacles(Traffic([OtherVehicle("b", other, 100.0)]))
     assert problem.shared is planner.problem.shared
     planner.solve(weight=100, problem=problem, refine=False)

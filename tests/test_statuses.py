@@ -83,10 +83,10 @@ def test_a_search_path_that_fails_verification_is_error(monkeypatch):
 
     real = verification.verify
 
-    def strict(scenario, traj, kind="refined"):
+    def strict(scenario, traj, kind="refined", world=None):
         import dataclasses
 
-        check = real(scenario, traj, kind=kind)
+        check = real(scenario, traj, kind=kind, world=world)
         extra = verification.Violation("injected", 0, "injected violation")
         return dataclasses.replace(check, violations=(extra, *check.violations))
 

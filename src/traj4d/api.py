@@ -130,7 +130,8 @@ class Planner:
         metrics: dict[str, Any] = {"coarse": _zero_metrics(), "refined": _zero_metrics(),
                                    "expansions": 0, "search_seconds": 0.0,
                                    "compile_seconds": 0.0, "refine_seconds": 0.0,
-                                   "successors_pushed": 0, "weight": weighting.weight}
+                                   "successors_pushed": 0, "setup_seconds": 0.0,
+                                   "weight": weighting.weight}
         try:
             return self._solve(problem, weighting, watch, metrics, refine, progress)
         except InputError:
@@ -158,6 +159,8 @@ class Planner:
             # loading the compiled search code, or compiling it on a machine's first use
             "compile_seconds": float(st.get("compile_seconds", 0.0)),
             "successors_pushed": int(st.get("pushed", 0)),
+            # of search_seconds, what came before the loop (docs/result-format.md)
+            "setup_seconds": float(st.get("setup_seconds", 0.0)),
         })
         if outcome.status != Status.OK:
             return Result(s.name, outcome.status, outcome.message, metrics=metrics)
@@ -232,7 +235,7 @@ def _refine(s: Scenario, coarse: Trajectory, metrics: dict, watch: Stopwatch) ->
     metrics["refine_seconds"] = time.perf_counter() - t0
     for key, value in out.stats.items():
         metrics[f"refine_{key}"] = value
-    if out.status != "ok":
+    if out.status is not Status.OK:
         return Result(s.name, Status.REFINE_FAILED, out.message, coarse=coarse, metrics=metrics)
     metrics["refined"] = trajectory_metrics(s, out.trajectory)
     return Result(s.name, Status.OK, out.message, coarse=coarse, refined=out.trajectory,

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..options import Stopwatch
+from ..result import Status
 from ..scenario import Scenario
 from ..trajectory import Trajectory
 from .corridor import trust_centres
@@ -30,7 +31,7 @@ from .keepout import PairBudgetError
 from .nlp import NlpOptions, NlpSolution, RefineNLP
 from .pieces import node_count, samples_from_nodes
 
-STATUSES = ("ok", "refine_failed")
+STATUSES = (Status.OK, Status.REFINE_FAILED)  # what a refinement ends in
 
 
 #: the share of the time left that one attempt's IPOPT may use: the rest is for its
@@ -102,7 +103,7 @@ class RefineOutcome:
     refined cost is higher than the coarse one).
     """
 
-    status: str
+    status: Status
     trajectory: Trajectory = field(default_factory=Trajectory.empty)
     message: str = ""
     stats: dict[str, Any] = field(default_factory=dict)
@@ -110,9 +111,10 @@ class RefineOutcome:
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
             raise ValueError(f"status must be one of {STATUSES}, got {self.status!r}")
+        object.__setattr__(self, "status", Status(self.status))
 
     def __bool__(self) -> bool:
-        return self.status == "ok"
+        return self.status is Status.OK
 
 
 def _to_trajectory(scenario: Scenario, sol: NlpSolution) -> Trajectory:
@@ -164,10 +166,10 @@ def refine(
         # alone: the straight hop to the exact goal is the warm start and the yardstick
         coarse = _hop_to_goal(scenario)
         if coarse is None:
-            return RefineOutcome("refine_failed", message="the goal is the start itself:"
+            return RefineOutcome(Status.REFINE_FAILED, message="the goal is the start itself:"
                                  " there is no flight to smooth", stats=stats)
     if len(coarse) < 2:
-        return RefineOutcome("refine_failed", message="the coarse path has no samples",
+        return RefineOutcome(Status.REFINE_FAILED, message="the coarse path has no samples",
                              stats=stats)
     sp = scenario.space
     margin0 = opts.margin if opts.margin is not None else 5e-5 * max(sp.length, sp.width,
@@ -268,7 +270,7 @@ def refine(
                                neighbourhood=nlp_opts.neighbourhood if trust else None)
     if best is not None:
         return _accepted(scenario, coarse, *best, stats, reasons)
-    return RefineOutcome("refine_failed", message="refinement failed: " + "; ".join(reasons),
+    return RefineOutcome(Status.REFINE_FAILED, message="refinement failed: " + "; ".join(reasons),
                          stats=stats)
 
 
@@ -334,4 +336,4 @@ def _accepted(scenario, coarse, traj, attempt, stats, reasons=()) -> RefineOutco
                 " so the coarse path is preferred")
     else:
         stats["preferred"] = "refined"
-    return RefineOutcome("ok", traj, msg, stats)
+    return RefineOutcome(Status.OK, traj, msg, stats)

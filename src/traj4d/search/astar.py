@@ -70,7 +70,7 @@ from ..scenario import Scenario
 from ..state import State
 from .chains import ChainBound, chain_bound
 from .heuristic import Heuristic
-from .relaxed import relaxed_cost_to_go
+from .relaxed import RelaxedJob
 from .session import SearchOutcome, SearchSession, Weighting
 from .space import SearchSpace
 from .successors import SuccessorGenerator
@@ -113,6 +113,7 @@ class Search:
         self._chains: ChainBound | None = None
         self._chains_done = False
         self._path_length: np.ndarray | None = None
+        self._relaxed_job: RelaxedJob | None = None
 
     @property
     def is_ready(self) -> bool:
@@ -158,7 +159,8 @@ class Search:
         self._ready = True
 
     def relaxed_bound(self, deadline: float) -> np.ndarray | None:
-        """relaxed.py's cost-to-go, computed once (None: the deadline passed first).
+        """relaxed.py's cost-to-go, computed once (None: the deadline passed first; a
+        later call goes on with the work where this one stopped).
 
         Where the speed chains are well below v_max from the start (chains.py), the
         relaxed graph's shortest path lengths L are computed instead, for the chain
@@ -167,18 +169,23 @@ class Search:
         the stronger there."""
         if self._relaxed is None:
             scenario, chains = self.scenario, self.chain_bound()
-            if chains is not None and chains.slower_than(scenario.start.v, CHAIN_WORTH):
-                lengths = relaxed_cost_to_go(scenario, self.space, self.gen,
-                                             deadline=deadline, lengths=True)
-                if lengths is None:
-                    return None
+            by_length = chains is not None and chains.slower_than(scenario.start.v,
+                                                                  CHAIN_WORTH)
+            if self._relaxed_job is None:
+                self._relaxed_job = RelaxedJob(scenario, self.space, self.gen,
+                                               lengths=by_length)
+            found = self._relaxed_job.advance(deadline)
+            if found is None:
+                return None
+            self._relaxed_job = None
+            if by_length:
+                assert chains is not None
                 v_top = max(chains.v_max, scenario.start.v)
                 cost = scenario.cost
-                self._path_length = lengths
-                self._relaxed = (cost.kd + cost.kt / v_top) * lengths
+                self._path_length = found
+                self._relaxed = (cost.kd + cost.kt / v_top) * found
             else:
-                self._relaxed = relaxed_cost_to_go(scenario, self.space, self.gen,
-                                                   deadline=deadline)
+                self._relaxed = found
         return self._relaxed
 
     def chain_bound(self) -> ChainBound | None:

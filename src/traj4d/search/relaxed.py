@@ -87,6 +87,36 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
     ``time.perf_counter()`` deadline passes first. ``lengths``: the shortest path's
     length instead (edges cost their length), which the speed-chain bound of
     ``chains.py`` pairs with its own least time."""
+    return RelaxedJob(scenario, space, gen, lengths=lengths).advance(deadline)
+
+
+class RelaxedJob:
+    """:func:`relaxed_cost_to_go` as work that a deadline may interrupt and a later
+    call continue: :meth:`advance` goes on from where the last call stopped, and
+    each call makes progress (at least one part of the work) before it looks at the
+    clock. The result does not depend on where the calls stopped."""
+
+    def __init__(self, scenario: Scenario, space: SearchSpace, gen: SuccessorGenerator,
+                 *, lengths: bool = False) -> None:
+        self._steps = _relaxed_steps(scenario, space, gen, lengths)
+        self.result: np.ndarray | None = None
+
+    def advance(self, deadline: float = math.inf) -> np.ndarray | None:
+        """The bound once computed; None when ``deadline`` passed first (call again)."""
+        while self.result is None:
+            try:
+                next(self._steps)
+            except StopIteration as done:
+                self.result = done.value
+                break
+            if time.perf_counter() > deadline:
+                return None
+        return self.result
+
+
+def _relaxed_steps(scenario: Scenario, space: SearchSpace, gen: SuccessorGenerator,
+                   lengths: bool):
+    """The work of :class:`RelaxedJob`, yielding where it may stop; returns the bound."""
     veh = scenario.vehicle
     kd, kt = (1.0, 0.0) if lengths else (scenario.cost.kd, scenario.cost.kt)
     ni, nj, nk = space.shape
@@ -140,6 +170,7 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
 
     samples, lattice_free = sample_lattice(space, gen, n, shape)
     lattice = _lattice_index(shape, samples) if lattice_free is not None else None
+    yield
 
     h = np.full(free.size, np.inf)
     h[goal] = 0.0
@@ -157,11 +188,8 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
                       int(goal), vg)
     args = (state, edges, on_lattice, costing, ROUNDS)
     relax = entry_point(relax_buckets, args)  # numba's typing of the tuples once, not per call
-    while True:
-        if time.perf_counter() > deadline:
-            return None
-        if relax(*args):
-            break
+    while not relax(*args):
+        yield
     out = h.reshape(shape)[inner].ravel()
     return out * (1.0 - SAFETY)
 

@@ -367,11 +367,14 @@ class SearchSession:
         watch.pause(compile_seconds)
         setup = self.setup
         calls = _Call(self, watch)  # the set-up, on a first solve, counts as search time
+        t0 = time.perf_counter()
         if not setup.is_ready:
-            t0 = time.perf_counter()
             setup.ready()
-            self.stats["setup_seconds"] = time.perf_counter() - t0
         out = self._first_call(calls) if self._pass is None else None
+        if "setup_seconds" not in self.stats:
+            # what this search spent before its loop: the shared set-up when it was
+            # built now, the start's placement, the proofs and the bounds
+            self.stats["setup_seconds"] = time.perf_counter() - t0
         if out is None:
             out = self._run(calls)
         calls.close()
@@ -401,6 +404,10 @@ class SearchSession:
                                 points=start.point.reshape(1, 3),
                                 v=np.array([st.v]), grid_l=np.array([start.l0], np.int64))
         reason = unreachable(setup, st, start.point)  # cheap proofs before any search
+        if not reason and mover is not None and not mover.points_free(
+                start.point.reshape(1, 3), float(st.t))[0]:
+            reason = (f"the start itself is not free at t = {st.t:g} s: it is inside a moving"
+                      " obstacle, a margin or another vehicle's separation")
         if reason:
             return calls.finish(Status.NO_PATH, reason)
         self._sources = [start.cell] if start.on_grid else (
