@@ -509,14 +509,18 @@ class _Call:
             self.t_start + max(PROOF_AFTER_SECONDS - session._search_seconds, 0.0))
         while True:
             args = p.args()
-            if p.loop is None:  # the compiled loop's load (or first compile) is not search time
-                extra = core.prepare(core.run, args)
+            if p.loop is None:
+                # the compiled loop's load (or first compile) and the one-time typing of
+                # its arguments in this process are not search time
+                t_load = clock()
+                core.prepare(core.run, args)
+                p.loop = core.entry_point(core.run, args)
+                extra = clock() - t_load
                 stats["compile_seconds"] += extra
                 watch.pause(extra)
                 self.t_start += extra
                 self.reported += extra
                 proof_at += extra
-                p.loop = core.entry_point(core.run, args)
             t_call = clock()
             code = Code(p.loop(*args))
             _copy_stats(reg, stats, earlier)
