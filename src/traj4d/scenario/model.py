@@ -20,6 +20,7 @@ __all__ = [
     "DynamicWeight",
     "Goal",
     "Grid",
+    "ObstacleContacts",
     "Point",
     "Scenario",
     "SearchOptions",
@@ -87,6 +88,17 @@ class SearchOptions:
     dynamic_weight: DynamicWeight | None = None
 
 
+@dataclass(frozen=True, slots=True)
+class ObstacleContacts:
+    """Which obstacles touch or overlap (name pairs) and which stand on the ground, as
+    the loader found them (:mod:`traj4d.geometry.contact`); each is kept ``hair`` away."""
+
+    pairs: tuple[tuple[str, str], ...] = ()
+    grounded: tuple[str, ...] = ()
+    tolerance: float = 0.0  # the distance within which two closures count as meeting
+    hair: float = 0.0  # the margin every obstacle of a pair or on the ground keeps at least
+
+
 @dataclass(frozen=True)
 class Scenario:
     name: str
@@ -109,6 +121,8 @@ class Scenario:
     origin: Origin | None = None
     #: the instant t = 0 (aware, UTC), for absolute times
     start_time: datetime | None = None
+    #: the obstacles that touch or overlap, and those on the ground (kept a hair away)
+    contacts: ObstacleContacts = field(default_factory=ObstacleContacts)
 
     @cached_property
     def world(self):

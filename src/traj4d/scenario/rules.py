@@ -18,6 +18,7 @@ import numpy as np
 
 from ..expressions import Expression
 from ..geography import Origin
+from ..geometry.contact import contact_tolerance, find_contacts, with_hair
 from ..geometry.kinds import kind_of
 from ..geometry.motion import Constant, ObstacleSpec, TimeExpression, Track, load_mesh
 from ..grid import GridError, SearchFrame, SearchGrid, check_extents, point_counts, search_frame
@@ -47,7 +48,17 @@ from .limits import (
     MAX_STATES,
     MAX_TIME_INTERVALS,
 )
-from .model import Cost, DynamicWeight, Goal, Grid, Scenario, SearchOptions, Space, Start
+from .model import (
+    Cost,
+    DynamicWeight,
+    Goal,
+    Grid,
+    ObstacleContacts,
+    Scenario,
+    SearchOptions,
+    Space,
+    Start,
+)
 from .quoting import _count, _fmt_point, _show
 
 
@@ -456,6 +467,22 @@ def _check_clearance(obstacles: tuple[ObstacleSpec, ...], where: list[str], star
     return world
 
 
+def _close_seams(obstacles: tuple[ObstacleSpec, ...], doc: _Document
+                 ) -> tuple[tuple[ObstacleSpec, ...], ObstacleContacts]:
+    """The obstacles with a hair of margin on every one that touches or overlaps another
+    or stands on the ground, so no flight passes along a seam (:mod:`..geometry.contact`,
+    PAPER-NOTES 13); and those contacts by name."""
+    if not obstacles:
+        return obstacles, ObstacleContacts()
+    tolerance = contact_tolerance(doc.space.length, doc.space.width, doc.space.height)
+    found = find_contacts(obstacles, tolerance, doc.grid.horizon)
+    names = [o.name for o in obstacles]
+    contacts = ObstacleContacts(pairs=tuple((names[i], names[j]) for i, j in found.pairs),
+                                grounded=tuple(names[i] for i in found.grounded),
+                                tolerance=tolerance, hair=tolerance)
+    return with_hair(obstacles, found, tolerance), contacts
+
+
 def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Scenario:
     """The frozen scenario from a validated document: the cross-field rules."""
     try:
@@ -506,7 +533,8 @@ def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Sc
     start = Start(x=doc.start.x, y=doc.start.y, h=doc.start.h, v=doc.start.v)
     goal = Goal(x=doc.goal.x, y=doc.goal.y, h=doc.goal.h, v=doc.goal.v)
     _check_cost_range(doc, vehicle.v_max)
-    world = _check_clearance(tuple(obstacles), where, start, goal)
+    specs, contacts = _close_seams(tuple(obstacles), doc)
+    world = _check_clearance(specs, where, start, goal)
     dw = doc.search.dynamic_weight
     scenario = Scenario(
         name=doc.name if doc.name is not None else default_name,
@@ -532,12 +560,13 @@ def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Sc
             if dw is None
             else DynamicWeight(far=dw.far, near=dw.near, radius=dw.radius),
         ),
-        obstacles=tuple(obstacles),
+        obstacles=specs,
         margin=doc.safety.margin,
         origin=None if doc.origin is None
         else Origin(lat=doc.origin.lat, lon=doc.origin.lon, alt=doc.origin.alt),
         start_time=doc.start_time,
         input_files=_input_files(doc, base_dir),
+        contacts=contacts,
     )
     if world is not None:  # the world the checks built is the scenario's (a cached property)
         scenario.__dict__["world"] = world

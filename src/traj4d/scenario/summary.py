@@ -65,8 +65,36 @@ def format_scenario_summary(s: Scenario) -> str:
     ]
     if s.origin is not None or s.start_time is not None:
         lines.append(_geography(s))
-    own = sum(1 for o in s.obstacles if o.margin != s.margin)
+    c = s.contacts
+    haired = set(c.grounded) | {n for pair in c.pairs for n in pair}
+    own = sum(1 for o in s.obstacles if o.margin != s.margin
+              and not (o.name in haired and o.margin == c.hair))  # the hair is not their own
     if s.margin > 0 or own:
         lines.append(f"safety margin {_show(s.margin)} {u}"
                      + (f"; {own} obstacle(s) with their own margin" if own else ""))
+    if haired:
+        lines.append(_contacts(s))
     return "\n".join(lines)
+
+
+#: the names a summary line lists before it only counts the rest
+_LISTED = 6
+
+
+def _names(names: list[str]) -> str:
+    shown = ", ".join(names[:_LISTED])
+    return shown + (f", ... ({len(names) - _LISTED} more)" if len(names) > _LISTED else "")
+
+
+def _contacts(s: Scenario) -> str:
+    """Which obstacles touch or overlap, which stand on the ground: the vehicle keeps
+    a hair away from each, so no flight passes along a seam (PAPER-NOTES 13)."""
+    c = s.contacts
+    parts = []
+    if c.pairs:
+        parts.append(f"{len(c.pairs)} pair(s) of obstacles touch or overlap: "
+                     + _names([f"{a} + {b}" for a, b in c.pairs]))
+    if c.grounded:
+        parts.append(f"{len(c.grounded)} stand(s) on the ground: " + _names(list(c.grounded)))
+    return ("; ".join(parts) + f" (each kept {_show(c.hair)} {s.units} away, so no flight"
+            " passes between them)")

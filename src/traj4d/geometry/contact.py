@@ -1,0 +1,195 @@
+"""Which obstacles touch or overlap one another, and which stand on the ground.
+
+Obstacles are open sets (touching is not colliding, PAPER-NOTES 13), so the face
+that two abutting obstacles share belongs to neither of them, and a flight along it
+would pass through what is, to anyone looking, one solid. The ground is a solid
+too (no flight goes below h = 0), and the floor face of an obstacle standing on it
+is such a seam. The rule that closes every seam:
+
+* two obstacles whose closures come within ``tolerance`` of each other (touching,
+  overlapping, or apart by no more than that) form a *contact pair*, but only while
+  both exist: two time windows that never share an instant make no pair;
+* an obstacle whose lowest point lies within ``tolerance`` of h = 0 (for a kind
+  that is not convex, anywhere at or below ``tolerance``) *stands on the ground*;
+* every obstacle in a pair or on the ground keeps the vehicle at least a *hair*
+  (``>= tolerance``) away: its margin becomes ``max(margin, hair)``
+  (:func:`with_hair`), so every point of a shared face, of a gap up to
+  ``tolerance`` wide and of a floor on the ground is refused, by every test that
+  already enforces margins.
+
+Why this closes every seam: a seam point (inside the union's closure, in no open
+obstacle) lies on the closures of at least two bodies, the ground counting as one,
+for one convex closed set alone has no such point. Two obstacles there are a
+pair. An obstacle with the ground alone makes a seam only where their interiors do
+not overlap: a convex obstacle (or a prism, an upright extrusion) reaching more
+than ``tolerance`` below the ground has none, which is why only floors near h = 0
+count. Overlapping obstacles still make pairs, since three of them overlapping
+two by two can leave a seam line none of them holds.
+
+Static and windowed (fixed) pairs are decided by FCL's exact distance between the
+two shapes after a broadphase of their boxes (a truncated cone's FCL shape holds
+the cone, which only adds pairs). A pair with a moving obstacle is decided by
+boxes alone: their swept boxes over the time both exist, grown by ``tolerance``,
+meet (a pair that cannot be proven apart this cheaply counts as touching). A
+moving obstacle stands on the ground unless its swept box stays above
+``tolerance``, or, for a convex kind of constant orientation, its lowest point is
+proven below ``-tolerance`` throughout.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from .frames import rotation
+from .kinds import kind_of
+from .motion import ObstacleSpec, obstacle_at, params_at, params_bounds
+
+#: the contact tolerance relative to the space's size (its largest extent): far
+#: above the rounding of coordinates and of FCL's distances, far below any gap a
+#: vehicle could fly through
+CONTACT_TOLERANCE = 1e-6
+
+_DOWN = np.array([0.0, 0.0, -1.0])
+
+
+@dataclass(frozen=True)
+class Contacts:
+    """Which obstacles (indices into the specs) touch or overlap, and which stand on
+    the ground, found with ``tolerance``."""
+
+    pairs: tuple[tuple[int, int], ...]  # i < j, sorted
+    grounded: tuple[int, ...]  # sorted
+    tolerance: float
+
+    @property
+    def members(self) -> tuple[int, ...]:
+        """Every obstacle in a pair or on the ground, sorted: the ones :func:`with_hair`
+        keeps a hair away from."""
+        return tuple(sorted({i for p in self.pairs for i in p} | set(self.grounded)))
+
+
+def contact_tolerance(length: float, width: float, height: float) -> float:
+    """The tolerance for a space of these extents: :data:`CONTACT_TOLERANCE` times its
+    largest extent (at least 1)."""
+    return CONTACT_TOLERANCE * max(length, width, height, 1.0)
+
+
+def _period(spec: ObstacleSpec, horizon: float) -> tuple[float, float] | None:
+    """The closed interval of flight times in [0, horizon] the obstacle exists (None:
+    never)."""
+    on, off = (0.0, horizon) if spec.active is None else spec.active
+    on, off = max(on, 0.0), min(off, horizon)
+    return (on, off) if on <= off else None
+
+
+def _swept_box(spec: ObstacleSpec, t0: float, t1: float) -> np.ndarray:
+    """``(2, 3)`` a box holding every pose of a moving obstacle over [t0, t1]."""
+    lo, hi = params_bounds(spec, np.array([t0]), np.array([t1]))
+    kind = kind_of(spec.kind)
+    if kind.convex:
+        rho = float(kind.radius(kind.envelope(lo.dims, hi.dims))[0])
+    else:  # a mesh: its scale times its farthest vertex from the file origin
+        v = np.asarray(spec.mesh.vertices, float)
+        rho = float(max(abs(lo.dims[0, 0]), abs(hi.dims[0, 0])) * np.linalg.norm(v, axis=1).max())
+    if not np.isfinite(rho):
+        return np.array([[-np.inf] * 3, [np.inf] * 3])
+    return np.stack([lo.anchor[0] - rho, hi.anchor[0] + rho])
+
+
+def _lowest_at_most(spec: ObstacleSpec, t0: float, t1: float) -> float:
+    """An upper bound of a moving obstacle's lowest point over [t0, t1] (inf: none
+    proven): for a convex kind of constant orientation, the highest anchor minus
+    the downward reach of the smallest dims (a kind's shape grows with its dims)."""
+    kind = kind_of(spec.kind)
+    if not (kind.convex and kind.dims_are_lengths) or not all(a.is_constant for a in spec.angles):
+        return np.inf
+    lo, hi = params_bounds(spec, np.array([t0]), np.array([t1]))
+    angles = params_at(spec, t0).angles[0]
+    u = (rotation(*angles) @ _DOWN).reshape(1, 1, 3)
+    with np.errstate(all="ignore"):
+        reach = float(np.asarray(kind.support(lo.dims, u)).reshape(-1)[0])
+    out = float(hi.anchor[0, 2]) - reach
+    return out if np.isfinite(out) else np.inf
+
+
+def _box_pairs(boxes: np.ndarray, pad: float) -> np.ndarray:
+    """``(k, 2)`` index pairs ``i < j`` whose boxes ``(n, 2, 3)``, grown by ``pad``,
+    meet: a sweep along x (sorted lower ends), then the other axes."""
+    n = boxes.shape[0]
+    if n < 2:
+        return np.zeros((0, 2), np.int64)
+    order = np.argsort(boxes[:, 0, 0], kind="stable")
+    b = boxes[order]
+    lo_x = b[:, 0, 0]
+    ends = np.searchsorted(lo_x, b[:, 1, 0] + 2 * pad, side="right")  # boxes after i in reach
+    counts = np.maximum(ends - np.arange(n) - 1, 0)
+    first = np.repeat(np.arange(n), counts)
+    offsets = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+    second = first + 1 + offsets
+    meet = np.all((b[first, 0, 1:] <= b[second, 1, 1:] + 2 * pad)
+                  & (b[second, 0, 1:] <= b[first, 1, 1:] + 2 * pad), axis=1)
+    i, j = order[first[meet]], order[second[meet]]
+    return np.sort(np.stack([i, j], axis=1), axis=1)
+
+
+def find_contacts(specs: Sequence[ObstacleSpec], tolerance: float,
+                  horizon: float) -> Contacts:
+    """The contact pairs and the obstacles on the ground (see the module docstring),
+    over the flight times [0, ``horizon``]."""
+    import fcl  # the exact distances (geometry/ owns FCL)
+
+    n = len(specs)
+    periods = [_period(s, horizon) for s in specs]
+    boxes = np.zeros((n, 2, 3))
+    present = np.zeros(n, bool)
+    prims: dict[int, object] = {}
+    grounded: list[int] = []
+    for i, (s, when) in enumerate(zip(specs, periods, strict=True)):
+        if when is None:  # never there while anyone flies
+            continue
+        present[i] = True
+        kind = kind_of(s.kind)
+        if s.is_fixed:
+            prim = prims[i] = obstacle_at(s, when[0])
+            boxes[i] = prim.aabb()
+            low = float(boxes[i, 0, 2])
+            stands = low <= tolerance and (low >= -tolerance or not kind.convex
+                                           and not kind.parted)
+        else:
+            boxes[i] = _swept_box(s, *when)
+            stands = (boxes[i, 0, 2] <= tolerance
+                      and _lowest_at_most(s, *when) >= -tolerance)
+        if stands:
+            grounded.append(i)
+    ids = np.flatnonzero(present)
+    pairs: list[tuple[int, int]] = []
+    fcl_of: dict[int, object] = {}
+    request = fcl.DistanceRequest()
+    for a, b in _box_pairs(boxes[ids], tolerance)[:, :].tolist():
+        i, j = int(ids[a]), int(ids[b])
+        (on_i, off_i), (on_j, off_j) = periods[i], periods[j]  # type: ignore[misc]
+        if max(on_i, on_j) > min(off_i, off_j):  # never both there
+            continue
+        if i in prims and j in prims:
+            for k in (i, j):
+                if k not in fcl_of:
+                    fcl_of[k] = prims[k].to_fcl()  # type: ignore[attr-defined]
+            d = fcl.distance(fcl_of[i], fcl_of[j], request, fcl.DistanceResult())
+            if d > tolerance:
+                continue
+        pairs.append((min(i, j), max(i, j)))
+    return Contacts(pairs=tuple(sorted(pairs)), grounded=tuple(grounded), tolerance=tolerance)
+
+
+def with_hair(specs: Sequence[ObstacleSpec], contacts: Contacts, hair: float
+              ) -> tuple[ObstacleSpec, ...]:
+    """The specs with every obstacle of ``contacts.members`` kept at least ``hair``
+    away (its margin raised to ``hair`` where it was smaller)."""
+    out = list(specs)
+    for i in contacts.members:
+        if out[i].margin < hair:
+            out[i] = replace(out[i], margin=float(hair))
+    return tuple(out)
