@@ -17,6 +17,11 @@ The properties (``Outcome.failures`` names the broken ones, by kind):
 * ``sampled``: a trajectory point, sampled densely along its time law, is inside an
   obstacle at its time (``World.points_free``, a code path apart from the segment
   tests; an obstacle with a window exists only in it, where extra samples go);
+* ``seam``: a densely sampled trajectory point lies on a seam: in no obstacle, yet
+  every probe a tenth of the contact tolerance around it (the eight diagonal
+  directions) is inside an obstacle or below the ground, so the point is inside
+  the closure of the union of the obstacles and the ground (two abutting
+  obstacles' shared face, a floor on the ground): a passage through a wall;
 * ``no_path``: the exhaustive reference search (tests/search/reference.py) reaches the
   goal although the planner answered ``no_path``;
 * ``cost``: an ``ok`` cost below the reference optimum, or above W times it;
@@ -51,7 +56,7 @@ from .generate import Example, RunOptions
 KNOWN_STATUSES = ("ok", "no_path", "timeout", "refine_failed", "error")
 FAILURE_KINDS = (
     "exception", "status", "internal", "verify_coarse", "verify_refined", "sampled",
-    "no_path", "cost", "overrun", "hang", "crash", "cli", "refine",
+    "seam", "no_path", "cost", "overrun", "hang", "crash", "cli", "refine",
 )
 
 @dataclass(frozen=True)
@@ -140,6 +145,41 @@ def _sampled_collisions(scenario, traj) -> str | None:
     return f"t {times[k]:.3f} s at ({p[0]:.2f}, {p[1]:.2f}, {p[2]:.2f}) is inside an obstacle"
 
 
+#: the eight diagonal directions a seam probe looks in: off any face, edge or line
+SEAM_PROBES = np.array([[a, b, c] for a in (-1.0, 1.0) for b in (-1.0, 1.0)
+                        for c in (-1.0, 1.0)]) / math.sqrt(3.0)
+
+
+def _seam_crossing(scenario, traj) -> str | None:
+    """The first densely sampled point of ``traj`` on a seam, or None: in no obstacle
+    (margins apart), but with every probe around it inside one or below the ground."""
+    if len(traj) < 2 or not scenario.obstacles:
+        return None
+    from dataclasses import replace
+
+    from traj4d.geometry.contact import contact_tolerance
+    from traj4d.geometry.world import World
+
+    bare = World(tuple(replace(o, margin=0.0) for o in scenario.obstacles))
+    eps = 0.1 * contact_tolerance(scenario.space.length, scenario.space.width,
+                                  scenario.space.height)
+    times = _sample_times(scenario, traj.t[0], traj.t[-1])
+    pts = traj.position_at(times)
+    rows = np.flatnonzero(np.asarray(bare.points_free(pts, times), dtype=bool))
+    closed = np.ones(rows.size, bool)
+    for d in SEAM_PROBES:
+        if not closed.any():
+            return None
+        q = pts[rows] + eps * d
+        closed &= (q[:, 2] < 0) | ~np.asarray(bare.points_free(q, times[rows]), dtype=bool)
+    if not closed.any():
+        return None
+    k = rows[int(np.argmax(closed))]
+    p = pts[k]
+    return (f"t {times[k]:.3f} s at ({p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f}) is on a seam: in no"
+            " obstacle, but inside the closure of their union with the ground")
+
+
 def _sample_times(scenario, t0: float, t1: float) -> np.ndarray:
     """``SAMPLES`` instants over ``[t0, t1]``, and ``WINDOW_SAMPLES`` more inside each
     obstacle's time window (its edges included): a window shorter than the spacing
@@ -190,6 +230,9 @@ def _check_result(scenario, result, options: RunOptions, out: Outcome, send,
             hit = _sampled_collisions(scenario, traj)
             if hit is not None:
                 out.fail("sampled", f"{kind}: {hit}")
+            seam = _seam_crossing(scenario, traj)
+            if seam is not None:
+                out.fail("seam", f"{kind}: {seam}")
         if result.status == "refine_failed" and _never_started(result.message):
             out.fail("refine", f"every attempt stopped after 0 iterations: {result.message}")
         if result.status == "ok" and options.refine and result.refined.is_empty:

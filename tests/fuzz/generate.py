@@ -7,8 +7,9 @@ its left) and converted to world coordinates, so rotated start-goal lines are
 covered too. Every number is rounded to a few digits to keep the YAML readable.
 Later additions draw from streams of their own (``[seed, index, 11]`` the margins,
 ``[seed, index, 13]`` the prisms, ``[seed, index, 13, 3]`` the time windows,
-``[seed, index, 13, 5]`` windowed obstacles around the start or the goal), so
-an example without them is what it was before they existed.
+``[seed, index, 13, 5]`` windowed obstacles around the start or the goal,
+``[seed, index, 17]`` pairs of obstacles that abut or overlap), so an example
+without them is what it was before they existed.
 """
 
 from __future__ import annotations
@@ -27,6 +28,11 @@ BUILTIN_MESHES = ("tower.stl", "octagon_tower.stl", "l_block.stl", "stepped.stl"
 KINDS = ("ellipsoid", "cuboid", "cylinder", "pyramid", "mesh")
 PRISM_SHAPES = ("star", "convex", "L", "U", "sliver", "collinear")
 WINDOW_FORMS = ("opens", "closes", "inside", "before", "after", "short", "negative")
+#: the kinds of a contact pair (a cone is a cylinder of top radius 0)
+PAIR_KINDS = ("ellipsoid", "cuboid", "cylinder", "cone", "pyramid", "mesh", "prism")
+#: how a pair meets: one on the other, side by side across the corridor (a wall), or
+#: one sunk into the other
+PAIR_FORMS = ("stack", "wall", "overlap")
 
 
 @dataclass
@@ -192,6 +198,7 @@ class _Gen:
         self.prisms(doc, seed, index)
         self.windows(doc, seed, index, span)
         self.at_the_ends(doc, seed, index, span)
+        self.contact_pairs(doc, seed, index, span)
         options = RunOptions(
             refine=self.chance(0.3),
             weight=self.pick([None, None, None, 1.0, 5.0]),
@@ -299,6 +306,93 @@ class _Gen:
                                    [_r(x + half[0], 2), _r(y - half[1], 2)],
                                    [_r(x, 2), _r(y + half[1], 2)]])
             doc["obstacles"].append(ob)
+
+    def contact_pairs(self, doc: dict[str, Any], seed: int, index: int, span: float) -> None:
+        """Pairs of obstacles that abut or overlap (a seam is no passage), from their own
+        stream, appended last: any kind with any kind, stacked, side by side across the
+        corridor from the ground up, or sunk into each other; sometimes one slides
+        along the contact, sometimes both have time windows (sharing an instant or
+        not)."""
+        rng = np.random.default_rng([seed, index, 17])
+        if rng.random() >= 0.35:
+            return
+        s = self.L / 3000
+        form = PAIR_FORMS[int(rng.integers(len(PAIR_FORMS)))]
+        kinds = [PAIR_KINDS[int(rng.integers(len(PAIR_KINDS)))] for _ in range(2)]
+        X = float(rng.uniform(0.25, 0.75)) * self.L
+        half = float(rng.uniform(60, 300)) * s  # half the footprint's side
+        if form == "wall":  # side by side across the whole corridor, from the ground up
+            top = float(rng.uniform(0.3, 1.0)) * self.H
+            w = 0.5 * self.D + 10 * s
+            boxes = [(X, -0.5 * w, half, 0.5 * w, 0.0, top), (X, 0.5 * w, half, 0.5 * w, 0.0, top)]
+            kinds = ["cuboid" if k not in ("cuboid", "prism") else k for k in kinds]
+        else:
+            Y = float(rng.uniform(-0.3, 0.3)) * self.D
+            low = 0.0 if rng.random() < 0.4 else float(rng.uniform(0, 0.4)) * self.H
+            mid = low + float(rng.uniform(80, 500)) * s
+            sunk = float(rng.uniform(5, 60)) * s if form == "overlap" else 0.0
+            high = mid + float(rng.uniform(80, 500)) * s
+            boxes = [(X, Y, half, half, low, mid), (X, Y, half, half, mid - sunk, high)]
+        moving = rng.random() < 0.25
+        windows = rng.random() < 0.25
+        shared = rng.random() < 0.5
+        horizon = float(doc["grid"]["horizon"])
+        windows_end = 0.0
+        _, _, c, n = self.frame
+        for q, (kind, box) in enumerate(zip(kinds, boxes, strict=True)):
+            ob = self.pair_member(kind, box, q)
+            if moving and q == 1 and kind != "prism":  # slides along the frame's X
+                anchor = next(k for k in ("center", "base", "position") if k in ob)
+                speed = float(rng.uniform(-3, 3)) * s
+                ob[anchor][0] = f"{ob[anchor][0]!r} + {speed * c!r} * t"
+                ob[anchor][1] = f"{ob[anchor][1]!r} + {speed * n!r} * t"
+            if windows:
+                on = _r(float(rng.uniform(0, 0.5)) * span, 2)
+                if q == 1 and not shared:  # opens after the other closes
+                    on = _r(windows_end + float(rng.uniform(0.01, 0.2)) * span, 2)
+                off = _r(on + float(rng.uniform(0.2, 1.5)) * span, 2)
+                windows_end = off
+                ob["active"] = [on, off if off <= horizon * 3 else _r(horizon * 3, 2)]
+            doc["obstacles"].append(ob)
+
+    def pair_member(self, kind: str, box: tuple[float, ...], q: int) -> dict[str, Any]:
+        """One obstacle of a contact pair filling the frame box ``(X, Y, half_x, half_y,
+        floor, top)`` (its footprint about (X, Y), aligned with the frame). Its numbers
+        are not rounded: two members must meet exactly, whatever the frame's turn."""
+        X, Y, hx, hy, lo, hi = box
+        x, y = self.to_world(X, Y)
+        mid, tall = 0.5 * (lo + hi), hi - lo
+        _, _, c, n = self.frame
+        psi = -math.degrees(math.atan2(n, c))  # the frame's turn, as a heading
+        ob: dict[str, Any] = {"name": f"pair-{kind}{q}", "type": "cylinder" if kind == "cone"
+                              else kind}
+        if kind == "ellipsoid":
+            ob.update(center=[x, y, mid], semi_axes=[hx, hy, tall / 2],
+                      psi=psi)
+        elif kind == "cuboid":
+            ob.update(center=[x, y, mid], size=[2 * hx, 2 * hy, tall], psi=psi)
+        elif kind in ("cylinder", "cone"):
+            r = min(hx, hy)
+            ob.update(base=[x, y, lo], radius_bottom=r,
+                      radius_top=0.0 if kind == "cone" else r, height=tall)
+        elif kind == "pyramid":
+            ob.update(base=[x, y, lo], base_size=[2 * hx, 2 * hy],
+                      height=tall, psi=psi)
+        elif kind == "mesh":
+            import trimesh
+
+            mesh = trimesh.creation.box(extents=[2 * hx, 2 * hy, hi - lo])
+            name = f"pair-{len(self.mesh_files)}.stl"
+            path = self.workdir / name
+            path.parent.mkdir(parents=True, exist_ok=True)
+            mesh.export(path)
+            self.mesh_files[name] = str(path)
+            ob.update(file=str(path), position=[x, y, mid], scale=1.0, psi=psi)
+        else:
+            corners = [(X - hx, Y - hy), (X + hx, Y - hy), (X + hx, Y + hy), (X - hx, Y + hy)]
+            ob.update(polygon=[list(self.to_world(a, b)) for a, b in corners],
+                      floor=lo, ceiling=hi)
+        return ob
 
     def speed_field(self, v_max: float) -> tuple[str, float]:
         """A v_max expression in x, y, h and its smallest value over the space."""

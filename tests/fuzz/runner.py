@@ -93,6 +93,7 @@ class Report:
             "verify_coarse": "verification failures (coarse)",
             "verify_refined": "verification failures (refined)",
             "sampled": "sampled points inside an obstacle",
+            "seam": "sampled points on a seam (between touching obstacles)",
             "internal": "internal errors (path failed verification)",
             "no_path": "no_path disagreements",
             "cost": "cost outside [optimum, W x optimum]",

@@ -202,6 +202,19 @@ def test_a_path_through_an_obstacle_is_caught(tmp_path, monkeypatch):
     assert "verify_coarse" in out.kinds and "sampled" in out.kinds
 
 
+def test_a_path_along_the_face_two_cuboids_share_is_caught(tmp_path, monkeypatch):
+    halves = [{"type": "cuboid", "center": [1500, y, 250], "size": [200, 200, 200]}
+              for y in (-100, 100)]
+    _planted(monkeypatch, _straight_through)  # along y = 0, the face both share
+    out = run_example(_example(dict(BASE, obstacles=halves)), tmp_path, Budget(cost_check=False))
+    assert "seam" in out.kinds, out.failures  # in neither open cuboid, yet inside the wall
+    # one cuboid alone, its face grazed: no seam
+    alone = [dict(halves[1])]
+    out = run_example(_example(dict(BASE, obstacles=alone)), tmp_path / "alone",
+                      Budget(cost_check=False))
+    assert "seam" not in out.kinds, out.failures
+
+
 def _straight_through(s, **kw):
     """An ``ok`` answer flying straight along x at 60 ft/s (inside x 1400-1600 from
     23.3 s to 26.7 s), whatever the obstacles."""

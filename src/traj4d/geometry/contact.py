@@ -9,8 +9,9 @@ is such a seam. The rule that closes every seam:
 * two obstacles whose closures come within ``tolerance`` of each other (touching,
   overlapping, or apart by no more than that) form a *contact pair*, but only while
   both exist: two time windows that never share an instant make no pair;
-* an obstacle whose lowest point lies within ``tolerance`` of h = 0 (for a kind
-  that is not convex, anywhere at or below ``tolerance``) *stands on the ground*;
+* an obstacle whose lowest point lies within ``tolerance`` of h = 0 *stands on the
+  ground*, and so does a mesh reaching deeper with a vertex within ``tolerance``
+  of h = 0;
 * every obstacle in a pair or on the ground keeps the vehicle at least a *hair*
   (``>= tolerance``) away: its margin becomes ``max(margin, hair)``
   (:func:`with_hair`), so every point of a shared face, of a gap up to
@@ -23,7 +24,8 @@ for one convex closed set alone has no such point. Two obstacles there are a
 pair. An obstacle with the ground alone makes a seam only where their interiors do
 not overlap: a convex obstacle (or a prism, an upright extrusion) reaching more
 than ``tolerance`` below the ground has none, which is why only floors near h = 0
-count. Overlapping obstacles still make pairs, since three of them overlapping
+count, and a mesh whose surface crosses h = 0 with no vertex near it has none
+either (each face it crosses h = 0 with leaves free points just above). Overlapping obstacles still make pairs, since three of them overlapping
 two by two can leave a seam line none of them holds.
 
 Static and windowed (fixed) pairs are decided by FCL's exact distance between the
@@ -40,12 +42,20 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
 from .frames import rotation
 from .kinds import kind_of
-from .motion import ObstacleSpec, obstacle_at, params_at, params_bounds
+from .motion import (
+    Constant,
+    ObstacleParams,
+    ObstacleSpec,
+    obstacle_at,
+    params_at,
+    params_bounds,
+)
 
 #: the contact tolerance relative to the space's size (its largest extent): far
 #: above the rounding of coordinates and of FCL's distances, far below any gap a
@@ -115,6 +125,46 @@ def _lowest_at_most(spec: ObstacleSpec, t0: float, t1: float) -> float:
     return out if np.isfinite(out) else np.inf
 
 
+def _fixed_boxes(specs: Sequence[ObstacleSpec], ids: list[int], times: list[float]
+                 ) -> np.ndarray:
+    """``(len(ids), 2, 3)`` the exact boxes of fixed obstacles of one grouped kind (not
+    a mesh, not a prism), all at once: their parameter rows stacked, as the world
+    builds them."""
+    kind = kind_of(specs[ids[0]].kind)
+    rows = []
+    for i, t in zip(ids, times, strict=True):
+        fs = (*specs[i].anchor, *specs[i].dims, *specs[i].angles)
+        if all(type(f) is Constant for f in fs):
+            rows.append([f.c for f in fs])
+        else:
+            p = params_at(specs[i], t)
+            rows.append([*p.anchor[0], *p.dims[0], *p.angles[0]])
+    table = np.array(rows, dtype=float)
+    k = table.shape[1] - 6
+    p = ObstacleParams(table[:, :3], table[:, 3:3 + k], table[:, 3 + k:])
+    return np.asarray(kind.boxes(p, kind.args(p)), float)
+
+
+def _stands(spec: ObstacleSpec, box: np.ndarray, when: tuple[float, float],
+            tolerance: float, primitive: Any = None) -> bool:
+    """Whether the obstacle (its box over its time ``when``; a mesh's ``primitive``)
+    stands on the ground."""
+    low = float(box[0, 2])
+    if low > tolerance:
+        return False
+    kind = kind_of(spec.kind)
+    if not spec.is_fixed:
+        return _lowest_at_most(spec, *when) >= -tolerance
+    if low >= -tolerance:
+        return True
+    if kind.convex or kind.parted:  # reaching deeper, it overlaps the ground: no seam
+        return False
+    # a mesh reaching deeper: its surface crosses h = 0 across (no seam there) unless a
+    # vertex lies near it, where a face could rest on the ground
+    triangles = (primitive or obstacle_at(spec, when[0])).triangles
+    return bool(np.any(np.abs(triangles[..., 2]) <= tolerance))
+
+
 def _box_pairs(boxes: np.ndarray, pad: float) -> np.ndarray:
     """``(k, 2)`` index pairs ``i < j`` whose boxes ``(n, 2, 3)``, grown by ``pad``,
     meet: a sweep along x (sorted lower ends), then the other axes."""
@@ -144,26 +194,26 @@ def find_contacts(specs: Sequence[ObstacleSpec], tolerance: float,
     n = len(specs)
     periods = [_period(s, horizon) for s in specs]
     boxes = np.zeros((n, 2, 3))
-    present = np.zeros(n, bool)
-    prims: dict[int, object] = {}
-    grounded: list[int] = []
-    for i, (s, when) in enumerate(zip(specs, periods, strict=True)):
-        if when is None:  # never there while anyone flies
-            continue
-        present[i] = True
+    present = np.array([when is not None for when in periods])  # there while anyone flies
+    fixed = [s.is_fixed for s in specs]
+    prims: dict[int, Any] = {}  # the primitives built so far (meshes, prisms, pair members)
+    by_kind: dict[str, list[int]] = {}
+    for i in np.flatnonzero(present).tolist():
+        s = specs[i]
         kind = kind_of(s.kind)
-        if s.is_fixed:
-            prim = prims[i] = obstacle_at(s, when[0])
-            boxes[i] = prim.aabb()
-            low = float(boxes[i, 0, 2])
-            stands = low <= tolerance and (low >= -tolerance or not kind.convex
-                                           and not kind.parted)
+        if not fixed[i]:
+            boxes[i] = _swept_box(s, *periods[i])  # type: ignore[misc]
+        elif kind.family is None or kind.parted:  # meshes, prisms: through their primitives
+            prims[i] = obstacle_at(s, periods[i][0])  # type: ignore[index]
+            boxes[i] = prims[i].aabb()
         else:
-            boxes[i] = _swept_box(s, *when)
-            stands = (boxes[i, 0, 2] <= tolerance
-                      and _lowest_at_most(s, *when) >= -tolerance)
-        if stands:
-            grounded.append(i)
+            by_kind.setdefault(s.kind, []).append(i)
+    for ids_of_kind in by_kind.values():
+        times = [periods[i][0] for i in ids_of_kind]  # type: ignore[index]
+        boxes[ids_of_kind] = _fixed_boxes(specs, ids_of_kind, times)
+    grounded = [i for i in np.flatnonzero(present).tolist()
+                if _stands(specs[i], boxes[i], periods[i], tolerance,  # type: ignore[arg-type]
+                           prims.get(i))]
     ids = np.flatnonzero(present)
     pairs: list[tuple[int, int]] = []
     fcl_of: dict[int, object] = {}
@@ -173,10 +223,11 @@ def find_contacts(specs: Sequence[ObstacleSpec], tolerance: float,
         (on_i, off_i), (on_j, off_j) = periods[i], periods[j]  # type: ignore[misc]
         if max(on_i, on_j) > min(off_i, off_j):  # never both there
             continue
-        if i in prims and j in prims:
+        if fixed[i] and fixed[j]:
             for k in (i, j):
                 if k not in fcl_of:
-                    fcl_of[k] = prims[k].to_fcl()  # type: ignore[attr-defined]
+                    prim = prims.get(k) or obstacle_at(specs[k], periods[k][0])  # type: ignore
+                    fcl_of[k] = prim.to_fcl()
             d = fcl.distance(fcl_of[i], fcl_of[j], request, fcl.DistanceResult())
             if d > tolerance:
                 continue
