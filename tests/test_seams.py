@@ -203,9 +203,13 @@ def test_the_margin_is_kept_when_it_is_larger_than_the_hair() -> None:
 
 
 # -- moving and windowed -------------------------------------------------------------
+#: a coarser grid: a no_path with time-dependent obstacles is proven by exhausting it
+SMALL = {"nx": 6, "ny": 4, "nh": 3, "nt": 20, "horizon": 200, "depth": 2}
+
+
 def test_a_wall_with_one_half_sliding_along_the_seam_is_closed() -> None:
     wall = [cuboid("left", ["5000 + 0.1*t", -1000, 1250], [400, 2000, 2500]), WALL[1]]
-    s, out = search(fig10(wall), 100.0)
+    s, out = search(fig10(wall, grid=SMALL), 100.0)
     assert s.contacts.pairs == (("left", "right"),)
     assert str(out.status) == "no_path"
 
@@ -218,7 +222,7 @@ def test_moving_obstacles_far_apart_make_no_pair() -> None:
 
 def test_a_wall_of_two_windowed_halves_is_closed_while_both_exist() -> None:
     wall = [{**w, "active": [0, 400]} for w in WALL]
-    s, out = search(fig10(wall), 100.0)
+    s, out = search(fig10(wall, grid=SMALL), 100.0)
     assert s.contacts.pairs == (("left", "right"),)
     assert str(out.status) == "no_path"
 
@@ -257,8 +261,15 @@ def test_the_paper_examples_find_only_the_dome_and_the_stadium() -> None:
 def test_the_paper_examples_plan_as_without_the_hair(name: str) -> None:
     s = load_scenario(name)
     bare = replace(s, obstacles=tuple(replace(o, margin=0.0) for o in s.obstacles))
-    for weight in (s.search.weight, 100.0):
+    # the only grid points the hair takes: h = 0 on the stadium's floor, the seam
+    g = s.search_grid
+    pts = g.points_on(*(np.arange(n) for n in g.shape)).reshape(-1, 3)
+    taken = pts[s.world.points_free(pts) != bare.world.points_free(pts)]
+    assert taken.size and np.all(taken[:, 2] == 0.0)
+    assert np.all(np.hypot(taken[:, 0] - 3000, taken[:, 1] - 100) < 500)
+    for weight in (s.search.weight, 1.0, 100.0):
         a = plan_search(s, SearchOptions(weight=weight))
         b = plan_search(bare, SearchOptions(weight=weight))
-        assert a.stats["expansions"] == b.stats["expansions"]
+        assert a.status == b.status == "ok"
         assert np.array_equal(a.points, b.points) and np.array_equal(a.t, b.t)
+        assert np.array_equal(a.v, b.v)
