@@ -20,13 +20,14 @@ is such a seam. The rule that closes every seam:
 
 Why this closes every seam: a seam point (inside the union's closure, in no open
 obstacle) lies on the closures of at least two bodies, the ground counting as one,
-for one convex closed set alone has no such point. Two obstacles there are a
-pair. An obstacle with the ground alone makes a seam only where their interiors do
-not overlap: a convex obstacle (or a prism, an upright extrusion) reaching more
-than ``tolerance`` below the ground has none, which is why only floors near h = 0
-count, and a mesh whose surface crosses h = 0 with no vertex near it has none
-either (each face it crosses h = 0 with leaves free points just above). Overlapping obstacles still make pairs, since three of them overlapping
-two by two can leave a seam line none of them holds.
+for one obstacle alone has no such point (a convex one, a prism, or a mesh whose
+surface does not touch itself). Two obstacles there are a pair. An obstacle with
+the ground alone makes a seam only where their interiors do not overlap: a convex
+obstacle (or a prism, an upright extrusion) reaching more than ``tolerance`` below
+the ground has none, which is why only floors near h = 0 count; nor has a mesh
+whose surface crosses h = 0 with no vertex near it (each face crossing h = 0
+leaves free points just above it). Overlapping obstacles still make pairs: three
+of them overlapping two by two can leave a seam line that none of them holds.
 
 Static and windowed (fixed) pairs are decided by FCL's exact distance between the
 two shapes after a broadphase of their boxes (a truncated cone's FCL shape holds

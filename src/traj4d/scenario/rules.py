@@ -533,8 +533,8 @@ def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Sc
     start = Start(x=doc.start.x, y=doc.start.y, h=doc.start.h, v=doc.start.v)
     goal = Goal(x=doc.goal.x, y=doc.goal.y, h=doc.goal.h, v=doc.goal.v)
     _check_cost_range(doc, vehicle.v_max)
-    specs, contacts = _close_seams(tuple(obstacles), doc)
-    world = _check_clearance(specs, where, start, goal)
+    sealed, contacts = _close_seams(tuple(obstacles), doc)
+    world = _check_clearance(sealed, where, start, goal)
     dw = doc.search.dynamic_weight
     scenario = Scenario(
         name=doc.name if doc.name is not None else default_name,
@@ -560,7 +560,7 @@ def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Sc
             if dw is None
             else DynamicWeight(far=dw.far, near=dw.near, radius=dw.radius),
         ),
-        obstacles=specs,
+        obstacles=sealed,
         margin=doc.safety.margin,
         origin=None if doc.origin is None
         else Origin(lat=doc.origin.lat, lon=doc.origin.lon, alt=doc.origin.alt),
