@@ -86,6 +86,7 @@ def test_a_low_wall_of_two_blocks_is_flown_over() -> None:
 def test_a_wall_on_the_ground_is_not_flown_under() -> None:
     s, out = search(fig10([cuboid("wall", [5000, 0, 500], [400, 4000, 1000])]), 100.0)
     assert s.contacts.grounded == ("wall",) and s.contacts.pairs == ()
+    assert s.contacts.lowered == ("wall",) and s.obstacles[0].margin == 0.0
     assert str(out.status) == "ok"
     assert crossing(out)[:, 2].min() >= 1000.0  # over it, never under at h = 0
 
@@ -176,7 +177,15 @@ def test_every_kind_apart_makes_no_pair_and_on_the_ground_stands(kind: str,
     grounded = [{"name": "g", **_shape(kind, 5000, 0, 300)}]
     s = load_scenario(fig10(grounded), base_dir=cube_dir)
     assert s.contacts.grounded == ("g",)
-    assert s.obstacles[0].margin == s.contacts.hair
+    under, top = np.array([[5000.0, 0.0, 0.0]]), np.array([[5000.0, 0.0, 300.0]])
+    assert not s.world.points_free(under)[0]  # h = 0 under it: refused
+    if kind in ("ellipsoid", "mesh"):  # kept a hair away
+        assert s.contacts.kept_apart == ("g",) and s.obstacles[0].margin == s.contacts.hair
+    else:  # its floor lowered below the ground, the rest touchable as before
+        assert s.contacts.lowered == ("g",) and s.obstacles[0].margin == 0.0
+        assert s.world.points_free(top)[0]  # its top face or apex: touching is free
+        box = s.world.static_box(0)
+        assert box[0, 2] < -s.contacts.tolerance and box[1, 2] == 300.0
 
 
 def test_an_obstacle_reaching_into_the_ground_needs_no_hair() -> None:
@@ -194,6 +203,47 @@ def test_overlapping_and_near_obstacles_are_pairs_far_ones_not() -> None:
         b = constant_spec("ellipsoid", "b", [5000, 0, 700 + gap], [100, 100, 100])
         found = find_contacts([a, b], tol, 200.0)
         assert (found.pairs == ((0, 1),)) is paired, gap
+
+
+def _overlapping(*specs) -> tuple[int, ...]:
+    tol = contact_tolerance(10000, 2500, 2500)
+    return find_contacts(list(specs), tol, 200.0).kept_apart()
+
+
+def test_two_overlapping_convex_obstacles_need_no_hair_unless_a_third_meets_both() -> None:
+    a = constant_spec("cuboid", "a", [5000, 0, 500], [200, 200, 200])
+    b = constant_spec("ellipsoid", "b", [5000, 0, 650], [100, 100, 100])  # sunk 50 into a
+    assert _overlapping(a, b) == ()
+    c = constant_spec("cuboid", "c", [5000, 150, 600], [100, 100, 100])  # meets both
+    assert _overlapping(a, b, c) == (0, 1, 2)
+    far = constant_spec("cuboid", "far", [2000, 0, 600], [100, 100, 100])
+    assert _overlapping(a, b, far) == ()
+    # both reaching the ground: the ground is the third body
+    low_a = constant_spec("cuboid", "a", [5000, 0, 90], [200, 200, 200])
+    low_b = constant_spec("ellipsoid", "b", [5000, 60, 60], [100, 100, 100])
+    assert _overlapping(low_a, low_b) == (0, 1)
+    # merely touching: a hair, whatever else
+    touching = constant_spec("ellipsoid", "b", [5000, 0, 700], [100, 100, 100])
+    assert _overlapping(a, touching) == (0, 1)
+
+
+def test_three_overlapping_slabs_leave_no_seam_line() -> None:
+    # three slabs whose faces meet on the line x = 5000, h = 1000 with outward normals
+    # 120 degrees apart, each overlapping the other two: the line lies in none of them,
+    # yet every point around it is inside one; no pair merely touches
+    slabs = []
+    for k, phi in enumerate((90.0, -30.0, -150.0)):  # the local z axis (sin phi, 0, cos phi)
+        n = np.array([np.sin(np.radians(phi)), 0.0, np.cos(np.radians(phi))])
+        centre = np.array([5000.0, 0.0, 1000.0]) - 300.0 * n
+        slabs.append({"name": f"s{k}", "type": "cuboid", "center": centre.tolist(),
+                      "size": [800, 4000, 600], "phi": phi})
+    s = load_scenario(fig10(slabs))
+    assert len(s.contacts.pairs) == 3
+    assert s.contacts.kept_apart == ("s0", "s1", "s2")
+    bare = World(tuple(replace(o, margin=0.0) for o in s.obstacles))
+    p0, p1 = np.array([[5000.0, -1000.0, 1000.0]]), np.array([[5000.0, 1000.0, 1000.0]])
+    assert bare.segments_free_static(p0, p1)[0]  # the seam line, in no open slab
+    assert not s.world.segments_free_static(p0, p1)[0]
 
 
 def test_the_margin_is_kept_when_it_is_larger_than_the_hair() -> None:
@@ -246,6 +296,7 @@ def test_info_names_the_contacts() -> None:
     text = format_scenario_summary(load_scenario(fig10(WALL)))
     assert "1 pair(s) of obstacles touch or overlap: left + right" in text
     assert "2 stand(s) on the ground: left, right" in text
+    assert "2 kept 0.01 ft away" in text
     assert "own margin" not in text
 
 
@@ -255,13 +306,19 @@ def test_the_paper_examples_find_only_the_dome_and_the_stadium() -> None:
         s = load_scenario(f"paper-fig{n}")
         assert s.contacts.pairs == (("E2-dome", "Cy-stadium"),), n
         assert s.contacts.grounded == ("Cy-stadium",), n
+        # they overlap (the dome rests in the stadium) and nothing else meets both: no
+        # hair; the stadium's floor is lowered below the ground
+        assert s.contacts.kept_apart == () and s.contacts.lowered == ("Cy-stadium",), n
+        assert all(o.margin == 0.0 for o in s.obstacles)
 
 
 @pytest.mark.parametrize("name", ["paper-fig10", "paper-fig13"])
-def test_the_paper_examples_plan_as_without_the_hair(name: str) -> None:
+def test_the_paper_examples_plan_as_without_the_seal(name: str) -> None:
     s = load_scenario(name)
-    bare = replace(s, obstacles=tuple(replace(o, margin=0.0) for o in s.obstacles))
-    # the only grid points the hair takes: h = 0 on the stadium's floor, the seam
+    stadium = constant_spec("cylinder", "Cy-stadium", [3000, 100, 0], [500, 500, 250])
+    bare = replace(s, obstacles=tuple(stadium if o.name == "Cy-stadium" else o
+                                      for o in s.obstacles))
+    # the only grid points the seal takes: h = 0 on the stadium's floor, the seam
     g = s.search_grid
     pts = g.points_on(*(np.arange(n) for n in g.shape)).reshape(-1, 3)
     taken = pts[s.world.points_free(pts) != bare.world.points_free(pts)]

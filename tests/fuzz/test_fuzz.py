@@ -152,8 +152,9 @@ def test_generator_draws_prisms_and_windows_of_every_form(tmp_path):
 
 
 def test_prisms_and_windows_leave_the_rest_of_an_example_as_it_was(tmp_path):
-    """Their own streams: without the prisms and windows, an example is what the
-    generator drew before they existed (so old seeds and fixtures keep their meaning)."""
+    """Their own streams: without the prisms, windows and contact pairs, an example is
+    what the generator drew before they existed (so old seeds and fixtures keep their
+    meaning)."""
     from . import generate as gen_mod
 
     for i in range(40):
@@ -162,9 +163,11 @@ def test_prisms_and_windows_leave_the_rest_of_an_example_as_it_was(tmp_path):
             mp.setattr(gen_mod._Gen, "prisms", lambda self, *a: None)
             mp.setattr(gen_mod._Gen, "windows", lambda self, *a: None)
             mp.setattr(gen_mod._Gen, "at_the_ends", lambda self, *a: None)
+            mp.setattr(gen_mod._Gen, "contact_pairs", lambda self, *a: None)
             old = generate(7, i, tmp_path / "a")
         kept = [{k: v for k, v in ob.items() if k != "active"} for ob in new.doc["obstacles"]
-                if ob["type"] != "prism" and not ob["name"].endswith("-trap")]
+                if ob["type"] != "prism" and not ob["name"].endswith("-trap")
+                and not ob["name"].startswith("pair-")]
         assert kept == old.doc["obstacles"]
         assert {k: v for k, v in new.doc.items() if k != "obstacles"} == {
             k: v for k, v in old.doc.items() if k != "obstacles"}

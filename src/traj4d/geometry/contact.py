@@ -12,22 +12,29 @@ is such a seam. The rule that closes every seam:
 * an obstacle whose lowest point lies within ``tolerance`` of h = 0 *stands on the
   ground*, and so does a mesh reaching deeper with a vertex within ``tolerance``
   of h = 0;
-* every obstacle in a pair or on the ground keeps the vehicle at least a *hair*
-  (``>= tolerance``) away: its margin becomes ``max(margin, hair)``
-  (:func:`with_hair`), so every point of a shared face, of a gap up to
-  ``tolerance`` wide and of a floor on the ground is refused, by every test that
-  already enforces margins.
+* every obstacle in a pair keeps the vehicle at least a *hair* (``>= tolerance``)
+  away: its margin becomes ``max(margin, hair)`` (:func:`sealed`), so every point
+  of a shared face and of a gap up to ``tolerance`` wide is refused, by every test
+  that already enforces margins. Two convex obstacles whose interiors are proven
+  to overlap (a point strictly inside both) need no hair, unless a third body
+  (an obstacle, or the ground) meets both;
+* an obstacle on the ground has its floor lowered a little below h = 0
+  (:mod:`.floors`: the same shape above its old floor), so h = 0 under it is
+  inside it; a kind or pose that cannot be lowered exactly keeps a hair instead.
 
 Why this closes every seam: a seam point (inside the union's closure, in no open
 obstacle) lies on the closures of at least two bodies, the ground counting as one,
 for one obstacle alone has no such point (a convex one, a prism, or a mesh whose
-surface does not touch itself). Two obstacles there are a pair. An obstacle with
-the ground alone makes a seam only where their interiors do not overlap: a convex
-obstacle (or a prism, an upright extrusion) reaching more than ``tolerance`` below
-the ground has none, which is why only floors near h = 0 count; nor has a mesh
-whose surface crosses h = 0 with no vertex near it (each face crossing h = 0
-leaves free points just above it). Overlapping obstacles still make pairs: three
-of them overlapping two by two can leave a seam line that none of them holds.
+surface does not touch itself). Two convex bodies whose interiors overlap have
+none either: at a common boundary point their outward normals are not opposite,
+so points outside both lie arbitrarily close. So the bodies through a seam point
+include a pair that merely touches (kept a hair away, or an obstacle and the
+ground, sealed), or three that meet two by two (each kept a hair away). An
+obstacle with the ground makes a seam only where their interiors do not overlap:
+a convex obstacle (or a prism, an upright extrusion) reaching more than
+``tolerance`` below the ground has none, which is why only floors near h = 0
+count; nor has a mesh whose surface crosses h = 0 with no vertex near it (each
+face crossing h = 0 leaves free points just above it).
 
 Static and windowed (fixed) pairs are decided by FCL's exact distance between the
 two shapes after a broadphase of their boxes (a truncated cone's FCL shape holds
@@ -72,14 +79,24 @@ class Contacts:
     the ground, found with ``tolerance``."""
 
     pairs: tuple[tuple[int, int], ...]  # i < j, sorted
-    grounded: tuple[int, ...]  # sorted
+    overlapping: tuple[bool, ...]  # per pair: two convex interiors proven to overlap
+    grounded: tuple[int, ...]  # a floor on the ground (a seam with it), sorted
+    reaching: tuple[int, ...]  # at or below ``tolerance`` somewhere (meeting the ground)
     tolerance: float
 
-    @property
-    def members(self) -> tuple[int, ...]:
-        """Every obstacle in a pair or on the ground, sorted: the ones :func:`with_hair`
-        keeps a hair away from."""
-        return tuple(sorted({i for p in self.pairs for i in p} | set(self.grounded)))
+    def kept_apart(self) -> tuple[int, ...]:
+        """The obstacles of the pairs that need a hair, sorted: every pair not proven to
+        overlap, and an overlapping one that a third body (obstacle or ground) meets."""
+        near: dict[int, set[int]] = {}
+        for i, j in self.pairs:
+            near.setdefault(i, set()).add(j)
+            near.setdefault(j, set()).add(i)
+        ground = set(self.reaching)
+        out: set[int] = set()
+        for (i, j), overlap in zip(self.pairs, self.overlapping, strict=True):
+            if not overlap or (i in ground and j in ground) or near[i] & near[j]:
+                out |= {i, j}
+        return tuple(sorted(out))
 
 
 def contact_tolerance(length: float, width: float, height: float) -> float:
@@ -96,10 +113,22 @@ def _period(spec: ObstacleSpec, horizon: float) -> tuple[float, float] | None:
     return (on, off) if on <= off else None
 
 
+_AXES = np.concatenate([np.eye(3), -np.eye(3)])
+
+
 def _swept_box(spec: ObstacleSpec, t0: float, t1: float) -> np.ndarray:
-    """``(2, 3)`` a box holding every pose of a moving obstacle over [t0, t1]."""
+    """``(2, 3)`` a box holding every pose of a moving obstacle over [t0, t1]: the
+    anchor's box plus the support of the dims envelope along the world axes (a
+    convex kind of constant orientation), else plus a bounding radius."""
     lo, hi = params_bounds(spec, np.array([t0]), np.array([t1]))
     kind = kind_of(spec.kind)
+    if kind.convex and all(a.is_constant for a in spec.angles):
+        env = kind.envelope(lo.dims, hi.dims)
+        u = (rotation(*params_at(spec, t0).angles[0]) @ _AXES.T).T.reshape(1, 6, 3)
+        with np.errstate(all="ignore"):
+            reach = np.asarray(kind.support(env, u), float).reshape(6)
+        if np.all(np.isfinite(reach)):
+            return np.stack([lo.anchor[0] - reach[3:], hi.anchor[0] + reach[:3]])
     if kind.convex:
         rho = float(kind.radius(kind.envelope(lo.dims, hi.dims))[0])
     else:  # a mesh: its scale times its farthest vertex from the file origin
@@ -215,33 +244,87 @@ def find_contacts(specs: Sequence[ObstacleSpec], tolerance: float,
     grounded = [i for i in np.flatnonzero(present).tolist()
                 if _stands(specs[i], boxes[i], periods[i], tolerance,  # type: ignore[arg-type]
                            prims.get(i))]
+    reaching = [i for i in np.flatnonzero(present).tolist() if boxes[i, 0, 2] <= tolerance]
     ids = np.flatnonzero(present)
     pairs: list[tuple[int, int]] = []
+    overlapping: list[bool] = []
     fcl_of: dict[int, object] = {}
     request = fcl.DistanceRequest()
     for a, b in _box_pairs(boxes[ids], tolerance)[:, :].tolist():
         i, j = int(ids[a]), int(ids[b])
         (on_i, off_i), (on_j, off_j) = periods[i], periods[j]  # type: ignore[misc]
-        if max(on_i, on_j) > min(off_i, off_j):  # never both there
+        on, off = max(on_i, on_j), min(off_i, off_j)
+        if on > off:  # never both there
             continue
+        if not (fixed[i] and fixed[j]):  # apart unless their boxes over that time meet
+            box_i = boxes[i] if fixed[i] else _swept_box(specs[i], on, off)
+            box_j = boxes[j] if fixed[j] else _swept_box(specs[j], on, off)
+            if np.any(box_i[0] > box_j[1] + tolerance) or np.any(box_j[0] > box_i[1] + tolerance):
+                continue
         if fixed[i] and fixed[j]:
             for k in (i, j):
                 if k not in fcl_of:
-                    prim = prims.get(k) or obstacle_at(specs[k], periods[k][0])  # type: ignore
-                    fcl_of[k] = prim.to_fcl()
+                    if k not in prims:
+                        prims[k] = obstacle_at(specs[k], periods[k][0])  # type: ignore[index]
+                    fcl_of[k] = prims[k].to_fcl()
             d = fcl.distance(fcl_of[i], fcl_of[j], request, fcl.DistanceResult())
             if d > tolerance:
                 continue
         pairs.append((min(i, j), max(i, j)))
-    return Contacts(pairs=tuple(sorted(pairs)), grounded=tuple(grounded), tolerance=tolerance)
+        overlapping.append(fixed[i] and fixed[j] and _overlap_proven(
+            specs[i], specs[j], fcl_of.get(i), fcl_of.get(j), prims, i, j, boxes, periods))
+    order = sorted(range(len(pairs)), key=pairs.__getitem__)
+    return Contacts(pairs=tuple(pairs[k] for k in order),
+                    overlapping=tuple(overlapping[k] for k in order),
+                    grounded=tuple(grounded), reaching=tuple(reaching), tolerance=tolerance)
 
 
-def with_hair(specs: Sequence[ObstacleSpec], contacts: Contacts, hair: float
-              ) -> tuple[ObstacleSpec, ...]:
-    """The specs with every obstacle of ``contacts.members`` kept at least ``hair``
-    away (its margin raised to ``hair`` where it was smaller)."""
+def _overlap_proven(a: ObstacleSpec, b: ObstacleSpec, fa: Any, fb: Any, prims: dict[int, Any],
+                    i: int, j: int, boxes: np.ndarray, periods: list) -> bool:
+    """Whether two fixed convex obstacles' interiors are proven to overlap: a point
+    strictly inside both, among FCL's contact points and the centre of their boxes'
+    common part (exact containment of each shape)."""
+    import fcl
+
+    if not (_convex(a) and _convex(b)) or fa is None or fb is None:
+        return False
+    request = fcl.CollisionRequest(num_max_contacts=4, enable_contact=True)
+    result = fcl.CollisionResult()
+    fcl.collide(fa, fb, request, result)
+    lo, hi = np.maximum(boxes[i, 0], boxes[j, 0]), np.minimum(boxes[i, 1], boxes[j, 1])
+    points = np.array([*(np.asarray(c.pos, float) for c in result.contacts), 0.5 * (lo + hi)])
+    pa = prims.get(i) or obstacle_at(a, periods[i][0])
+    pb = prims.get(j) or obstacle_at(b, periods[j][0])
+    return bool(np.any(pa.contains(points) & pb.contains(points)))
+
+
+def _convex(spec: ObstacleSpec) -> bool:
+    kind = kind_of(spec.kind)
+    return kind.convex and kind.family is not None and not kind.parted
+
+
+def sealed(specs: Sequence[ObstacleSpec], contacts: Contacts, hair: float
+           ) -> tuple[tuple[ObstacleSpec, ...], tuple[int, ...], tuple[int, ...]]:
+    """The specs with every seam closed: the obstacles of :meth:`Contacts.kept_apart`
+    kept at least ``hair`` away (their margin raised to it where smaller), and each
+    other obstacle on the ground lowered below it (:func:`.floors.lowered`), or kept
+    a hair away where it cannot be. Returns the specs and the indices kept apart and
+    lowered."""
+    from .floors import lowered
+
     out = list(specs)
-    for i in contacts.members:
+    apart = set(contacts.kept_apart())
+    down: list[int] = []
+    for i in contacts.grounded:
+        if i in apart:  # the hair keeps it off its floor too
+            continue
+        low = lowered(out[i], hair)
+        if low is None:
+            apart.add(i)
+        else:
+            out[i] = low
+            down.append(i)
+    for i in apart:
         if out[i].margin < hair:
             out[i] = replace(out[i], margin=float(hair))
-    return tuple(out)
+    return tuple(out), tuple(sorted(apart)), tuple(down)

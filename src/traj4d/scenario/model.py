@@ -91,12 +91,16 @@ class SearchOptions:
 @dataclass(frozen=True, slots=True)
 class ObstacleContacts:
     """Which obstacles touch or overlap (name pairs) and which stand on the ground, as
-    the loader found them (:mod:`traj4d.geometry.contact`); each is kept ``hair`` away."""
+    the loader found them, and how their seams were closed (:mod:`traj4d.geometry.contact`):
+    ``kept_apart`` keep the vehicle at least ``hair`` away, ``lowered`` had their floor
+    moved below the ground."""
 
     pairs: tuple[tuple[str, str], ...] = ()
     grounded: tuple[str, ...] = ()
+    kept_apart: tuple[str, ...] = ()
+    lowered: tuple[str, ...] = ()
     tolerance: float = 0.0  # the distance within which two closures count as meeting
-    hair: float = 0.0  # the margin every obstacle of a pair or on the ground keeps at least
+    hair: float = 0.0  # the margin each of ``kept_apart`` keeps at least
 
 
 @dataclass(frozen=True)

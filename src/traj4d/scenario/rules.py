@@ -18,7 +18,7 @@ import numpy as np
 
 from ..expressions import Expression
 from ..geography import Origin
-from ..geometry.contact import contact_tolerance, find_contacts, with_hair
+from ..geometry.contact import contact_tolerance, find_contacts, sealed
 from ..geometry.kinds import kind_of
 from ..geometry.motion import Constant, ObstacleSpec, TimeExpression, Track, load_mesh
 from ..grid import GridError, SearchFrame, SearchGrid, check_extents, point_counts, search_frame
@@ -469,18 +469,21 @@ def _check_clearance(obstacles: tuple[ObstacleSpec, ...], where: list[str], star
 
 def _close_seams(obstacles: tuple[ObstacleSpec, ...], doc: _Document
                  ) -> tuple[tuple[ObstacleSpec, ...], ObstacleContacts]:
-    """The obstacles with a hair of margin on every one that touches or overlaps another
-    or stands on the ground, so no flight passes along a seam (:mod:`..geometry.contact`,
-    PAPER-NOTES 13); and those contacts by name."""
+    """The obstacles with every seam closed, between two that touch or between one and
+    the ground (:mod:`..geometry.contact`, PAPER-NOTES 13), so no flight passes along
+    one; and those contacts by name."""
     if not obstacles:
         return obstacles, ObstacleContacts()
     tolerance = contact_tolerance(doc.space.length, doc.space.width, doc.space.height)
     found = find_contacts(obstacles, tolerance, doc.grid.horizon)
+    specs, apart, down = sealed(obstacles, found, tolerance)
     names = [o.name for o in obstacles]
     contacts = ObstacleContacts(pairs=tuple((names[i], names[j]) for i, j in found.pairs),
                                 grounded=tuple(names[i] for i in found.grounded),
+                                kept_apart=tuple(names[i] for i in apart),
+                                lowered=tuple(names[i] for i in down),
                                 tolerance=tolerance, hair=tolerance)
-    return with_hair(obstacles, found, tolerance), contacts
+    return specs, contacts
 
 
 def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Scenario:

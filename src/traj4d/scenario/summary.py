@@ -66,13 +66,13 @@ def format_scenario_summary(s: Scenario) -> str:
     if s.origin is not None or s.start_time is not None:
         lines.append(_geography(s))
     c = s.contacts
-    haired = set(c.grounded) | {n for pair in c.pairs for n in pair}
+    haired = set(c.kept_apart)
     own = sum(1 for o in s.obstacles if o.margin != s.margin
               and not (o.name in haired and o.margin == c.hair))  # the hair is not their own
     if s.margin > 0 or own:
         lines.append(f"safety margin {_show(s.margin)} {u}"
                      + (f"; {own} obstacle(s) with their own margin" if own else ""))
-    if haired:
+    if c.pairs or c.grounded:
         lines.append(_contacts(s))
     return "\n".join(lines)
 
@@ -87,8 +87,8 @@ def _names(names: list[str]) -> str:
 
 
 def _contacts(s: Scenario) -> str:
-    """Which obstacles touch or overlap, which stand on the ground: the vehicle keeps
-    a hair away from each, so no flight passes along a seam (PAPER-NOTES 13)."""
+    """Which obstacles touch or overlap, which stand on the ground, and how the seams
+    were closed, so that no flight passes between them (PAPER-NOTES 13)."""
     c = s.contacts
     parts = []
     if c.pairs:
@@ -96,5 +96,11 @@ def _contacts(s: Scenario) -> str:
                      + _names([f"{a} + {b}" for a, b in c.pairs]))
     if c.grounded:
         parts.append(f"{len(c.grounded)} stand(s) on the ground: " + _names(list(c.grounded)))
-    return ("; ".join(parts) + f" (each kept {_show(c.hair)} {s.units} away, so no flight"
-            " passes between them)")
+    closed = []
+    if c.kept_apart:
+        closed.append(f"{len(c.kept_apart)} kept {_show(c.hair)} {s.units} away")
+    if c.lowered:
+        closed.append(f"{len(c.lowered)} with the floor lowered below the ground")
+    if closed:
+        parts.append("no flight between them: " + ", ".join(closed))
+    return "; ".join(parts)
