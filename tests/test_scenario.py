@@ -242,8 +242,9 @@ def test_fig10_obstacles() -> None:
     assert [f.c for f in e1.dims] == [200, 1000, 200]
     assert [f.c for f in e1.angles] == [0, 0, 0]
     cy = s.obstacles[5]
-    assert [f.c for f in cy.anchor] == [3000, 100, 0]
-    assert [f.c for f in cy.dims] == [500, 500, 250]  # radius_bottom, radius_top, height
+    # its floor on the ground is lowered below it, its top kept (PAPER-NOTES 13)
+    assert [f.c for f in cy.anchor] == [3000, 100, -2**-6]
+    assert [f.c for f in cy.dims] == [500, 500, 250 + 2**-6]  # radius_bottom, radius_top, height
     assert s.cost.kd == 0.5 and s.cost.kt == 0.5
     assert s.search.weight == 100 and s.search.dynamic_weight is None
 
@@ -897,14 +898,19 @@ def test_obstacle_sizes(tmp_path: Path, spec: dict, field: str, rule: str) -> No
 def test_cone_with_radius_top_zero(tmp_path: Path) -> None:
     s = loads(tmp_path, obstacle({"type": "cylinder", "base": [6000, 800, 0],
                                   "radius_bottom": 100, "radius_top": 0, "height": 50}))
-    assert [f.c for f in s.obstacles[-1].dims] == [100, 0, 50]
+    # on the ground: its floor is lowered below it along its side (PAPER-NOTES 13)
+    rb, rt, height = (f.c for f in s.obstacles[-1].dims)
+    assert rt == 0 and rb / height == 100 / 50 and 50 < height < 50.1
 
 
 def test_pyramid_loads(tmp_path: Path) -> None:
     s = loads(tmp_path, obstacle({"type": "pyramid", "name": "P", "base": [6000, 500, 0],
                                   "base_size": [400, 300], "height": 300, "psi": 90}))
     p = s.obstacles[-1]
-    assert p.kind == "pyramid" and [f.c for f in p.dims] == [400, 300, 300]
+    # on the ground: its floor is lowered below it along its sides (PAPER-NOTES 13)
+    a, b, height = (f.c for f in p.dims)
+    assert p.kind == "pyramid" and 300 < height < 300.1
+    assert a / height == pytest.approx(400 / 300) and b / height == pytest.approx(1.0)
     assert p.angles[2].c == pytest.approx(math.pi / 2)
 
 
