@@ -250,6 +250,23 @@ def test_the_margin_is_kept_when_it_is_larger_than_the_hair() -> None:
     wall = [{**w, "margin": 5} for w in WALL]
     s = load_scenario(fig10(wall))
     assert [o.margin for o in s.obstacles] == [5.0, 5.0]
+    assert s.contacts.kept_apart == () and s.contacts.lowered == ()  # nothing more needed
+    assert [o.anchor[2].c for o in s.obstacles] == [1250.0, 1250.0]
+
+
+def test_a_tilted_block_on_the_ground_keeps_a_hair() -> None:
+    tilted = [cuboid("t", [5000, 0, 500], [400, 1000, 4000], theta=90)]  # on its side
+    s = load_scenario(fig10(tilted))
+    assert s.contacts.grounded == ("t",) and s.contacts.kept_apart == ("t",)
+    assert not s.world.points_free(np.array([[5000.0, 0.0, 0.0]]))[0]
+
+
+def test_a_slab_sliding_on_the_ground_is_lowered_and_its_top_still_touched() -> None:
+    slab = [cuboid("slab", ["5000 + 0.1*t", 0, 125], [400, 4000, 250])]
+    s = load_scenario(fig10(slab))
+    assert s.contacts.lowered == ("slab",) and s.obstacles[0].margin == 0.0
+    top, under = np.array([[5000.0, 0.0, 250.0]]), np.array([[5000.0, 0.0, 0.0]])
+    assert s.world.points_free(top, 0.0)[0] and not s.world.points_free(under, 0.0)[0]
 
 
 # -- moving and windowed -------------------------------------------------------------

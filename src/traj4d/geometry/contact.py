@@ -307,16 +307,17 @@ def sealed(specs: Sequence[ObstacleSpec], contacts: Contacts, hair: float
            ) -> tuple[tuple[ObstacleSpec, ...], tuple[int, ...], tuple[int, ...]]:
     """The specs with every seam closed: the obstacles of :meth:`Contacts.kept_apart`
     kept at least ``hair`` away (their margin raised to it where smaller), and each
-    other obstacle on the ground lowered below it (:func:`.floors.lowered`), or kept
-    a hair away where it cannot be. Returns the specs and the indices kept apart and
-    lowered."""
+    other obstacle on the ground with a margin below ``hair`` lowered below it
+    (:func:`.floors.lowered`), or kept a hair away where it cannot be. Returns the
+    specs and the indices kept apart and lowered (an obstacle whose own margin is at
+    least ``hair`` is unchanged, and in neither)."""
     from .floors import lowered
 
     out = list(specs)
     apart = set(contacts.kept_apart())
     down: list[int] = []
     for i in contacts.grounded:
-        if i in apart:  # the hair keeps it off its floor too
+        if i in apart or out[i].margin >= hair:  # a margin keeps it off its floor too
             continue
         low = lowered(out[i], hair)
         if low is None:
@@ -324,7 +325,7 @@ def sealed(specs: Sequence[ObstacleSpec], contacts: Contacts, hair: float
         else:
             out[i] = low
             down.append(i)
+    apart = {i for i in apart if out[i].margin < hair}
     for i in apart:
-        if out[i].margin < hair:
-            out[i] = replace(out[i], margin=float(hair))
+        out[i] = replace(out[i], margin=float(hair))
     return tuple(out), tuple(sorted(apart)), tuple(down)
