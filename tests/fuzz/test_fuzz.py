@@ -152,8 +152,9 @@ def test_generator_draws_prisms_and_windows_of_every_form(tmp_path):
 
 
 def test_prisms_and_windows_leave_the_rest_of_an_example_as_it_was(tmp_path):
-    """Their own streams: without the prisms and windows, an example is what the
-    generator drew before they existed (so old seeds and fixtures keep their meaning)."""
+    """Their own streams: without the prisms, windows and contact pairs, an example is
+    what the generator drew before they existed (so old seeds and fixtures keep their
+    meaning)."""
     from . import generate as gen_mod
 
     for i in range(40):
@@ -162,9 +163,11 @@ def test_prisms_and_windows_leave_the_rest_of_an_example_as_it_was(tmp_path):
             mp.setattr(gen_mod._Gen, "prisms", lambda self, *a: None)
             mp.setattr(gen_mod._Gen, "windows", lambda self, *a: None)
             mp.setattr(gen_mod._Gen, "at_the_ends", lambda self, *a: None)
+            mp.setattr(gen_mod._Gen, "contact_pairs", lambda self, *a: None)
             old = generate(7, i, tmp_path / "a")
         kept = [{k: v for k, v in ob.items() if k != "active"} for ob in new.doc["obstacles"]
-                if ob["type"] != "prism" and not ob["name"].endswith("-trap")]
+                if ob["type"] != "prism" and not ob["name"].endswith("-trap")
+                and not ob["name"].startswith("pair-")]
         assert kept == old.doc["obstacles"]
         assert {k: v for k, v in new.doc.items() if k != "obstacles"} == {
             k: v for k, v in old.doc.items() if k != "obstacles"}
@@ -200,6 +203,19 @@ def test_a_path_through_an_obstacle_is_caught(tmp_path, monkeypatch):
     _planted(monkeypatch, _straight_through)  # straight through the cube at 60 ft/s
     out = run_example(_example(doc), tmp_path, Budget(cost_check=False))
     assert "verify_coarse" in out.kinds and "sampled" in out.kinds
+
+
+def test_a_path_along_the_face_two_cuboids_share_is_caught(tmp_path, monkeypatch):
+    halves = [{"type": "cuboid", "center": [1500, y, 250], "size": [200, 200, 200]}
+              for y in (-100, 100)]
+    _planted(monkeypatch, _straight_through)  # along y = 0, the face both share
+    out = run_example(_example(dict(BASE, obstacles=halves)), tmp_path, Budget(cost_check=False))
+    assert "seam" in out.kinds, out.failures  # in neither open cuboid, yet inside the wall
+    # one cuboid alone, its face grazed: no seam
+    alone = [dict(halves[1])]
+    out = run_example(_example(dict(BASE, obstacles=alone)), tmp_path / "alone",
+                      Budget(cost_check=False))
+    assert "seam" not in out.kinds, out.failures
 
 
 def _straight_through(s, **kw):

@@ -21,6 +21,7 @@ __all__ = [
     "DynamicWeight",
     "Goal",
     "Grid",
+    "ObstacleContacts",
     "Point",
     "Scenario",
     "SearchSettings",
@@ -87,6 +88,21 @@ class SearchSettings:
     dynamic_weight: DynamicWeight | None = None
 
 
+@dataclass(frozen=True, slots=True)
+class ObstacleContacts:
+    """Which obstacles touch or overlap (name pairs) and which stand on the ground, as
+    the loader found them, and how their seams were closed (:mod:`traj4d.geometry.contact`):
+    ``kept_apart`` keep the vehicle at least ``hair`` away, ``lowered`` had their floor
+    moved below the ground."""
+
+    pairs: tuple[tuple[str, str], ...] = ()
+    grounded: tuple[str, ...] = ()
+    kept_apart: tuple[str, ...] = ()
+    lowered: tuple[str, ...] = ()
+    tolerance: float = 0.0  # the distance within which two closures count as meeting
+    hair: float = 0.0  # the margin each of ``kept_apart`` keeps at least
+
+
 @dataclass(frozen=True)
 class Scenario:
     name: str
@@ -109,6 +125,8 @@ class Scenario:
     origin: Origin | None = None
     #: the instant t = 0 (aware, UTC), for absolute times
     start_time: datetime | None = None
+    #: the obstacles that touch or overlap, and those on the ground (kept a hair away)
+    contacts: ObstacleContacts = field(default_factory=ObstacleContacts)
 
     @cached_property
     def world(self):
