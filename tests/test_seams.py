@@ -22,7 +22,8 @@ from traj4d.geometry.contact import contact_tolerance, find_contacts
 from traj4d.geometry.motion import constant_spec
 from traj4d.geometry.world import World
 from traj4d.scenario import load_scenario
-from traj4d.search.astar import SearchOptions, plan_search
+from traj4d.options import StopCondition
+from traj4d.search.astar import Weighting, plan_search
 
 from .test_zones import collection, feature, polygon, scenario
 
@@ -40,7 +41,7 @@ def fig10(obstacles: list[dict[str, Any]], **top: Any) -> dict[str, Any]:
 
 def search(doc_or_scenario: Any, weight: float):
     s = doc_or_scenario if hasattr(doc_or_scenario, "world") else load_scenario(doc_or_scenario)
-    return s, plan_search(s, SearchOptions(weight=weight, time_limit=300))
+    return s, plan_search(s, Weighting(weight=weight), stop=StopCondition(time_limit=300))
 
 
 def cuboid(name: str, center, size, **more: Any) -> dict[str, Any]:
@@ -342,8 +343,8 @@ def test_the_paper_examples_plan_as_without_the_seal(name: str) -> None:
     assert taken.size and np.all(taken[:, 2] == 0.0)
     assert np.all(np.hypot(taken[:, 0] - 3000, taken[:, 1] - 100) < 500)
     for weight in (s.search.weight, 1.0, 100.0):
-        a = plan_search(s, SearchOptions(weight=weight))
-        b = plan_search(bare, SearchOptions(weight=weight))
+        a = plan_search(s, Weighting(weight=weight))
+        b = plan_search(bare, Weighting(weight=weight))
         assert a.status == b.status == "ok"
         assert np.array_equal(a.points, b.points) and np.array_equal(a.t, b.t)
         assert np.array_equal(a.v, b.v)
