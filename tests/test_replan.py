@@ -122,7 +122,13 @@ def test_another_vehicle_is_kept_its_separation_at_every_instant():
     t = np.linspace(0.0, max(out.coarse.t[-1], other.t[-1]), 40001)
     ours_at = out.coarse.position_at(np.clip(t, out.coarse.t[0], out.coarse.t[-1]))
     theirs = other.position_at(np.clip(t, other.t[0], other.t[-1]))
-    assert np.linalg.norm(ours_at - theirs, axis=1).min() >= 200.0 - 1e-6
+    gap = np.linalg.norm(ours_at - theirs, axis=1)
+    assert gap.min() >= 200.0 - 1e-6
+    # the result reports the closest approach to the other vehicle: exact, so no
+    # farther than the densely sampled one
+    m = out.metrics["coarse"]
+    assert m["separation_obstacle"] == "uav2"
+    assert 200.0 - 1e-6 <= m["separation"] <= gap.min() + 1e-9
     # refined too: verified against the traffic before it is ok
     refined = planner.solve(weight=100, problem=planner.problem.with_obstacles(traffic))
     assert refined.status in (Status.OK, Status.REFINE_FAILED)

@@ -171,11 +171,12 @@ class Planner:
             return Result(s.name, Status.ERROR, _internal(
                 f"the search's path failed verification ({check.violations[0].message})"),
                 metrics=metrics)
-        metrics["coarse"] = trajectory_metrics(s, coarse)
+        metrics["coarse"] = trajectory_metrics(s, coarse, problem.extra)
         if not refine:
             return Result(s.name, Status.OK, "", coarse=coarse, metrics=metrics)
         result = _refine(s, coarse, metrics, watch)
         if world is not None and result.status == Status.OK:
+            metrics["refined"] = trajectory_metrics(s, result.refined, problem.extra)
             # the refinement keeps clear of the scenario's obstacles; what the problem
             # adds (other vehicles) is checked here, exactly, before the result is ok
             check = verify(s, result.refined, kind="refined", world=world)
@@ -242,12 +243,19 @@ def _refine(s: Scenario, coarse: Trajectory, metrics: dict, watch: Stopwatch) ->
                   metrics=metrics)
 
 
-def trajectory_metrics(s: Scenario, traj: Trajectory) -> dict[str, Any]:
-    """Distance, time, cost (eq. 1) and the closest approach to any obstacle."""
+def trajectory_metrics(s: Scenario, traj: Trajectory, extra: tuple = ()) -> dict[str, Any]:
+    """Distance, time, cost (eq. 1), the closest approach to any obstacle and, with a
+    problem's further validators ``extra`` (other vehicles), the closest approach to
+    them (``separation``, ``separation_obstacle``, ``separation_time``)."""
     from .geometry.clearance import clearance_metrics
+    from .validity import Combined
 
-    return {**traj.metrics(s.cost.kd, s.cost.kt),
-            **clearance_metrics(s.world, traj.t, traj.points, traj.v)}
+    out = {**traj.metrics(s.cost.kd, s.cost.kt),
+           **clearance_metrics(s.world, traj.t, traj.points, traj.v)}
+    if extra:
+        others = extra[0] if len(extra) == 1 else Combined(*extra)
+        out.update(clearance_metrics(others, traj.t, traj.points, traj.v, key="separation"))
+    return out
 
 
 def _internal(what: str) -> str:

@@ -144,12 +144,15 @@ def _static(world: World, ids: list[int], t0, t1, v0, v1, p0, p1) -> list[Approa
     return out
 
 
-def clearance_metrics(world: World, t: np.ndarray, p: np.ndarray, v: np.ndarray
-                      ) -> dict[str, float | str | None]:
+def clearance_metrics(world, t: np.ndarray, p: np.ndarray, v: np.ndarray, *,
+                      key: str = "clearance") -> dict[str, float | str | None]:
     """``clearance``, ``clearance_obstacle`` (name) and ``clearance_time`` of a
-    trajectory (docs/result-format.md); ``None`` without obstacles or samples."""
-    closest = measure(world, t, p, v).closest if len(t) else None
+    trajectory (docs/result-format.md); ``None`` without obstacles or samples.
+    ``world``: a :class:`World` or any validator with ``clearance`` and ``names``
+    (``traj4d.validity.MotionValidator``); ``key`` names the three entries
+    (``separation`` for other vehicles: ``separation_obstacle`` is the vehicle)."""
+    closest = world.clearance(t, p, v).closest if len(t) else None
     if closest is None:
-        return {"clearance": None, "clearance_obstacle": None, "clearance_time": None}
-    return {"clearance": closest.distance, "clearance_obstacle": world.names[closest.obstacle],
-            "clearance_time": closest.time}
+        return {key: None, f"{key}_obstacle": None, f"{key}_time": None}
+    return {key: closest.distance, f"{key}_obstacle": world.names[closest.obstacle],
+            f"{key}_time": closest.time}

@@ -55,12 +55,11 @@ from typing import Any
 import numpy as np
 
 from .frames import rotation
-from .kinds import kind_of
+from .kinds import kind_of, obstacle_at
 from .motion import (
     Constant,
     ObstacleParams,
     ObstacleSpec,
-    obstacle_at,
     params_at,
     params_bounds,
 )
