@@ -373,7 +373,7 @@ def test_mesh_obstacles_searched_coarse_path():
     """The built-in downtown (closed building meshes, convex-hull outer bounds in the
     NLP), from the A* path."""
     from traj4d.options import StopCondition
-from traj4d.search.astar import Weighting, plan_search
+    from traj4d.search.astar import Weighting, plan_search
 
     s = load_scenario("downtown")
     found = plan_search(s, Weighting(weight=s.search.weight), stop=StopCondition(time_limit=30))

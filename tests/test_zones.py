@@ -410,9 +410,14 @@ def test_polygons_touching_at_a_point_stay_two_prisms(tmp_path: Path) -> None:
                                                             name="pair"))))
     a, b = s.obstacles
     assert (a.name, b.name) == ("z.geojson#pair[0]", "z.geojson#pair[1]")
-    # the corner both touch is in neither inside (their union has no inside there)
-    corner = to_local_xy(geodetic(1200, 700))
-    assert seam_free(s, *corner)
+    # the corner both touch is in neither inside (their union has no inside there), but
+    # the two touch, so the contact rule keeps the vehicle a hair from both
+    # (PAPER-NOTES 13): the corner is refused, and a hair beyond it is free
+    corner = np.array(to_local_xy(geodetic(1200, 700)))
+    assert {a.name, b.name} <= set(s.contacts.kept_apart)
+    assert not seam_free(s, *corner)
+    away = corner + np.array([1.0, -1.0]) * 10 * s.contacts.hair
+    assert seam_free(s, *away)
     assert not seam_free(s, 1100.0, 600.0) and not seam_free(s, 1300.0, 800.0)
 
 
