@@ -82,6 +82,7 @@ from ..options import (
 )
 from ..scenario import Scenario
 from . import core
+from .bounded import settle
 from .chains import CHAIN_KERNELS, ChainBound, chain_bound
 from .core import Code, Par, Reg
 from .heuristic import TIME_TO_GO_TYPES, Heuristic
@@ -330,6 +331,10 @@ class Search:
             # eq. 59 dropped arrivals whose own successors were never seen, so running
             # out of states proves nothing: search again keeping every arrival, on what
             # is left of the budget. Its exhaustion is a proof; a limit is a timeout.
+            # First the complete search bounded by the horizon (bounded.py, PAPER-NOTES 14)
+            settled = settle(self, opts, watch, dict(out.stats))
+            if settled is not None:
+                return settled
             first = out.stats
             rest = opts
             if opts.max_expansions is not None:  # the limit holds for both searches together
