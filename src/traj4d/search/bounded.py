@@ -58,10 +58,11 @@ BUDGET = 20_000  # expansions between two looks at the clock
 INITIAL_RECORDS = 1 << 16
 #: relative shading of the step bounds against rounding, and the slack on the
 #: horizon beyond the rule's own tolerances (core.TOL): pruning less is sound
-SHADE, HORIZON_SLACK = 1e-6, 1e-6
+SHADE, HORIZON_SLACK = 1e-6, 1e-4
 
 # outcomes of one call of _run
 GOAL, EXHAUSTED, YIELD, FULL = 0, 1, 2, 3
+LIMIT, STOPPED = 4, 5  # of _search: the expansion limit, the clock or the memory budget
 # registers of _run
 NREC, HEAP, SEQ, EXPANSIONS, RESULT, PRUNED, DOMINATED = range(7)
 
@@ -73,7 +74,7 @@ def settle(setup, opts, watch: Stopwatch, stats: dict):
     settle the question (the grid too large for the tables, a limit ended it first,
     or it found a path through the static world only). ``stats``: the earlier
     search's, added to."""
-    from .astar import SearchOutcome  # the outcome type of the search it completes
+    from .astar import _NO_PROOF, SearchOutcome  # the search this one completes
 
     space, gen, scenario = setup.space, setup.gen, setup.scenario
     n_off = gen.heading.size
@@ -86,7 +87,8 @@ def settle(setup, opts, watch: Stopwatch, stats: dict):
     veh, cost = scenario.vehicle, scenario.cost
     v_top = max(float(np.max(gen.vmax_at)) if gen.vmax_at is not None else float(gen.vmax_const),
                 float(scenario.start.v), float(scenario.goal.v or 0.0))
-    step_time = np.maximum(gen.length / v_top, gen.dh_abs / veh.climb_rate_max) * (1 - SHADE)
+    climb_time = np.maximum(gen.dh_abs - SHADE * (1 + gen.dh_abs), 0.0) / veh.climb_rate_max
+    step_time = np.maximum(gen.length / v_top, climb_time) * (1 - SHADE)
     step_cost = (cost.kd * gen.length + cost.kt * step_time) * (1 - SHADE)
     rows, data = gen.static_table.row_of_cell, gen.static_table.data
     rev_ptr, rev_idx = _reverse_windows(gen)
@@ -108,20 +110,22 @@ def settle(setup, opts, watch: Stopwatch, stats: dict):
         budget = opts.max_expansions - stats.get("expansions", 0)
     horizon = float(space.horizon)
     cut = horizon * (1 + HORIZON_SLACK) + HORIZON_SLACK
-    found = _search(gen, start, float(scenario.start.v), cost.kd, cost.kt, time_to_go,
-                    cost_to_go, weight_at, cut, watch, budget)
-    stats["bounded_seconds"] = clock() - t0
-    if found is None:
-        return None
-    code, recs, reg = found
-    stats["bounded_expansions"] = int(reg[EXPANSIONS])
-    stats["bounded_pruned"] = int(reg[PRUNED])
+    code, recs, reg = _search(gen, start, float(scenario.start.v), cost.kd, cost.kt,
+                              time_to_go, cost_to_go, weight_at, cut, watch, budget)
+    stats["merged_pass_expansions"] = stats.get("expansions", 0)
+    stats["expansions"] = int(reg[EXPANSIONS])
+    stats["pruned_by_horizon"] = int(reg[PRUNED])
+    stats["seconds"] = stats.get("seconds", 0.0) + clock() - t0
+    if code == LIMIT:
+        return SearchOutcome("timeout", f"{_NO_PROOF} the search keeping every arrival then"
+                             f" stopped by the expansion limit ({opts.max_expansions})",
+                             stats=stats)
+    if code not in (GOAL, EXHAUSTED):
+        return None  # stopped by the clock or the memory budget: the caller says which
     if code == GOAL:
         if gen.moving_world is not None:
             return None  # a path through the static world: the moving obstacles may bar it
-        stats["seconds"] = stats.get("seconds", 0.0) + stats["bounded_seconds"]
         return SearchOutcome("ok", "", stats=stats, **_path(recs, int(reg[RESULT]), space))
-    stats["seconds"] = stats.get("seconds", 0.0) + stats["bounded_seconds"]
     return SearchOutcome("no_path", (
         "the search space holds no feasible trajectory (search exhausted, every arrival"
         " kept but those that could not reach the goal grid point within the horizon of"
@@ -233,8 +237,9 @@ def _down(heap, pos, key, n, i):
 
 def _search(gen, start: int, v0: float, kd: float, kt: float, time_to_go, cost_to_go,
             weight_at, cut: float, watch: Stopwatch, most: float = math.inf):
-    """Run :func:`_run` to its end: (code, records, registers), or None when the
-    clock, the memory budget or ``most`` expansions stop it first."""
+    """Run :func:`_run` to its end: (code, records, registers), the code GOAL or
+    EXHAUSTED, or LIMIT (``most`` expansions) or STOPPED (the clock, the memory budget)
+    when they end it first."""
     cap = INITIAL_RECORDS
     recs = _records(cap)
     recs[1][0], recs[3][0], recs[4][0], recs[5][0] = v0, start, -1, -1  # v, cell, heading, parent
@@ -249,19 +254,19 @@ def _search(gen, start: int, v0: float, kd: float, kt: float, time_to_go, cost_t
     while True:
         budget = int(min(BUDGET, most - reg[EXPANSIONS]))
         if budget <= 0:
-            return None
+            return LIMIT, recs, reg
         args = (reg, *recs, *heap, *rest, budget)
         watch.pause(prepare(_run, args))
         code = _run(*args)
         if code in (GOAL, EXHAUSTED):
             return code, recs, reg
         if watch.reason():
-            return None
+            return STOPPED, recs, reg
         if code == FULL:
             more = 2 * cap
             per_record = sum(a.itemsize for a in recs) + sum(a.itemsize for a in heap)
             if watch.memory_reason(per_record * more):
-                return None
+                return STOPPED, recs, reg
             recs = tuple(_grown(a, more) for a in recs)
             heap = tuple(_grown(a, more) for a in heap)
             cap = more
