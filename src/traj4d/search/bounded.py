@@ -78,7 +78,9 @@ def settle(setup, opts, watch: Stopwatch, stats: dict):
 
     space, gen, scenario = setup.space, setup.gen, setup.scenario
     n_off = gen.heading.size
-    if space.n_cells * (n_off + 1) > MAX_TABLE:
+    n_states = space.n_cells * (n_off + 1)
+    # two tables of float64, and the Dijkstra's heap and positions (int64) beside one
+    if n_states > MAX_TABLE or watch.memory_reason(32 * n_states):
         return None
     clock = time.perf_counter
     t0 = clock()
@@ -243,7 +245,8 @@ def _search(gen, start: int, v0: float, kd: float, kt: float, time_to_go, cost_t
     cap = INITIAL_RECORDS
     recs = _records(cap)
     recs[1][0], recs[3][0], recs[4][0], recs[5][0] = v0, start, -1, -1  # v, cell, heading, parent
-    heap = (np.zeros(cap), np.zeros(cap, np.int64), np.zeros(cap, np.int64))  # f, seq, record
+    heap: tuple[np.ndarray, ...] = (np.zeros(cap), np.zeros(cap, np.int64),
+                                    np.zeros(cap, np.int64))  # f, seq, record
     reg = np.zeros(7, np.int64)
     reg[NREC], reg[HEAP], reg[SEQ] = 1, 1, 1
     dom = typed.Dict.empty(types.Tuple((types.int64, types.int64, types.float64)), types.int64)
