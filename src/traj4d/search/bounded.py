@@ -45,12 +45,16 @@ from __future__ import annotations
 
 import math
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit, typed, types
 
 from ..options import Stopwatch
 from .core import Limit, Moves, allocate, prepare, state_successors
+
+if TYPE_CHECKING:
+    from .astar import Search, SearchOptions, SearchOutcome
 
 #: the most (grid point x offset) entries of a bound table (float64 each)
 MAX_TABLE = 20_000_000
@@ -67,14 +71,15 @@ LIMIT, STOPPED = 4, 5  # of _search: the expansion limit, the clock or the memor
 NREC, HEAP, SEQ, EXPANSIONS, RESULT, PRUNED, DOMINATED = range(7)
 
 
-def settle(setup, opts, watch: Stopwatch, stats: dict):
+def settle(setup: Search, opts: SearchOptions, watch: Stopwatch,
+           stats: dict) -> SearchOutcome | None:
     """The complete, bounded search of ``setup`` (an ``astar.Search``) with ``opts``
     (``astar.SearchOptions``: its weights, its expansion limit): a ``SearchOutcome``
     (``ok`` with its path, or ``no_path`` with its proof), or None when it cannot
     settle the question (the grid too large for the tables, a limit ended it first,
     or it found a path through the static world only). ``stats``: the earlier
     search's, added to."""
-    from .astar import _NO_PROOF, SearchOutcome  # the search this one completes
+    from .astar import _NO_PROOF, SearchOutcome  # noqa: F811 (the search this one completes)
 
     space, gen, scenario = setup.space, setup.gen, setup.scenario
     n_off = gen.heading.size
@@ -87,8 +92,8 @@ def settle(setup, opts, watch: Stopwatch, stats: dict):
     if not _all_static(gen, watch.deadline):
         return None
     veh, cost = scenario.vehicle, scenario.cost
-    v_top = max(float(np.max(gen.vmax_at)) if gen.vmax_at is not None else float(gen.vmax_const),
-                float(scenario.start.v), float(scenario.goal.v or 0.0))
+    v_field = gen.vmax_at if gen.vmax_at is not None else np.array([gen.vmax_const], float)
+    v_top = max(float(np.max(v_field)), float(scenario.start.v), float(scenario.goal.v or 0.0))
     climb_time = np.maximum(gen.dh_abs - SHADE * (1 + gen.dh_abs), 0.0) / veh.climb_rate_max
     step_time = np.maximum(gen.length / v_top, climb_time) * (1 - SHADE)
     step_cost = (cost.kd * gen.length + cost.kt * step_time) * (1 - SHADE)
