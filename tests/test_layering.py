@@ -29,16 +29,18 @@ ROOT = Path(__file__).resolve().parents[1]
 # Issue 13: geography.py (the ENU frame at an origin, the RFC 3339 clock) sits beside
 # geometry, below scenario, which holds an Origin; units.py (ft <-> m) at the bottom;
 # export/ (traj4d export) beside api and io: it reads results, scenarios and verifies.
+# validity.py (the MotionValidator interface, Combined) beside result, above geometry.
 DESIGN_LAYERS = [
     "__main__",
     "cli",
     "api | io | plotting | schema | export",
     "refine",
     "search | verification",
+    "problem",
     "scenario",
-    "result",
+    "result | validity",
     "geometry | vehicle | trajectory | geography",
-    "grid | kinematics",
+    "grid | kinematics | state",
     "expressions | options | units",
     "errors",
 ]
@@ -55,8 +57,10 @@ DESIGN_EXTERNAL = {
     "pymap3d": {"traj4d.geography"},
     "fastkml": {"traj4d.export.**"},
     "uas_standards": {"traj4d.export.**", "traj4d.scenario.intents"},
-    # planar geometry: the prism's footprint, the F3548 outlines, reading GeoJSON zones
-    "shapely": {"traj4d.geometry.**", "traj4d.export.**", "traj4d.scenario.zones"},
+    # planar geometry: the prism's footprint, the F3548 outlines, reading GeoJSON zones,
+    # joining the parts of a zone or an intent into whole areas
+    "shapely": {"traj4d.geometry.**", "traj4d.export.**", "traj4d.scenario.zones",
+                "traj4d.scenario.areas"},
 }
 
 HEAVY = ("numpy", "casadi", "matplotlib", "fcl", "trimesh", "pydantic", "yaml", "pymap3d",

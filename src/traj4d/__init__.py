@@ -13,11 +13,15 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 __all__ = [
+    "OtherVehicle",
     "Planner",
+    "PlanningProblem",
     "Result",
+    "Traffic",
     "Status",
     "StopCondition",
     "Scenario",
+    "State",
     "Trajectory",
     "builtin_scenarios",
     "load_scenario",
@@ -32,11 +36,15 @@ __version__ = "0.1.0"
 _LAZY = {
     "plan": ("api", "plan"),
     "Planner": ("api", "Planner"),
+    "PlanningProblem": ("problem", "PlanningProblem"),
+    "OtherVehicle": ("geometry.traffic", "OtherVehicle"),
+    "Traffic": ("geometry.traffic", "Traffic"),
     "Status": ("result", "Status"),
     "StopCondition": ("options", "StopCondition"),
     "load_scenario": ("scenario", "load_scenario"),
     "builtin_scenarios": ("scenario", "builtin_scenarios"),
     "Scenario": ("scenario", "Scenario"),
+    "State": ("state", "State"),
     "Result": ("result", "Result"),
     "Trajectory": ("trajectory", "Trajectory"),
     "verify": ("verification", "verify"),
@@ -46,10 +54,13 @@ _LAZY = {
 
 if TYPE_CHECKING:  # pragma: no cover
     from .api import Planner, plan
+    from .geometry.traffic import OtherVehicle, Traffic
+    from .problem import PlanningProblem
     from .io import read_result, write_result
     from .options import StopCondition
     from .result import Result, Status
     from .scenario import Scenario, builtin_scenarios, load_scenario
+    from .state import State
     from .trajectory import Trajectory
     from .verification import verify
 

@@ -20,22 +20,50 @@ import time
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from .errors import InputError
+from .errors import ArgumentError, InputError
 from .options import (
     StopCondition,
     Stopwatch,
     check_flag,
-    check_max_expansions,
-    check_max_memory,
-    check_time_limit,
     check_weight,
     default_max_memory,
 )
+from .problem import PlanningProblem
 from .result import Result, Status
 from .scenario import Scenario, load_scenario
+from .state import State
 from .trajectory import Trajectory
 
 DEFAULT_TIME_LIMIT = 60.0
+
+
+class _Unset:
+    """The default of an argument not given (so that ``stop`` can replace it)."""
+
+    def __repr__(self) -> str:
+        return "default"
+
+
+UNSET: Any = _Unset()
+
+
+def stop_condition(stop: StopCondition | None = None, *, time_limit: Any = UNSET,
+                   max_expansions: Any = UNSET, cancel: Any = UNSET,
+                   max_memory: Any = UNSET) -> StopCondition:
+    """The one :class:`StopCondition` of a plan: ``stop`` combined (``|``) with the
+    limits given by name; without ``stop``, the defaults fill the limits not given
+    (``time_limit`` 60 s, ``max_memory`` half of the machine's memory)."""
+    if stop is not None and not isinstance(stop, StopCondition):
+        raise ArgumentError("stop", f"must be a traj4d.StopCondition or None (got {stop!r})")
+    given = {k: v for k, v in (("time_limit", time_limit), ("max_expansions", max_expansions),
+                               ("cancel", cancel), ("max_memory", max_memory))
+             if v is not UNSET}
+    if "max_memory" in given and given["max_memory"] == "auto":
+        given["max_memory"] = default_max_memory()
+    if stop is None:
+        defaults = {"time_limit": DEFAULT_TIME_LIMIT, "max_memory": default_max_memory()}
+        return StopCondition(**{**defaults, **given})
+    return stop | StopCondition(**given) if given else stop
 
 
 class Planner:
@@ -45,48 +73,67 @@ class Planner:
     the grid, the successor generator and its static segment cache once.
     """
 
-    def __init__(self, scenario: Scenario | str | os.PathLike | Mapping) -> None:
+    def __init__(self, scenario: PlanningProblem | Scenario | str | os.PathLike | Mapping
+                 ) -> None:
         from .search.astar import Search
 
-        self.scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-        self._search = Search(self.scenario)
+        if isinstance(scenario, PlanningProblem):
+            self.problem = scenario
+        else:
+            loaded = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+            self.problem = PlanningProblem.from_scenario(loaded)
+        self.scenario = self.problem.scenario
+        self._search = Search.for_problem(self.problem)
 
     def solve(
         self,
         *,
         refine: bool = True,
         weight: float | None = None,
-        time_limit: float | None = DEFAULT_TIME_LIMIT,
-        max_expansions: int | None = None,
+        start: State | None = None,
+        problem: PlanningProblem | None = None,
+        stop: StopCondition | None = None,
+        time_limit: float | None = UNSET,
+        max_expansions: int | None = UNSET,
         progress: Callable[[dict], None] | None = None,
-        cancel: Callable[[], bool] | None = None,
-        max_memory: int | float | str | None = "auto",
+        cancel: Callable[[], bool] | None = UNSET,
+        max_memory: int | float | str | None = UNSET,
     ) -> Result:
-        """Plan a verified trajectory (see :func:`plan` for the arguments)."""
-        from .search.astar import SearchOptions
+        """Plan a verified trajectory (see :func:`plan` for the arguments).
+
+        ``problem``: a problem derived from this planner's (``planner.problem
+        .with_obstacles(...)``, ``.with_start(...)``), solved on the same set-up;
+        ``start``: this planner's problem (or ``problem``) from another start
+        state, e.g. ``result.refined.state_at(40.0)`` to replan mid-flight."""
+        from .search.session import Weighting
 
         refine = check_flag(refine, "refine")
+        problem = self.problem if problem is None else problem
+        if not isinstance(problem, PlanningProblem) or problem.shared is not self.problem.shared:
+            raise ArgumentError("problem", "must be derived from this planner's problem"
+                                           " (planner.problem.with_start(...) or"
+                                           " .with_obstacles(...))")
+        if start is not None:
+            problem = problem.with_start(start)
         weight = None if weight is None else check_weight(weight)
-        budget = default_max_memory() if max_memory == "auto" else check_max_memory(max_memory)
-        stop = StopCondition(check_time_limit(time_limit), check_max_expansions(max_expansions),
-                             cancel, budget)
+        condition = stop_condition(stop, time_limit=time_limit, max_expansions=max_expansions,
+                                   cancel=cancel, max_memory=max_memory)
         s = self.scenario
         dw = s.search.dynamic_weight
-        opts = SearchOptions(
+        weighting = Weighting(
             weight=weight if weight is not None else s.search.weight,
             # an explicit weight replaces the scenario's dynamic weighting too
             dynamic_weight=(dw.far, dw.near, dw.radius) if dw is not None and weight is None
             else None,
-            time_limit=stop.time_limit,
-            max_expansions=stop.max_expansions,
         )
-        watch = stop.start()
+        watch = condition.start()
         metrics: dict[str, Any] = {"coarse": _zero_metrics(), "refined": _zero_metrics(),
                                    "expansions": 0, "search_seconds": 0.0,
                                    "compile_seconds": 0.0, "refine_seconds": 0.0,
-                                   "successors_pushed": 0, "weight": opts.weight}
+                                   "successors_pushed": 0, "setup_seconds": 0.0,
+                                   "weight": weighting.weight}
         try:
-            return self._solve(opts, watch, metrics, refine, progress)
+            return self._solve(problem, weighting, watch, metrics, refine, progress)
         except InputError:
             raise  # bad input found late (a file read on first use) stays bad input
         except MemoryError:
@@ -98,12 +145,13 @@ class Planner:
             return Result(s.name, Status.ERROR, _internal(f"{type(exc).__name__}: {exc}"),
                           metrics=metrics)
 
-    def _solve(self, opts, watch: Stopwatch, metrics: dict, refine: bool,
-               progress: Callable[[dict], None] | None) -> Result:
+    def _solve(self, problem: PlanningProblem, weighting, watch: Stopwatch, metrics: dict,
+               refine: bool, progress: Callable[[dict], None] | None) -> Result:
         from .verification import verify
 
-        s = self.scenario
-        outcome = self._search.run(opts, progress=progress, stopwatch=watch)
+        s = problem.as_scenario()
+        world = problem.world if problem.extra else None
+        outcome = self._search.run(weighting, stop=watch, problem=problem, progress=progress)
         st = outcome.stats
         metrics.update({
             "expansions": int(st.get("expansions", 0)),
@@ -111,11 +159,13 @@ class Planner:
             # loading the compiled search code, or compiling it on a machine's first use
             "compile_seconds": float(st.get("compile_seconds", 0.0)),
             "successors_pushed": int(st.get("pushed", 0)),
+            # of search_seconds, what came before the loop (docs/result-format.md)
+            "setup_seconds": float(st.get("setup_seconds", 0.0)),
         })
         if outcome.status != Status.OK:
-            return Result(s.name, Status(outcome.status), outcome.message, metrics=metrics)
+            return Result(s.name, outcome.status, outcome.message, metrics=metrics)
         coarse = Trajectory.from_points(outcome.t, outcome.points, outcome.v)
-        check = verify(s, coarse, kind="coarse")
+        check = verify(s, coarse, kind="coarse", world=world)
         if not check.ok:
             # never return an unverified path: this is a bug, reported as such
             return Result(s.name, Status.ERROR, _internal(
@@ -124,7 +174,16 @@ class Planner:
         metrics["coarse"] = trajectory_metrics(s, coarse)
         if not refine:
             return Result(s.name, Status.OK, "", coarse=coarse, metrics=metrics)
-        return _refine(s, coarse, metrics, watch)
+        result = _refine(s, coarse, metrics, watch)
+        if world is not None and result.status == Status.OK:
+            # the refinement keeps clear of the scenario's obstacles; what the problem
+            # adds (other vehicles) is checked here, exactly, before the result is ok
+            check = verify(s, result.refined, kind="refined", world=world)
+            if not check.ok:
+                return Result(s.name, Status.REFINE_FAILED, "the refined trajectory fails the"
+                              f" problem's world: {check.violations[0].message}",
+                              coarse=coarse, metrics=metrics)
+        return result
 
 
 def plan(
@@ -132,34 +191,34 @@ def plan(
     *,
     refine: bool = True,
     weight: float | None = None,
-    time_limit: float | None = DEFAULT_TIME_LIMIT,
-    max_expansions: int | None = None,
+    stop: StopCondition | None = None,
+    time_limit: float | None = UNSET,
+    max_expansions: int | None = UNSET,
     progress: Callable[[dict], None] | None = None,
-    cancel: Callable[[], bool] | None = None,
-    max_memory: int | float | str | None = "auto",
+    cancel: Callable[[], bool] | None = UNSET,
+    max_memory: int | float | str | None = UNSET,
 ) -> Result:
     """Plan a verified 4-D trajectory for ``scenario`` (a Scenario, a file, a built-in name).
 
-    ``weight`` overrides the scenario's W (and its dynamic weighting);
-    ``time_limit`` (seconds, the whole plan: search, then refinement with what
-    is left), ``max_expansions``, ``cancel`` (called now and then; True
-    stops) and ``max_memory`` (bytes, or text such as ``"4G"``; ``"auto"``: half
-    of the machine's memory; None: no budget) end the plan in status ``timeout``,
-    the message saying which. Bad arguments raise
-    :class:`~traj4d.errors.ArgumentError` (a ``ValueError``). The returned
-    Result is truthy only when its status is ``ok``.
+    ``weight`` overrides the scenario's W (and its dynamic weighting). When to
+    stop: ``stop``, a :class:`~traj4d.options.StopCondition`, or its parts by
+    name: ``time_limit`` (seconds, the whole plan: search, then refinement with
+    what is left; default 60), ``max_expansions``, ``cancel`` (called now and
+    then; True stops) and ``max_memory`` (bytes, or text such as ``"4G"``;
+    ``"auto"``, the default: half of the machine's memory; None: no budget).
+    Given both, the plan stops at the first of ``stop`` and the parts named.
+    A stopped plan ends in status ``timeout``, the message saying which. Bad
+    arguments raise :class:`~traj4d.errors.ArgumentError` (a ``ValueError``).
+    The returned Result is truthy only when its status is ``ok``.
     """
     # the arguments are checked before a scenario file is read
     check_flag(refine, "refine")
     if weight is not None:
         check_weight(weight)
-    check_time_limit(time_limit)
-    check_max_expansions(max_expansions)
-    if max_memory != "auto":
-        check_max_memory(max_memory)
-    return Planner(scenario).solve(refine=refine, weight=weight, time_limit=time_limit,
-                                   max_expansions=max_expansions, progress=progress,
-                                   cancel=cancel, max_memory=max_memory)
+    condition = stop_condition(stop, time_limit=time_limit, max_expansions=max_expansions,
+                               cancel=cancel, max_memory=max_memory)
+    return Planner(scenario).solve(refine=refine, weight=weight, stop=condition,
+                                   progress=progress)
 
 
 def _refine(s: Scenario, coarse: Trajectory, metrics: dict, watch: Stopwatch) -> Result:
@@ -176,7 +235,7 @@ def _refine(s: Scenario, coarse: Trajectory, metrics: dict, watch: Stopwatch) ->
     metrics["refine_seconds"] = time.perf_counter() - t0
     for key, value in out.stats.items():
         metrics[f"refine_{key}"] = value
-    if out.status != "ok":
+    if out.status is not Status.OK:
         return Result(s.name, Status.REFINE_FAILED, out.message, coarse=coarse, metrics=metrics)
     metrics["refined"] = trajectory_metrics(s, out.trajectory)
     return Result(s.name, Status.OK, out.message, coarse=coarse, refined=out.trajectory,

@@ -20,8 +20,12 @@ stays outside at every time; for other motions (track knots inside an interval,
 rotation, growth) the plane holds at the interval ends only and the margin plus
 the verifier close the gap (the smoother re-solves with larger margins).
 
-Pairs far from the warm start (further than ``NlpOptions.neighbourhood`` times
-the reference length) are left out; every moving obstacle is paired with every
+With a trust region (``NlpOptions.trust_radius``, :mod:`.corridor`) exactly the
+pairs that can bind in it are kept: a fixed obstacle farther from a warm segment
+than the region's radius plus its plane margin cannot be reached by that
+segment. Without one, pairs far from the warm start (further than
+``NlpOptions.neighbourhood`` times the reference length) are left out, the
+verifier catching what that misses. Every moving obstacle is paired with every
 segment. An obstacle with a time window (``ObstacleSpec.active``) is paired only
 with the segments whose times on a path (padded by ``index_window`` of its
 duration and one node interval, as the nodes slide in time too) can meet its
@@ -45,6 +49,13 @@ import numpy as np
 from ..geometry.motion import ObstacleSpec
 from ..geometry.world import World
 from ..trajectory import Trajectory
+from .corridor import (
+    add_trust_region,
+    point_segment_distances,
+    segment_box_distances,
+    shape_box,
+    trust_centres,
+)
 from .shapes import Shape, shapes_of
 
 if TYPE_CHECKING:
@@ -52,6 +63,9 @@ if TYPE_CHECKING:
 
 
 NARROWINGS = 6  # halvings of the neighbourhood a crowded world may take (down to 1/64)
+#: a trust radius whose bounding spheres meet more than this many times the pair budget
+#: is halved before any box is computed (the spheres overcount the boxes' pairs)
+SPHERE_SLACK = 4
 
 
 class PairBudgetError(ValueError):
@@ -67,7 +81,9 @@ def add_separating_planes(nlp: RefineNLP, paths: tuple[Trajectory, ...]) -> int:
     """Add the planes of every obstacle to ``nlp``'s problem; return the pair count.
 
     ``paths``: the warm start's path first, then more paths whose neighbourhoods
-    also get planes (their nodes resampled uniformly in time).
+    also get planes (their nodes resampled uniformly in time; with a trust region
+    only the warm start's counts, as it alone bounds where the nodes go). Sets
+    ``nlp.trust_radius``: the trust region's radius in length units, or None.
     """
     opti, N, P = nlp.opti, nlp.N, nlp.P
     options = nlp.options
@@ -77,7 +93,6 @@ def add_separating_planes(nlp: RefineNLP, paths: tuple[Trajectory, ...]) -> int:
         q.position_at(times) for q, times in zip(paths[1:], times_of[1:], strict=True)
     ]
     scaled = (nlp.warm.points - nlp.start) / nlp.L  # the warm start's nodes
-    horizon = nlp.scenario.grid.horizon
     shapes = [(spec, shape) for spec in nlp.scenario.obstacles
               for shape in shapes_of(spec, nlp.start, nlp.L)]
 
@@ -94,17 +109,26 @@ def add_separating_planes(nlp: RefineNLP, paths: tuple[Trajectory, ...]) -> int:
                 out.append((spec, shape, ks))
         return out
 
-    # a crowded world (a city) narrows the neighbourhood until the pairs fit the budget:
-    # the verifier then says whether the narrower planes were enough
-    neighbourhood = options.neighbourhood
-    selected = select(neighbourhood)
-    total = sum(ks.size for _, _, ks in selected)
-    for _ in range(NARROWINGS):
-        if total <= options.max_pairs or neighbourhood is None:
-            break
-        neighbourhood /= 2
+    if options.trust_radius is not None:
+        # a trust region: the pairs that can bind inside it, exactly (:mod:`.corridor`)
+        centres = trust_centres(nlp)
+        radius, selected = _select_in_trust(nlp, shapes, centres, warm_times)
+        total = sum(ks.size for _, _, ks in selected)
+        add_trust_region(nlp, centres, radius)
+        nlp.trust_radius = radius * nlp.L
+    else:
+        nlp.trust_radius = None
+        # a crowded world (a city) narrows the neighbourhood until the pairs fit the
+        # budget: the verifier then says whether the narrower planes were enough
+        neighbourhood = options.neighbourhood
         selected = select(neighbourhood)
         total = sum(ks.size for _, _, ks in selected)
+        for _ in range(NARROWINGS):
+            if total <= options.max_pairs or neighbourhood is None:
+                break
+            neighbourhood /= 2
+            selected = select(neighbourhood)
+            total = sum(ks.size for _, _, ks in selected)
     if total > options.max_pairs:  # before CasADi is asked for it: memory grows with pairs
         raise PairBudgetError(total, options.max_pairs)
     pairs = 0
@@ -115,9 +139,7 @@ def add_separating_planes(nlp: RefineNLP, paths: tuple[Trajectory, ...]) -> int:
             ks = ks[~cross]
             if ks.size == 0:
                 continue
-        speed = shape.top_speed(horizon)
-        # the obstacle's safety margin, plus the solver's own buffer (grown on retries)
-        margin = spec.margin + options.margin + speed * options.moving_margin_time
+        margin = _plane_margin(nlp, spec, shape)
         K = ks.size
         n = opti.variable(3, K)
         b = opti.variable(1, K)
@@ -144,10 +166,74 @@ def add_separating_planes(nlp: RefineNLP, paths: tuple[Trajectory, ...]) -> int:
                 opti.subject_to(radial**2 >= shape.radial_sq(n, tt))
                 rho0 = np.sqrt(np.asarray(ca.evalf(shape.radial_sq(ca.DM(n0), tw))).ravel())
                 opti.set_initial(radial, rho0.reshape(1, -1))
-            for term in shape.support_terms(n, tt, radial):
-                opti.subject_to(term <= b)
+            terms = shape.support_terms(n, tt, radial)
+            opti.subject_to(ca.vec(ca.vertcat(*terms) - ca.repmat(b, len(terms), 1)) <= 0)
         pairs += K
     return pairs
+
+
+def _plane_margin(nlp: RefineNLP, spec: ObstacleSpec, shape: Shape) -> float:
+    """The distance a plane keeps the path's nodes from the obstacle: its safety margin,
+    plus the solver's own buffer (grown on retries) and a moving obstacle's allowance."""
+    options = nlp.options
+    speed = shape.top_speed(nlp.scenario.grid.horizon)
+    return spec.margin + options.margin + speed * options.moving_margin_time
+
+
+def _select_in_trust(nlp: RefineNLP, shapes: list[tuple[ObstacleSpec, Shape]],
+                     centres: np.ndarray, warm_times: np.ndarray
+                     ) -> tuple[float, list[tuple[ObstacleSpec, Shape, np.ndarray]]]:
+    """The scaled trust radius and, for it, every (obstacle, segments) pair whose plane can
+    bind (a fixed obstacle within the radius plus its margin of a warm segment; a moving
+    one with every segment), each narrowed to its time window. The radius starts at
+    ``NlpOptions.trust_radius`` and is halved (at most ``NARROWINGS`` times) until the
+    pairs fit ``max_pairs``."""
+    options = nlp.options
+    N = nlp.N
+    every = np.arange(N)
+    margins = np.array([_plane_margin(nlp, sp, sh) for sp, sh in shapes]) / nlp.L
+    fixed = np.array([sp.is_fixed for sp, _ in shapes], bool)
+    # the bounding spheres hold the shapes: a cheap lower bound of every (shape, segment)
+    # distance at once, which spares the boxes of the shapes it already rules out
+    sphere_gap = np.full((len(shapes), N), -np.inf)
+    idx = np.flatnonzero(fixed)
+    if idx.size:
+        spheres = [shapes[i][1].bounding_sphere(warm_times[:1]) for i in idx]
+        cs = (np.stack([c[0] for c, _ in spheres]) - nlp.start) / nlp.L
+        r = np.array([rad for _, rad in spheres]) / nlp.L
+        sphere_gap[idx] = point_segment_distances(cs, centres) - r[:, None]
+    box_gap: dict[int, np.ndarray] = {}
+
+    def gaps(i: int) -> np.ndarray:  # lower bounds of shape i's distance to each segment
+        if i not in box_gap:
+            box = shape_box(shapes[i][1])
+            box_gap[i] = np.maximum(segment_box_distances(centres[:-1], centres[1:], box),
+                                    sphere_gap[i])
+        return box_gap[i]
+
+    def select(rad: float) -> list[tuple[ObstacleSpec, Shape, np.ndarray]]:
+        out = []
+        reach = rad + margins
+        for i in np.flatnonzero(np.any(sphere_gap <= reach[:, None], axis=1)).tolist():
+            spec, shape = shapes[i]
+            ks = np.flatnonzero(gaps(i) <= reach[i]) if fixed[i] else every
+            ks = in_window(spec, warm_times, ks, options.index_window)
+            if ks.size:
+                out.append((spec, shape, ks))
+        return out
+
+    assert options.trust_radius is not None
+    radius = start = float(options.trust_radius)
+    for _ in range(NARROWINGS):  # skip the radii whose spheres alone are far too many
+        if np.sum(sphere_gap <= (radius + margins)[:, None]) <= SPHERE_SLACK * options.max_pairs:
+            break
+        radius /= 2
+    selected = select(radius)
+    while (sum(ks.size for _, _, ks in selected) > options.max_pairs
+           and radius > start / 2**NARROWINGS):
+        radius /= 2
+        selected = select(radius)
+    return radius, selected
 
 
 def select_segments(shape: Shape, p: np.ndarray, warm_times: np.ndarray, moving: bool,
@@ -246,11 +332,12 @@ def _guess_planes(shape: Shape, ks: np.ndarray, warm_times: np.ndarray, m_hat: f
     norm = np.linalg.norm(dirs, axis=1)
     dirs = np.where(norm[:, None] > 1e-12, dirs / np.where(norm > 0, norm, 1)[:, None],
                     np.array([0.0, 0.0, 1.0]))
-    n0 = ca.DM(dirs.T)
+    fixed = shape.spec.is_fixed  # then numbers in, numbers out (no CasADi evaluation)
+    n0 = dirs.T if fixed else ca.DM(dirs.T)
     sup = np.full(ks.size, -np.inf)
     for tt in _warm_time_sets(shape.spec, ks, warm_times):
         for term in shape.support_terms(n0, tt):
-            sup = np.maximum(sup, np.asarray(ca.evalf(term)).ravel())
+            sup = np.maximum(sup, np.asarray(term if fixed else ca.evalf(term), float).ravel())
     side = np.minimum(np.einsum("ij,ij->i", dirs, a), np.einsum("ij,ij->i", dirs, a + d))
     b0 = np.where(side - m_hat > sup, 0.5 * (side - m_hat + sup), sup)
     return dirs.T, b0.reshape(1, -1)

@@ -13,6 +13,7 @@ from functools import cached_property
 from ..geography import Origin
 from ..geometry.motion import ObstacleSpec
 from ..grid import SearchGrid
+from ..state import State
 from ..vehicle import VehicleLimits
 
 __all__ = [
@@ -22,7 +23,7 @@ __all__ = [
     "Grid",
     "Point",
     "Scenario",
-    "SearchOptions",
+    "SearchSettings",
     "Space",
     "Start",
 ]
@@ -35,12 +36,9 @@ class Point:
     h: float
 
 
-@dataclass(frozen=True, slots=True)
-class Start:
-    x: float
-    y: float
-    h: float
-    v: float
+#: The scenario's start is a :class:`traj4d.state.State`: position, speed, and the optional
+#: heading, path angle and time ``t`` (default: none, none, 0) of a replanned start.
+Start = State
 
 
 @dataclass(frozen=True, slots=True)
@@ -82,7 +80,9 @@ class DynamicWeight:
 
 
 @dataclass(frozen=True, slots=True)
-class SearchOptions:
+class SearchSettings:
+    """The scenario's ``search`` block: its weight W (eq. 54) or dynamic weighting."""
+
     weight: float = 1.0
     dynamic_weight: DynamicWeight | None = None
 
@@ -99,7 +99,7 @@ class Scenario:
     space: Space
     grid: Grid
     cost: Cost
-    search: SearchOptions
+    search: SearchSettings
     obstacles: tuple[ObstacleSpec, ...] = field(default=())
     #: ``safety.margin``: the separation kept from every obstacle without its own margin
     margin: float = 0.0

@@ -45,8 +45,8 @@ Computed by Dijkstra's algorithm backward from the goal, in buckets: every
 edge costs at least ``delta`` (the cheapest edge), so the grid points whose
 tentative cost lies within ``delta`` of the smallest open one are final
 together, and each bucket relaxes all their edges at once (``core.relax_buckets``,
-compiled: about 300 edges per grid point, half a billion on a 120^3 grid, which a
-numpy pass per bucket took 7 s over). The grid is padded by N unusable points on every side so
+compiled: about 300 edges per grid point, half a billion on a 120^3 grid, far too
+many for a numpy pass per bucket). The grid is padded by N unusable points on every side so
 that flat index arithmetic never wraps around an edge of the grid.
 """
 
@@ -58,14 +58,23 @@ import time
 import numpy as np
 
 from ..scenario import Scenario
-from .core import relax_buckets, step_time_bound
+from .core import (
+    Costing,
+    Edges,
+    Frontier,
+    Lattice,
+    entry_point,
+    relax_buckets,
+    step_time_bound,
+)
 from .space import SearchSpace
 from .successors import SuccessorGenerator
 
 #: arguments of the types relaxed_cost_to_go passes to core.relax_buckets (core.prepare)
 _I, _F = np.zeros(1, np.int64), np.zeros(1)
-RELAX_TYPES = (_F, np.zeros(1, bool), _I, _I, _I, _I, _F, _F, _F, _F, 1.0, 1.0, 1.0,
-               np.zeros(1, bool), _I, 2, 1, 1.0, _F, 0.0, 1, 1.0, _F)
+RELAX_TYPES = (Frontier(_F, np.zeros(1, bool), _I, _I, _I), Edges(_I, _F, _F, _F, _F, _F),
+               Lattice(np.zeros(1, bool), _I, 2), Costing(1.0, 1.0, 1.0, 1.0, 0.0, _F, 1, 1.0),
+               1)
 SAFETY = 1e-9  # relative: the bound is shaded down so float rounding never overestimates
 ROUNDS = 32  # buckets settled between two looks at the clock
 
@@ -78,6 +87,36 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
     ``time.perf_counter()`` deadline passes first. ``lengths``: the shortest path's
     length instead (edges cost their length), which the speed-chain bound of
     ``chains.py`` pairs with its own least time."""
+    return RelaxedJob(scenario, space, gen, lengths=lengths).advance(deadline)
+
+
+class RelaxedJob:
+    """:func:`relaxed_cost_to_go` as work that a deadline may interrupt and a later
+    call continue: :meth:`advance` goes on from where the last call stopped, and
+    each call makes progress (at least one part of the work) before it looks at the
+    clock. The result does not depend on where the calls stopped."""
+
+    def __init__(self, scenario: Scenario, space: SearchSpace, gen: SuccessorGenerator,
+                 *, lengths: bool = False) -> None:
+        self._steps = _relaxed_steps(scenario, space, gen, lengths)
+        self.result: np.ndarray | None = None
+
+    def advance(self, deadline: float = math.inf) -> np.ndarray | None:
+        """The bound once computed; None when ``deadline`` passed first (call again)."""
+        while self.result is None:
+            try:
+                next(self._steps)
+            except StopIteration as done:
+                self.result = done.value
+                break
+            if time.perf_counter() > deadline:
+                return None
+        return self.result
+
+
+def _relaxed_steps(scenario: Scenario, space: SearchSpace, gen: SuccessorGenerator,
+                   lengths: bool):
+    """The work of :class:`RelaxedJob`, yielding where it may stop; returns the bound."""
     veh = scenario.vehicle
     kd, kt = (1.0, 0.0) if lengths else (scenario.cost.kd, scenario.cost.kt)
     ni, nj, nk = space.shape
@@ -131,25 +170,26 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
 
     samples, lattice_free = sample_lattice(space, gen, n, shape)
     lattice = _lattice_index(shape, samples) if lattice_free is not None else None
+    yield
 
     h = np.full(free.size, np.inf)
     h[goal] = 0.0
     settled = ~free
     frontier = np.empty(free.size, np.int64)  # each point enters once, when first reached
     frontier[0] = goal
-    state = np.array([1 if free[goal] else 0], np.int64)
-    args = (h, settled, frontier, state, np.empty_like(frontier), step.astype(np.int64),
-            gen.length.astype(float), climb_time.astype(float), inv_cap,
-            const_cost if const_cost is not None else np.zeros(0), float(kd), float(kt), delta,
-            lattice_free if lattice_free is not None else np.zeros(0, bool),
-            lattice if lattice is not None else np.zeros(0, np.int64), samples, ROUNDS,
-            dt, vmin_at, float(vmin_c or 0.0), int(goal), vg,
-            goal_cost if goal_cost is not None else np.zeros(0))
-    while True:
-        if time.perf_counter() > deadline:
-            return None
-        if relax_buckets(*args):
-            break
+    state = Frontier(h, settled, frontier, np.array([1 if free[goal] else 0], np.int64),
+                     np.empty_like(frontier))
+    edges = Edges(step.astype(np.int64), gen.length.astype(float), climb_time.astype(float),
+                  inv_cap, const_cost if const_cost is not None else np.zeros(0),
+                  goal_cost if goal_cost is not None else np.zeros(0))
+    on_lattice = Lattice(lattice_free if lattice_free is not None else np.zeros(0, bool),
+                         lattice if lattice is not None else np.zeros(0, np.int64), samples)
+    costing = Costing(float(kd), float(kt), delta, dt, float(vmin_c or 0.0), vmin_at,
+                      int(goal), vg)
+    args = (state, edges, on_lattice, costing, ROUNDS)
+    relax = entry_point(relax_buckets, args)  # numba's typing of the tuples once, not per call
+    while not relax(*args):
+        yield
     out = h.reshape(shape)[inner].ravel()
     return out * (1.0 - SAFETY)
 
@@ -157,7 +197,7 @@ def relaxed_cost_to_go(scenario: Scenario, space: SearchSpace, gen: SuccessorGen
 #: an edge is tested at the fractions 1/r, ..., (r-1)/r of its length, r = 4 (quarter
 #: points) when at most FINE_BUDGET points of that lattice lie near obstacles, else 2
 #: (midpoints) when at most LATTICE_BUDGET do, else not at all. Quarter points prune
-#: far more around margins (fig14 with margin 100 at W = 1: 4,549 -> 165 expansions)
+#: far more around margins (docs/architecture.md, "Lower bounds at W <= 1")
 #: but test 8 times the points: on 60^3 worlds that was about a second more, so they
 #: are kept to the small grids where they cost tens of milliseconds
 FINE_BUDGET = 150_000
