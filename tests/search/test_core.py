@@ -41,7 +41,8 @@ def test_every_compiled_function_of_the_search_is_defined_in_core():
                 defined_elsewhere.add(f"{obj.py_func.__module__}.{name}")
     assert not defined_elsewhere
     kernels = [o for o in vars(core).values() if isinstance(o, CPUDispatcher)]
-    assert {k.__name__ for k in kernels} >= {"run", "state_successors", "time_to_go_one"}
+    assert {k.__name__ for k in kernels} >= {"run", "state_successors", "time_to_go_one",
+                                             "bounded_to_goal", "bounded_run"}
 
 
 def test_the_compiled_code_reads_no_global_of_another_traj4d_module():
@@ -89,7 +90,8 @@ def test_numba_retires_a_cached_kernel_when_its_file_changes(tmp_path):
     assert call() == (20, 0)  # the edit retired the cache: compiled again
 
 
-@pytest.mark.parametrize("enum", [core.Code, core.Reg, core.Par, core.Limit, core.Arrival])
+@pytest.mark.parametrize("enum", [core.Code, core.Reg, core.Par, core.Limit, core.Arrival,
+                                  core.BoundedCode, core.BoundedReg])
 def test_the_protocol_enums_number_their_slots_from_zero(enum):
     # registers, numbers and limits index arrays of len(enum)
     assert sorted(m.value for m in enum) == list(range(len(enum)))
@@ -186,3 +188,17 @@ def test_an_entry_point_is_looked_up_once_per_argument_types():
     frozen = np.zeros(4)
     frozen.flags.writeable = False
     assert key != core._type_key((frozen, (a, a)))
+
+
+def test_the_bounded_search_compiles_one_specialization_of_each_kernel():
+    # the bounded search (bounded.py) shares the heap's push with the loop, with the
+    # same types, and calls its own kernels with one set of types each
+    from traj4d.search.bounded import settle
+
+    search = Search(load_scenario(tiny()))
+    search.ready()
+    out = settle(search, Weighting(1.0), StopCondition(time_limit=60).start())
+    assert out is not None and out.status == "ok"
+    assert out.stats["bounded_expansions"] > 0
+    for kernel in (core.bounded_to_goal, core.bounded_run, core.heap_push):
+        assert len(kernel.overloads) == 1, kernel.__name__

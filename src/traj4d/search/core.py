@@ -1239,3 +1239,231 @@ def chain_front(best, gain):
                     src[i], dst[i], dist[i], tau[i] = k, k2, gain[p], best[k, k2, p]
                     i += 1
     return src, dst, dist, tau
+
+
+# -- the bounded complete search (bounded.py): every arrival kept, cut at the horizon --
+class BoundedCode(IntEnum):
+    """What :func:`bounded_run` returns."""
+
+    GOAL = 0  # the goal record is ``reg[BoundedReg.RESULT]``
+    EXHAUSTED = 1
+    YIELD = 2  # ``budget`` expansions done: the caller checks its clock
+    FULL = 3  # the records or the heap may not hold the next successors: grow them
+
+
+class BoundedReg(IntEnum):
+    """The integer registers ``reg`` of :func:`bounded_run`."""
+
+    NREC = 0  # records written
+    HEAP = 1  # heap entries
+    SEQ = 2  # insertion numbers handed out
+    EXPANSIONS = 3
+    RESULT = 4  # the goal record, on GOAL
+    PRUNED = 5  # successors that cannot reach the goal within the horizon
+    DOMINATED = 6
+
+
+class BoundedRecords(NamedTuple):
+    """One entry per arrival of the bounded search, append-only."""
+
+    g: F64  # past cost
+    v: F64  # speed
+    t: F64  # real time
+    cell: I64  # grid point
+    heading: Annotated[np.ndarray, np.int64, -1]  # arriving offset (-1: the start)
+    parent: Annotated[np.ndarray, np.int64, -1]  # parent record (-1: the start)
+    l: I64  # grid time index
+    dom_next: Annotated[np.ndarray, np.int64, -1]  # the next expanded arrival, same key
+
+
+class BoundedState(NamedTuple):
+    """Everything :func:`bounded_run` changes; its open list is a :class:`Heap` whose
+    ``run`` column holds the record."""
+
+    reg: np.ndarray  # the :class:`BoundedReg` registers (int64)
+    recs: BoundedRecords
+    heap: Heap
+    dom: object  # numba typed Dict: (grid point, offset, speed) -> last expanded record
+    out: Moves  # one expansion's successors
+
+
+class BoundedGuide(NamedTuple):
+    """The bounds and numbers of :func:`bounded_run`: per (grid point, arriving offset)
+    the least time and cost to go (``bounded_to_goal``), eq. 54's weight per grid
+    point, the cost weights, and the latest real time plus time to go kept."""
+
+    time_to_go: np.ndarray  # (n_cells, n_offsets + 1)
+    cost_to_go: np.ndarray  # (n_cells, n_offsets + 1)
+    weight_at: np.ndarray  # (n_cells,)
+    kd: float
+    kt: float
+    cut: float
+
+
+class BoundedSteps(NamedTuple):
+    """The graph :func:`bounded_to_goal` runs backward on: the static move table, each
+    offset's grid point step, and for each offset o the offsets whose turn window
+    holds o (the steps o may follow), ``before_idx[before_ptr[o]:before_ptr[o + 1]]``."""
+
+    static: Static
+    cell_step: np.ndarray
+    before_ptr: np.ndarray
+    before_idx: np.ndarray
+
+
+@njit(cache=True)
+def bounded_to_goal(weight, steps, goal_cell):
+    """Least sum of ``weight[o]`` over the steps o of a path from (grid point c, arrived
+    by offset o) to the goal grid point, ``out[c, o]`` (inf: none); column n_off is
+    the start's "no heading yet". Dijkstra backward from the goal, an indexed heap."""
+    rows, data, cell_step = steps.static.row_of_cell, steps.static.status, steps.cell_step
+    before_ptr, before_idx = steps.before_ptr, steps.before_idx
+    n_cells = rows.size
+    n_off = weight.size
+    width = n_off + 1
+    n_states = n_cells * width
+    dist = np.full(n_states, np.inf)  # by state c * width + o
+    pos = np.full(n_states, -1, np.int64)  # heap position, -1 not in it, -2 done
+    heap = np.empty(n_states, np.int64)
+    n = 0
+    for o in range(width):
+        s = goal_cell * width + o
+        dist[s] = 0.0
+        heap[n] = s
+        pos[s] = n
+        n += 1
+    while n > 0:
+        s = heap[0]
+        n -= 1
+        pos[s] = -2
+        if n > 0:
+            heap[0] = heap[n]
+            pos[heap[0]] = 0
+            _bounded_sift_down(heap, pos, dist, n, 0)
+        c, o = s // width, s % width
+        if o == n_off:
+            continue  # no step arrives without a heading
+        h = dist[s] + weight[o]
+        p = c - cell_step[o]
+        if p < 0 or p >= n_cells or rows[p] < 0 or data[rows[p], o] != 1:
+            continue  # no static move from p by o (it checks p + o is in the grid)
+        for q in range(before_ptr[o], before_ptr[o + 1] + 1):
+            o2 = before_idx[q] if q < before_ptr[o + 1] else n_off  # and from the start
+            s2 = p * width + o2
+            if pos[s2] == -2 or h >= dist[s2]:
+                continue
+            dist[s2] = h
+            if pos[s2] == -1:
+                heap[n] = s2
+                pos[s2] = n
+                n += 1
+            _bounded_sift_up(heap, pos, dist, pos[s2])
+    return dist.reshape((n_cells, width))
+
+
+@njit(cache=True)
+def _bounded_sift_up(heap, pos, key, i):
+    while i > 0:
+        up = (i - 1) >> 1
+        if key[heap[i]] >= key[heap[up]]:
+            break
+        heap[i], heap[up] = heap[up], heap[i]
+        pos[heap[i]], pos[heap[up]] = i, up
+        i = up
+
+
+@njit(cache=True)
+def _bounded_sift_down(heap, pos, key, n, i):
+    while True:
+        a = 2 * i + 1
+        if a >= n:
+            break
+        if a + 1 < n and key[heap[a + 1]] < key[heap[a]]:
+            a += 1
+        if key[heap[a]] >= key[heap[i]]:
+            break
+        heap[i], heap[a] = heap[a], heap[i]
+        pos[heap[i]], pos[heap[a]] = i, a
+        i = a
+
+
+@njit(cache=True, error_model="numpy")
+def bounded_run(state, moves, guide, budget):
+    """Expand up to ``budget`` arrivals of the bounded complete search (bounded.py's
+    docstring); return a :class:`BoundedCode`.
+
+    ``state``: the :class:`BoundedState` it advances; ``moves``: the
+    :class:`MoveRule` (the turn windows of the scenario's start); ``guide``: the
+    :class:`BoundedGuide`. Every return leaves a state a call resumes exactly.
+    """
+    reg, recs, heap, dom, out = state.reg, state.recs, state.heap, state.dom, state.out
+    g, v, t, cell, heading, parent, l, dom_next = recs
+    st_row, st_data = moves.static.row_of_cell, moves.static.status
+    rule, limits, win_ptr, win_idx = moves.rule, moves.limits, moves.win_ptr, moves.win_idx
+    time_to_go, cost_to_go, weight_at = guide.time_to_go, guide.cost_to_go, guide.weight_at
+    kd, kt, cut = guide.kd, guide.kt, guide.cut
+    goal_cell = int(limits[Limit.GOAL])
+    length = rule.length
+    done = 0
+    while True:
+        if reg[BoundedReg.HEAP] == 0:
+            return BoundedCode.EXHAUSTED
+        if done >= budget:
+            return BoundedCode.YIELD
+        if (reg[BoundedReg.NREC] + out.offset.size > g.size
+                or reg[BoundedReg.HEAP] + out.offset.size > heap.f.size):
+            return BoundedCode.FULL
+        r = heap.run[0]
+        n = reg[BoundedReg.HEAP] - 1  # pop: the last entry to the top, sifted down
+        heap.f[0], heap.seq[0], heap.run[0] = heap.f[n], heap.seq[n], heap.run[n]
+        _sift_down(heap, n)
+        reg[BoundedReg.HEAP] = n
+        c = cell[r]
+        if c == goal_cell and r != 0:
+            reg[BoundedReg.RESULT] = r
+            return BoundedCode.GOAL
+        if _bounded_dominated(dom, recs, c, heading[r], v[r], l[r], t[r], g[r]):
+            reg[BoundedReg.DOMINATED] += 1
+            continue
+        key = (c, heading[r], v[r])
+        dom_next[r] = dom[key] if key in dom else -1
+        dom[key] = r
+        done += 1
+        reg[BoundedReg.EXPANSIONS] += 1
+        came = heading[r]
+        w = came if came >= 0 else win_ptr.size - 2
+        offs = win_idx[win_ptr[w]:win_ptr[w + 1]]
+        k = state_successors(c, l[r], v[r], came, t[r], offs, st_data[st_row[c]], rule,
+                             limits, out, 0)
+        for i in range(k):
+            tg, o, vs, ls = out.target[i], out.offset[i], out.v[i], out.l[i]
+            tt = t[r] + out.step_time[i]
+            if not tt + time_to_go[tg, o] <= cut:
+                reg[BoundedReg.PRUNED] += 1
+                continue
+            gg = g[r] + kd * length[o] + kt * out.step_time[i]
+            if _bounded_dominated(dom, recs, tg, o, vs, ls, tt, gg):
+                reg[BoundedReg.DOMINATED] += 1
+                continue
+            s = reg[BoundedReg.NREC]
+            g[s], v[s], t[s], cell[s], heading[s], parent[s], l[s] = gg, vs, tt, tg, o, r, ls
+            dom_next[s] = -1
+            reg[BoundedReg.NREC] = s + 1
+            f = gg + weight_at[tg] * cost_to_go[tg, o]
+            reg[BoundedReg.HEAP] = heap_push(heap, reg[BoundedReg.HEAP], f,
+                                             reg[BoundedReg.SEQ], s)
+            reg[BoundedReg.SEQ] += 1
+
+
+@njit(cache=True)
+def _bounded_dominated(dom, recs, c, o, vs, ls, ts, gs):
+    """Whether an expanded arrival at grid point ``c`` with the same arriving offset and
+    speed, an earlier or equal time index, real time and past cost flies all this one
+    can (the dominance rule of ``astar.py``, in a static world)."""
+    key = (c, o, vs)
+    e = dom[key] if key in dom else -1
+    while e >= 0:
+        if recs.l[e] <= ls and recs.t[e] <= ts and recs.g[e] <= gs:
+            return True
+        e = recs.dom_next[e]
+    return False
