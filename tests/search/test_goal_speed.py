@@ -26,8 +26,11 @@ import traj4d
 from traj4d import load_scenario, verify
 from traj4d.errors import InputError
 from traj4d.options import StopCondition
-from traj4d.search.astar import Search, SearchOptions
+from traj4d.problem import PlanningProblem
+from traj4d.result import Status
+from traj4d.search.astar import Search
 from traj4d.search.bounded import settle
+from traj4d.search.session import NO_PROOF, Weighting
 
 from .reference import uniform_cost
 
@@ -66,7 +69,7 @@ def _loop_search(goal_speed: float, horizon: int) -> Search:
 @pytest.mark.parametrize("goal_speed", [30.0, 0.0, 45.0])
 def test_no_loop_back_fits_in_100_seconds(goal_speed, weight):
     search = _loop_search(goal_speed, 100)
-    out = search.run(SearchOptions(weight=weight, time_limit=60))
+    out = search.run(Weighting(weight), stop=StopCondition(time_limit=60))
     assert out.status == "no_path", out.message
     assert "every arrival kept" in out.message and "horizon of 100 s" in out.message
     assert out.stats["merged_pass_expansions"] > 0  # the merged search ran out first
@@ -76,7 +79,7 @@ def test_no_loop_back_fits_in_100_seconds(goal_speed, weight):
 @pytest.mark.parametrize("goal_speed", [30.0, 0.0, 45.0])
 def test_a_loop_back_is_found_in_200_seconds(goal_speed, weight):
     search = _loop_search(goal_speed, 200)
-    out = search.run(SearchOptions(weight=weight, time_limit=60))
+    out = search.run(Weighting(weight), stop=StopCondition(time_limit=60))
     assert out.status == "ok", out.message
     s = search.scenario
     traj = traj4d.Trajectory.from_points(out.t, out.points, out.v)
@@ -90,7 +93,7 @@ def test_a_loop_back_is_found_in_200_seconds(goal_speed, weight):
 
 @pytest.mark.parametrize("horizon", [100, 200])
 def test_the_start_speed_is_met_where_it_stands(horizon):
-    out = _loop_search(60.0, horizon).run(SearchOptions(weight=1.0, time_limit=60))
+    out = _loop_search(60.0, horizon).run(Weighting(1.0), stop=StopCondition(time_limit=60))
     assert out.status == "ok" and len(out.t) == 1
 
 
@@ -99,6 +102,61 @@ def test_the_plan_says_no_path_within_the_default_limits():
     result = traj4d.plan(load_scenario(doc), refine=False)
     assert result.status == "no_path", result.message
     assert "horizon" in result.message
+
+
+# -- the bounded search in a session: after the merged pass, before the second ---------
+
+def test_a_stopped_bounded_search_is_a_timeout_and_a_resumed_one_settles(monkeypatch):
+    # the stop condition fires as the bounded search starts its loop: the session
+    # says timeout (not the unbounded second pass), and the next call settles it
+    from traj4d.search import bounded
+
+    started = []
+    real = bounded._all_static
+
+    def marking(gen, deadline):
+        started.append(True)
+        return real(gen, deadline)
+
+    monkeypatch.setattr(bounded, "_all_static", marking)
+    monkeypatch.setattr(bounded, "BUDGET", 1)
+    session = _loop_search(30.0, 100).session(Weighting(5.0))
+    out = session.solve(StopCondition(time_limit=60, cancel=lambda: bool(started)))
+    assert out.status == Status.TIMEOUT and not session.done, out.message
+    assert out.message.startswith(NO_PROOF) and "cancelled" in out.message
+    assert out.stats["bounded_expansions"] == 1
+    assert session._pass.merge  # no second pass started
+    out = session.solve(StopCondition(time_limit=60))
+    assert out.status == Status.NO_PATH and "horizon of 100 s" in out.message
+    assert session.done and out.stats["bounded_expansions"] > 1
+
+
+def test_the_bounded_search_counts_against_the_calls_expansion_budget():
+    search = _loop_search(30.0, 100)
+    merged = search.run(Weighting(5.0), stop=StopCondition(time_limit=60)).stats[
+        "merged_pass_expansions"]
+    session = search.session(Weighting(5.0))
+    out = session.solve(StopCondition(max_expansions=merged + 3))
+    assert out.status == Status.TIMEOUT and out.message.startswith(NO_PROOF), out.message
+    assert "expansion limit" in out.message
+    assert out.stats["bounded_expansions"] == 3 and out.stats["expansions"] == merged + 3
+    out = session.solve(StopCondition(time_limit=60))  # the bounded search from its start
+    assert out.status == Status.NO_PATH and "horizon of 100 s" in out.message
+
+
+def test_a_start_off_the_scenarios_goes_straight_to_the_second_pass():
+    # the bounded search starts at the scenario's own start only
+    search = _loop_search(30.0, 100)
+    st = search.scenario.start
+    later = traj4d.State(x=st.x, y=st.y, h=st.h, v=st.v, t=50.0)
+    problem = PlanningProblem.from_scenario(search.scenario).with_start(later)
+    assert not problem.is_scenario_start
+    session = search.session(Weighting(5.0), problem=problem)
+    out = session.solve(StopCondition(max_expansions=20_000))
+    assert out.stats["merged_pass_expansions"] > 0  # the merged pass ran out first
+    assert "bounded_expansions" not in out.stats
+    assert not session._pass.merge  # the second pass ran, to the expansion limit
+    assert out.status == Status.TIMEOUT and out.message.startswith(NO_PROOF), out.message
 
 
 # -- soundness: the bounded search against the exhaustive reference --------------------
@@ -163,7 +221,7 @@ def test_the_bounded_search_agrees_with_the_exhaustive_one(seed):
         best, _ = uniform_cost(s, max_states=20_000, complete=True)
     except RuntimeError:
         pytest.skip("the reference search is too large")
-    out = settle(search, SearchOptions(weight=1.0), StopCondition(time_limit=60).start(), {})
+    out = settle(search, Weighting(1.0), StopCondition(time_limit=60).start())
     moving = search.gen.moving_world is not None
     if math.isfinite(best):
         assert moving or out is not None, "the reference flies and the bounded search gave up"

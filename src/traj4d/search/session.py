@@ -443,10 +443,15 @@ class SearchSession:
         out = calls.loop(self._pass)
         if out.exhausted and self._pass.merge and self.stats["merged"] > 0:
             # eq. 59 dropped arrivals whose own successors were never seen, so running
-            # out of states proves nothing: search again keeping every arrival. Its
-            # exhaustion is a proof; a limit is a timeout.
+            # out of states proves nothing: search again keeping every arrival, first
+            # bounded by the horizon (bounded.py), then, when that cannot settle it,
+            # unbounded. Either's exhaustion is a proof; a limit is a timeout.
+            settled = self._bounded(calls)
+            if settled is not None:
+                return settled
             self._earlier_expansions = int(self.stats["expansions"])
-            self.stats["merged_pass_expansions"] = self._earlier_expansions
+            # (the bounded search's expansions, when it ran, are in the count)
+            self.stats.setdefault("merged_pass_expansions", self._earlier_expansions)
             assert self._start is not None
             self._pass = _Pass(self.setup, self._start, self._mover, self.weighting,
                                self._relaxed, merge=False)
@@ -456,6 +461,34 @@ class SearchSession:
             out = calls.with_message(out, f"{NO_PROOF} the search keeping every arrival"
                                           f" then {out.message}")
         return out
+
+
+    def _bounded(self, calls: _Call) -> SearchOutcome | None:
+        """The bounded complete search (bounded.py) after a first pass exhausted with
+        merges: its outcome (``ok``, ``no_path``, or ``timeout`` when this call's stop
+        condition or expansion budget ends it), or None when it cannot settle the
+        question and the unbounded second pass is to run.
+
+        It keeps no state between calls: a call resumed after its timeout runs the
+        first pass's end again (no expansion: its heap is empty) and the bounded
+        search from its start."""
+        from .bounded import settle
+
+        if not self.problem.is_scenario_start:
+            # the bounded search starts at the scenario's own start (its grid point, at
+            # time 0, no heading yet): a start placed elsewhere, later or with a heading
+            # goes straight to the second pass
+            return None
+        most = None
+        if calls.limit is not None:
+            most = calls.limit - (int(self.stats["expansions"]) - calls.expanded_before)
+            if most <= 0:
+                return calls.finish(Status.TIMEOUT, f"{NO_PROOF} the expansion limit"
+                                    f" ({calls.limit}) leaves no room to search again"
+                                    " keeping every arrival")
+        out = settle(self.setup, self.weighting, calls.watch, most=most,
+                     moving=self._mover is not None, stats=self.stats, loaded=calls.loaded)
+        return None if out is None else calls.stamped(out)
 
 
 class _Call:
@@ -483,6 +516,18 @@ class _Call:
         session._search_seconds += now - self.t_start
         self.t_start = now
         return SearchOutcome(status=status, message=message, stats=dict(stats), **extra)
+
+    def loaded(self, seconds: float) -> None:
+        """``seconds`` spent loading (or compiling) a kernel: not search time."""
+        self.session.stats["compile_seconds"] += seconds
+        self.watch.pause(seconds)
+        self.t_start += seconds
+        self.reported += seconds
+
+    def stamped(self, out: SearchOutcome) -> SearchOutcome:
+        """``out`` (built by another search) with this call's time in its stats."""
+        return self.finish(out.status, out.message, t=out.t, points=out.points, v=out.v,
+                           grid_l=out.grid_l, exhausted=out.exhausted)
 
     def with_message(self, out: SearchOutcome, message: str) -> SearchOutcome:
         return SearchOutcome(status=out.status, message=message, stats=out.stats)
