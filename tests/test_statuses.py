@@ -195,15 +195,28 @@ def test_goal_at_the_start_point_with_another_speed_is_reached_by_coming_back():
         assert uniform_cost(traj4d.load_scenario(doc))[0] == float("inf")
 
 
-def test_running_out_of_merged_states_is_no_proof():
+def test_running_out_of_merged_states_is_no_proof(monkeypatch):
     # the same goal: the search keeping one arrival per (grid point, time index), eq. 59,
     # runs out of states in under a second (afd3f93 to 83f8bc0 answered no_path there);
-    # the search keeping every arrival cannot finish in 3 s, so the answer is a timeout
+    # where the bounded complete search cannot run (its tables over their size), the
+    # search keeping every arrival cannot finish in 3 s, so the answer is a timeout
     # that says why, never a no_path
+    from traj4d.search import bounded
+
+    monkeypatch.setattr(bounded, "MAX_TABLE", 0)
     doc = small(goal={"x": 10, "y": 0, "h": 200, "v": 0})
     r = traj4d.plan(doc, refine=False, time_limit=3)
     assert r.status is Status.TIMEOUT, r.message
     assert "eq. 59" in r.message and "proves nothing" in r.message
+
+
+def test_running_out_of_merged_states_is_settled_by_the_bounded_search():
+    # the same goal, with the complete search bounded by the horizon (search/bounded.py,
+    # docs/paper-notes.md note 14) after the merged pass: a proof, within the limit
+    doc = small(goal={"x": 10, "y": 0, "h": 200, "v": 0})
+    r = traj4d.plan(doc, refine=False, time_limit=10)
+    assert r.status is Status.NO_PATH, r.message
+    assert "every arrival kept" in r.message and "horizon of 200 s" in r.message
 
 
 # -- limits and clocks -----------------------------------------------------------------
