@@ -150,9 +150,10 @@ def test_deterministic_json():
     s = load_scenario(TINY_CASES["mover"])
     a = result_to_json(traj4d.plan(s, refine=False))
     b = result_to_json(traj4d.plan(s, refine=False))
-    for doc in (a, b):  # times: the search's, and the first plan's load of compiled code
+    for doc in (a, b):  # times: the search's, its set-up's, the first load of compiled code
         doc["metrics"].pop("search_seconds")
         doc["metrics"].pop("compile_seconds")
+        doc["metrics"].pop("setup_seconds")
     assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
 
 
