@@ -12,9 +12,11 @@ search, and ends with the same path, cost and expansion count.
 
 The search runs in up to two passes. The first keeps one arrival per (grid
 point, time index), the paper's eq. 59 (PAPER-NOTES 10). When it runs out of
-states after dropping arrivals, that proves nothing, and a second pass keeping
-every arrival starts; its exhaustion is a proof. A stop condition's expansion
-budget counts the expansions of one ``solve`` call, over both passes.
+states after dropping arrivals, that proves nothing, and the search keeping
+every arrival runs: first bounded by the horizon (``bounded.py``, PAPER-NOTES
+14), then, where that cannot settle the question, as a second pass of this
+loop; either's exhaustion is a proof. A stop condition's expansion budget
+counts the expansions of one ``solve`` call, over every pass.
 
 The loop returns to Python for what only Python has: the exact static segment
 tests of states about to be expanded (cached per grid point and offset in the
