@@ -159,6 +159,18 @@ def test_a_start_off_the_scenarios_goes_straight_to_the_second_pass():
     assert out.status == Status.TIMEOUT and out.message.startswith(NO_PROOF), out.message
 
 
+def test_a_static_path_is_no_answer_where_something_moves():
+    # the bounded search flies the static world: where moving obstacles or other
+    # vehicles are to be kept clear of (the session says so), the loop it finds is no
+    # answer, and the session's second pass searches with them
+    search = _loop_search(30.0, 200)
+    search.ready()
+    found = settle(search, Weighting(100.0), StopCondition(time_limit=60).start())
+    assert found is not None and found.status == Status.OK
+    assert settle(search, Weighting(100.0), StopCondition(time_limit=60).start(),
+                  moving=True) is None
+
+
 # -- soundness: the bounded search against the exhaustive reference --------------------
 
 def _random_doc(seed: int) -> dict:
