@@ -20,8 +20,8 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import traj4d  # noqa: E402
-from traj4d.scenario import load_scenario  # noqa: E402
 from traj4d.options import StopCondition
+from traj4d.scenario import load_scenario  # noqa: E402
 from traj4d.search.astar import Weighting, plan_search  # noqa: E402
 
 PAPER_SECONDS = {"paper-fig10": 21.824, "paper-fig11": 22.0, "paper-fig12": 167.0}

@@ -21,8 +21,8 @@ import yaml
 from traj4d.geometry.contact import contact_tolerance, find_contacts
 from traj4d.geometry.motion import constant_spec
 from traj4d.geometry.world import World
-from traj4d.scenario import load_scenario
 from traj4d.options import StopCondition
+from traj4d.scenario import load_scenario
 from traj4d.search.astar import Weighting, plan_search
 
 from .test_zones import collection, feature, polygon, scenario

@@ -55,9 +55,9 @@ _LAZY = {
 if TYPE_CHECKING:  # pragma: no cover
     from .api import Planner, plan
     from .geometry.traffic import OtherVehicle, Traffic
-    from .problem import PlanningProblem
     from .io import read_result, write_result
     from .options import StopCondition
+    from .problem import PlanningProblem
     from .result import Result, Status
     from .scenario import Scenario, builtin_scenarios, load_scenario
     from .state import State

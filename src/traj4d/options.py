@@ -7,8 +7,8 @@ as on the command line (exit 2).
 
 :class:`StopCondition` is termination as a value (OMPL's
 PlannerTerminationCondition): a time budget, an expansion budget, a memory
-budget and a caller's cancel, combined with ``|``. :meth:`StopCondition.start` turns it into a running
-:class:`Stopwatch` that the search and the refinement both consult, so one
+budget and a caller's cancel, combined with ``|``. :meth:`StopCondition.start`
+turns it into a running :class:`Stopwatch` that the search and the refinement both consult, so one
 ``time_limit`` bounds the whole plan: the search may spend all of it, the
 refinement gets what the search left.
 """

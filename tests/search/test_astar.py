@@ -12,8 +12,8 @@ import yaml
 
 import traj4d
 from traj4d.io import result_to_json
-from traj4d.scenario import load_scenario
 from traj4d.options import StopCondition
+from traj4d.scenario import load_scenario
 from traj4d.search.astar import Weighting, plan_search
 from traj4d.verification import verify
 
@@ -108,7 +108,8 @@ def test_no_path_through_a_thin_wall_on_the_paper_grid_is_proven_not_exhausted()
         grid={"nx": 30, "ny": 30, "nh": 30, "nt": 200, "horizon": 200, "depth": 3},
         obstacles=[wall],
     )
-    out = plan_search(load_scenario(paper), Weighting(weight=1.0), stop=StopCondition(time_limit=60))
+    out = plan_search(load_scenario(paper), Weighting(weight=1.0),
+                      stop=StopCondition(time_limit=60))
     assert out.status == "no_path"
     assert "obstacle-free grid segments" in out.message
     assert out.stats["expansions"] < 200_000
@@ -197,13 +198,13 @@ def test_weights_switch_at_the_radius():
 
 
 def test_progress_reports_for_long_searches(monkeypatch):
-    import traj4d.search.astar as astar
     import traj4d.search.session as session
 
     s = load_scenario("paper-fig13")  # about 1 s: reports every 50 ms instead of every 1 s
     monkeypatch.setattr(session, "PROGRESS_SECONDS", 0.05)
     seen = []
-    out = plan_search(s, Weighting(weight=1.0), stop=StopCondition(time_limit=10), progress=seen.append)
+    out = plan_search(s, Weighting(weight=1.0), stop=StopCondition(time_limit=10),
+                      progress=seen.append)
     assert out.status == "ok"
     assert len(seen) >= 2 and {"expansions", "elapsed", "f"} <= set(seen[0])
     assert all(r["f"] <= 176.3 and r["elapsed"] > 0.04 for r in seen)
@@ -259,7 +260,6 @@ def test_speed_field_scenarios_match_exhaustive_uniform_cost(seed):
 def test_the_compiled_loop_resumes_exactly_wherever_it_returns(case, monkeypatch):
     # one expansion per call and tables that must double again and again: the loop
     # returns to Python far more often, and must expand the same states all the same
-    import traj4d.search.astar as astar
     import traj4d.search.session as session
 
     s = load_scenario(TINY_CASES[case])
@@ -356,7 +356,8 @@ def test_a_search_keeping_every_arrival_proves_no_path():
     out = plan_search(s, Weighting(weight=1.0), stop=StopCondition(time_limit=30))
     assert out.status == "no_path" and "every arrival kept" in out.message, out.message
     for weight in (1.5, 100.0):  # nor does any other order find one
-        assert plan_search(s, Weighting(weight=weight), stop=StopCondition(time_limit=30)).status != "ok"
+        out = plan_search(s, Weighting(weight=weight), stop=StopCondition(time_limit=30))
+        assert out.status != "ok"
 
 
 def test_the_expansion_limit_holds_for_both_searches_together():
@@ -364,7 +365,8 @@ def test_the_expansion_limit_holds_for_both_searches_together():
     # a limit of 36 leaves one for the search keeping every arrival, which needs more
     s = load_scenario(_MERGE_MISS)
     for limit, first_only in ((30, True), (36, False)):
-        out = plan_search(s, Weighting(weight=1.0), stop=StopCondition(max_expansions=limit, time_limit=30))
+        out = plan_search(s, Weighting(weight=1.0),
+                          stop=StopCondition(max_expansions=limit, time_limit=30))
         assert out.status == "timeout", out.message
         if first_only:  # the merged search itself hit the limit
             assert "expansion limit (30)" in out.message

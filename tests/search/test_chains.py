@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
+from traj4d.options import StopCondition
 from traj4d.scenario import load_scenario
 from traj4d.search import astar, chains, core
-from traj4d.options import StopCondition
 from traj4d.search.astar import Search, Weighting
 from traj4d.search.space import SearchSpace
 from traj4d.search.successors import SuccessorGenerator

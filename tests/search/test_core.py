@@ -16,11 +16,11 @@ import pytest
 from numba.core.registry import CPUDispatcher
 
 import traj4d.search
+import traj4d.search.session as session
+from traj4d.options import StopCondition
 from traj4d.scenario import load_scenario
 from traj4d.search import core
-from traj4d.options import StopCondition
 from traj4d.search.astar import Search, Weighting
-import traj4d.search.session as session
 from traj4d.search.session import _Tables
 
 from .conftest import tiny
@@ -127,7 +127,6 @@ def test_the_heap_pops_in_f_then_insertion_order():
 
 
 def test_the_loop_returns_named_codes_and_grows_its_tables(monkeypatch):
-    from traj4d.search import astar
 
     monkeypatch.setattr(session, "INITIAL_CAPACITY", 1)  # every table grows
     seen = []

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
+from traj4d.options import StopCondition
 from traj4d.scenario import load_scenario
 from traj4d.search import relaxed
-from traj4d.options import StopCondition
 from traj4d.search.astar import Weighting, plan_search
 from traj4d.search.relaxed import relaxed_cost_to_go
 from traj4d.search.space import SearchSpace
@@ -251,7 +251,6 @@ def test_the_compiled_dijkstra_has_one_specialization_the_search_loads_first():
 def test_a_bound_over_the_memory_budget_is_skipped_and_the_optimum_stays(monkeypatch):
     # the bound's arrays are held against the plan's memory budget: a bound that would
     # not fit is not computed, and the search finds the same optimum without it
-    from traj4d.options import StopCondition
 
     def search():
         watch = StopCondition(max_memory=1 << 40).start()

@@ -345,6 +345,18 @@ def entry_point(dispatcher, args: tuple) -> Callable[..., Code]:
 _ENTRY_POINTS: dict[tuple, Callable[..., Code]] = {}
 
 
+def load_entry_point(dispatcher, args: tuple) -> tuple[Callable[..., Code], float]:
+    """:func:`prepare` then :func:`entry_point`: the machine code and the seconds its
+    load took, 0 when this process had it for these argument types already (the
+    search keeps those seconds out of its own time)."""
+    t0 = time.perf_counter()
+    known = len(_ENTRY_POINTS)
+    loaded = prepare(dispatcher, args)
+    found = entry_point(dispatcher, args)
+    fresh = loaded > 0 or len(_ENTRY_POINTS) > known
+    return found, (time.perf_counter() - t0) if fresh else 0.0
+
+
 def _type_key(a: object) -> object:
     """What numba's type of ``a`` depends on, cheaply (see :func:`entry_point`)."""
     if isinstance(a, np.ndarray):
@@ -965,8 +977,8 @@ class Frontier(NamedTuple):
     """The relaxed Dijkstra's state (:func:`relax_buckets`), over the padded grid."""
     h: np.ndarray  # (points,) tentative cost-to-go
     settled: np.ndarray  # (points,) bool: final, or unusable
-    frontier: np.ndarray  # (points,) int64: the reached points not settled, ``[:count[0]]``
-    count: np.ndarray  # (1,) int64
+    frontier: np.ndarray  # (points,) int64: the reached points not settled, ``[:n_open[0]]``
+    n_open: np.ndarray  # (1,) int64
     bucket: np.ndarray  # (points,) int64 scratch
 
 
@@ -983,7 +995,7 @@ class Edges(NamedTuple):
 class Lattice(NamedTuple):
     """Sample points along the edges that must be free (``free`` empty: no test)."""
     free: np.ndarray  # bool, over the lattice of ``samples`` points per grid step
-    index: np.ndarray  # int64 (points,): a grid point's lattice index
+    at: np.ndarray  # int64 (points,): a grid point's lattice index
     samples: int
 
 
@@ -1012,14 +1024,14 @@ def relax_buckets(state, edges, lattice, costing, max_rounds):
     into the goal when given), else ``kd * L + kt *`` :func:`step_time_bound` with
     the caps ``1 / inv_cap`` and ``v_min`` (:class:`Costing`).
     With a :class:`Lattice`, an edge whose sample points ``k / samples`` of the
-    way (``(samples - k) * index[p] + k * index[q]``) are not all free is no edge.
+    way (``(samples - k) * at[p] + k * at[q]``) are not all free is no edge.
     The operations are those of a plain bucketed Dijkstra, so the result does not
     depend on ``max_rounds``."""
     h, settled, frontier, count, bucket = (state.h, state.settled, state.frontier,
-                                           state.count, state.bucket)
+                                           state.n_open, state.bucket)
     step, length, climb_time, inv_cap = edges.step, edges.length, edges.climb_time, edges.inv_cap
     const_cost, goal_cost = edges.const_cost, edges.goal_cost
-    lattice_free, lattice_index, samples = lattice.free, lattice.index, lattice.samples
+    lattice_free, lattice_index, samples = lattice.free, lattice.at, lattice.samples
     kd, kt, delta, dt = costing.kd, costing.kt, costing.delta, costing.dt
     vmin, vmin_at, goal, vg = costing.vmin, costing.vmin_at, costing.goal, costing.vg
     use_const = const_cost.size > 0

@@ -32,7 +32,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, TypeVar
+from typing import TYPE_CHECKING, TypeVar, cast
 
 import numpy as np
 
@@ -284,7 +284,8 @@ class _Pass:
             h = np.where(w <= 1, np.maximum(h, relaxed[target]), h)
         f = first.g[idx] + w * h
         rec = 1 + np.arange(k)
-        recs.g[rec], recs.v[rec], recs.t[rec] = first.g[idx], first.v[idx], t0 + first.step_time[idx]
+        recs.g[rec], recs.v[rec] = first.g[idx], first.v[idx]
+        recs.t[rec] = t0 + first.step_time[idx]
         recs.heading[rec] = start.first_heading + idx
         recs.parent[rec], recs.cell[rec], recs.l[rec] = 0, target, first.l[idx]
         recs.flags[rec] = np.where(w <= 1, core.UNIT_WEIGHT, 0)
@@ -390,9 +391,13 @@ class SearchSession:
 
         setup, weighting, problem = self.setup, self.weighting, self.problem
         space, gen = setup.space, setup.gen
-        parts = [p for p in (gen.moving_world, *problem.extra) if p is not None]
-        self._mover = mover = None if not parts else parts[0] if len(parts) == 1 else (
-            Combined(*parts))
+        # what is tested at the times flown: the moving obstacles and the problem's parts
+        parts = [cast(MotionValidator, p) for p in (gen.moving_world, *problem.extra)
+                 if p is not None]
+        mover: MotionValidator | None = None
+        if parts:
+            mover = parts[0] if len(parts) == 1 else cast(MotionValidator, Combined(*parts))
+        self._mover = mover
         start = self._start = place(problem.start, space, gen,
                                     tan_path_angle=setup.scenario.vehicle.tan_path_angle,
                                     kd=setup.scenario.cost.kd, kt=setup.scenario.cost.kt,
@@ -559,14 +564,8 @@ class _Call:
             if p.loop is None:
                 # the compiled loop's load (or first compile) and the one-time typing of
                 # its arguments in this process are not search time
-                t_load = clock()
-                core.prepare(core.run, args)
-                p.loop = core.entry_point(core.run, args)
-                extra = clock() - t_load
-                stats["compile_seconds"] += extra
-                watch.pause(extra)
-                self.t_start += extra
-                self.reported += extra
+                p.loop, extra = core.load_entry_point(core.run, args)
+                self.loaded(extra)
                 proof_at += extra
             t_call = clock()
             code = Code(p.loop(*args))

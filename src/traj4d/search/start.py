@@ -157,7 +157,10 @@ def _first_steps(start: State, point: np.ndarray, nearest: tuple[int, int, int],
                                                      gen.points[cells])
     # the compiled rule over a table of these steps: grid point 0 plus ``cell_step``
     # is each target; the start's heading, when it has one, is entry m, past them
-    start_entry = np.array([_heading_rad(start.heading)]) if has_heading else np.zeros(0)
+    start_entry = np.zeros(0)
+    if has_heading:
+        assert start.heading is not None
+        start_entry = np.array([_heading_rad(start.heading)])
     rule = Rule(cell_step=cells, length=length, dh_abs=dh,
                 heading=np.concatenate([heading, start_entry]),
                 vmin_at=gen.rule.vmin_at, vmax_at=gen.rule.vmax_at)
