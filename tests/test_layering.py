@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # `search`, `verify` <- `refine` <- `api`, `io`, `plotting` <- `cli`; top to bottom here.
 # result.py sits with trajectory (it may import trajectory only); expressions imports errors.
 # grid.py (the search grid, issue 9) sits below geometry: scenario, search, verification,
-# refine, plotting and geometry/frames.py may all read it; it imports only numpy.
+# refine, plotting and geometry/frames.py may all read it; it imports only numpy (and errors).
 # kinematics.py (the constant-acceleration flight law, issue 9) sits beside it, below
 # trajectory, geometry and refine, which all fly by it; it imports only numpy.
 # Issue 13: geography.py (the ENU frame at an origin, the RFC 3339 clock) sits beside

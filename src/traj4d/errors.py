@@ -43,6 +43,16 @@ class ExpressionError(Traj4dError):
     """
 
 
+class FieldRuleError(ValueError):
+    """A value object's rule broken: ``field`` and ``rule`` as in :class:`InputError`,
+    without the file (the scenario loader adds it)."""
+
+    def __init__(self, field: str, rule: str) -> None:
+        self.field = field
+        self.rule = rule
+        super().__init__(f"{field}: {rule}")
+
+
 class ArgumentError(InputError, ValueError):
     """A bad argument of ``plan()``, the Planner or the command line.
 

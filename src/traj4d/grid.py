@@ -51,6 +51,8 @@ from typing import Protocol, Self
 
 import numpy as np
 
+from .errors import FieldRuleError
+
 __all__ = [
     "MAX_COORDINATE",
     "MAX_HORIZON",
@@ -79,14 +81,9 @@ MAX_INDEX = 2**62
 LEVEL_SLACK = 1e-9
 
 
-class GridError(ValueError):
+class GridError(FieldRuleError):
     """A grid whose arithmetic would not be exact: ``field`` and ``rule`` as in
     :class:`traj4d.errors.InputError` (the scenario loader adds the file)."""
-
-    def __init__(self, field: str, rule: str) -> None:
-        self.field = field
-        self.rule = rule
-        super().__init__(f"{field}: {rule}")
 
 
 class Position(Protocol):

@@ -47,18 +47,15 @@ from typing import Any
 
 import numpy as np
 
+from .errors import FieldRuleError
+
 __all__ = ["State", "StateError", "allowed_first_steps", "heading_change", "heading_of",
            "path_angle_of"]
 
 
-class StateError(ValueError):
+class StateError(FieldRuleError):
     """A state that breaks one of the module's rules: ``field`` and ``rule`` as in
     :class:`traj4d.errors.InputError` (the scenario loader adds the file)."""
-
-    def __init__(self, field: str, rule: str) -> None:
-        self.field = field
-        self.rule = rule
-        super().__init__(f"{field}: {rule}")
 
 
 def _number(field: str, value: Any) -> float:
