@@ -228,3 +228,16 @@ def test_a_problem_refuses_what_it_cannot_plan():
         problem.with_obstacles(object())  # type: ignore[arg-type]
     with pytest.raises(ArgumentError, match="problem"):
         Planner(s).solve(problem=PlanningProblem.from_scenario(s))
+
+
+def test_info_shows_a_start_under_way(tmp_path, capsys):
+    from traj4d.cli import main
+
+    doc = dict(TINY_CASES["free"])
+    doc["start"] = {**doc["start"], "heading": 80, "t": 12}
+    path = tmp_path / "underway.yaml"
+    import yaml
+
+    path.write_text(yaml.safe_dump(doc))
+    assert main(["info", str(path)]) == 0
+    assert "(heading 80 deg, at t = 12 s)" in capsys.readouterr().out

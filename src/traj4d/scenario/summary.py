@@ -45,8 +45,8 @@ def format_scenario_summary(s: Scenario) -> str:
     g = s.grid
     lines = [
         f"scenario {s.name} ({s.source}), units {u}",
-        f"start {_fmt_point(s.start.x, s.start.y, s.start.h)} at {_show(s.start.v)} {u}/s;"
-        f" goal {_fmt_point(s.goal.x, s.goal.y, s.goal.h)}, arrival speed {goal_v}",
+        f"start {_fmt_point(s.start.x, s.start.y, s.start.h)} at {_show(s.start.v)} {u}/s"
+        f"{_under_way(s)}; goal {_fmt_point(s.goal.x, s.goal.y, s.goal.h)}, arrival speed {goal_v}",
         f"vehicle: v {v.v_min.describe()} .. {v.v_max.describe()} {u}/s,"
         f" a {_show(v.a_min)} .. {_show(v.a_max)} {u}/s^2,"
         f" yaw rate {_show(round(math.degrees(v.yaw_rate_max), 9))} deg/s,"
@@ -104,3 +104,13 @@ def _contacts(s: Scenario) -> str:
     if closed:
         parts.append("no flight between them: " + ", ".join(closed))
     return "; ".join(parts)
+
+
+def _under_way(s) -> str:
+    """The start's heading, path angle and time, where it has them (a flight under way)."""
+    st = s.start
+    parts = [f"heading {_show(st.heading)} deg" if st.heading is not None else "",
+             f"path angle {_show(st.path_angle)} deg" if st.path_angle is not None else "",
+             f"at t = {_show(st.t)} s" if st.t else ""]
+    shown = ", ".join(p for p in parts if p)
+    return f" ({shown})" if shown else ""
