@@ -18,6 +18,9 @@ import os
 import statistics
 import subprocess
 import sys
+from pathlib import Path
+
+SRC = Path(__file__).resolve().parents[1] / "src"
 
 CASES = [("paper-fig12", 100.0), ("paper-fig12", 1.0), ("paper-fig10", 100.0),
          ("paper-fig10", 1.0), ("paper-fig14", 1.0)]
@@ -44,7 +47,7 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--at", type=float, default=40.0)
     args = ap.parse_args()
-    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
+    env = dict(os.environ, PYTHONPATH=str(SRC), OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
     print("| scenario | W | first: set-up s | first: search s | second: set-up s |"
           " second: search s | second set-up / first | statuses |")
     print("|---|---|---|---|---|---|---|---|")

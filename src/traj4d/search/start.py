@@ -120,16 +120,16 @@ def _windows(gen: SuccessorGenerator, extra: np.ndarray) -> tuple[np.ndarray, np
         return gen.win_ptr, gen.win_idx
     h = gen.heading
     lim = gen.max_heading_change * (1 + TOL) + TOL
-    if lim >= math.pi:
-        rows = [np.arange(h.size)] * extra.size
-    else:
-        rows = [np.flatnonzero(np.abs((h - e + math.pi) % (2 * math.pi) - math.pi) <= lim)
-                for e in extra]
-    own = [gen.win_idx[gen.win_ptr[w]:gen.win_ptr[w + 1]] for w in range(gen.win_ptr.size - 1)]
-    parts = own[:-1] + rows + [own[-1]]
-    sizes = np.array([p.size for p in parts], np.int64)
-    win_ptr = np.r_[0, np.cumsum(sizes)].astype(np.int64)
-    win_idx = np.concatenate(parts).astype(np.int64)
+    # every offset within the turn limit of each extra heading, in offset order
+    turn = np.abs((h[None, :] - extra[:, None] + math.pi) % (2 * math.pi) - math.pi)
+    within = turn <= lim if lim < math.pi else np.ones(turn.shape, bool)
+    _, cols = np.nonzero(within)
+    ptr, idx = gen.win_ptr, gen.win_idx
+    every = idx[ptr[-2]:ptr[-1]]  # the last row: every offset (heading -1)
+    sizes = within.sum(axis=1)
+    win_ptr = np.concatenate([ptr[:-1], ptr[-2] + np.cumsum(sizes),
+                              [ptr[-2] + sizes.sum() + every.size]]).astype(np.int64)
+    win_idx = np.concatenate([idx[:ptr[-2]], cols, every]).astype(np.int64)
     return win_ptr, win_idx
 
 
