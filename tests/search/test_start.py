@@ -64,5 +64,5 @@ def test_a_start_between_grid_points_gets_first_steps_from_itself():
                              % (2 * math.pi) - math.pi))
     assert turn.max() <= math.degrees(s.vehicle.max_heading_change) + 1e-6
     # their headings join the table after the start's
-    assert at.heading.size == search.gen.heading.size + 1 + first.target.size
-    assert np.allclose(at.heading[at.first_heading:], first.heading)
+    assert at.heading.size == search.gen.heading.size + 1 + first.step_heading.size
+    assert np.allclose(at.heading[at.first_heading + first.step], first.heading)

@@ -46,7 +46,7 @@ from .chains import CHAIN_KERNELS
 from .core import Code, Par, Reg
 from .heuristic import TIME_TO_GO_TYPES
 from .relaxed import RELAX_TYPES, bytes_needed
-from .start import Placement, place
+from .start import EXPAND_TYPES, Placement, place
 from .successors import NEW_MOVES_TYPES, SuccessorGenerator
 
 if TYPE_CHECKING:
@@ -198,6 +198,7 @@ def prepare_kernels() -> float:
     seconds += core.prepare(core.time_to_go_many, TIME_TO_GO_TYPES)
     seconds += core.prepare(core.new_moves, NEW_MOVES_TYPES)
     seconds += core.prepare(core.relax_buckets, RELAX_TYPES)
+    seconds += core.prepare(core.expand_states, EXPAND_TYPES)
     for kernel, types in CHAIN_KERNELS:
         seconds += core.prepare(kernel, types)
     for kernel, types in distance_kernels.PREPARE:
@@ -286,7 +287,7 @@ class _Pass:
         rec = 1 + np.arange(k)
         recs.g[rec], recs.v[rec] = first.g[idx], first.v[idx]
         recs.t[rec] = t0 + first.step_time[idx]
-        recs.heading[rec] = start.first_heading + idx
+        recs.heading[rec] = start.first_heading + first.step[idx]
         recs.parent[rec], recs.cell[rec], recs.l[rec] = 0, target, first.l[idx]
         recs.flags[rec] = np.where(w <= 1, core.UNIT_WEIGHT, 0)
         recs.dom_next[rec] = -1

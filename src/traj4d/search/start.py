@@ -21,8 +21,8 @@ elsewhere, mid-flight:
   one), each flown under the successor rule of eq. 36-53 with its own length,
   climb and heading: the rule is the compiled one, given a table of these
   first steps in place of the grid's offsets. The steps that pass are the
-  search's first arrivals; each arrives with its own heading, which joins the
-  heading table like the start's.
+  search's first arrivals; each arrives with its step's heading, which joins the
+  heading table like the start's (one entry per candidate step).
 """
 
 from __future__ import annotations
@@ -41,11 +41,18 @@ from .successors import SuccessorGenerator
 #: a start closer than this to a grid point, relative to the smallest spacing, is on it
 ON_GRID = 1e-9
 
+_I, _F = np.zeros(1, np.int64), np.zeros(1)
+#: arguments of the types the first steps pass to ``core.expand_states`` (core.prepare)
+EXPAND_TYPES = (_I, _I, _F, _I, _F, np.zeros(1, np.int32), np.zeros((1, 1), np.int8), _I, _I,
+                Rule(_I, _F, _F, _F, _F, _F), _F, core.allocate(core.Moves, 1), _I)
+
 
 @dataclass(frozen=True)
 class FirstSteps:
     """The first arrivals of a start that is not a grid point: per arrival, its grid
-    point, grid time index, speed, step time, past cost and heading (radians)."""
+    point, grid time index, speed, step time, past cost, heading (radians), length,
+    and which of the candidate steps it flies (``step``, an index of
+    ``step_heading``, the candidates' headings)."""
 
     target: np.ndarray
     l: np.ndarray
@@ -54,6 +61,8 @@ class FirstSteps:
     g: np.ndarray
     heading: np.ndarray
     length: np.ndarray
+    step: np.ndarray
+    step_heading: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -101,7 +110,7 @@ def place(start: State, space: SearchSpace, gen: SuccessorGenerator, *, tan_path
     if not on_grid:
         first = _first_steps(start, point, (i, j, k), l0, space, gen, bool(extra),
                              tan_path_angle, kd, kt, moving_free)
-        extra.extend(first.heading.tolist())
+        extra.extend(first.step_heading.tolist())
     heading = np.concatenate([gen.heading, np.asarray(extra, float)])
     win_ptr, win_idx = _windows(gen, np.asarray(extra, float))
     return Placement(start, point, cell, on_grid, l0, heading, win_ptr, win_idx, came, first,
@@ -187,4 +196,5 @@ def _first_steps(start: State, point: np.ndarray, nearest: tuple[int, int, int],
                                     vs), bool)
     g = kd * length[off] + kt * step_time
     return FirstSteps(target[ok].copy(), lv[ok].copy(), vs[ok].copy(), step_time[ok].copy(),
-                      g[ok].copy(), heading[off[ok]].copy(), length[off[ok]].copy())
+                      g[ok].copy(), heading[off[ok]].copy(), length[off[ok]].copy(),
+                      off[ok].copy(), heading)
