@@ -262,9 +262,15 @@ def find_contacts(specs: Sequence[ObstacleSpec], tolerance: float,
                 continue
         if fixed[i] and fixed[j]:
             for k in (i, j):
+                if k not in prims:
+                    prims[k] = obstacle_at(specs[k], periods[k][0])  # type: ignore[index]
+            if _inside_both(specs[i], specs[j], prims[i], prims[j], boxes[i], boxes[j]):
+                # a point strictly inside both: they overlap, and so meet (no FCL needed)
+                pairs.append((min(i, j), max(i, j)))
+                overlapping.append(True)
+                continue
+            for k in (i, j):
                 if k not in fcl_of:
-                    if k not in prims:
-                        prims[k] = obstacle_at(specs[k], periods[k][0])  # type: ignore[index]
                     fcl_of[k] = prims[k].to_fcl()
             d = fcl.distance(fcl_of[i], fcl_of[j], request, fcl.DistanceResult())
             if d > tolerance:
@@ -295,6 +301,19 @@ def _overlap_proven(a: ObstacleSpec, b: ObstacleSpec, fa: Any, fb: Any, prims: d
     pa = prims.get(i) or obstacle_at(a, periods[i][0])
     pb = prims.get(j) or obstacle_at(b, periods[j][0])
     return bool(np.any(pa.contains(points) & pb.contains(points)))
+
+
+def _inside_both(a: ObstacleSpec, b: ObstacleSpec, pa: Any, pb: Any, box_a: np.ndarray,
+                 box_b: np.ndarray) -> bool:
+    """Whether the centre of two convex obstacles' common box part lies strictly inside
+    both (exact containment): a cheap proof that they overlap, tried before FCL."""
+    if not (_convex(a) and _convex(b)):
+        return False
+    lo, hi = np.maximum(box_a[0], box_b[0]), np.minimum(box_a[1], box_b[1])
+    if np.any(lo > hi):
+        return False
+    centre = (0.5 * (lo + hi)).reshape(1, 3)
+    return bool(pa.contains(centre)[0] and pb.contains(centre)[0])
 
 
 def _convex(spec: ObstacleSpec) -> bool:
