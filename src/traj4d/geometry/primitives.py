@@ -10,7 +10,6 @@ per-row parameter arrays so moving obstacles can use them at many times.
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -120,14 +119,6 @@ def _to_world(rot: np.ndarray, anchor, local: np.ndarray) -> np.ndarray:
     return np.asarray(local, float) @ rot + np.asarray(anchor, float)
 
 
-@functools.lru_cache(maxsize=1 << 16)
-def _rotation_of(phi: float, theta: float, psi: float) -> np.ndarray:
-    """:func:`rotation` of one orientation, shared and read-only."""
-    r = rotation(phi, theta, psi)
-    r.setflags(write=False)
-    return r
-
-
 class _Rigid:
     """Shared pieces of the analytic primitives (anchor + orientation)."""
 
@@ -145,10 +136,8 @@ class _Rigid:
 
     @property
     def rot(self) -> np.ndarray:
-        """``(3, 3)`` world -> principal rotation (eq. 2, 8), read-only: one matrix per
-        orientation, computed once (a primitive is asked for it at every test)."""
-        return _rotation_of(float(self.phi), float(self.theta),
-                            float(getattr(self, "psi", 0.0)))
+        """``(3, 3)`` world -> principal rotation (eq. 2, 8)."""
+        return rotation(self.phi, self.theta, getattr(self, "psi", 0.0))
 
     def aabb(self) -> np.ndarray:
         """``(2, 3)`` [min, max] corners of a box holding the shape."""
