@@ -27,8 +27,6 @@ from traj4d.schema import scenario_schema
 from traj4d.state import (
     State,
     StateError,
-    allowed_first_steps,
-    heading_change,
     heading_of,
     path_angle_of,
 )
@@ -124,37 +122,6 @@ def test_headings_are_clockwise_from_north() -> None:
         assert 0.0 <= heading_of(dx, 1.0) < 360.0
     assert path_angle_of(3, 4, 5) == pytest.approx(45.0)
     assert path_angle_of(0, 0, -2) == -90.0 and path_angle_of(0, 0, 0) is None
-    assert heading_change(350.0, 10.0) == pytest.approx(20.0)
-    assert heading_change(10.0, 350.0) == pytest.approx(-20.0)
-    assert heading_change(0.0, 180.0) == -180.0
-
-
-def test_allowed_first_steps_from_a_start_heading() -> None:
-    rad = math.radians
-    limits = {"max_heading_change": rad(30), "yaw_rate_max": rad(40)}
-    steps = np.array([
-        [100, 0, 0],    # straight on (east)
-        [100, 100, 0],  # 45 deg left: over max_heading_change
-        [100, 50, 0],   # 26.6 deg: within 30, and the yaw bound 40 * 111.8 / 50 = 89 deg
-        [10, 5, 0],     # 26.6 deg on a short step: the yaw bound 40 * 11.18 / 50 = 8.9 deg
-        [0, 0, 10],     # vertical: no heading, allowed
-        [-100, 0, 10],  # straight back
-    ], float)
-    east = State(0, 0, 0, 50.0, heading=90.0)
-    assert allowed_first_steps(east, steps, **limits).tolist() == [
-        True, False, True, False, True, False]
-    # at rest: no rate bound, only max_heading_change
-    rest = State(0, 0, 0, 0.0, heading=90.0)
-    assert allowed_first_steps(rest, steps, **limits).tolist() == [
-        True, False, True, True, True, False]
-    # no heading: every step
-    assert allowed_first_steps(State(0, 0, 0, 50.0), steps, **limits).all()
-    # the turn wraps across north: heading 350 to a step heading 10 turns 20 deg
-    north = np.array([[math.sin(rad(10)) * 100, math.cos(rad(10)) * 100, 0.0]])
-    assert allowed_first_steps(State(0, 0, 0, 50.0, heading=350.0), north, **limits).all()
-    # exactly at the limit is allowed
-    at = np.array([[math.sin(rad(120)) * 100, math.cos(rad(120)) * 100, 0.0]])
-    assert allowed_first_steps(east, at, **limits).all()
 
 
 # -- the scenario's start ------------------------------------------------------------------

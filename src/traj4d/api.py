@@ -33,6 +33,7 @@ from .result import Result, Status
 from .scenario import Scenario, load_scenario
 from .state import State
 from .trajectory import Trajectory
+from .validity import MotionValidator
 
 DEFAULT_TIME_LIMIT = 60.0
 
@@ -150,7 +151,7 @@ class Planner:
         from .verification import verify
 
         s = problem.as_scenario()
-        world = problem.world if problem.extra else None
+        others = problem.others
         outcome = self._search.run(weighting, stop=watch, problem=problem, progress=progress)
         st = outcome.stats
         metrics.update({
@@ -165,26 +166,17 @@ class Planner:
         if outcome.status != Status.OK:
             return Result(s.name, outcome.status, outcome.message, metrics=metrics)
         coarse = Trajectory.from_points(outcome.t, outcome.points, outcome.v)
-        check = verify(s, coarse, kind="coarse", world=world)
+        check = verify(s, coarse, kind="coarse",
+                       world=problem.world if others is not None else None)
         if not check.ok:
             # never return an unverified path: this is a bug, reported as such
             return Result(s.name, Status.ERROR, _internal(
                 f"the search's path failed verification ({check.violations[0].message})"),
                 metrics=metrics)
-        metrics["coarse"] = trajectory_metrics(s, coarse, problem.extra)
+        metrics["coarse"] = trajectory_metrics(s, coarse, others)
         if not refine:
             return Result(s.name, Status.OK, "", coarse=coarse, metrics=metrics)
-        result = _refine(s, coarse, metrics, watch)
-        if world is not None and result.status == Status.OK:
-            metrics["refined"] = trajectory_metrics(s, result.refined, problem.extra)
-            # the refinement keeps clear of the scenario's obstacles; what the problem
-            # adds (other vehicles) is checked here, exactly, before the result is ok
-            check = verify(s, result.refined, kind="refined", world=world)
-            if not check.ok:
-                return Result(s.name, Status.REFINE_FAILED, "the refined trajectory fails the"
-                              f" problem's world: {check.violations[0].message}",
-                              coarse=coarse, metrics=metrics)
-        return result
+        return _refine(s, coarse, metrics, watch, others)
 
 
 def plan(
@@ -222,8 +214,13 @@ def plan(
                                    progress=progress)
 
 
-def _refine(s: Scenario, coarse: Trajectory, metrics: dict, watch: Stopwatch) -> Result:
+def _refine(s: Scenario, coarse: Trajectory, metrics: dict, watch: Stopwatch,
+            others: MotionValidator | None = None) -> Result:
+    """The refinement stage: ``ok`` only with a trajectory verified against the
+    scenario's world (by the refinement) and against ``others`` (a problem's further
+    validators, which the refinement does not see), here."""
     from .refine import refine as run_refine
+    from .verification import verify
 
     left = watch.remaining()
     if left <= 0:
@@ -238,22 +235,27 @@ def _refine(s: Scenario, coarse: Trajectory, metrics: dict, watch: Stopwatch) ->
         metrics[f"refine_{key}"] = value
     if out.status is not Status.OK:
         return Result(s.name, Status.REFINE_FAILED, out.message, coarse=coarse, metrics=metrics)
-    metrics["refined"] = trajectory_metrics(s, out.trajectory)
+    if others is not None:
+        check = verify(s, out.trajectory, kind="refined", world=others)
+        if not check.ok:
+            return Result(s.name, Status.REFINE_FAILED, "the refined trajectory fails the"
+                          f" problem's world: {check.violations[0].message}",
+                          coarse=coarse, metrics=metrics)
+    metrics["refined"] = trajectory_metrics(s, out.trajectory, others)
     return Result(s.name, Status.OK, out.message, coarse=coarse, refined=out.trajectory,
                   metrics=metrics)
 
 
-def trajectory_metrics(s: Scenario, traj: Trajectory, extra: tuple = ()) -> dict[str, Any]:
+def trajectory_metrics(s: Scenario, traj: Trajectory,
+                       others: MotionValidator | None = None) -> dict[str, Any]:
     """Distance, time, cost (eq. 1), the closest approach to any obstacle and, with a
-    problem's further validators ``extra`` (other vehicles), the closest approach to
+    problem's further validators ``others`` (other vehicles), the closest approach to
     them (``separation``, ``separation_obstacle``, ``separation_time``)."""
     from .geometry.clearance import clearance_metrics
-    from .validity import Combined
 
     out = {**traj.metrics(s.cost.kd, s.cost.kt),
            **clearance_metrics(s.world, traj.t, traj.points, traj.v)}
-    if extra:
-        others = extra[0] if len(extra) == 1 else Combined(*extra)
+    if others is not None:
         out.update(clearance_metrics(others, traj.t, traj.points, traj.v, key="separation"))
     return out
 

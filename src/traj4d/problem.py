@@ -98,9 +98,11 @@ class PlanningProblem:
         return Combined(self.scenario.world, *self.extra)
 
     @property
-    def time_left(self) -> float:
-        """Seconds from the start to the horizon."""
-        return self.scenario.grid.horizon - self.start.t
+    def others(self) -> MotionValidator | None:
+        """``extra`` as one validator (None without any)."""
+        if not self.extra:
+            return None
+        return self.extra[0] if len(self.extra) == 1 else Combined(*self.extra)
 
     def as_scenario(self) -> Scenario:
         """The scenario with this problem's start, sharing the original's world and grid
@@ -113,12 +115,3 @@ class PlanningProblem:
         view.__dict__["world"] = s.world
         view.__dict__["search_grid"] = s.search_grid
         return view
-
-    def describe(self) -> str:
-        """One line: where the problem starts and what else it keeps clear of."""
-        st = self.start
-        heading = "" if st.heading is None else f", heading {st.heading:g} deg"
-        where = f"start ({st.x:g}, {st.y:g}, {st.h:g}) at {st.v:g} at t = {st.t:g} s{heading}"
-        more = f"; {len(self.extra)} more part(s) of the world" if self.extra else ""
-        return where + more
-

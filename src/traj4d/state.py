@@ -35,8 +35,8 @@ a State is the value a caller writes and reads back when replanning, as in a
 scenario file, and the range rules are exact in degrees (``[0, 360)``) where
 they would not be in radians.
 
-:func:`allowed_first_steps` is the rule a start heading adds to the first step
-of the search.
+The rule a start heading adds to the search's first step is the successor
+rule's own (``search/start.py``).
 """
 
 from __future__ import annotations
@@ -49,8 +49,7 @@ import numpy as np
 
 from .errors import FieldRuleError
 
-__all__ = ["State", "StateError", "allowed_first_steps", "heading_change", "heading_of",
-           "path_angle_of"]
+__all__ = ["State", "StateError", "heading_of", "path_angle_of"]
 
 
 class StateError(FieldRuleError):
@@ -121,35 +120,3 @@ def path_angle_of(dx: float, dy: float, dh: float) -> float | None:
     if horizontal == 0 and dh == 0:
         return None
     return math.degrees(math.atan2(dh, horizontal))
-
-
-def heading_change(a: float, b: float) -> float:
-    """The turn from heading ``a`` to heading ``b`` (degrees), wrapped to ``[-180, 180)``:
-    positive clockwise."""
-    return (b - a + 180.0) % 360.0 - 180.0
-
-
-def allowed_first_steps(start: State, displacements: np.ndarray, *, max_heading_change: float,
-                        yaw_rate_max: float, tol: float = 1e-9) -> np.ndarray:
-    """Which first steps ``displacements (n, 3)`` the start's heading allows (bool ``(n,)``).
-
-    The turn from ``start.heading`` to a step's heading obeys the search's per-step
-    rule (eq. 41-43), as it would after a parent step of that heading:
-    ``|turn| <= min(max_heading_change, yaw_rate_max * |step| / v)`` (radians,
-    radians/s: the :class:`traj4d.vehicle.VehicleLimits` fields), with no rate
-    bound at ``v = 0``, compared as ``turn <= limit (1 + tol) + tol``. A step with
-    no horizontal motion has no heading and is allowed, as is every step of a start
-    without a heading. The start's path angle adds no rule: the search limits each
-    step's path angle (``max_path_angle``, which every step obeys already), never
-    its change from one step to the next.
-    """
-    d = np.asarray(displacements, dtype=float).reshape(-1, 3)
-    if start.heading is None:
-        return np.ones(d.shape[0], dtype=bool)
-    horizontal = np.hypot(d[:, 0], d[:, 1])
-    psi0 = math.radians(start.heading)
-    turn = np.abs((np.arctan2(d[:, 0], d[:, 1]) - psi0 + math.pi) % (2 * math.pi) - math.pi)
-    limit = np.full(d.shape[0], float(max_heading_change))
-    if start.v > 0:
-        limit = np.minimum(limit, yaw_rate_max / start.v * np.linalg.norm(d, axis=1))
-    return (horizontal == 0) | (turn <= limit * (1 + tol) + tol)

@@ -277,18 +277,18 @@ def find_contacts(specs: Sequence[ObstacleSpec], tolerance: float,
                 continue
         pairs.append((min(i, j), max(i, j)))
         overlapping.append(fixed[i] and fixed[j] and _overlap_proven(
-            specs[i], specs[j], fcl_of.get(i), fcl_of.get(j), prims, i, j, boxes, periods))
+            specs[i], specs[j], fcl_of.get(i), fcl_of.get(j), prims.get(i), prims.get(j)))
     order = sorted(range(len(pairs)), key=pairs.__getitem__)
     return Contacts(pairs=tuple(pairs[k] for k in order),
                     overlapping=tuple(overlapping[k] for k in order),
                     grounded=tuple(grounded), reaching=tuple(reaching), tolerance=tolerance)
 
 
-def _overlap_proven(a: ObstacleSpec, b: ObstacleSpec, fa: Any, fb: Any, prims: dict[int, Any],
-                    i: int, j: int, boxes: np.ndarray, periods: list) -> bool:
+def _overlap_proven(a: ObstacleSpec, b: ObstacleSpec, fa: Any, fb: Any, pa: Any,
+                    pb: Any) -> bool:
     """Whether two fixed convex obstacles' interiors are proven to overlap: a point
-    strictly inside both, among FCL's contact points and the centre of their boxes'
-    common part (exact containment of each shape)."""
+    strictly inside both among FCL's contact points (exact containment of each shape;
+    the centre of their boxes' common part was tried first, by :func:`_inside_both`)."""
     import fcl
 
     if not (_convex(a) and _convex(b)) or fa is None or fb is None:
@@ -296,10 +296,9 @@ def _overlap_proven(a: ObstacleSpec, b: ObstacleSpec, fa: Any, fb: Any, prims: d
     request = fcl.CollisionRequest(num_max_contacts=4, enable_contact=True)
     result = fcl.CollisionResult()
     fcl.collide(fa, fb, request, result)
-    lo, hi = np.maximum(boxes[i, 0], boxes[j, 0]), np.minimum(boxes[i, 1], boxes[j, 1])
-    points = np.array([*(np.asarray(c.pos, float) for c in result.contacts), 0.5 * (lo + hi)])
-    pa = prims.get(i) or obstacle_at(a, periods[i][0])
-    pb = prims.get(j) or obstacle_at(b, periods[j][0])
+    if not result.contacts:
+        return False
+    points = np.array([np.asarray(c.pos, float) for c in result.contacts])
     return bool(np.any(pa.contains(points) & pb.contains(points)))
 
 

@@ -115,11 +115,6 @@ class Search:
         self._path_length: np.ndarray | None = None
         self._relaxed_job: RelaxedJob | None = None
 
-    @property
-    def is_ready(self) -> bool:
-        """Whether the set-up is built."""
-        return self._ready
-
     def ready(self) -> None:
         """Build the set-up, once."""
         if not self._ready:

@@ -372,8 +372,7 @@ class SearchSession:
         setup = self.setup
         calls = _Call(self, watch)  # the set-up, on a first solve, counts as search time
         t0 = time.perf_counter()
-        if not setup.is_ready:
-            setup.ready()
+        setup.ready()
         out = self._first_call(calls) if self._pass is None else None
         if "setup_seconds" not in self.stats:
             # what this search spent before its loop: the shared set-up when it was
@@ -381,7 +380,6 @@ class SearchSession:
             self.stats["setup_seconds"] = time.perf_counter() - t0
         if out is None:
             out = self._run(calls)
-        calls.close()
         if out.status != Status.TIMEOUT:
             self._final = out
         return out
@@ -393,7 +391,7 @@ class SearchSession:
         setup, weighting, problem = self.setup, self.weighting, self.problem
         space, gen = setup.space, setup.gen
         # what is tested at the times flown: the moving obstacles and the problem's parts
-        parts = [cast(MotionValidator, p) for p in (gen.moving_world, *problem.extra)
+        parts = [cast(MotionValidator, p) for p in (gen.moving_world, problem.others)
                  if p is not None]
         mover: MotionValidator | None = None
         if parts:
@@ -470,7 +468,6 @@ class SearchSession:
                                           f" then {out.message}")
         return out
 
-
     def _bounded(self, calls: _Call) -> SearchOutcome | None:
         """The bounded complete search (bounded.py) after a first pass exhausted with
         merges: its outcome (``ok``, ``no_path``, or ``timeout`` when this call's stop
@@ -510,10 +507,6 @@ class _Call:
         limit = watch.condition.max_expansions
         self.limit = limit
         self.reported = self.t_start + PROGRESS_SECONDS
-
-    def close(self) -> None:
-        stats = self.session.stats
-        stats["cells_cached"] = self.session.setup.gen.cells_cached
 
     def finish(self, status: Status, message: str, **extra) -> SearchOutcome:
         session = self.session
