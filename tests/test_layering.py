@@ -30,6 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # geometry, below scenario, which holds an Origin; units.py (ft <-> m) at the bottom;
 # export/ (traj4d export) beside api and io: it reads results, scenarios and verifies.
 # validity.py (the MotionValidator interface, Combined) beside result, above geometry.
+# progress.py (the reporters of a long plan's progress) beside units: it imports no traj4d.
 DESIGN_LAYERS = [
     "__main__",
     "cli",
@@ -41,7 +42,7 @@ DESIGN_LAYERS = [
     "result | validity",
     "geometry | vehicle | trajectory | geography",
     "grid | kinematics | state",
-    "expressions | options | units",
+    "expressions | options | units | progress",
     "errors",
 ]
 
