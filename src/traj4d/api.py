@@ -15,9 +15,10 @@ verification) is a bug: the Result says ``error`` with what failed, never
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from typing import Any
 
 from .errors import ArgumentError, InputError
@@ -36,6 +37,9 @@ from .trajectory import Trajectory
 from .validity import MotionValidator
 
 DEFAULT_TIME_LIMIT = 60.0
+#: of a time limit, the share an anytime search may spend when a refinement follows
+#: (the refinement gets the rest, and what the search did not use)
+ANYTIME_SEARCH_SHARE = 0.8
 
 
 class _Unset:
@@ -99,6 +103,7 @@ class Planner:
         progress: Callable[[dict], None] | None = None,
         cancel: Callable[[], bool] | None = UNSET,
         max_memory: int | float | str | None = UNSET,
+        anytime: bool = False,
     ) -> Result:
         """Plan a verified trajectory (see :func:`plan` for the arguments).
 
@@ -109,13 +114,14 @@ class Planner:
         from .search.session import Weighting
 
         refine = check_flag(refine, "refine")
-        problem = self.problem if problem is None else problem
-        if not isinstance(problem, PlanningProblem) or problem.shared is not self.problem.shared:
-            raise ArgumentError("problem", "must be derived from this planner's problem"
-                                           " (planner.problem.with_start(...) or"
-                                           " .with_obstacles(...))")
-        if start is not None:
-            problem = problem.with_start(start)
+        if check_flag(anytime, "anytime"):
+            if weight is not None:
+                raise ArgumentError("weight", "an anytime search chooses its own weights:"
+                                              " give weight or anytime, not both")
+            return self._best_anytime(refine=refine, start=start, problem=problem, stop=stop,
+                                      time_limit=time_limit, max_expansions=max_expansions,
+                                      progress=progress, cancel=cancel, max_memory=max_memory)
+        problem = self._derived(problem, start)
         weight = None if weight is None else check_weight(weight)
         condition = stop_condition(stop, time_limit=time_limit, max_expansions=max_expansions,
                                    cancel=cancel, max_memory=max_memory)
@@ -146,6 +152,154 @@ class Planner:
             return Result(s.name, Status.ERROR, _internal(f"{type(exc).__name__}: {exc}"),
                           metrics=metrics)
 
+    def _derived(self, problem: PlanningProblem | None, start: State | None
+                 ) -> PlanningProblem:
+        """``problem`` (default: this planner's), checked to share this set-up, from
+        ``start`` when given."""
+        problem = self.problem if problem is None else problem
+        if not isinstance(problem, PlanningProblem) or problem.shared is not self.problem.shared:
+            raise ArgumentError("problem", "must be derived from this planner's problem"
+                                           " (planner.problem.with_start(...) or"
+                                           " .with_obstacles(...))")
+        return problem if start is None else problem.with_start(start)
+
+    def solve_anytime(
+        self,
+        *,
+        refine: bool = False,
+        start: State | None = None,
+        problem: PlanningProblem | None = None,
+        stop: StopCondition | None = None,
+        time_limit: float | None = UNSET,
+        max_expansions: int | None = UNSET,
+        progress: Callable[[dict], None] | None = None,
+        cancel: Callable[[], bool] | None = UNSET,
+        max_memory: int | float | str | None = UNSET,
+        on_solution: Callable[[Result], None] | None = None,
+    ) -> Iterator[Result]:
+        """Plan anytime (``search/anytime.py``): yield a verified Result for every
+        better path, and for every better proof about the best one, until the path
+        is proven optimal over the grid, the schedule ends or ``stop`` stops it.
+
+        Each Result is ``ok`` with its coarse path (refined too with ``refine``),
+        ``metrics.bound`` (ε: its cost is at most ε times that of every trajectory
+        the grid holds; 1: optimal), ``metrics.lower_bound``, ``metrics.found_seconds``
+        (since the solve began) and the expansions so far, and ``progress``: every
+        improvement until then. ``on_solution`` is called with each one too. Nothing
+        is yielded when no path was found; :attr:`last_anytime` then says why."""
+        refine = check_flag(refine, "refine")
+        problem = self._derived(problem, start)
+        condition = stop_condition(stop, time_limit=time_limit, max_expansions=max_expansions,
+                                   cancel=cancel, max_memory=max_memory)
+        return self._anytime(problem, condition.start(), refine, progress, on_solution)
+
+    def _anytime(self, problem: PlanningProblem, watch: Stopwatch, refine: bool,
+                 progress: Callable[[dict], None] | None,
+                 on_solution: Callable[[Result], None] | None) -> Iterator[Result]:
+        from .search.anytime import AnytimeSearch, bound_of
+        from .verification import verify
+
+        s = problem.as_scenario()
+        others = problem.others
+        search = AnytimeSearch(self._search, problem, progress)
+        self.last_anytime = search
+        trail: list[dict[str, Any]] = []
+        coarse, refined = Trajectory.empty(), Trajectory.empty()
+        refine_metrics: dict[str, Any] = {}
+        for imp in search.run(watch):
+            end = search.end
+            metrics: dict[str, Any] = {"coarse": _zero_metrics(), "refined": _zero_metrics(),
+                       "expansions": end.expansions, "search_seconds": end.search_seconds,
+                       "compile_seconds": end.compile_seconds, "refine_seconds": 0.0,
+                       "successors_pushed": end.pushed, "setup_seconds": end.setup_seconds,
+                       "weight": None}
+            if imp.new_path:
+                out = imp.outcome
+                coarse = Trajectory.from_points(out.t, out.points, out.v)
+                check = verify(s, coarse, kind="coarse",
+                               world=problem.world if others is not None else None)
+                if not check.ok:
+                    yield Result(s.name, Status.ERROR, _internal(
+                        "the search's path failed verification"
+                        f" ({check.violations[0].message})"), metrics=metrics)
+                    return
+                refined, refine_metrics = Trajectory.empty(), {}
+            metrics["coarse"] = trajectory_metrics(s, coarse, others)
+            bound = bound_of(imp.cost, imp.lower_bound)
+            metrics.update({"bound": bound, "lower_bound": imp.lower_bound or None,
+                            "found_seconds": imp.seconds, "anytime_pass": imp.pass_name})
+            trail.append({"t": imp.seconds, "cost": metrics["coarse"]["cost"], "bound": bound,
+                          "expansions": imp.expansions})
+            result = Result(s.name, Status.OK, "", coarse=coarse, metrics=metrics,
+                            progress=tuple(trail))
+            if refine:
+                if imp.new_path:
+                    done = _refine(s, coarse, dict(metrics), watch, others)
+                    refined = done.refined
+                    refine_metrics = {k: v for k, v in done.metrics.items()
+                                      if k.startswith("refine") or k == "refined"}
+                    message = done.message if done.status is Status.OK else (
+                        f"refinement failed: {done.message}")
+                else:
+                    message = ""
+                metrics.update(refine_metrics)
+                result = Result(s.name, Status.OK, message, coarse=coarse, refined=refined,
+                                metrics=metrics, progress=tuple(trail))
+            if on_solution is not None:
+                on_solution(result)
+            yield result
+
+    def _best_anytime(self, *, refine: bool, start, problem, stop, time_limit,
+                      max_expansions, progress, cancel, max_memory) -> Result:
+        """The anytime search's best path, refined when asked: what ``solve(anytime=True)``
+        returns."""
+        problem = self._derived(problem, start)
+        condition = stop_condition(stop, time_limit=time_limit, max_expansions=max_expansions,
+                                   cancel=cancel, max_memory=max_memory)
+        watch = condition.start()
+        search_watch = watch
+        limit = condition.time_limit
+        if refine and limit is not None:
+            # the refinement after the search needs time of its own
+            search_watch = Stopwatch(StopCondition(
+                time_limit=limit * ANYTIME_SEARCH_SHARE, max_expansions=condition.max_expansions,
+                cancel=condition.cancel, max_memory=condition.max_memory),
+                started=watch.started)
+        s = problem.as_scenario()
+        best: Result | None = None
+        try:
+            for best in self._anytime(problem, search_watch, False, progress, None):
+                if best.status is not Status.OK:
+                    return best
+        finally:
+            if search_watch is not watch:
+                watch.pause(search_watch.paused)
+        end = self.last_anytime.end
+        metrics: dict[str, Any] = {"coarse": _zero_metrics(), "refined": _zero_metrics(),
+                   "expansions": end.expansions, "search_seconds": end.search_seconds,
+                   "compile_seconds": end.compile_seconds, "refine_seconds": 0.0,
+                   "successors_pushed": end.pushed, "setup_seconds": end.setup_seconds,
+                   "weight": None}
+        if best is None:
+            return Result(s.name, end.status, end.message, metrics=metrics)
+        bound = best.metrics["bound"]
+        said = "proven optimal over the grid" if bound == 1.0 else (
+            f"bound {bound:.6g}" if bound is not None else "no bound known")
+        message = f"{end.message}: the best path found, {said}" if end.message else (
+            f"anytime search finished: {said}")
+        stopped = bool(end.message) and watch.condition.cancel is not None and bool(
+            watch.condition.cancel())
+        metrics = dict(best.metrics)
+        if not refine or stopped:
+            if refine:
+                message += "; not refined (the plan was stopped)"
+            return Result(s.name, Status.OK, message, coarse=best.coarse, metrics=metrics,
+                          progress=best.progress)
+        done = _refine(s, best.coarse, metrics, watch, problem.others)
+        return Result(s.name, done.status, message if done.status is Status.OK else done.message,
+                      coarse=best.coarse, refined=done.refined, metrics=done.metrics,
+                      progress=best.progress)
+
     def _solve(self, problem: PlanningProblem, weighting, watch: Stopwatch, metrics: dict,
                refine: bool, progress: Callable[[dict], None] | None) -> Result:
         from .verification import verify
@@ -165,6 +319,10 @@ class Planner:
         })
         if outcome.status != Status.OK:
             return Result(s.name, outcome.status, outcome.message, metrics=metrics)
+        from .search.anytime import bound_of
+
+        bound = bound_of(outcome.cost, outcome.lower_bound)
+        metrics.update({"bound": bound, "lower_bound": outcome.lower_bound or None})
         coarse = Trajectory.from_points(outcome.t, outcome.points, outcome.v)
         check = verify(s, coarse, kind="coarse",
                        world=problem.world if others is not None else None)
@@ -174,9 +332,11 @@ class Planner:
                 f"the search's path failed verification ({check.violations[0].message})"),
                 metrics=metrics)
         metrics["coarse"] = trajectory_metrics(s, coarse, others)
+        trail = ({"t": metrics["search_seconds"], "cost": metrics["coarse"]["cost"],
+                  "bound": bound, "expansions": metrics["expansions"]},)
         if not refine:
-            return Result(s.name, Status.OK, "", coarse=coarse, metrics=metrics)
-        return _refine(s, coarse, metrics, watch, others)
+            return Result(s.name, Status.OK, "", coarse=coarse, metrics=metrics, progress=trail)
+        return dataclasses.replace(_refine(s, coarse, metrics, watch, others), progress=trail)
 
 
 def plan(
@@ -190,6 +350,7 @@ def plan(
     progress: Callable[[dict], None] | None = None,
     cancel: Callable[[], bool] | None = UNSET,
     max_memory: int | float | str | None = UNSET,
+    anytime: bool = False,
 ) -> Result:
     """Plan a verified 4-D trajectory for ``scenario`` (a Scenario, a file, a built-in name).
 
@@ -200,7 +361,10 @@ def plan(
     then; True stops) and ``max_memory`` (bytes, or text such as ``"4G"``;
     ``"auto"``, the default: half of the machine's memory; None: no budget).
     Given both, the plan stops at the first of ``stop`` and the parts named.
-    A stopped plan ends in status ``timeout``, the message saying which. Bad
+    A stopped plan ends in status ``timeout``, the message saying which.
+    ``anytime``: search with decreasing weights (``Planner.solve_anytime``) and
+    return the best path found, ``ok`` with its bound whenever a path was found
+    before the stop (the refinement gets a share of the time limit of its own). Bad
     arguments raise :class:`~traj4d.errors.ArgumentError` (a ``ValueError``).
     The returned Result is truthy only when its status is ``ok``.
     """
@@ -210,8 +374,9 @@ def plan(
         check_weight(weight)
     condition = stop_condition(stop, time_limit=time_limit, max_expansions=max_expansions,
                                cancel=cancel, max_memory=max_memory)
+    check_flag(anytime, "anytime")
     return Planner(scenario).solve(refine=refine, weight=weight, stop=condition,
-                                   progress=progress)
+                                   progress=progress, anytime=anytime)
 
 
 def _refine(s: Scenario, coarse: Trajectory, metrics: dict, watch: Stopwatch,

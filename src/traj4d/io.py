@@ -30,7 +30,10 @@ TRAJECTORY_METRICS = ("distance", "time", "cost")
 CLEARANCE_METRICS = ("clearance", "clearance_obstacle", "clearance_time")
 SEARCH_METRICS = ("expansions", "search_seconds", "refine_seconds")
 INLINE = ("coarse", "refined")  # written on one line each, at any level
-TOP_KEYS = ("format", "scenario", "status", "message", "coarse", "refined", "metrics")
+TOP_KEYS = ("format", "scenario", "status", "message", "coarse", "refined", "metrics",
+            "progress")
+#: the keys of each entry of ``progress`` (every path found, with its bound)
+PROGRESS_KEYS = ("t", "cost", "bound", "expansions")
 
 
 # --------------------------------------------------------------------------- writing
@@ -103,6 +106,8 @@ def result_to_json(result: Result) -> dict[str, Any]:
         "refined": _trajectory_json(result.refined),
         "metrics": m,
     }
+    if result.progress:
+        doc["progress"] = [{k: entry.get(k) for k in PROGRESS_KEYS} for entry in result.progress]
     return _plain(doc)
 
 
@@ -126,7 +131,7 @@ def dumps_result(result: Result) -> str:
             lines.append(f"{pad}{dump(k)}: {text}")
         return "{\n" + ",\n".join(lines) + "\n" + " " * (indent - 2) + "}"
 
-    text = block({k: doc[k] for k in TOP_KEYS}, 2)
+    text = block({k: doc[k] for k in TOP_KEYS if k in doc}, 2)
     return text + "\n"
 
 
@@ -242,7 +247,28 @@ class _Reader:
         coarse = self.trajectory(self.get(doc, "coarse"), "coarse")
         refined = self.trajectory(self.get(doc, "refined"), "refined")
         metrics = self.metrics(self.get(doc, "metrics"))
-        return Result(scenario, status, message, coarse, refined, metrics)
+        progress = self.progress(doc.get("progress", []))
+        return Result(scenario, status, message, coarse, refined, metrics, progress)
+
+    def progress(self, entries: Any) -> tuple[dict[str, Any], ...]:
+        """The optional ``progress`` list: ``{t, cost, bound, expansions}`` per path found."""
+        if not isinstance(entries, list):
+            raise self.fail("progress", f"must be an array (got {_kind(entries)})")
+        out = []
+        for i, entry in enumerate(entries):
+            where = f"progress[{i}]"
+            entry = self.obj(entry, where)
+            for key in ("t", "cost"):
+                self.number(self.get(entry, key, f"{where}."), f"{where}.{key}")
+            bound = self.get(entry, "bound", f"{where}.")
+            if bound is not None and not (self.number(bound, f"{where}.bound") >= 1):
+                raise self.fail(f"{where}.bound", f"must be null or a number >= 1 (got {bound!r})")
+            exp = self.get(entry, "expansions", f"{where}.")
+            if isinstance(exp, bool) or not isinstance(exp, int) or exp < 0:
+                raise self.fail(f"{where}.expansions",
+                                f"must be an integer >= 0 (got {exp!r})")
+            out.append({k: entry[k] for k in PROGRESS_KEYS})
+        return tuple(out)
 
 
 def _kind(value: Any) -> str:

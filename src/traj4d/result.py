@@ -46,6 +46,9 @@ class Result:
     coarse: Trajectory = field(default_factory=Trajectory.empty)
     refined: Trajectory = field(default_factory=Trajectory.empty)
     metrics: dict[str, Any] = field(default_factory=dict)
+    #: each path found until this one, with its bound: ``{t, cost, bound, expansions}``
+    #: (t: seconds since the search began; docs/result-format.md)
+    progress: tuple[dict[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
         try:

@@ -155,6 +155,8 @@ def test_deterministic_json():
         doc["metrics"].pop("search_seconds")
         doc["metrics"].pop("compile_seconds")
         doc["metrics"].pop("setup_seconds")
+        for entry in doc["progress"]:  # when each path was found
+            entry.pop("t")
     assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
 
 

@@ -77,6 +77,7 @@ class Code(IntEnum):
     GROW = 4
     YIELD = 5
     LIMIT = 6
+    BOUND = 7  # the least f on the open list reached ``Par.INCUMBENT`` (a unit-weight search)
 
 
 class Reg(IntEnum):
@@ -105,7 +106,11 @@ class Reg(IntEnum):
 
 
 N_REG = len(Reg)
-F_BEST = 0  # float register ``fr``: the f of the last state expanded
+# the float registers ``fr``
+F_BEST = 0  # the f of the last state expanded
+F_DROPPED = 1  # the least g + h of an arrival eq. 59 dropped unexpanded (with Par.BOUND)
+F_PROVEN = 2  # a proven lower bound on the optimum (with Par.BOUND, at weights <= 1)
+N_FREG = 3
 
 
 class Par(IntEnum):
@@ -121,6 +126,9 @@ class Par(IntEnum):
     MOVING = 7  # > 0: successors wait for the moving-obstacle test
     MERGE = 8  # > 0: eq. 59 keeps one arrival per (grid point, time index); 0: every one
     CHAIN = 9  # > 0: the speed-chain bound is in use for unit-weight states, 1 / bin width
+    BOUND = 10  # > 0: keep the registers of a lower bound (F_DROPPED, F_PROVEN)
+    GUIDE_ALL = 11  # > 0: the relaxed and chain bounds guide weighted states too
+    INCUMBENT = 12  # a unit-weight search stops (Code.BOUND) when the least f reaches it
 
 
 class Limit(IntEnum):
@@ -488,11 +496,30 @@ def _chain_cost(chains, cell, d, v, inv_bin, n_bins, kd, kt):
     return (kd * far + kt * best) * (1.0 - CHAIN_SAFETY)
 
 
+@njit(cache=True, error_model="numpy")
+def _cost_to_go(guide, tg, d, vel, par, full):
+    """A lower bound on the cost to go from grid point ``tg`` (``d`` from the goal) at
+    speed ``vel``: eq. 60-79, and with ``full`` the relaxed and speed-chain bounds
+    where they are in use."""
+    profile = guide.profile
+    kd, kt = par[Par.KD], par[Par.KT]
+    h = kd * d + kt * max(time_to_go_one(d, vel, profile.v_max, profile.a_max, profile.a_min,
+                                         profile.vg, profile.mode), 0.0)
+    if full:
+        if par[Par.RELAXED] > 0:
+            h = max(h, guide.relaxed[tg])
+        inv_bin = par[Par.CHAIN]
+        if inv_bin > 0:
+            chains = guide.chains
+            h = max(h, _chain_cost(chains, tg, d, vel, inv_bin, chains.rate.shape[1], kd, kt))
+    return h
+
+
 class SearchState(NamedTuple):
     """Everything :func:`run` changes: its registers and its tables. Between two calls
     it is the whole search (``search/session.py`` keeps it)."""
     reg: np.ndarray  # the :class:`Reg` registers (int64)
-    fr: np.ndarray  # the float registers (``F_BEST``)
+    fr: np.ndarray  # the float registers (``F_BEST``, ``F_DROPPED``, ``F_PROVEN``)
     recs: Records
     heap: Heap
     runs: Runs
@@ -533,8 +560,7 @@ def run(state, moves, guide, par):
                                                   state.req)
     static, rule, limits, win_ptr, win_idx = (moves.static, moves.rule, moves.limits,
                                               moves.win_ptr, moves.win_idx)
-    goal_dist, relaxed, chains, profile = (guide.goal_dist, guide.relaxed, guide.chains,
-                                           guide.profile)
+    goal_dist, relaxed = guide.goal_dist, guide.relaxed
     g, v, t, heading, parent, cell, l, flags = (recs.g, recs.v, recs.t, recs.heading,
                                                 recs.parent, recs.cell, recs.l, recs.flags)
     dom_next, order, order_f = recs.dom_next, recs.order, recs.order_f
@@ -546,12 +572,11 @@ def run(state, moves, guide, par):
     out = Moves(b_off, b_target, b_l, b_v, b_time)
     length = rule.length
     kd, kt = par[Par.KD], par[Par.KT]
-    v_max, a_max, a_min, vg, mode = (profile.v_max, profile.a_max, profile.a_min, profile.vg,
-                                     profile.mode)
     goal_cell = int(limits[Limit.GOAL])
     use_relaxed = par[Par.RELAXED] > 0
-    inv_bin = par[Par.CHAIN]
-    n_bins = chains.rate.shape[1] if inv_bin > 0 else 0
+    guide_all = par[Par.GUIDE_ALL] > 0
+    bound = par[Par.BOUND] > 0
+    proving = bound and par[Par.W_FAR] <= 1 and par[Par.W_NEAR] <= 1
     done = 0
     while True:
         phase = reg[Reg.PHASE]
@@ -578,6 +603,10 @@ def run(state, moves, guide, par):
                 if ex >= 0:
                     if flags[ex] & CLOSED:
                         reg[Reg.REOPENED] += 1
+                    elif bound:  # dropped before its successors were seen
+                        ce = cell[ex]
+                        fr[F_DROPPED] = min(fr[F_DROPPED], g[ex] + _cost_to_go(
+                            guide, ce, goal_dist[ce], v[ex], par, True))
                     flags[ex] |= SUPERSEDED
                 s = first + i
                 tg = b_target[i]
@@ -593,13 +622,7 @@ def run(state, moves, guide, par):
                     row_of_cell[tg] = row
                     reg[Reg.NROWS] += 1
                 slots[row, b_l[i]] = s + 1
-                h = kd * d + kt * max(time_to_go_one(d, b_v[i], v_max, a_max, a_min, vg, mode),
-                                      0.0)
-                if w <= 1:
-                    if use_relaxed:
-                        h = max(h, relaxed[tg])
-                    if n_bins > 0:
-                        h = max(h, _chain_cost(chains, tg, d, b_v[i], inv_bin, n_bins, kd, kt))
+                h = _cost_to_go(guide, tg, d, b_v[i], par, w <= 1 or guide_all)
                 f_new[i] = b_g[i] + w * h  # eq. 54
             reg[Reg.NREC] = first + k
             # one run: the new records sorted by f (stable), numbered in that order
@@ -626,6 +649,14 @@ def run(state, moves, guide, par):
             reg[Reg.POPPED] += 1
             reg[Reg.STALE] += 1
             continue
+        if proving:
+            # the least f on the open list, or the least g + h of an arrival dropped
+            # unexpanded, is at most the optimum (PAPER-NOTES 15)
+            lb = min(f, fr[F_DROPPED])
+            if lb > fr[F_PROVEN]:
+                fr[F_PROVEN] = lb
+            if lb >= par[Par.INCUMBENT]:
+                return Code.BOUND  # the state stays at the top
         # PAPER-NOTES 11: goal test on pop, at any l. The start (record 0) is not an
         # arrival: when it already meets the goal the caller answers before the loop
         # (astar._at_goal_already); otherwise the goal is reached by coming back
@@ -693,7 +724,8 @@ def run(state, moves, guide, par):
         for i in range(n):
             tg, li = b_target[i], b_l[i]
             g_new = g0 + kd * length[b_off[i]] + kt * b_time[i]
-            if use_relaxed and not np.isfinite(relaxed[tg]) and _weight(goal_dist[tg], par) <= 1:
+            if use_relaxed and not np.isfinite(relaxed[tg]) and (
+                    guide_all or _weight(goal_dist[tg], par) <= 1):
                 continue  # the goal cannot be reached from there: no arrival
             row = row_of_cell[tg]
             ex = slots[row, li] - 1 if row >= 0 and par[Par.MERGE] > 0 else -1
@@ -702,6 +734,9 @@ def run(state, moves, guide, par):
                 if not (g_new < g[ex] - margin
                         or (abs(g_new - g[ex]) <= margin and b_v[i] > v[ex] + 1e-12)):
                     reg[Reg.MERGED] += 1  # this arrival's own successors are never seen
+                    if bound:
+                        fr[F_DROPPED] = min(fr[F_DROPPED], g_new + _cost_to_go(
+                            guide, tg, goal_dist[tg], b_v[i], par, True))
                     continue
                 if not flags[ex] & CLOSED:
                     reg[Reg.MERGED] += 1  # nor those of the one it supersedes

@@ -28,6 +28,7 @@ call lasts about ``CALL_SECONDS``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -75,6 +76,9 @@ class Weighting:
 
     weight: float = 1.0
     dynamic_weight: tuple[float, float, float] | None = None
+    #: the obstacle-aware bounds (relaxed, speed chains) guide every state, not only
+    #: those of weight 1 or below (the anytime search's later passes)
+    guided: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "weight", check_weight(self.weight))
@@ -84,6 +88,17 @@ class Weighting:
             check_weight(near, "dynamic_weight.near")
             if not (math.isfinite(radius) and radius >= 0):
                 raise ValueError(f"dynamic_weight.radius must be finite and >= 0, got {radius!r}")
+
+    @property
+    def uses_bounds(self) -> bool:
+        """Whether the search builds the obstacle-aware bounds to guide some states."""
+        return self.guided or self.lowest <= 1
+
+    @property
+    def highest(self) -> float:
+        """The highest weight any state gets."""
+        dyn = self.dynamic_weight
+        return max(dyn[:2]) if dyn is not None else self.weight
 
     @property
     def lowest(self) -> float:
@@ -111,6 +126,11 @@ class SearchOutcome:
     grid_l: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     stats: dict = field(default_factory=dict)
     exhausted: bool = False  # no_path because the search ran out of states (no other proof)
+    #: a proven lower bound on the cost of every trajectory the grid holds from the
+    #: start to the goal, every arrival kept (PAPER-NOTES 15); 0 when none is known
+    lower_bound: float = 0.0
+    #: ``ok``: the path's cost (its g); with an incumbent, no_path means "none cheaper"
+    cost: float = math.nan
 
 
 class _Tables:
@@ -127,7 +147,8 @@ class _Tables:
     def __init__(self, n_cells: int, nt: int, buffer: int) -> None:
         cap = INITIAL_CAPACITY
         self.reg = np.zeros(core.N_REG, np.int64)
-        self.fr = np.zeros(1)
+        self.fr = np.zeros(core.N_FREG)
+        self.fr[core.F_DROPPED], self.fr[core.F_PROVEN] = math.inf, 0.0
         self.recs = core.allocate(core.Records, cap)
         runs = max(cap // 16, 1)  # one per expansion that pushed anything
         self.heap = core.allocate(core.Heap, runs)
@@ -210,12 +231,22 @@ class _Pass:
     """One pass of the loop: its tables, its numbers, and its bounds."""
 
     def __init__(self, setup: Search, start: Placement, mover: MotionValidator | None,
-                 weighting: Weighting, relaxed: np.ndarray | None, merge: bool) -> None:
+                 weighting: Weighting, relaxed: np.ndarray | None, merge: bool,
+                 incumbent: float = math.inf) -> None:
         scenario, space, gen, heur = setup.scenario, setup.space, setup.gen, setup.heur
         self.merge = merge
         self.start = start
         self.mover = mover
-        chains = setup.chain_bound() if weighting.lowest <= 1 else None
+        self.relaxed = relaxed
+        self.heur = heur
+        self.proving = weighting.highest <= 1  # its least f popped bounds the optimum
+        v0 = float(start.state.v)
+        start_bound = float(heur.cost_from_distance(
+            np.array([heur.distance_to_goal(start.point)]), np.array([v0]))[0])
+        if relaxed is not None and start.on_grid:
+            start_bound = max(start_bound, float(relaxed[start.cell]))
+        self.start_bound = start_bound if math.isfinite(start_bound) else 0.0
+        chains = setup.chain_bound() if weighting.uses_bounds else None
         path_length = setup.path_length if relaxed is not None else None
         self.tables = tables = _Tables(space.n_cells, space.nt, gen.max_successors())
         par = self.par = np.zeros(len(Par))
@@ -229,6 +260,9 @@ class _Pass:
         par[Par.RELAXED] = relaxed is not None
         par[Par.DOMINANCE], par[Par.MOVING] = mover is None, mover is not None
         par[Par.MERGE] = merge
+        par[Par.BOUND] = 1.0
+        par[Par.GUIDE_ALL] = weighting.guided
+        par[Par.INCUMBENT] = incumbent
         par[Par.CHAIN] = 1.0 / chains.bin_width if chains is not None else 0.0
         chain_arrays = chains.arrays(path_length) if chains is not None else core.Chains(
             np.zeros((0, 0)), np.zeros((0, 0)), np.zeros(3), np.zeros(3, np.int64),
@@ -281,8 +315,10 @@ class _Pass:
         d = gen.goal_distance_at[target]
         h = heur.cost_from_distance(d, first.v[idx])
         w = np.broadcast_to(np.asarray(weighting.at(d), float), d.shape)
+        # the least cost to go of each (for the lower bound when eq. 59 drops one)
+        h_least = h if relaxed is None else np.maximum(h, relaxed[target])
         if relaxed is not None:
-            h = np.where(w <= 1, np.maximum(h, relaxed[target]), h)
+            h = np.where((w <= 1) | weighting.guided, h_least, h)
         f = first.g[idx] + w * h
         rec = 1 + np.arange(k)
         recs.g[rec], recs.v[rec] = first.g[idx], first.v[idx]
@@ -304,19 +340,64 @@ class _Pass:
                 rows += 1
             old = int(store.slots[row, li]) - 1 if merge else -1
             if old < 0 or recs.g[r] < recs.g[old]:  # eq. 59 among the first arrivals
-                if old >= 0:
-                    recs.flags[old] |= core.SUPERSEDED
-                    reg[Reg.MERGED] += 1
+                dropped = old
                 store.slots[row, li] = r + 1
             else:
-                recs.flags[r] |= core.SUPERSEDED
+                dropped = r
+            if dropped >= 0:
+                recs.flags[dropped] |= core.SUPERSEDED
                 reg[Reg.MERGED] += 1
+                tables.fr[core.F_DROPPED] = min(float(tables.fr[core.F_DROPPED]), float(
+                    recs.g[dropped] + h_least[dropped - 1]))
         order = np.argsort(f, kind="mergesort")
         recs.order[1:1 + k], recs.order_f[1:1 + k] = rec[order], f[order]
         tables.runs.pos[0], tables.runs.end[0], tables.runs.base[0] = 1, 1 + k, -1
         reg[Reg.HEAP] = core.heap_push(tables.heap, 0, float(f[order[0]]), 0, 0)
         reg[Reg.NREC], reg[Reg.NROWS], reg[Reg.SEQ], reg[Reg.NRUNS] = 1 + k, rows, k, 1
         reg[Reg.PUSHED], reg[Reg.NBUF] = k, 0
+
+    def lower_bound(self, found: float = math.inf) -> float:
+        """A proven lower bound on the cost of every trajectory the grid holds from the
+        start to the goal (PAPER-NOTES 15), from where this pass stands; ``found``: the
+        cost of the path it has just popped at the goal, if any.
+
+        A pass whose weights are all at most 1 keeps it in the loop (``F_PROVEN``: the
+        least f it popped or the least g + h eq. 59 dropped, whichever is lower, at
+        its highest); a weighted pass's open list is ordered by its weighted f, so the
+        least g + h over its open list is read here. Neither is below the start's
+        own bound."""
+        tables = self.tables
+        fr = tables.fr
+        if self.proving:
+            least = float(fr[core.F_PROVEN])
+        else:
+            least = min(self._open_least_cost(), float(fr[core.F_DROPPED]), found)
+        return max(least, self.start_bound)
+
+    def _open_least_cost(self) -> float:
+        """The least g + h (admissible) over the open list."""
+        tables = self.tables
+        n = int(tables.reg[Reg.HEAP])
+        if n == 0:
+            return math.inf
+        live = tables.heap.run[:n]
+        pos, end = tables.runs.pos[live], tables.runs.end[live]
+        lens = end - pos
+        total = int(lens.sum())
+        if total == 0:
+            return math.inf
+        first = np.cumsum(lens) - lens
+        at = np.repeat(pos - first, lens) + np.arange(total)
+        recs = tables.recs
+        r = recs.order[at]
+        r = r[(recs.flags[r] & (core.CLOSED | core.SUPERSEDED)) == 0]
+        if r.size == 0:
+            return math.inf
+        cells = recs.cell[r]
+        h = self.heur.cost_from_distance(self.gen.goal_distance_at[cells], recs.v[r])
+        if self.relaxed is not None:
+            h = np.maximum(h, self.relaxed[cells])
+        return float(np.min(recs.g[r] + h))
 
     def args(self) -> tuple:
         """``core.run``'s arguments now (the tables and the static table may have grown)."""
@@ -337,8 +418,15 @@ class SearchSession:
 
     def __init__(self, setup: Search, weighting: Weighting, *,
                  problem: PlanningProblem | None = None,
-                 progress: Callable[[dict], None] | None = None) -> None:
+                 progress: Callable[[dict], None] | None = None,
+                 every_arrival: bool = False, incumbent: float = math.inf) -> None:
         self.setup = setup
+        #: keep every arrival from the first pass on (no eq. 59): its least f popped at
+        #: weight 1 bounds the optimum over every trajectory the grid holds
+        self.every_arrival = every_arrival
+        #: the cost of a path already known: at weights <= 1 the search stops
+        #: (``no_path``, "none cheaper") once its lower bound reaches it
+        self.incumbent = incumbent
         self.problem = problem or PlanningProblem.from_scenario(setup.scenario)
         self.weighting = weighting
         self._start: Placement | None = None
@@ -425,7 +513,7 @@ class SearchSession:
         # below), where a better bound changes only how fast the optimum is found;
         # weighted states keep eq. 60-79 as their guide, as in the paper
         relaxed = None
-        unit = weighting.lowest <= 1
+        unit = weighting.uses_bounds
         if unit and not setup.has_relaxed_bound and calls.watch.memory_reason(
                 bytes_needed(space, gen)):
             # over the memory budget, the search goes on with eq. 60-79 alone (admissible
@@ -441,7 +529,8 @@ class SearchSession:
                 return calls.finish(Status.NO_PATH, "the goal is not connected to the start"
                                                     " through the free grid points")
         self._relaxed = relaxed
-        self._pass = _Pass(setup, start, mover, weighting, relaxed, merge=True)
+        self._pass = _Pass(setup, start, mover, weighting, relaxed,
+                           merge=not self.every_arrival, incumbent=self.incumbent)
         return None
 
     def _run(self, calls: _Call) -> SearchOutcome:
@@ -460,9 +549,9 @@ class SearchSession:
             self.stats.setdefault("merged_pass_expansions", self._earlier_expansions)
             assert self._start is not None
             self._pass = _Pass(self.setup, self._start, self._mover, self.weighting,
-                               self._relaxed, merge=False)
+                               self._relaxed, merge=False, incumbent=self.incumbent)
             out = calls.loop(self._pass)
-        if (out.status == Status.TIMEOUT and not self._pass.merge
+        if (out.status == Status.TIMEOUT and not self._pass.merge and not self.every_arrival
                 and not out.message.startswith(NO_PROOF)):
             out = calls.with_message(out, f"{NO_PROOF} the search keeping every arrival"
                                           f" then {out.message}")
@@ -510,6 +599,8 @@ class _Call:
 
     def finish(self, status: Status, message: str, **extra) -> SearchOutcome:
         session = self.session
+        if "lower_bound" not in extra and status is Status.TIMEOUT and session._pass:
+            extra["lower_bound"] = session._pass.lower_bound()
         stats = session.stats
         stats["cells_cached"] = session.setup.gen.cells_cached
         now = time.perf_counter()
@@ -528,10 +619,11 @@ class _Call:
     def stamped(self, out: SearchOutcome) -> SearchOutcome:
         """``out`` (built by another search) with this call's time in its stats."""
         return self.finish(out.status, out.message, t=out.t, points=out.points, v=out.v,
-                           grid_l=out.grid_l, exhausted=out.exhausted)
+                           grid_l=out.grid_l, exhausted=out.exhausted,
+                           lower_bound=out.lower_bound, cost=out.cost)
 
     def with_message(self, out: SearchOutcome, message: str) -> SearchOutcome:
-        return SearchOutcome(status=out.status, message=message, stats=out.stats)
+        return dataclasses.replace(out, message=message)
 
     def loop(self, p: _Pass) -> SearchOutcome:
         """Run ``p`` until it ends or this call must stop."""
@@ -565,8 +657,14 @@ class _Call:
             code = Code(p.loop(*args))
             _copy_stats(reg, stats, earlier)
             if code == Code.GOAL:
-                return self.finish(Status.OK, "", **_path(tables, int(reg[Reg.RESULT]), space,
-                                                         p.start))
+                goal = int(reg[Reg.RESULT])
+                cost = float(tables.recs.g[goal])
+                return self.finish(Status.OK, "", cost=cost, lower_bound=p.lower_bound(cost),
+                                   **_path(tables, goal, space, p.start))
+            if code == Code.BOUND:
+                return self.finish(Status.NO_PATH, f"no trajectory the grid holds costs less"
+                                   f" than {session.incumbent:.6g}: the search's lower bound"
+                                   " reached it", lower_bound=p.lower_bound())
             if code == Code.EXHAUSTED:
                 kept = "" if p.merge else ", every arrival kept"
                 return self.finish(Status.NO_PATH, "the search space holds no feasible"
@@ -614,7 +712,8 @@ class _Call:
             if session.progress is not None and now >= self.reported:
                 session.progress({"expansions": stats["expansions"],
                                   "elapsed": stats["seconds"] + now - self.t_start,
-                                  "f": float(tables.fr[core.F_BEST])})
+                                  "f": float(tables.fr[core.F_BEST]),
+                                  "lower_bound": p.lower_bound()})
                 self.reported = now + PROGRESS_SECONDS
 
     def _limit_message(self, p: _Pass, no_room: bool = False) -> str:

@@ -1,0 +1,205 @@
+"""The anytime search: a path at once, better ones until the deadline, each with a proven bound.
+
+The search runs a schedule of passes (:data:`SCHEDULE`) on one shared set-up
+(``astar.Search``: the grid, the successor generator's cache of exact static
+segment tests, the relaxed and speed-chain bounds), each a fresh
+:class:`~traj4d.search.session.SearchSession`:
+
+1. the paper's greedy search (W = 100, eq. 60-79 alone): the first path, as
+   fast as the fixed greedy search, since it is that search;
+2. weighted searches at W = 3, 1.5, 1.2 guided by the obstacle-aware bounds
+   (the relaxed bound is built once, by the first of them): cheap, and each
+   usually cheaper than the last;
+3. the search at W = 1 keeping one arrival per (grid point, time index), eq. 59:
+   the fixed W = 1 search's path;
+4. the search at W = 1 keeping every arrival, told the best cost so far: its
+   least f popped is a lower bound on every trajectory the grid holds, so it
+   ends either with a cheaper path, proven optimal, or with the proof that none
+   is cheaper (bound 1), unless the deadline comes first.
+
+Each pass is a restart, not a continuation: a pass keeps nothing of the last
+one's open list but what the set-up caches (the expensive part of a state's
+expansion, its exact segment tests, is cached per grid point and offset).
+Restarting costs the few expansions the weighted passes take, and frees each
+pass's tables before the next; the lower weights' re-ordering of the open list
+that ARA* does in place would have to re-sort the whole list of the compiled
+search (docs/architecture.md, "Anytime search", gives the measurements).
+
+The bound ε of a path of cost C is C / LB, where LB is the highest proven lower
+bound any pass has given (PAPER-NOTES 15: every trajectory the grid holds from
+the start to the goal, every arrival kept, costs at least LB).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from ..options import Stopwatch
+from ..problem import PlanningProblem
+from ..result import Status
+from .session import SearchOutcome, SearchSession, Weighting
+
+if TYPE_CHECKING:
+    from .astar import Search
+
+#: a lower bound this close to the cost (relative) proves the path optimal: the
+#: costs are sums of float steps, equal paths can differ in their last bits
+OPTIMAL_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class Pass:
+    """One pass of the schedule: its weighting and whether it keeps every arrival."""
+
+    weight: float
+    guided: bool = False
+    every_arrival: bool = False
+
+    @property
+    def name(self) -> str:
+        if self.every_arrival:
+            return f"W={self.weight:g}, every arrival"
+        return f"W={self.weight:g}" + (" guided" if self.guided else "")
+
+
+SCHEDULE = (Pass(100.0), Pass(3.0, guided=True), Pass(1.5, guided=True),
+            Pass(1.2, guided=True), Pass(1.0), Pass(1.0, every_arrival=True))
+
+
+def bound_of(cost: float, lower_bound: float) -> float | None:
+    """ε for a path of ``cost`` when every path costs at least ``lower_bound``: at
+    least 1, exactly 1 within :data:`OPTIMAL_TOLERANCE`; None without a positive bound."""
+    if not (lower_bound > 0 and math.isfinite(cost)):
+        return None
+    if lower_bound >= cost * (1 - OPTIMAL_TOLERANCE):
+        return 1.0
+    return cost / lower_bound
+
+
+@dataclass(frozen=True)
+class Improvement:
+    """A better path, or a better proof about the best one: what the anytime search
+    yields. ``outcome`` is the best path's search outcome."""
+
+    outcome: SearchOutcome
+    cost: float
+    lower_bound: float
+    seconds: float  # since the anytime search began (wall clock, less loading compiled code)
+    expansions: int  # over every pass so far
+    pass_name: str  # the pass that found it
+    new_path: bool  # False: only the bound improved
+
+    @property
+    def bound(self) -> float | None:
+        return bound_of(self.cost, self.lower_bound)
+
+
+@dataclass
+class AnytimeEnd:
+    """How the anytime search ended: ``status`` is ``ok`` with a best path (the last
+    improvement yielded), else the first pass's ``no_path`` or ``timeout``."""
+
+    status: Status = Status.TIMEOUT
+    message: str = ""
+    outcome: SearchOutcome | None = None
+    expansions: int = 0
+    search_seconds: float = 0.0
+    compile_seconds: float = 0.0
+    setup_seconds: float = 0.0
+    pushed: int = 0
+
+
+class AnytimeSearch:
+    """The anytime search of one problem on ``setup``; :meth:`run` is its generator."""
+
+    def __init__(self, setup: Search, problem: PlanningProblem,
+                 progress: Callable[[dict], None] | None = None,
+                 schedule: tuple[Pass, ...] = SCHEDULE) -> None:
+        self.setup = setup
+        self.problem = problem
+        self.progress = progress
+        self.schedule = schedule
+        self.end = AnytimeEnd()
+
+    def run(self, watch: Stopwatch) -> Iterator[Improvement]:
+        """Yield each improvement until the bound is 1, the schedule ends or ``watch``
+        stops it; :attr:`end` then says how it ended."""
+        end = self.end = AnytimeEnd()
+        t0 = time.perf_counter()
+        best: SearchOutcome | None = None
+        best_cost, lower = math.inf, 0.0
+        for step in self.schedule:
+            if best is not None and bound_of(best_cost, lower) == 1.0:
+                break
+            self._report("phase", t0, end, best_cost, lower, step.name)
+            session = SearchSession(
+                self.setup, Weighting(step.weight, guided=step.guided), problem=self.problem,
+                progress=self._ticker(t0, end, best_cost, lower, step.name),
+                every_arrival=step.every_arrival,
+                incumbent=best_cost if step.weight <= 1 else math.inf)
+            out = session.solve(watch)
+            _add_stats(end, out)
+            before = lower
+            if out.status is not Status.NO_PATH or best is not None:
+                lower = max(lower, out.lower_bound)  # ("none cheaper": at least the cost)
+            if out.status is Status.OK and out.cost < best_cost:
+                best, best_cost = out, out.cost
+                end.status, end.outcome, end.message = Status.OK, best, ""
+                self._report("solution", t0, end, best_cost, lower, step.name)
+                yield Improvement(best, best_cost, lower, self._clock(t0),
+                                  end.expansions, step.name, True)
+            elif best is not None and lower > before:
+                self._report("bound", t0, end, best_cost, lower, step.name)
+                yield Improvement(best, best_cost, lower, self._clock(t0),
+                                  end.expansions, step.name, False)
+            if out.status is Status.TIMEOUT:
+                if best is None:
+                    end.status, end.message = Status.TIMEOUT, out.message
+                else:
+                    end.message = out.message
+                return
+            if out.status is Status.NO_PATH and best is None:
+                end.status, end.message = Status.NO_PATH, out.message  # a proof: no pass helps
+                return
+
+    def _clock(self, t0: float) -> float:
+        """Seconds since ``t0``, without the time spent loading compiled code."""
+        return time.perf_counter() - t0 - self.end.compile_seconds
+
+    def _ticker(self, t0: float, end: AnytimeEnd, cost: float, lower: float,
+                name: str) -> Callable[[dict], None] | None:
+        if self.progress is None:
+            return None
+        done = end.expansions
+        report = self.progress
+
+        def tick(p: dict) -> None:
+            lb = max(lower, float(p.get("lower_bound", 0.0)))
+            report({"event": "tick", "elapsed": self._clock(t0),
+                    "expansions": done + int(p["expansions"]), "f": p.get("f"),
+                    "cost": cost if math.isfinite(cost) else None,
+                    "bound": bound_of(cost, lb), "lower_bound": lb or None, "pass": name})
+
+        return tick
+
+    def _report(self, event: str, t0: float, end: AnytimeEnd, cost: float, lower: float,
+                name: str) -> None:
+        if self.progress is not None:
+            self.progress({"event": event, "elapsed": self._clock(t0),
+                           "expansions": end.expansions,
+                           "cost": cost if math.isfinite(cost) else None,
+                           "bound": bound_of(cost, lower), "lower_bound": lower or None,
+                           "pass": name})
+
+
+def _add_stats(end: AnytimeEnd, out: SearchOutcome) -> None:
+    st = out.stats
+    end.expansions += int(st.get("expansions", 0))
+    end.pushed += int(st.get("pushed", 0))
+    end.search_seconds += float(st.get("seconds", 0.0))
+    end.compile_seconds += float(st.get("compile_seconds", 0.0))
+    end.setup_seconds += float(st.get("setup_seconds", 0.0))
