@@ -30,6 +30,7 @@ from .options import (
     default_max_memory,
 )
 from .problem import PlanningProblem
+from .progress import format_bound
 from .result import Result, Status
 from .scenario import Scenario, load_scenario
 from .state import State
@@ -90,6 +91,11 @@ class Planner:
         self.scenario = self.problem.scenario
         self._search = Search.for_problem(self.problem)
 
+    def grid_points(self) -> int:
+        """The spatial grid points of this planner's search (its set-up built once)."""
+        self._search.ready()
+        return int(self._search.space.n_cells)
+
     def solve(
         self,
         *,
@@ -104,9 +110,14 @@ class Planner:
         cancel: Callable[[], bool] | None = UNSET,
         max_memory: int | float | str | None = UNSET,
         anytime: bool = False,
+        prove: bool = True,
     ) -> Result:
         """Plan a verified trajectory (see :func:`plan` for the arguments).
 
+        ``anytime``: the best path of :meth:`solve_anytime` (refined when asked),
+        ``ok`` whenever a path was found before the stop; ``prove=False`` leaves out
+        its last pass, the one keeping every arrival that proves the bound (the
+        answer is then the W = 1 search's, with a path at once meanwhile).
         ``problem``: a problem derived from this planner's (``planner.problem
         .with_obstacles(...)``, ``.with_start(...)``), solved on the same set-up;
         ``start``: this planner's problem (or ``problem``) from another start
@@ -120,7 +131,8 @@ class Planner:
                                               " give weight or anytime, not both")
             return self._best_anytime(refine=refine, start=start, problem=problem, stop=stop,
                                       time_limit=time_limit, max_expansions=max_expansions,
-                                      progress=progress, cancel=cancel, max_memory=max_memory)
+                                      progress=progress, cancel=cancel, max_memory=max_memory,
+                                      prove=check_flag(prove, "prove"))
         problem = self._derived(problem, start)
         weight = None if weight is None else check_weight(weight)
         condition = stop_condition(stop, time_limit=time_limit, max_expansions=max_expansions,
@@ -134,6 +146,9 @@ class Planner:
             else None,
         )
         watch = condition.start()
+        if progress is not None:
+            progress = _ticks(progress, weighting.weight if weighting.dynamic_weight is None
+                              else None)
         metrics: dict[str, Any] = {"coarse": _zero_metrics(), "refined": _zero_metrics(),
                                    "expansions": 0, "search_seconds": 0.0,
                                    "compile_seconds": 0.0, "refine_seconds": 0.0,
@@ -176,6 +191,7 @@ class Planner:
         cancel: Callable[[], bool] | None = UNSET,
         max_memory: int | float | str | None = UNSET,
         on_solution: Callable[[Result], None] | None = None,
+        prove: bool = True,
     ) -> Iterator[Result]:
         """Plan anytime (``search/anytime.py``): yield a verified Result for every
         better path, and for every better proof about the best one, until the path
@@ -191,17 +207,20 @@ class Planner:
         problem = self._derived(problem, start)
         condition = stop_condition(stop, time_limit=time_limit, max_expansions=max_expansions,
                                    cancel=cancel, max_memory=max_memory)
-        return self._anytime(problem, condition.start(), refine, progress, on_solution)
+        return self._anytime(problem, condition.start(), refine, progress, on_solution,
+                             check_flag(prove, "prove"))
 
     def _anytime(self, problem: PlanningProblem, watch: Stopwatch, refine: bool,
                  progress: Callable[[dict], None] | None,
-                 on_solution: Callable[[Result], None] | None) -> Iterator[Result]:
-        from .search.anytime import AnytimeSearch, bound_of
+                 on_solution: Callable[[Result], None] | None,
+                 prove: bool = True) -> Iterator[Result]:
+        from .search.anytime import SCHEDULE, AnytimeSearch, bound_of
         from .verification import verify
 
         s = problem.as_scenario()
         others = problem.others
-        search = AnytimeSearch(self._search, problem, progress)
+        schedule = SCHEDULE if prove else tuple(p for p in SCHEDULE if not p.every_arrival)
+        search = AnytimeSearch(self._search, problem, progress, schedule)
         self.last_anytime = search
         trail: list[dict[str, Any]] = []
         coarse, refined = Trajectory.empty(), Trajectory.empty()
@@ -250,7 +269,7 @@ class Planner:
             yield result
 
     def _best_anytime(self, *, refine: bool, start, problem, stop, time_limit,
-                      max_expansions, progress, cancel, max_memory) -> Result:
+                      max_expansions, progress, cancel, max_memory, prove: bool) -> Result:
         """The anytime search's best path, refined when asked: what ``solve(anytime=True)``
         returns."""
         problem = self._derived(problem, start)
@@ -268,7 +287,7 @@ class Planner:
         s = problem.as_scenario()
         best: Result | None = None
         try:
-            for best in self._anytime(problem, search_watch, False, progress, None):
+            for best in self._anytime(problem, search_watch, False, progress, None, prove):
                 if best.status is not Status.OK:
                     return best
         finally:
@@ -282,9 +301,12 @@ class Planner:
                    "weight": None}
         if best is None:
             return Result(s.name, end.status, end.message, metrics=metrics)
+        if search_watch is not watch and end.message.startswith("stopped by the time limit"):
+            end.message = (f"stopped by the search's share of the time limit"
+                           f" ({search_watch.condition.time_limit:g} of {limit:g} s)")
         bound = best.metrics["bound"]
         said = "proven optimal over the grid" if bound == 1.0 else (
-            f"bound {bound:.6g}" if bound is not None else "no bound known")
+            f"proven bound {format_bound(bound)}" if bound is not None else "no bound known")
         message = f"{end.message}: the best path found, {said}" if end.message else (
             f"anytime search finished: {said}")
         stopped = bool(end.message) and watch.condition.cancel is not None and bool(
@@ -423,6 +445,16 @@ def trajectory_metrics(s: Scenario, traj: Trajectory,
     if others is not None:
         out.update(clearance_metrics(others, traj.t, traj.points, traj.v, key="separation"))
     return out
+
+
+def _ticks(progress: Callable[[dict], None], weight: float | None) -> Callable[[dict], None]:
+    """A fixed-weight search's reports in the anytime search's form (``event``, ``pass``)."""
+    name = f"W={weight:g}" if weight is not None else "dynamic weight"
+
+    def tick(p: dict) -> None:
+        progress({"event": "tick", "pass": name, "weight": weight, **p})
+
+    return tick
 
 
 def _internal(what: str) -> str:

@@ -9,9 +9,13 @@ commands so that ``traj4d --help`` and bad-input answers stay fast.
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import signal
 import sys
+import threading
 import time
 from collections.abc import Sequence
+from typing import Any
 
 from .errors import ArgumentError, InputError, Traj4dError
 from .options import (
@@ -78,6 +82,17 @@ def _parser() -> argparse.ArgumentParser:
                         " memory; 'inf' for none): a plan that would pass it stops with"
                         " status timeout")
     s.add_argument("--no-refine", action="store_true", help="skip the smoothing stage")
+    s.add_argument("--anytime", action="store_true",
+                   help="search with decreasing weights until the path is proven optimal over"
+                        " the grid or the time limit: a path at once, better ones after, each"
+                        " with a proven bound; a stop (limit, Ctrl-C, SIGTERM) keeps the best"
+                        " (default on for W = 1 on a grid of at least"
+                        f" {ANYTIME_MIN_POINTS:,} points, without the last proof pass)")
+    s.add_argument("--log-progress", action="store_true",
+                   help="progress as plain lines (one per better path or bound, and every"
+                        " few seconds) instead of the live line on a terminal")
+    s.add_argument("-v", "--verbose", action="store_true",
+                   help="progress lines even when stderr is not a terminal")
     s.add_argument("--quiet", action="store_true", help="no summary")
 
     s = sub.add_parser("verify", help="check a result file against a scenario")
@@ -134,22 +149,37 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _cmd_plan(args) -> int:
-    from .api import plan, stop_condition
+    from .api import Planner, stop_condition
     from .io import result_to_json, write_result
+    from .progress import progress_reporter
     from .scenario import load_scenario
 
+    if args.anytime and args.weight is not None:
+        raise ArgumentError("--weight", "an anytime search chooses its own weights: give"
+                                        " --weight or --anytime, not both")
     scenario = load_scenario(args.scenario)
     out = args.out or f"{scenario.name}.result.json"
     if out != "-":
         _refuse_input_as_output(out, scenario)
-    progress = _progress_printer() if sys.stderr.isatty() else None
-    # the flags are the parts of the plan's one stop condition
+    planner = Planner(scenario)
+    anytime, prove = bool(args.anytime), True
+    if not anytime and _anytime_by_default(planner, args.weight):
+        anytime, prove = True, False
+    stopped = _Interrupt()
+    # the flags are the parts of the plan's one stop condition, and a signal its cancel
     stop = stop_condition(time_limit=args.time_limit, max_expansions=args.max_expansions,
-                          max_memory=args.max_memory)
-    result = plan(scenario, refine=not args.no_refine, weight=args.weight, stop=stop,
-                  progress=progress)
-    if progress is not None:
-        progress(None)
+                          max_memory=args.max_memory, cancel=stopped.is_set)
+    progress = progress_reporter(log=args.log_progress, verbose=args.verbose)
+    with stopped:
+        try:
+            result = planner.solve(refine=not args.no_refine, weight=args.weight, stop=stop,
+                                   progress=progress, anytime=anytime, prove=prove)
+        finally:
+            if progress is not None:
+                progress(None)
+    if stopped.signal_name:
+        result = dataclasses.replace(result, message=result.message.replace(
+            "stopped: cancelled by the caller", f"interrupted ({stopped.signal_name})"))
     if out == "-":
         import json
 
@@ -164,6 +194,51 @@ def _cmd_plan(args) -> int:
             print(f"traj4d: {_one_line(result.message)}", file=sys.stderr)
         return EXIT_INTERNAL
     return EXIT_OK if result.status in ("ok", "refine_failed") else EXIT_FAILED
+
+
+#: a W = 1 plan on a grid of this many spatial points or more runs anytime by default: on
+#: smaller grids the W = 1 search ends within seconds on every scenario measured (the paper's
+#: 29,791 points: 0.1-0.5 s), on larger ones it may not (docs/architecture.md, "Anytime search")
+ANYTIME_MIN_POINTS = 100_000
+
+
+def _anytime_by_default(planner, weight: float | None) -> bool:
+    """Whether a plan with no ``--anytime`` flag runs anytime: at W = 1 (the scenario's,
+    or ``--weight 1``, with no dynamic weighting) on a large grid."""
+    s = planner.scenario
+    w = weight if weight is not None else s.search.weight
+    if w != 1.0 or (weight is None and s.search.dynamic_weight is not None):
+        return False
+    return planner.grid_points() >= ANYTIME_MIN_POINTS
+
+
+class _Interrupt:
+    """SIGINT and SIGTERM, while a plan runs, ask it to stop (its cancel) and keep what it
+    found; a second one stops at once."""
+
+    def __init__(self) -> None:
+        self._event = threading.Event()
+        self.signal_name = ""
+        self._old: dict[int, Any] = {}
+
+    def is_set(self) -> bool:
+        return self._event.is_set()
+
+    def _handle(self, signum, frame) -> None:
+        if self._event.is_set():
+            raise KeyboardInterrupt
+        self.signal_name = signal.Signals(signum).name
+        self._event.set()
+
+    def __enter__(self) -> _Interrupt:
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
 
 
 def _refuse_input_as_output(out: str, scenario, *others: str) -> None:
@@ -216,24 +291,6 @@ def summarize(result, out: str | None = None) -> str:
     if out and out != "-":
         parts.append(f"Written to {out}.")
     return " ".join(parts)
-
-
-def _progress_printer():
-    state = {"shown": False}
-
-    def show(p) -> None:
-        if p is None:
-            if state["shown"]:
-                sys.stderr.write("\n")
-            return
-        state["shown"] = True
-        sys.stderr.write(
-            f"\r  expansions {p['expansions']:>9,}   elapsed {p['elapsed']:6.1f} s"
-            f"   best f {p['f']:.1f}   "
-        )
-        sys.stderr.flush()
-
-    return show
 
 
 def _cmd_verify(args) -> int:

@@ -72,7 +72,7 @@ def format_bound(bound: float, *, epsilon: str = "ε ≤") -> str:
     """
     if bound <= 1.0:
         return "optimal"
-    shown = math.ceil(bound * 1e4 - 1e-6) / 1e4
+    shown = math.ceil(bound * 1e4) / 1e4  # up, never below the bound
     if shown <= 1.0:
         shown = 1.0001
     return f"{epsilon} {shown:.4f}" if epsilon else f"{shown:.4f}"
