@@ -172,7 +172,8 @@ def _cmd_plan(args) -> int:
     progress = progress_reporter(log=args.log_progress, verbose=args.verbose)
     with stopped:
         try:
-            result = planner.solve(refine=not args.no_refine, weight=args.weight, stop=stop,
+            result = planner.solve(refine=not args.no_refine,
+                                   weight=None if anytime else args.weight, stop=stop,
                                    progress=progress, anytime=anytime, prove=prove)
         finally:
             if progress is not None:

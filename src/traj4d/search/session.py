@@ -372,32 +372,46 @@ class _Pass:
             least = float(fr[core.F_PROVEN])
         else:
             least = min(self._open_least_cost(), float(fr[core.F_DROPPED]), found)
+            if not math.isfinite(least):
+                least = 0.0  # nothing open: the search is about to end, no bound from it
         return max(least, self.start_bound)
 
     def _open_least_cost(self) -> float:
-        """The least g + h (admissible) over the open list."""
+        """The least g + h (admissible) over the open list and the successors waiting to
+        be pushed (between a state's expansion and the push, its successors are
+        nowhere else)."""
         tables = self.tables
-        n = int(tables.reg[Reg.HEAP])
+        reg = tables.reg
+        least = math.inf
+        k = int(reg[Reg.NBUF])
+        if int(reg[Reg.PHASE]) != core.IDLE and k > 0:
+            buf = tables.buf
+            h = self.heur.cost_from_distance(self.gen.goal_distance_at[buf.target[:k]],
+                                             buf.v[:k])
+            if self.relaxed is not None:
+                h = np.maximum(h, self.relaxed[buf.target[:k]])
+            least = float(np.min(buf.g[:k] + h))
+        n = int(reg[Reg.HEAP])
         if n == 0:
-            return math.inf
+            return least
         live = tables.heap.run[:n]
         pos, end = tables.runs.pos[live], tables.runs.end[live]
         lens = end - pos
         total = int(lens.sum())
         if total == 0:
-            return math.inf
+            return least
         first = np.cumsum(lens) - lens
         at = np.repeat(pos - first, lens) + np.arange(total)
         recs = tables.recs
         r = recs.order[at]
         r = r[(recs.flags[r] & (core.CLOSED | core.SUPERSEDED)) == 0]
         if r.size == 0:
-            return math.inf
+            return least
         cells = recs.cell[r]
         h = self.heur.cost_from_distance(self.gen.goal_distance_at[cells], recs.v[r])
         if self.relaxed is not None:
             h = np.maximum(h, self.relaxed[cells])
-        return float(np.min(recs.g[r] + h))
+        return min(least, float(np.min(recs.g[r] + h)))
 
     def args(self) -> tuple:
         """``core.run``'s arguments now (the tables and the static table may have grown)."""
