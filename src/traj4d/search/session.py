@@ -62,6 +62,8 @@ INITIAL_CAPACITY = 4096  # records, heap entries and grid point rows before the 
 # W <= 1 the search floods the states near the top of the heap and expands most of
 # them, a weighted search dives and expands few
 PREFETCH_ASTAR, PREFETCH_WEIGHTED = 1024, 4
+#: how fast growing the tables copies them, at the least (for the deadline's sake)
+COPY_BYTES_PER_SECOND = 5e8
 STATIC_CHUNK = 128  # prefetched windows whose exact tests run between two looks at the clock
 
 #: why a search that ran out of states after eq. 59 dropped arrivals is not a no_path
@@ -690,6 +692,10 @@ class _Call:
                 if not stop and reg[Reg.NREC] + reg[Reg.NBUF] > core.MAX_RECORDS:
                     stop = (f"stopped by the table size: the search holds at most"
                             f" {core.MAX_RECORDS:,} arrivals")
+                if not stop and clock() + tables.nbytes() / COPY_BYTES_PER_SECOND > watch.deadline:
+                    # doubling copies the tables: a copy that would end past the deadline
+                    # is not begun
+                    stop = f"stopped by the time limit ({watch.condition.time_limit:g} s)"
                 if stop:
                     return self.finish(Status.TIMEOUT, stop)
                 tables.grow()
