@@ -26,6 +26,8 @@ __all__ = [
     "builtin_scenarios",
     "load_scenario",
     "plan",
+    "plan_fleet",
+    "load_fleet",
     "read_result",
     "verify",
     "write_result",
@@ -35,6 +37,8 @@ __version__ = "0.1.0"
 
 _LAZY = {
     "plan": ("api", "plan"),
+    "plan_fleet": ("fleet", "plan_fleet"),
+    "load_fleet": ("fleet", "load_fleet"),
     "Planner": ("api", "Planner"),
     "PlanningProblem": ("problem", "PlanningProblem"),
     "OtherVehicle": ("geometry.traffic", "OtherVehicle"),
@@ -54,6 +58,7 @@ _LAZY = {
 
 if TYPE_CHECKING:  # pragma: no cover
     from .api import Planner, plan
+    from .fleet import load_fleet, plan_fleet
     from .geometry.traffic import OtherVehicle, Traffic
     from .io import read_result, write_result
     from .options import StopCondition

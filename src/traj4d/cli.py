@@ -95,7 +95,19 @@ def _parser() -> argparse.ArgumentParser:
                    help="progress lines even when stderr is not a terminal")
     s.add_argument("--quiet", action="store_true", help="no summary")
 
-    s = sub.add_parser("verify", help="check a result file against a scenario")
+    s = sub.add_parser("fleet", help="plan a fleet: every vehicle around the others, with"
+                                     " separation (docs/fleet-format.md)")
+    s.add_argument("fleet", help="fleet file (YAML/JSON)")
+    s.add_argument("--out", help="fleet result JSON path (default: NAME.fleet.json)")
+    s.add_argument("--vehicle-time-limit", type=_checked(float, check_time_limit), default=30.0,
+                   help="seconds for each vehicle's plan (default 30)")
+    s.add_argument("--weight", type=_checked(float, check_weight),
+                   help="A* weight W for every vehicle (overrides the world's)")
+    s.add_argument("--no-refine", action="store_true", help="skip the smoothing stage")
+    s.add_argument("--quiet", action="store_true", help="no summary")
+
+    s = sub.add_parser("verify", help="check a result file against a scenario (or a fleet"
+                                      " result against its fleet file)")
     s.add_argument("scenario")
     s.add_argument("result")
 
@@ -294,11 +306,68 @@ def summarize(result, out: str | None = None) -> str:
     return " ".join(parts)
 
 
+def _cmd_fleet(args) -> int:
+    from .fleet import load_fleet, plan_fleet, write_fleet
+
+    fleet = load_fleet(args.fleet)
+    out = args.out or f"{fleet.name}.fleet.json"
+    _refuse_input_as_output(out, fleet.world, *fleet.input_files)
+
+    def said(name: str, result) -> None:
+        if not args.quiet:
+            print(f"  {name}: {result.status.value}"
+                  + (f" ({_one_line(result.message)})" if result.status != "ok" else ""),
+                  file=sys.stderr)
+
+    result = plan_fleet(fleet, refine=not args.no_refine,
+                        vehicle_time_limit=args.vehicle_time_limit, weight=args.weight,
+                        progress=said)
+    doc = write_fleet(result, out)
+    if not args.quiet:
+        pairs = doc["pairs"]
+        least = min((p["ratio"] for p in pairs), default=None)
+        print(f"{fleet.name}: {doc['status']}. {len(result.planned)} of"
+              f" {len(fleet.vehicles)} vehicles planned in {result.seconds:.1f} s"
+              f" ({result.rounds} round{'s' if result.rounds > 1 else ''});"
+              f" {len(pairs)} pairs in the air together"
+              + (f", the closest at {least:.3f} of the separation" if least is not None
+                 else "") + f". Written to {out}.")
+    if doc["status"] == "error":
+        return EXIT_INTERNAL
+    return EXIT_OK if doc["status"] == "ok" else EXIT_FAILED
+
+
+def _verify_fleet(args) -> int:
+    from .fleet import load_fleet, read_fleet_result, verify_fleet
+
+    fleet = load_fleet(args.scenario)
+    record = read_fleet_result(args.result)
+    problems = verify_fleet(fleet, record)
+    if problems:
+        print("\n".join(problems))
+        return EXIT_FAILED
+    print(f"{args.result}: valid ({record.status.value}, {len(record.results)} vehicles)")
+    return EXIT_OK
+
+
+def _is_fleet_result(path: str) -> bool:
+    import json
+
+    try:
+        with open(path, encoding="utf-8") as f:
+            doc = json.load(f)
+    except (OSError, ValueError):
+        return False
+    return isinstance(doc, dict) and "vehicles" in doc and "fleet" in doc
+
+
 def _cmd_verify(args) -> int:
     from .io import read_result
     from .scenario import load_scenario
     from .verification import check_metrics, verify
 
+    if _is_fleet_result(args.result):
+        return _verify_fleet(args)
     scenario = load_scenario(args.scenario)
     result = read_result(args.result)
     lines: list[str] = []
@@ -386,6 +455,7 @@ _FIGURE_FORMATS = ("png", "pdf", "svg", "svgz", "jpg", "jpeg", "eps", "ps", "tif
 
 _COMMANDS = {
     "plan": _cmd_plan,
+    "fleet": _cmd_fleet,
     "verify": _cmd_verify,
     "plot": _cmd_plot,
     "export": _cmd_export,

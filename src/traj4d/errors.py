@@ -32,6 +32,10 @@ class ScenarioError(InputError):
     """A scenario file breaks a rule of docs/scenario-format.md."""
 
 
+class FleetError(InputError):
+    """A fleet file, or a fleet result, breaks a rule of docs/fleet-format.md."""
+
+
 class ResultFormatError(InputError):
     """A result file breaks a rule of docs/result-format.md."""
 

@@ -209,6 +209,23 @@ def builtin_scenarios() -> dict[str, Path]:
     return dict(sorted(found.items()))
 
 
+def read_document(scenario: str | os.PathLike[str], /, *, source: str | None = None
+                  ) -> tuple[Any, str, str, Path]:
+    """The parsed, unvalidated document of a scenario file or built-in name, with the
+    label its messages use, its default name and the folder its mesh files are in
+    (what :func:`load_scenario` reads; for files that derive scenarios from one)."""
+    text = os.fspath(scenario)
+    path = Path(text)
+    builtins = builtin_scenarios()
+    is_name = isinstance(scenario, str) and os.sep not in text and path.suffix == ""
+    if is_name and text in builtins and not path.is_file():
+        file = builtins[text]
+        label = source if source is not None else f"<builtin:{text}>"
+        return _read_file(file, label), label, text, file.parent
+    label = source if source is not None else text
+    return _read_file(path, label), label, path.stem, path.parent
+
+
 def load_scenario(
     scenario: str | os.PathLike[str] | Mapping[str, Any],
     /,
@@ -235,16 +252,5 @@ def load_scenario(
             "",
             f"expected a path, a built-in name or a mapping (got {_type_name(scenario)})",
         )
-    text = os.fspath(scenario)
-    path = Path(text)
-    builtins = builtin_scenarios()
-    is_name = isinstance(scenario, str) and os.sep not in text and path.suffix == ""
-    if is_name and text in builtins and not path.is_file():
-        file = builtins[text]
-        label = source if source is not None else f"<builtin:{text}>"
-        doc = _read_file(file, label)
-        return _from_mapping(doc, label, text, file.parent)
-    label = source if source is not None else text
-    doc = _read_file(path, label)
-    folder = Path(base_dir) if base_dir is not None else path.parent
-    return _from_mapping(doc, label, path.stem, folder)
+    doc, label, name, folder = read_document(scenario, source=source)
+    return _from_mapping(doc, label, name, Path(base_dir) if base_dir is not None else folder)

@@ -6,7 +6,7 @@ here reads a file or checks a rule, so every layer above may hold them.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from datetime import datetime
 from functools import cached_property
 
@@ -134,6 +134,19 @@ class Scenario:
         from ..geometry.world import World
 
         return World(self.obstacles)
+
+    def with_flight(self, flight: Scenario, name: str) -> Scenario:
+        """This world (obstacles, margins, contacts, origin, clock, cost) flown by
+        ``flight``'s vehicle from its start to its goal in its space and grid (a
+        scenario validated on its own, obstacles aside), named ``name``. The world
+        does not depend on the flight: the obstacles built for this scenario are
+        shared, not built again."""
+        out = replace(self, name=name, vehicle=flight.vehicle, start=flight.start,
+                      goal=flight.goal, space=flight.space, grid=flight.grid,
+                      search=flight.search)
+        if "world" in self.__dict__:
+            out.__dict__["world"] = self.__dict__["world"]  # cached_property's slot
+        return out
 
     @cached_property
     def search_grid(self) -> SearchGrid:

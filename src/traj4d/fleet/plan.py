@@ -1,0 +1,145 @@
+"""Planning a fleet: every vehicle planned in turn around those planned before it.
+
+Prioritized planning: the vehicles are planned one at a time in the fleet's
+order (higher priority first, ties in file order), each with every trajectory
+planned before it as a moving obstacle of the fleet's separation (the validity
+interface: ``PlanningProblem.with_obstacles(Traffic(...))``), so each plan keeps
+separation from all earlier ones by construction, exactly, in the search, the
+refinement and the verifier alike (one definition, ``geometry/traffic.py``).
+
+A vehicle flies its trajectory from its departure to its arrival only: before
+its start time it is not in the air, after its arrival it has landed
+(``hold_start`` and ``hold_end`` False), so vehicles may share a depot at
+different times.
+
+*When a vehicle cannot be planned in its turn* (earlier trajectories leave it no
+way), the fleet is planned once more with the vehicles that failed moved to
+the front of the order (their priorities raised above every other), and the
+better of the two rounds is kept: more vehicles planned, then the lower total
+cost. A vehicle that fails in the round kept is reported with its own
+status and message, never dropped.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..api import Planner
+from ..geometry.traffic import OtherVehicle, Separation, Traffic
+from ..result import Result, Status
+from .spec import Fleet, FleetVehicle
+
+#: seconds each vehicle's plan may take by default (search and refinement)
+VEHICLE_TIME_LIMIT = 30.0
+
+
+@dataclass(frozen=True)
+class FleetResult:
+    """A planned fleet: each vehicle's :class:`~traj4d.result.Result` (by name, in the
+    fleet file's order), the order they were planned in, and the rounds it took."""
+
+    fleet: Fleet
+    results: dict[str, Result]
+    order: tuple[str, ...]
+    rounds: int
+    seconds: float
+    stats: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def status(self) -> Status:
+        """``ok`` when every vehicle was planned, else the first failure's status."""
+        for r in self.results.values():
+            if r.status not in (Status.OK, Status.REFINE_FAILED):
+                return r.status
+        return Status.OK
+
+    @property
+    def planned(self) -> list[str]:
+        return [n for n, r in self.results.items() if r.status in (Status.OK,
+                                                                  Status.REFINE_FAILED)]
+
+    def __bool__(self) -> bool:
+        return self.status is Status.OK
+
+
+def separation_of(fleet: Fleet) -> Separation:
+    return Separation(lateral=fleet.lateral, vertical=fleet.vertical)
+
+
+def flown(result: Result):
+    """The trajectory a planned vehicle flies (the others keep away from it)."""
+    return result.best
+
+
+def plan_fleet(fleet: Fleet, *, refine: bool = True,
+               vehicle_time_limit: float | None = VEHICLE_TIME_LIMIT,
+               weight: float | None = None,
+               progress: Callable[[str, Result], None] | None = None) -> FleetResult:
+    """Plan every vehicle of ``fleet`` so that every pair keeps the fleet's separation.
+
+    ``refine``: smooth each vehicle's path (the others' keep-outs included);
+    ``vehicle_time_limit``: seconds per vehicle; ``weight``: overrides the world's
+    search weight; ``progress(name, result)`` is called after each vehicle."""
+    t0 = time.perf_counter()
+    planners: dict[str, Planner] = {}
+    order = [v for v in fleet.order]
+    results = _round(fleet, order, planners, refine, vehicle_time_limit, weight, progress)
+    rounds = 1
+    failed = [v for v in order if not _planned(results[v.name])]
+    if failed:
+        again = failed + [v for v in order if v not in failed]
+        second = _round(fleet, again, planners, refine, vehicle_time_limit, weight, progress)
+        rounds = 2
+        if _better(second, results):
+            results, order = second, again
+    by_file = {v.name: results[v.name] for v in fleet.vehicles}
+    return FleetResult(fleet=fleet, results=by_file, order=tuple(v.name for v in order),
+                       rounds=rounds, seconds=time.perf_counter() - t0)
+
+
+def _round(fleet: Fleet, order: list[FleetVehicle], planners: dict[str, Planner],
+           refine: bool, limit: float | None, weight: float | None,
+           progress: Callable[[str, Result], None] | None) -> dict[str, Result]:
+    separation = separation_of(fleet)
+    others: list[OtherVehicle] = []
+    results: dict[str, Result] = {}
+    for veh in order:
+        planner = planners.get(veh.name)
+        if planner is None:
+            planner = planners[veh.name] = Planner(veh.scenario)
+        problem = planner.problem
+        if others:
+            problem = problem.with_obstacles(Traffic(list(others)))
+        result = planner.solve(problem=problem, refine=refine, weight=weight, time_limit=limit)
+        results[veh.name] = result
+        if _planned(result):
+            others.append(OtherVehicle(veh.name, flown(result), separation,
+                                       hold_start=False, hold_end=False))
+        if progress is not None:
+            progress(veh.name, result)
+    return results
+
+
+def _planned(result: Result) -> bool:
+    return result.status in (Status.OK, Status.REFINE_FAILED)
+
+
+def _better(a: dict[str, Result], b: dict[str, Result]) -> bool:
+    """Whether round ``a`` planned more vehicles than ``b``, or as many more cheaply."""
+    na = sum(_planned(r) for r in a.values())
+    nb = sum(_planned(r) for r in b.values())
+    if na != nb:
+        return na > nb
+    return _total_cost(a) < _total_cost(b)
+
+
+def _total_cost(results: dict[str, Result]) -> float:
+    total = 0.0
+    for r in results.values():
+        if _planned(r):
+            kind = "refined" if r.best is r.refined and not r.refined.is_empty else "coarse"
+            total += float(r.metrics[kind]["cost"])
+    return total
