@@ -1,0 +1,289 @@
+"""The anytime search, and the bound every search reports: is it proven?
+
+The claim (docs/paper-notes.md, note 15): a path's ``metrics.bound`` ε is such
+that its grid cost is at most ε times the optimum over the complete state space
+(every arrival kept), i.e. ``metrics.lower_bound`` is at most that optimum. It
+is checked here against the exhaustive reference search keeping every arrival
+(tests/search/reference.py, ``complete=True``, the fuzzer's own judge) on small
+random scenarios with moving obstacles and time windows, for every result the
+anytime search yields and for the fixed-weight searches. Then the anytime
+behaviour on the paper's examples, a stop and a cancel, and the result file.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+import pytest
+
+import traj4d
+from traj4d.api import Planner
+from traj4d.errors import InputError, ResultFormatError
+from traj4d.io import dumps_result, result_from_json
+from traj4d.scenario import load_scenario
+
+from .anytime_cases import small_case
+from .reference import uniform_cost
+
+#: float sums of the same steps in another order differ in their last bits
+REL = 1e-9
+#: the reference search's budget of closed states: each case below settles within it
+REFERENCE_STATES = 400
+#: generous: the searches of these cases take milliseconds
+TIME_LIMIT = 30.0
+DATA = Path(__file__).resolve().parents[1] / "data" / "anytime"
+PAPER = ("paper-fig10", "paper-fig11", "paper-fig12", "paper-fig13", "paper-fig14")
+#: the expansion limit of the paper's examples' anytime searches: fig13 and fig14
+#: would keep every arrival for minutes before proving their bound 1
+PAPER_EXPANSIONS = 3_000
+
+#: fuzz examples (anytime_cases.SEED) whose reference settles within
+#: REFERENCE_STATES, in well under a second; both with a path and without
+CASES = (0, 5, 9, 25, 26, 41, 42, 68, 71, 75, 83, 86, 88, 91, 99, 105, 114, 132, 135, 137,
+         143, 148, 170, 172, 180, 183, 188, 206, 216, 218, 225, 233, 243, 254, 268, 269,
+         4, 11, 22, 100, 109, 125)
+
+
+def _cost(result) -> float:
+    return float(result.metrics["coarse"]["cost"])
+
+
+def _assert_bound_holds(result, optimum: float, what: str) -> None:
+    """The bound of ``result``, an ``ok`` path, is proven: against ``optimum``, the least
+    cost over every trajectory the grid holds."""
+    assert result.status == "ok", f"{what}: {result.status} {result.message}"
+    m = result.metrics
+    cost, bound, lower = _cost(result), m["bound"], m["lower_bound"]
+    assert bound is not None and bound >= 1, f"{what}: bound {bound!r}"
+    assert lower is not None, f"{what}: no lower bound"
+    assert lower <= optimum * (1 + REL), (
+        f"{what}: lower bound {lower!r} above the optimum {optimum!r}")
+    assert cost <= bound * optimum * (1 + REL), (
+        f"{what}: cost {cost!r} above bound {bound!r} x the optimum {optimum!r}")
+    assert cost >= optimum * (1 - REL), f"{what}: cost {cost!r} below the optimum {optimum!r}"
+
+
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory) -> Path:
+    return tmp_path_factory.mktemp("anytime-cases")  # the generated meshes go here
+
+
+@pytest.mark.parametrize("index", CASES)
+def test_every_bound_holds_against_the_exhaustive_optimum(index, workdir):
+    doc = small_case(index, workdir)
+    if index % 2 == 0:  # the fixed search under dynamic weighting too
+        doc["search"] = {"dynamic_weight": {"far": 10 if index % 4 else 100, "near": 1,
+                                            "radius": round(0.4 * doc["space"]["length"], 1)}}
+    try:
+        s = load_scenario(doc, source=f"anytime-case-{index}", base_dir=workdir)
+    except InputError as exc:
+        pytest.skip(f"the generated scenario is refused: {exc}")
+    assert s.world.moving, "no moving obstacle"
+    assert any(o.active is not None for o in s.obstacles), "no time window"
+    try:
+        optimum, _ = uniform_cost(s, max_states=REFERENCE_STATES, complete=True)
+    except RuntimeError:
+        pytest.skip("the reference search cannot settle it")
+    planner = Planner(s)
+    results = list(planner.solve_anytime(time_limit=TIME_LIMIT))
+    fixed = {w: planner.solve(weight=w, refine=False, time_limit=TIME_LIMIT)
+             for w in (100.0, 3.0, 1.5, 1.0, None)}
+    if math.isinf(optimum):
+        assert results == [], "a path where the reference proves there is none"
+        assert all(r.status == "no_path" for r in fixed.values()), {
+            w: r.message for w, r in fixed.items()}
+        return
+    assert results, f"no path: {planner.last_anytime.end.message}"
+    for r in results:
+        _assert_bound_holds(r, optimum, f"anytime, pass {r.metrics['anytime_pass']}")
+    final = results[-1]
+    assert final.metrics["bound"] == 1.0, planner.last_anytime.end.message
+    assert _cost(final) == pytest.approx(optimum, rel=REL)
+    for w, r in fixed.items():
+        _assert_bound_holds(r, optimum, f"W = {w}" if w else f"the scenario's {s.search}")
+
+
+# --------------------------------------------------------------- the paper's examples
+
+
+@pytest.fixture(scope="module")
+def paper_runs() -> dict[str, tuple[Planner, list]]:
+    """Each paper example's planner and its anytime results (to PAPER_EXPANSIONS)."""
+    runs = {}
+    for name in PAPER:
+        planner = Planner(name)
+        runs[name] = planner, list(planner.solve_anytime(max_expansions=PAPER_EXPANSIONS,
+                                                         time_limit=60))
+    return runs
+
+
+@pytest.mark.parametrize("name", PAPER)
+def test_the_anytime_search_starts_with_the_greedy_path_and_only_improves(name, paper_runs):
+    planner, results = paper_runs[name]
+    assert results, planner.last_anytime.end.message
+    greedy = planner.solve(weight=100, refine=False)
+    assert greedy.status == "ok"
+    assert _cost(results[0]) == _cost(greedy)
+    assert results[0].metrics["bound"] == greedy.metrics["bound"]
+    assert len(results) >= 2  # at least one better path or proof within the budget
+    for i, r in enumerate(results):
+        assert r.status == "ok" and not r.coarse.is_empty
+        assert len(r.progress) == i + 1
+        if i:
+            assert r.progress[:-1] == results[i - 1].progress
+        last = r.progress[-1]
+        assert last == {"t": r.metrics["found_seconds"], "cost": _cost(r),
+                        "bound": r.metrics["bound"], "expansions": r.metrics["expansions"]}
+        if i == 0:
+            continue
+        before = results[i - 1]
+        assert r.metrics["bound"] <= before.metrics["bound"]
+        assert r.metrics["expansions"] >= before.metrics["expansions"]
+        if _cost(r) == _cost(before):  # a better proof about the same path
+            assert r.metrics["bound"] < before.metrics["bound"]
+            assert (r.coarse.t == before.coarse.t).all()
+        else:  # a new path
+            assert _cost(r) < _cost(before)
+
+
+def test_fig10_ends_proven_optimal_and_no_costlier_than_the_fixed_w1_search(paper_runs):
+    planner, results = paper_runs["paper-fig10"]
+    best = results[-1]
+    assert best.metrics["bound"] == 1.0
+    assert best.metrics["lower_bound"] == pytest.approx(_cost(best), rel=REL)
+    w1 = planner.solve(weight=1, refine=False)
+    assert w1.status == "ok"
+    assert _cost(best) <= _cost(w1)
+    # any path found is a real trajectory of the grid: none beats a proven optimum
+    for r in (w1, *results):
+        assert _cost(r) >= _cost(best) * (1 - REL)
+
+
+def test_an_expansion_limit_after_the_first_path_keeps_it():
+    planner = Planner("paper-fig10")
+    greedy = planner.solve(weight=100, refine=False)
+    limit = greedy.metrics["expansions"]  # the first pass ends just within it
+    results = list(planner.solve_anytime(max_expansions=limit))
+    assert results, planner.last_anytime.end.message
+    assert _cost(results[0]) == _cost(greedy)
+    assert f"expansion limit ({limit})" in planner.last_anytime.end.message
+    r = traj4d.plan("paper-fig10", anytime=True, max_expansions=limit, refine=False)
+    assert r.status == "ok" and not r.coarse.is_empty
+    assert f"expansion limit ({limit})" in r.message and "bound" in r.message, r.message
+    assert _cost(r) <= _cost(greedy)
+    assert r.metrics["bound"] is not None and r.metrics["bound"] >= 1
+
+
+@pytest.mark.xfail(strict=True, reason="max_expansions limits each anytime pass, not the solve:"
+                   " a limit of 18 on fig10 ends after 66 expansions")
+def test_an_expansion_limit_bounds_the_whole_anytime_search():
+    r = traj4d.plan("paper-fig10", anytime=True, max_expansions=18, refine=False)
+    assert r.status == "ok"
+    assert r.metrics["expansions"] <= 18, r.message
+
+
+# --------------------------------------------------------------------------- a cancel
+
+
+def _cancelled_after_first(planner: Planner, polls_after: int = 0, **stop
+                           ) -> tuple[list, float]:
+    """The anytime results when the caller cancels on receiving the first (at its
+    ``polls_after`` + 1-th poll after it), and the seconds from the first to the end.
+    The polls of a fresh planner come at the same points of the search on every run."""
+    received: list[float] = []
+    polls = 0
+
+    def cancel() -> bool:
+        nonlocal polls
+        if not received:
+            return False
+        polls += 1
+        return polls > polls_after
+
+    results = []
+    for r in planner.solve_anytime(cancel=cancel, **stop):
+        results.append(r)
+        if not received:
+            received.append(time.perf_counter())
+    return results, time.perf_counter() - received[0] if received else math.nan
+
+
+def test_a_cancel_ends_the_anytime_search_promptly_with_the_best_so_far():
+    planner = Planner("paper-fig13")  # its last pass would run for minutes
+    list(planner.solve_anytime(max_expansions=1))  # the compiled code loaded
+    results, after = _cancelled_after_first(planner, time_limit=120)
+    assert results
+    assert after < 5.0, f"{after:.1f} s from the cancel to the end"
+    assert planner.last_anytime.end.message == "stopped: cancelled by the caller"
+    assert all(_cost(r) <= _cost(results[0]) for r in results)
+    assert planner.last_anytime.end.outcome is not None
+    assert planner.last_anytime.end.outcome.cost == pytest.approx(_cost(results[-1]), rel=REL)
+
+    first: list[float] = []
+
+    def on_report(event: dict) -> None:
+        if event.get("event") == "solution" and not first:
+            first.append(time.perf_counter())
+
+    r = traj4d.plan("paper-fig13", anytime=True, refine=False, time_limit=120,
+                    cancel=lambda: bool(first), progress=on_report)
+    assert time.perf_counter() - first[0] < 5.0
+    assert r.status == "ok" and not r.coarse.is_empty
+    assert "cancelled by the caller" in r.message, r.message
+
+
+@pytest.mark.xfail(strict=True, reason="a weighted pass stopped mid-expansion (successors"
+                   " waiting for the moving-obstacle test) reads its lower bound off an open"
+                   " list without them, and calls a costlier path proven optimal")
+@pytest.mark.parametrize(("case", "polls_after"), [("cancelled-greedy-called-optimal", 0),
+                                                   ("cancelled-pass-finite-false-bound", 1),
+                                                   ("paper-fig10", 0)])
+def test_a_cancelled_pass_proves_nothing_it_has_not_seen(case, polls_after):
+    if case.startswith("paper"):
+        s = load_scenario(case)
+        # a verified path's cost (the anytime search run to its end): at least the
+        # optimum, so no lower bound may exceed it
+        *_, done = Planner(s).solve_anytime(time_limit=60)
+        least = _cost(done)
+    else:
+        s = load_scenario(DATA / f"{case}.yaml")
+        least, _ = uniform_cost(s, complete=True)
+    results, _ = _cancelled_after_first(Planner(s), polls_after, time_limit=60)
+    assert results
+    for r in results:
+        m = r.metrics
+        assert m["lower_bound"] <= least * (1 + REL), (
+            f"pass {m['anytime_pass']}: lower bound {m['lower_bound']!r}, least cost {least!r}")
+        assert _cost(r) <= m["bound"] * least * (1 + REL)
+
+
+# --------------------------------------------------------------------- the result file
+
+
+@pytest.fixture(scope="module")
+def anytime_result(paper_runs):
+    return paper_runs["paper-fig10"][1][-1]
+
+
+def test_the_result_file_keeps_the_progress_and_the_bound(anytime_result):
+    r = anytime_result
+    assert len(r.progress) >= 2
+    back = result_from_json(json.loads(dumps_result(r)))
+    assert back.progress == r.progress
+    assert back.metrics["bound"] == r.metrics["bound"]
+    assert back.metrics["lower_bound"] == r.metrics["lower_bound"]
+    assert back.metrics["coarse"]["cost"] == _cost(r)
+
+
+@pytest.mark.parametrize(("key", "value"), [("bound", 0.5), ("expansions", -1),
+                                            ("bound", "1"), ("expansions", 1.5)])
+def test_a_result_file_with_a_bad_progress_entry_is_refused(anytime_result, key, value):
+    doc = json.loads(dumps_result(anytime_result))
+    doc["progress"][0][key] = value
+    with pytest.raises(ResultFormatError) as err:
+        result_from_json(doc)
+    assert err.value.field == f"progress[0].{key}"
+    assert f"progress[0].{key}" in str(err.value)
