@@ -177,8 +177,6 @@ def test_an_expansion_limit_after_the_first_path_keeps_it():
     assert r.metrics["bound"] is not None and r.metrics["bound"] >= 1
 
 
-@pytest.mark.xfail(strict=True, reason="max_expansions limits each anytime pass, not the solve:"
-                   " a limit of 18 on fig10 ends after 66 expansions")
 def test_an_expansion_limit_bounds_the_whole_anytime_search():
     r = traj4d.plan("paper-fig10", anytime=True, max_expansions=18, refine=False)
     assert r.status == "ok"
@@ -235,9 +233,6 @@ def test_a_cancel_ends_the_anytime_search_promptly_with_the_best_so_far():
     assert "cancelled by the caller" in r.message, r.message
 
 
-@pytest.mark.xfail(strict=True, reason="a weighted pass stopped mid-expansion (successors"
-                   " waiting for the moving-obstacle test) reads its lower bound off an open"
-                   " list without them, and calls a costlier path proven optimal")
 @pytest.mark.parametrize(("case", "polls_after"), [("cancelled-greedy-called-optimal", 0),
                                                    ("cancelled-pass-finite-false-bound", 1),
                                                    ("paper-fig10", 0)])

@@ -32,6 +32,7 @@ the start to the goal, every arrival kept, costs at least LB).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable, Iterator
@@ -135,13 +136,19 @@ class AnytimeSearch:
         for step in self.schedule:
             if best is not None and bound_of(best_cost, lower) == 1.0:
                 break
+            limit = watch.condition.max_expansions
+            if limit is not None and end.expansions >= limit:
+                end.message = f"stopped by the expansion limit ({limit})"
+                if best is None:
+                    end.status = Status.TIMEOUT
+                return
             self._report("phase", t0, end, best_cost, lower, step.name)
             session = SearchSession(
                 self.setup, Weighting(step.weight, guided=step.guided), problem=self.problem,
                 progress=self._ticker(t0, end, best_cost, lower, step.name),
                 every_arrival=step.every_arrival,
                 incumbent=best_cost if step.weight <= 1 else math.inf)
-            out = session.solve(watch)
+            out = session.solve(_share(watch, end.expansions))
             _add_stats(end, out)
             before = lower
             if out.status is not Status.NO_PATH or best is not None:
@@ -157,6 +164,9 @@ class AnytimeSearch:
                 yield Improvement(best, best_cost, lower, self._clock(t0),
                                   end.expansions, step.name, False)
             if out.status is Status.TIMEOUT:
+                if limit is not None and out.message.startswith("stopped by the expansion"):
+                    out = dataclasses.replace(
+                        out, message=f"stopped by the expansion limit ({limit})")
                 if best is None:
                     end.status, end.message = Status.TIMEOUT, out.message
                 else:
@@ -194,6 +204,30 @@ class AnytimeSearch:
                            "cost": cost if math.isfinite(cost) else None,
                            "bound": bound_of(cost, lower), "lower_bound": lower or None,
                            "pass": name})
+
+
+def _share(watch: Stopwatch, spent: int) -> Stopwatch:
+    """``watch`` for the next pass: its expansion budget is what the passes before it
+    left of the whole search's (the rest of the condition, and the clock, are the
+    same). A pass given nothing left stops at once, saying so."""
+    limit = watch.condition.max_expansions
+    if limit is None:
+        return watch
+    return _SharedWatch(watch, limit - spent)
+
+
+class _SharedWatch(Stopwatch):
+    """A stopwatch that reads the clock (and its pauses) of ``parent`` but allows
+    ``left`` expansions."""
+
+    def __init__(self, parent: Stopwatch, left: int) -> None:
+        self._parent = parent
+        condition = dataclasses.replace(parent.condition, max_expansions=left)
+        super().__init__(condition, started=parent.started, paused=parent.paused)
+
+    def pause(self, seconds: float) -> None:
+        super().pause(seconds)
+        self._parent.pause(seconds)
 
 
 def _add_stats(end: AnytimeEnd, out: SearchOutcome) -> None:
