@@ -416,7 +416,7 @@ def _refine(s: Scenario, coarse: Trajectory, metrics: dict, watch: Stopwatch,
                       coarse=coarse, metrics=metrics)
     t0 = time.perf_counter()
     out = run_refine(s, coarse, time_limit=None if left == float("inf") else left,
-                     stopwatch=watch)
+                     stopwatch=watch, others=others)
     metrics["refine_seconds"] = time.perf_counter() - t0
     for key, value in out.stats.items():
         metrics[f"refine_{key}"] = value

@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import casadi as ca
 import numpy as np
@@ -85,14 +85,12 @@ def add_separating_planes(nlp: RefineNLP, paths: tuple[Trajectory, ...]) -> int:
     only the warm start's counts, as it alone bounds where the nodes go). Sets
     ``nlp.trust_radius``: the trust region's radius in length units, or None.
     """
-    opti, N, P = nlp.opti, nlp.N, nlp.P
-    options = nlp.options
+    N, options = nlp.N, nlp.options
     warm_times = np.linspace(0.0, nlp.warm.t_f, N + 1)
     times_of = [warm_times] + [np.linspace(0.0, q.duration, N + 1) for q in paths[1:]]
     nodes_of = [nlp.warm.points] + [
         q.position_at(times) for q, times in zip(paths[1:], times_of[1:], strict=True)
     ]
-    scaled = (nlp.warm.points - nlp.start) / nlp.L  # the warm start's nodes
     shapes = [(spec, shape) for spec in nlp.scenario.obstacles
               for shape in shapes_of(spec, nlp.start, nlp.L)]
 
@@ -139,37 +137,74 @@ def add_separating_planes(nlp: RefineNLP, paths: tuple[Trajectory, ...]) -> int:
             ks = ks[~cross]
             if ks.size == 0:
                 continue
-        margin = _plane_margin(nlp, spec, shape)
-        K = ks.size
-        n = opti.variable(3, K)
-        b = opti.variable(1, K)
-        m_hat = margin / nlp.L
-        p0, p1 = P[:, ks.tolist()], P[:, (ks + 1).tolist()]
-        opti.subject_to(ca.sum1(n * p0) >= b + m_hat)
-        opti.subject_to(ca.sum1(n * p1) >= b + m_hat)
-        opti.subject_to(opti.bounded(0.25, ca.sum1(n * n), 1))
-        if spec.is_fixed:
-            time_sets: list[Any] = [0.0]
-        else:
-            time_sets = [nlp.Tf * nlp.T * ca.DM(ks.reshape(1, -1)) / N,
-                         nlp.Tf * nlp.T * ca.DM((ks + 1).reshape(1, -1)) / N]
-        # initial planes from the warm start
-        n0, b0 = _guess_planes(shape, ks, warm_times, m_hat, scaled, nlp.start, nlp.L)
-        opti.set_initial(n, n0)
-        opti.set_initial(b, b0)
-        warm_sets = _warm_time_sets(spec, ks, warm_times)
-        for tt, tw in zip(time_sets, warm_sets, strict=True):
-            radial = None
-            if shape.kind.needs_radial:
-                radial = opti.variable(1, K)
-                opti.subject_to(radial >= 0)
-                opti.subject_to(radial**2 >= shape.radial_sq(n, tt))
-                rho0 = np.sqrt(np.asarray(ca.evalf(shape.radial_sq(ca.DM(n0), tw))).ravel())
-                opti.set_initial(radial, rho0.reshape(1, -1))
-            terms = shape.support_terms(n, tt, radial)
-            opti.subject_to(ca.vec(ca.vertcat(*terms) - ca.repmat(b, len(terms), 1)) <= 0)
-        pairs += K
+        add_planes(nlp, shape, ks, _plane_margin(nlp, spec, shape), warm_times)
+        pairs += ks.size
     return pairs
+
+
+class KeptOut(Protocol):
+    """What :func:`add_planes` separates a path from (a :class:`.shapes.Shape`, or another
+    vehicle of :mod:`.traffic`), in the NLP's scaled coordinates and on its clock."""
+
+    @property
+    def is_fixed(self) -> bool:
+        """Whether it stays where it is (then it is evaluated once, at ``t = 0``)."""
+        ...
+
+    @property
+    def needs_radial(self) -> bool:
+        """Whether :meth:`support_terms` takes a ``radial`` quantity (:meth:`radial_sq`)."""
+        ...
+
+    def support_terms(self, n: Any, t: Any, radial: Any = None) -> list[Any]:
+        """Terms whose maximum bounds ``n . x`` over it at time(s) ``t``."""
+        ...
+
+    def radial_sq(self, n: Any, t: Any) -> Any:
+        """The square of the radial variable of :meth:`support_terms` (when it needs one)."""
+        ...
+
+    def bounding_sphere(self, t: np.ndarray) -> tuple[np.ndarray, float]:
+        """World centres ``(len(t), 3)`` and one radius around them."""
+        ...
+
+
+def add_planes(nlp: RefineNLP, body: KeptOut, ks: np.ndarray, margin: float,
+               warm_times: np.ndarray) -> None:
+    """One separating plane per segment of ``ks`` between it and ``body``: both segment
+    ends ``margin`` (length units) on the free side, ``body``'s support at the segment's
+    time interval ends (decision variables: ``t_k = k t_f / N``) on the other; the
+    initial planes from the warm start (``warm_times``: its node times)."""
+    opti, N, P = nlp.opti, nlp.N, nlp.P
+    K = ks.size
+    n = opti.variable(3, K)
+    b = opti.variable(1, K)
+    m_hat = margin / nlp.L
+    p0, p1 = P[:, ks.tolist()], P[:, (ks + 1).tolist()]
+    opti.subject_to(ca.sum1(n * p0) >= b + m_hat)
+    opti.subject_to(ca.sum1(n * p1) >= b + m_hat)
+    opti.subject_to(opti.bounded(0.25, ca.sum1(n * n), 1))
+    if body.is_fixed:
+        time_sets: list[Any] = [0.0]
+    else:
+        time_sets = [nlp.Tf * nlp.T * ca.DM(ks.reshape(1, -1)) / N,
+                     nlp.Tf * nlp.T * ca.DM((ks + 1).reshape(1, -1)) / N]
+    # initial planes from the warm start
+    scaled = (nlp.warm.points - nlp.start) / nlp.L
+    n0, b0 = _guess_planes(body, ks, warm_times, m_hat, scaled, nlp.start, nlp.L)
+    opti.set_initial(n, n0)
+    opti.set_initial(b, b0)
+    warm_sets = _warm_time_sets(body.is_fixed, ks, warm_times)
+    for tt, tw in zip(time_sets, warm_sets, strict=True):
+        radial = None
+        if body.needs_radial:
+            radial = opti.variable(1, K)
+            opti.subject_to(radial >= 0)
+            opti.subject_to(radial**2 >= body.radial_sq(n, tt))
+            rho0 = np.sqrt(np.asarray(ca.evalf(body.radial_sq(ca.DM(n0), tw))).ravel())
+            opti.set_initial(radial, rho0.reshape(1, -1))
+        terms = body.support_terms(n, tt, radial)
+        opti.subject_to(ca.vec(ca.vertcat(*terms) - ca.repmat(b, len(terms), 1)) <= 0)
 
 
 def _plane_margin(nlp: RefineNLP, spec: ObstacleSpec, shape: Shape) -> float:
@@ -264,6 +299,14 @@ def select_segments(shape: Shape, p: np.ndarray, warm_times: np.ndarray, moving:
     return np.flatnonzero(keep)
 
 
+def time_pad(times: np.ndarray, index_window: float) -> float:
+    """Seconds by which a path's segment times (node times ``times (N+1,)``) are widened
+    when pairing by time: ``index_window`` of its duration plus one node interval (the
+    nodes slide in time as the solution's speed profile changes)."""
+    duration = float(times[-1] - times[0])
+    return index_window * duration + duration / max(len(times) - 1, 1)
+
+
 def in_window(spec: ObstacleSpec, times: np.ndarray, ks: np.ndarray,
               index_window: float) -> np.ndarray:
     """Those of segments ``ks`` (node times ``times (N+1,)``) that may be flown while the
@@ -271,8 +314,7 @@ def in_window(spec: ObstacleSpec, times: np.ndarray, ks: np.ndarray,
     plus one node interval meets its window (all of them without a window)."""
     if spec.active is None or ks.size == 0:
         return ks
-    duration = float(times[-1] - times[0])
-    pad = index_window * duration + duration / max(len(times) - 1, 1)
+    pad = time_pad(times, index_window)
     on, off = spec.active
     keep = (times[ks] - pad <= off) & (times[ks + 1] + pad >= on)
     return ks[keep]
@@ -309,14 +351,15 @@ def _flown_outside_window(nlp: RefineNLP, spec: ObstacleSpec, ks: np.ndarray,
                             <= on - WINDOW_BUFFER)
 
 
-def _warm_time_sets(spec: ObstacleSpec, ks: np.ndarray, warm_times: np.ndarray) -> list[Any]:
-    """The obstacle's evaluation times of segments ``ks`` at the warm start's times."""
-    if spec.is_fixed:
+def _warm_time_sets(fixed: bool, ks: np.ndarray, warm_times: np.ndarray) -> list[Any]:
+    """The evaluation times of segments ``ks`` at the warm start's times (one, 0, for a
+    fixed body)."""
+    if fixed:
         return [0.0]
     return [ca.DM(warm_times[ks].reshape(1, -1)), ca.DM(warm_times[ks + 1].reshape(1, -1))]
 
 
-def _guess_planes(shape: Shape, ks: np.ndarray, warm_times: np.ndarray, m_hat: float,
+def _guess_planes(shape: KeptOut, ks: np.ndarray, warm_times: np.ndarray, m_hat: float,
                   p: np.ndarray, origin: np.ndarray,
                   length: float) -> tuple[np.ndarray, np.ndarray]:
     """Initial planes ``(n (3, K), b (1, K))``: normal from the obstacle's centre to the
@@ -332,10 +375,10 @@ def _guess_planes(shape: Shape, ks: np.ndarray, warm_times: np.ndarray, m_hat: f
     norm = np.linalg.norm(dirs, axis=1)
     dirs = np.where(norm[:, None] > 1e-12, dirs / np.where(norm > 0, norm, 1)[:, None],
                     np.array([0.0, 0.0, 1.0]))
-    fixed = shape.spec.is_fixed  # then numbers in, numbers out (no CasADi evaluation)
+    fixed = shape.is_fixed  # then numbers in, numbers out (no CasADi evaluation)
     n0 = dirs.T if fixed else ca.DM(dirs.T)
     sup = np.full(ks.size, -np.inf)
-    for tt in _warm_time_sets(shape.spec, ks, warm_times):
+    for tt in _warm_time_sets(fixed, ks, warm_times):
         for term in shape.support_terms(n0, tt):
             sup = np.maximum(sup, np.asarray(term if fixed else ca.evalf(term), float).ravel())
     side = np.minimum(np.einsum("ij,ij->i", dirs, a), np.einsum("ij,ij->i", dirs, a + d))

@@ -42,7 +42,9 @@ Clock: the NLP's time runs from 0 at the start (:mod:`.clock`): for a start at
 its samples are put back on the scenario's clock.
 
 Obstacles: a separating plane per (segment, obstacle) pair near the path
-(:mod:`.keepout`, support functions in :mod:`.shapes`). Initial guess: the
+(:mod:`.keepout`, support functions in :mod:`.shapes`); other vehicles: one per
+(segment, vehicle) pair near in space and time, the vehicle a point flown by the
+flight law (:mod:`.traffic`). Initial guess: the
 coarse path resampled at the nodes (:mod:`.warm`). Scaling: lengths in units of
 the coarse path length ``L``, speeds in ``V_ref``, times in ``L / V_ref``,
 positions relative to the start.
@@ -53,6 +55,7 @@ The modules of the problem
 ``pieces``  output sampling (:class:`.Pieces`, node counts, samples from nodes);
 ``warm``    the initial guess; ``limits`` eq. 37 and the space; ``field`` the
 speed-field surrogate; ``shapes`` obstacle supports; ``keepout`` the planes;
+``traffic`` other vehicles as moving points with planes of their own;
 this module the problem itself, in labelled sections, and its solution.
 """
 
@@ -60,18 +63,21 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from ..geometry.traffic import OtherVehicle
 from ..scenario import Scenario
 from ..trajectory import Trajectory
 from .clock import from_zero, on_start_clock
 from .keepout import add_separating_planes
 from .limits import add_limits
 from .pieces import Pieces, choose_pieces
+from .traffic import add_vehicle_planes
 from .warm import set_initial_guess, warm_start
 
 
@@ -128,7 +134,7 @@ class NlpSolution:
     points: np.ndarray  # (N+1, 3) node positions
     speeds: np.ndarray  # (N+1,)
     pieces: Pieces  # how to cut each interval into output samples
-    pairs: int  # (segment, obstacle) separating planes
+    pairs: int  # (segment, obstacle or other vehicle) separating planes
 
 
 class RefineNLP:
@@ -148,11 +154,13 @@ class RefineNLP:
         coarse: Trajectory,
         options: NlpOptions,
         select_from: tuple[Trajectory, ...] = (),
+        others: Sequence[OtherVehicle] = (),
     ) -> None:
         """``coarse``: the warm start (the coarse path, or an earlier solution).
         ``select_from``: more trajectories whose neighbourhoods also get
         separating planes (e.g. the coarse path when warm-starting from a solution
-        that collided)."""
+        that collided). ``others``: other vehicles to keep their separation from
+        (:mod:`.traffic`)."""
         t_build = time.perf_counter()
         self.t0 = scenario.start.t
         self.scenario = scenario = on_start_clock(scenario)
@@ -201,9 +209,10 @@ class RefineNLP:
         # -- limits (eq. 37), on the verifier's discrete quantities; the space ------
         add_limits(self, 1.0 - options.limit_margin)
 
-        # -- obstacles: separating planes per (segment, obstacle) -----------------
+        # -- obstacles and other vehicles: separating planes per (segment, either) --
         self.trust_radius: float | None = None  # length units; set with the planes
         self.pairs = add_separating_planes(self, (coarse, *select_from))
+        self.pairs += add_vehicle_planes(self, others, (coarse, *select_from))
 
         # -- boundary conditions ---------------------------------------------------
         opti.subject_to(P[:, 0] == 0)
@@ -287,6 +296,7 @@ def solve_nlp(
     coarse: Trajectory,
     options: NlpOptions | None = None,
     select_from: tuple[Trajectory, ...] = (),
+    others: Sequence[OtherVehicle] = (),
 ) -> NlpSolution:
     """Build and solve one refinement NLP (see the module docstring)."""
-    return RefineNLP(scenario, coarse, options or NlpOptions(), select_from).solve()
+    return RefineNLP(scenario, coarse, options or NlpOptions(), select_from, others).solve()

@@ -94,6 +94,16 @@ class Shape:
     def kind(self) -> ObstacleKind:
         return kind_of(self.spec.kind)
 
+    @property
+    def is_fixed(self) -> bool:
+        """Whether the obstacle neither moves, turns nor grows."""
+        return self.spec.is_fixed
+
+    @property
+    def needs_radial(self) -> bool:
+        """Whether its support terms take a radial quantity (:meth:`support_terms`)."""
+        return self.kind.needs_radial
+
     def pose(self, t: Any) -> tuple[list[Any], list[list[Any]], list[Any]]:
         """Scaled anchor, rotation and scaled dims at time(s) ``t`` (a factor such as a
         mesh's scale is divided by ``L`` too: it multiplies file lengths)."""

@@ -10,26 +10,31 @@ the warm start of the next attempt. When verification fails it re-solves with
 larger obstacle margins and more nodes, a bounded number of times; when IPOPT
 does not converge or every attempt fails verification the outcome is
 ``refine_failed`` with the reason. Each attempt's IPOPT gets a share of the time
-the plan has left.
+the plan has left. Other vehicles (``others``) get planes of their own
+(:mod:`.traffic`) and are part of every attempt's verification.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
+from ..geometry.traffic import OtherVehicle, Traffic
 from ..options import Stopwatch
 from ..result import Status
 from ..scenario import Scenario
 from ..trajectory import Trajectory
+from ..validity import Combined, MotionValidator
 from .corridor import trust_centres
 from .keepout import PairBudgetError
 from .nlp import NlpOptions, NlpSolution, RefineNLP
 from .pieces import node_count, samples_from_nodes
+from .traffic import vehicles_of
 
 STATUSES = (Status.OK, Status.REFINE_FAILED)  # what a refinement ends in
 
@@ -141,16 +146,24 @@ def refine(
     time_limit: float | None = None,
     options: RefineOptions | None = None,
     stopwatch: Stopwatch | None = None,
+    others: Traffic | Sequence[OtherVehicle] | MotionValidator | None = None,
 ) -> RefineOutcome:
     """Smooth ``coarse`` into a verified refined trajectory (or say why not).
 
     ``time_limit`` (seconds) bounds the whole refinement, IPOPT's time
     included; no new attempt starts after it. ``stopwatch``: the plan's running
-    stop condition, whose cancel is honoured between attempts too.
+    stop condition, whose cancel is honoured between attempts too. ``others``: other
+    vehicles to keep their separation from (a :class:`Traffic`, its vehicles, or a
+    problem's further validators): the NLP carries planes for the vehicles among them
+    (:mod:`.traffic`) and every attempt is verified against all of them and the
+    scenario's world together, so one that breaks a separation is retried, never
+    returned.
     """
     from ..verification import verify
 
     opts = options or RefineOptions()
+    vehicles = vehicles_of(others)
+    world = _world_with(scenario, others)
     t_start = time.perf_counter()
     stats: dict[str, Any] = {
         "ipopt_status": "",
@@ -196,7 +209,7 @@ def refine(
         if trust:
             nlp_opts = replace(nlp_opts, max_pairs=int(opts.pairs_per_node * nlp_opts.nodes))
         try:
-            nlp = RefineNLP(scenario, guess, nlp_opts, select_from)
+            nlp = RefineNLP(scenario, guess, nlp_opts, select_from, vehicles)
         except PairBudgetError as exc:
             reasons.append(f"attempt {attempt}: {exc}")
             if nlp_opts.neighbourhood is None:  # every pair was too many: back to the near ones
@@ -234,7 +247,7 @@ def refine(
         except ValueError as exc:
             reasons.append(f"attempt {attempt}: {exc}")
             continue
-        check = verify(scenario, traj, kind="refined")
+        check = verify(scenario, traj, kind="refined", world=world)
         if check.ok:
             cheaper = traj.cost(kd, kt) <= coarse.cost(kd, kt)
             if cheaper and not last and _presses_on_trust_region(nlp, sol):
@@ -272,6 +285,16 @@ def refine(
         return _accepted(scenario, coarse, *best, stats, reasons)
     return RefineOutcome(Status.REFINE_FAILED, message="refinement failed: " + "; ".join(reasons),
                          stats=stats)
+
+
+def _world_with(scenario: Scenario, others: Any) -> MotionValidator | None:
+    """What an attempt is verified against: the scenario's world and ``others`` (None:
+    the scenario's own, the verifier's default)."""
+    if others is None:
+        return None
+    if not isinstance(others, MotionValidator):
+        others = Traffic(list(others))
+    return Combined(scenario.world, others)
 
 
 def attempt_budget(time_limit: float | None, t_start: float, stopwatch: Stopwatch | None,
