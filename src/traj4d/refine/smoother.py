@@ -287,7 +287,7 @@ def refine(
                          stats=stats)
 
 
-def _world_with(scenario: Scenario, others: Any) -> MotionValidator | None:
+def _world_with(scenario: Scenario, others: Any) -> Combined | None:
     """What an attempt is verified against: the scenario's world and ``others`` (None:
     the scenario's own, the verifier's default)."""
     if others is None:

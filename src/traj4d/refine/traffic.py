@@ -6,10 +6,12 @@ at time ``t`` is its own flight law (:mod:`traj4d.kinematics`, the one
 :class:`~traj4d.geometry.traffic.Traffic` checks) written as a CasADi expression of
 ``t``: its first position plus, for each of its sample segments, the segment's
 vector times the fraction of it flown by ``t`` clipped to the segment (speed linear
-in time, the fraction normalized by the distance the speed profile covers). So it
-is exact at every time, and the segment ends' times ``t_k = k t_f / N`` (decision
-variables) are where the planes evaluate it, as they do a moving obstacle. Its
-support function is ``n . c(t)``.
+in time, the fraction normalized by the distance the speed profile covers). Each
+plane's expression holds only the sample segments of its padded interval (below),
+exact there (outside it the vehicle is held where they begin or end, and a
+solution whose times slide that far is caught by the verifier). The segment ends'
+times ``t_k = k t_f / N`` (decision variables) are where the planes evaluate it, as
+they do a moving obstacle. Its support function is ``n . c(t)``.
 
 A plane per (segment ``k``, vehicle) keeps both ends of our segment ``separation +
 margin + top speed * moving_margin_time`` away on one side and the vehicle's
