@@ -50,6 +50,8 @@ if TYPE_CHECKING:
 #: a lower bound this close to the cost (relative) proves the path optimal: the
 #: costs are sums of float steps, equal paths can differ in their last bits
 OPTIMAL_TOLERANCE = 1e-9
+#: seconds of a pass at weight 1, after a path, between two looks at the bound it proves
+SLICE_SECONDS = 1.0
 
 
 @dataclass(frozen=True)
@@ -148,29 +150,40 @@ class AnytimeSearch:
                 progress=self._ticker(t0, end, best_cost, lower, step.name),
                 every_arrival=step.every_arrival,
                 incumbent=best_cost if step.weight <= 1 else math.inf)
-            out = session.solve(_share(watch, end.expansions))
-            _add_stats(end, out)
-            before = lower
-            if out.status is not Status.NO_PATH or best is not None:
-                lower = max(lower, out.lower_bound)  # ("none cheaper": at least the cost)
-            if out.status is Status.OK and out.cost < best_cost:
-                best, best_cost = out, out.cost
-                end.status, end.outcome, end.message = Status.OK, best, ""
-                self._report("solution", t0, end, best_cost, lower, step.name)
-                yield Improvement(best, best_cost, lower, self._clock(t0),
-                                  end.expansions, step.name, True)
-            elif best is not None and lower > before:
-                self._report("bound", t0, end, best_cost, lower, step.name)
-                yield Improvement(best, best_cost, lower, self._clock(t0),
-                                  end.expansions, step.name, False)
-            if out.status is Status.TIMEOUT:
+            # a pass at weight 1 after a path runs in slices, so that the bound it proves
+            # as it goes reaches the caller, not only at its end
+            sliced = best is not None and step.weight <= 1
+            counted: dict[str, float] = {}
+            while True:
+                until = time.perf_counter() + SLICE_SECONDS if sliced else math.inf
+                out = session.solve(_share(watch, end.expansions, until))
+                _add_stats(end, out, counted)
+                before = lower
+                if math.isfinite(out.lower_bound) and (
+                        out.status is not Status.NO_PATH or best is not None):
+                    lower = max(lower, out.lower_bound)  # ("none cheaper": at least the cost)
+                if out.status is Status.OK and out.cost < best_cost:
+                    best, best_cost = out, out.cost
+                    end.status, end.outcome, end.message = Status.OK, best, ""
+                    self._report("solution", t0, end, best_cost, lower, step.name)
+                    yield Improvement(best, best_cost, lower, self._clock(t0),
+                                      end.expansions, step.name, True)
+                elif best is not None and lower > before:
+                    self._report("bound", t0, end, best_cost, lower, step.name)
+                    yield Improvement(best, best_cost, lower, self._clock(t0),
+                                      end.expansions, step.name, False)
+                slice_ended = (out.status is Status.TIMEOUT and sliced and not watch.reason()
+                               and not _spent(watch, end.expansions))
+                if not slice_ended or bound_of(best_cost, lower) == 1.0:
+                    break
+            if out.status is Status.TIMEOUT and bound_of(best_cost, lower) != 1.0:
                 if limit is not None and out.message.startswith("stopped by the expansion"):
                     out = dataclasses.replace(
                         out, message=f"stopped by the expansion limit ({limit})")
                 if best is None:
                     end.status, end.message = Status.TIMEOUT, out.message
                 else:
-                    end.message = out.message
+                    end.message = watch.reason() or out.message
                 return
             if out.status is Status.NO_PATH and best is None:
                 end.status, end.message = Status.NO_PATH, out.message  # a proof: no pass helps
@@ -206,34 +219,50 @@ class AnytimeSearch:
                            "pass": name})
 
 
-def _share(watch: Stopwatch, spent: int) -> Stopwatch:
-    """``watch`` for the next pass: its expansion budget is what the passes before it
-    left of the whole search's (the rest of the condition, and the clock, are the
-    same). A pass given nothing left stops at once, saying so."""
+def _spent(watch: Stopwatch, expansions: int) -> bool:
     limit = watch.condition.max_expansions
-    if limit is None:
+    return limit is not None and expansions >= limit
+
+
+def _share(watch: Stopwatch, spent: int, until: float = math.inf) -> Stopwatch:
+    """``watch`` for the next call of a pass: its expansion budget is what the calls
+    before it left of the whole search's, and it ends at ``until`` (a slice) if that
+    comes before the deadline; the rest of the condition, and the clock, are the same."""
+    limit = watch.condition.max_expansions
+    if limit is None and until == math.inf:
         return watch
-    return _SharedWatch(watch, limit - spent)
+    return _SharedWatch(watch, None if limit is None else limit - spent, until)
 
 
 class _SharedWatch(Stopwatch):
     """A stopwatch that reads the clock (and its pauses) of ``parent`` but allows
-    ``left`` expansions."""
+    ``left`` expansions and ends at ``until`` at the latest."""
 
-    def __init__(self, parent: Stopwatch, left: int) -> None:
+    def __init__(self, parent: Stopwatch, left: int | None, until: float) -> None:
         self._parent = parent
+        self._until = until
         condition = dataclasses.replace(parent.condition, max_expansions=left)
         super().__init__(condition, started=parent.started, paused=parent.paused)
+
+    @property
+    def deadline(self) -> float:
+        return min(self._parent.deadline, self._until)
 
     def pause(self, seconds: float) -> None:
         super().pause(seconds)
         self._parent.pause(seconds)
+        self._until += seconds
 
 
-def _add_stats(end: AnytimeEnd, out: SearchOutcome) -> None:
+def _add_stats(end: AnytimeEnd, out: SearchOutcome, counted: dict[str, float]) -> None:
+    """Add what a pass's call did to ``end`` (``counted``: what its earlier calls added;
+    a session's stats count from its start)."""
     st = out.stats
-    end.expansions += int(st.get("expansions", 0))
-    end.pushed += int(st.get("pushed", 0))
-    end.search_seconds += float(st.get("seconds", 0.0))
-    end.compile_seconds += float(st.get("compile_seconds", 0.0))
-    end.setup_seconds += float(st.get("setup_seconds", 0.0))
+    for key, attr in (("expansions", "expansions"), ("pushed", "pushed"),
+                      ("seconds", "search_seconds"), ("compile_seconds", "compile_seconds"),
+                      ("setup_seconds", "setup_seconds")):
+        now = float(st.get(key, 0.0))
+        more = now - counted.get(key, 0.0)
+        counted[key] = now
+        value = getattr(end, attr) + more
+        setattr(end, attr, int(value) if attr in ("expansions", "pushed") else value)
