@@ -12,7 +12,8 @@ generator) and the built-in ``city`` (2,506 buildings). For every case and run
 the searches alternate, each in a fresh process: ``traj4d.plan(refine=False)``
 at the fixed weights W = 100, 10, 3, 1.5 and 1 (its ``search_seconds``, cost,
 proven bound ε and status), then ``Planner.solve_anytime(refine=False)`` (its
-whole trace: the seconds, cost and bound of every improvement). Each process
+whole trace: the seconds, cost and bound of every improvement, and the bound
+its progress reports show within a pass, about once a second). Each process
 first plans a small world (fig10 on a 16^3 grid) every way, so that loading the
 compiled code is not what is timed, and is held under an address-space limit
 (``--max-memory-gb``, RLIMIT_AS) with a memory budget of 3/4 of it given to the
@@ -35,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import resource
 import statistics
@@ -83,9 +85,14 @@ try:
     s = load_scenario(path)
     if mode == "anytime":
         out["trace"] = trace
+        ticks = out["ticks"] = []
+        def tick(p):  # the live lower bound, reported about once a second within a pass
+            if p.get("event") == "tick":
+                ticks.append({"t": p["elapsed"], "bound": p["bound"],
+                              "lower_bound": p["lower_bound"], "pass": p["pass"]})
         planner = Planner(s)
         t0 = time.perf_counter()
-        for r in planner.solve_anytime(time_limit=limit, max_memory=budget):
+        for r in planner.solve_anytime(time_limit=limit, max_memory=budget, progress=tick):
             m = r.metrics
             trace.append({"t": m["found_seconds"], "cost": m["coarse"]["cost"],
                           "bound": m["bound"], "lower_bound": m["lower_bound"],
@@ -158,6 +165,26 @@ def first_time(trace: list[dict], bound: float | None = None) -> float | None:
     return None
 
 
+def _ended(run: dict) -> str:
+    """How an anytime run ended: at the time limit, over memory, or by itself."""
+    if run["status"] == "ok":
+        return "time limit" if "time limit" in (run.get("message") or "") else "finished"
+    return run["status"]
+
+
+def live_bounds(run: dict) -> list[dict]:
+    """A run's progress reports that carry a bound: a finite lower bound (a weighted
+    pass can report an infinite one, the least g + h of an open list read while empty,
+    which is no proof of anything)."""
+    return [t for t in run.get("ticks", []) if t["bound"] is not None
+            and t["lower_bound"] is not None and math.isfinite(t["lower_bound"])]
+
+
+def _merged(run: dict) -> list[dict]:
+    """A run's improvements and progress reports, in time order."""
+    return sorted(run.get("trace", []) + live_bounds(run), key=lambda step: step["t"])
+
+
 def _median(values: list) -> float | None:
     vals = [v for v in values if v is not None]
     return statistics.median(vals) if vals else None
@@ -179,10 +206,13 @@ def summary(fixed: dict[str, list[dict]], anytime: list[dict]) -> dict:
     out["anytime"] = {
         "first": reached([first_time(t) for t in traces]),
         "near": reached([first_time(t, NEAR_BOUND) for t in traces]),
+        # the same, as the progress reports show it before the pass ends and yields
+        "near_seen": reached([first_time(_merged(r), NEAR_BOUND) for r in anytime]),
         "optimal": reached([first_time(t, 1.0) for t in traces]),
         "final_bound": _median([t[-1]["bound"] for t in traces if t]),
         "final_cost": _median([t[-1]["cost"] for t in traces if t]),
         "status": ", ".join(sorted({r["status"] for r in anytime})),
+        "ended": ", ".join(sorted({_ended(r) for r in anytime})),
         "messages": sorted({r.get("message", "") or r.get("error", "") for r in anytime} - {""}),
     }
     return out
@@ -190,6 +220,11 @@ def summary(fixed: dict[str, list[dict]], anytime: list[dict]) -> dict:
 
 def _s(x: float | None) -> str:
     return "-" if x is None else f"{x:.3g} s"
+
+
+def _eps(bound: float) -> str:
+    """A bound with the digits that tell it from 1 (1 itself only when proven)."""
+    return "1" if bound == 1.0 else f"{bound:.4f}" if bound >= 1.001 else f"{bound:.6f}"
 
 
 def _ratio(t: float | None, ref: float | None, target: float, ref_done: bool) -> str:
@@ -221,12 +256,15 @@ def first_table(results: dict[str, dict]) -> list[str]:
                                          hi["status"] == "ok")
         near = (_s(a["near"]) + _ratio(a["near"], lo["seconds"], NEAR_RATIO, lo_done)
                 if a["near"] is not None else "not reached")
+        seen = a.get("near_seen")
+        if seen is not None and (a["near"] is None or seen < a["near"]):
+            near += f"; in progress reports {_s(seen)}"
         if a["optimal"] is not None:
             opt = _s(a["optimal"]) + _ratio(a["optimal"], lo["seconds"], OPTIMAL_RATIO, lo_done)
         elif a["final_bound"] is not None:
-            opt = f"ε = {a['final_bound']:.4g} at the end ({a['status']})"
+            opt = f"ε = {_eps(a['final_bound'])} at the end ({a['ended']})"
         else:
-            opt = f"no bound ({a['status']})"
+            opt = f"no bound ({a['ended']})"
         if a["final_cost"] is None:
             final = a["status"]
         elif not lo_done or lo["cost"] is None:
@@ -249,7 +287,7 @@ def fixed_table(results: dict[str, dict]) -> list[str]:
         for w in WEIGHTS:
             f = res["summary"][f"{w:g}"]
             if f["status"] == "ok":
-                bound = "-" if f["bound"] is None else f"{f['bound']:.4g}"
+                bound = "-" if f["bound"] is None else _eps(f["bound"])
                 cells.append(f"{_s(f['seconds'])}, {f['cost']:.2f}, ε {bound}")
             else:
                 cells.append(f"{f['status']} ({_s(f['seconds'])})")
@@ -274,7 +312,10 @@ def main() -> None:
     args = ap.parse_args()
     if args.tables:
         files = [json.loads(p.read_text()) for p in args.tables]
-        print_tables({k: v for f in files for k, v in f["cases"].items()},
+        cases = {k: v for f in files for k, v in f["cases"].items()}
+        for case in cases.values():  # from the raw runs, as this version reads them
+            case["summary"] = summary(case["fixed"], case["anytime"])
+        print_tables(cases,
                      [f["meta"] for f in files])
         return
     modes = [f"{w:g}" for w in WEIGHTS] + ["anytime"]
@@ -299,6 +340,7 @@ def main() -> None:
                     out = run_child(path, mode, args.time_limit, args.max_memory_gb, warm)
                     seen[mode].append(out)
                     brief = {k: v for k, v in out.items() if k != "trace"}
+                    brief.pop("ticks", None)
                     if "trace" in out:
                         brief["trace"] = [(round(s["t"], 4), round(s["cost"], 3), s["bound"])
                                           for s in out["trace"]]

@@ -6,10 +6,13 @@
 Several JSON files (e.g. runs with different ``--runs``) are drawn together,
 their cases in order. Each panel shows, on a logarithmic time axis, the anytime
 search's cost (a step line, left axis) and its proven bound ε (dashed, right
-axis) for every run, and the fixed weights' searches as markers at (search
-seconds, cost), labelled with their W; a fixed search that ended without a path
-is written under the panel's title, and a dotted line marks the time limit. The
-PNG is reduced to a palette and carries no metadata (scripts/make_figures.py).
+axis) for every run, the bound its progress reports show within a pass (dots),
+a star where the path is proven optimal over the grid (ε = 1), and the fixed
+weights' searches as markers at (search seconds, cost). A fixed search that
+ended without a path, and an anytime search stopped by its time limit or memory
+budget, are written under the panel's title; a dotted line marks the time
+limit. The PNG is reduced to a palette and carries no metadata
+(scripts/make_figures.py).
 """
 
 from __future__ import annotations
@@ -28,6 +31,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from make_figures import save_small_png  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
+from anytime import live_bounds  # noqa: E402  (the progress reports that bound)
 
 ROOT = Path(__file__).resolve().parents[1]
 COST, BOUND = "tab:blue", "tab:red"
@@ -58,7 +64,18 @@ def draw_case(ax, name: str, case: dict, limit: float) -> None:
         ax.step(*_steps(trace, "cost", end), where="post", color=COST, lw=1.4, alpha=0.7)
         bound_ax.step(*_steps(trace, "bound", end), where="post", color=BOUND, lw=1.2,
                       ls="--", alpha=0.7)
+        ticks = live_bounds(run)
+        bound_ax.plot([s["t"] for s in ticks], [s["bound"] for s in ticks], ".", color=BOUND,
+                      ms=2.5, alpha=0.6)
     failed = []
+    for run in case["anytime"][:1]:
+        trace = run.get("trace", [])
+        if trace and trace[-1]["bound"] == 1.0:
+            ax.plot([trace[-1]["t"]], [trace[-1]["cost"]], "*", color=COST, ms=11,
+                    label="anytime: bound 1")
+        if run["status"] != "ok" or "time limit" in (run.get("message") or ""):
+            end = "time limit" if run["status"] == "ok" else run["status"]
+            failed.append(f"anytime: {end} at {run.get('wall') or 0:.3g} s")
     for w, runs in case["fixed"].items():
         ok = [r for r in runs if r["status"] == "ok"]
         t = _median_t(runs)
@@ -102,11 +119,15 @@ def main(argv: list[str] | None = None) -> int:
     for ax in axes.flat:  # every weight's marker once, whichever panel has it
         for handle, label in zip(*ax.get_legend_handles_labels()):
             seen.setdefault(label, handle)
-    labels = sorted(seen, key=lambda label: -float(label[2:]))
+    fixed = [label for label in seen if label.startswith("W=")]
+    labels = sorted(fixed, key=lambda label: -float(label[2:])) + [
+        label for label in seen if label not in fixed]
     handles = [seen[label] for label in labels]
     handles += [plt.Line2D([], [], color=COST, lw=1.4), plt.Line2D([], [], color=BOUND, ls="--"),
+                plt.Line2D([], [], color=BOUND, ls="", marker="."),
                 plt.Line2D([], [], color="grey", ls=":")]
-    labels += ["anytime: cost", "anytime: bound ε (right)", "time limit"]
+    labels += ["anytime: cost", "anytime: bound ε (right)", "ε in progress reports",
+               "time limit"]
     fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8,
                frameon=False)
     fig.suptitle("Anytime search: cost and proven bound against time; fixed weights as markers",
