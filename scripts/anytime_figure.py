@@ -111,13 +111,13 @@ def main(argv: list[str] | None = None) -> int:
     cols = min(4, len(cases))
     rows = math.ceil(len(cases) / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.4 * rows), squeeze=False)
-    for ax, (name, case, limit) in zip(axes.flat, cases):
+    for ax, (name, case, limit) in zip(axes.flat, cases, strict=False):
         draw_case(ax, name, case, limit)
     for ax in list(axes.flat)[len(cases):]:
         ax.axis("off")
     seen: dict[str, object] = {}
     for ax in axes.flat:  # every weight's marker once, whichever panel has it
-        for handle, label in zip(*ax.get_legend_handles_labels()):
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
             seen.setdefault(label, handle)
     fixed = [label for label in seen if label.startswith("W=")]
     labels = sorted(fixed, key=lambda label: -float(label[2:])) + [
