@@ -496,25 +496,6 @@ def _chain_cost(chains, cell, d, v, inv_bin, n_bins, kd, kt):
     return (kd * far + kt * best) * (1.0 - CHAIN_SAFETY)
 
 
-@njit(cache=True, error_model="numpy")
-def _cost_to_go(guide, tg, d, vel, par, full):
-    """A lower bound on the cost to go from grid point ``tg`` (``d`` from the goal) at
-    speed ``vel``: eq. 60-79, and with ``full`` the relaxed and speed-chain bounds
-    where they are in use."""
-    profile = guide.profile
-    kd, kt = par[Par.KD], par[Par.KT]
-    h = kd * d + kt * max(time_to_go_one(d, vel, profile.v_max, profile.a_max, profile.a_min,
-                                         profile.vg, profile.mode), 0.0)
-    if full:
-        if par[Par.RELAXED] > 0:
-            h = max(h, guide.relaxed[tg])
-        inv_bin = par[Par.CHAIN]
-        if inv_bin > 0:
-            chains = guide.chains
-            h = max(h, _chain_cost(chains, tg, d, vel, inv_bin, chains.rate.shape[1], kd, kt))
-    return h
-
-
 class SearchState(NamedTuple):
     """Everything :func:`run` changes: its registers and its tables. Between two calls
     it is the whole search (``search/session.py`` keeps it)."""
@@ -560,7 +541,8 @@ def run(state, moves, guide, par):
                                                   state.req)
     static, rule, limits, win_ptr, win_idx = (moves.static, moves.rule, moves.limits,
                                               moves.win_ptr, moves.win_idx)
-    goal_dist, relaxed = guide.goal_dist, guide.relaxed
+    goal_dist, relaxed, chains, profile = (guide.goal_dist, guide.relaxed, guide.chains,
+                                           guide.profile)
     g, v, t, heading, parent, cell, l, flags = (recs.g, recs.v, recs.t, recs.heading,
                                                 recs.parent, recs.cell, recs.l, recs.flags)
     dom_next, order, order_f = recs.dom_next, recs.order, recs.order_f
@@ -572,11 +554,15 @@ def run(state, moves, guide, par):
     out = Moves(b_off, b_target, b_l, b_v, b_time)
     length = rule.length
     kd, kt = par[Par.KD], par[Par.KT]
+    v_max, a_max, a_min, vg, mode = (profile.v_max, profile.a_max, profile.a_min, profile.vg,
+                                     profile.mode)
     goal_cell = int(limits[Limit.GOAL])
     use_relaxed = par[Par.RELAXED] > 0
     guide_all = par[Par.GUIDE_ALL] > 0
     bound = par[Par.BOUND] > 0
     proving = bound and par[Par.W_FAR] <= 1 and par[Par.W_NEAR] <= 1
+    inv_bin = par[Par.CHAIN]
+    n_bins = chains.rate.shape[1] if inv_bin > 0 else 0
     done = 0
     while True:
         phase = reg[Reg.PHASE]
@@ -603,10 +589,14 @@ def run(state, moves, guide, par):
                 if ex >= 0:
                     if flags[ex] & CLOSED:
                         reg[Reg.REOPENED] += 1
-                    elif bound:  # dropped before its successors were seen
+                    elif bound and g[ex] + (relaxed[cell[ex]] if use_relaxed else 0.0) < fr[
+                            F_DROPPED]:  # dropped unexpanded (and h >= relaxed >= 0)
                         ce = cell[ex]
-                        fr[F_DROPPED] = min(fr[F_DROPPED], g[ex] + _cost_to_go(
-                            guide, ce, goal_dist[ce], v[ex], par, True))
+                        he = kd * goal_dist[ce] + kt * max(time_to_go_one(
+                            goal_dist[ce], v[ex], v_max, a_max, a_min, vg, mode), 0.0)
+                        if use_relaxed:
+                            he = max(he, relaxed[ce])
+                        fr[F_DROPPED] = min(fr[F_DROPPED], g[ex] + he)
                     flags[ex] |= SUPERSEDED
                 s = first + i
                 tg = b_target[i]
@@ -622,7 +612,13 @@ def run(state, moves, guide, par):
                     row_of_cell[tg] = row
                     reg[Reg.NROWS] += 1
                 slots[row, b_l[i]] = s + 1
-                h = _cost_to_go(guide, tg, d, b_v[i], par, w <= 1 or guide_all)
+                h = kd * d + kt * max(time_to_go_one(d, b_v[i], v_max, a_max, a_min, vg, mode),
+                                      0.0)
+                if w <= 1 or guide_all:
+                    if use_relaxed:
+                        h = max(h, relaxed[tg])
+                    if n_bins > 0:
+                        h = max(h, _chain_cost(chains, tg, d, b_v[i], inv_bin, n_bins, kd, kt))
                 f_new[i] = b_g[i] + w * h  # eq. 54
             reg[Reg.NREC] = first + k
             # one run: the new records sorted by f (stable), numbered in that order
@@ -734,9 +730,13 @@ def run(state, moves, guide, par):
                 if not (g_new < g[ex] - margin
                         or (abs(g_new - g[ex]) <= margin and b_v[i] > v[ex] + 1e-12)):
                     reg[Reg.MERGED] += 1  # this arrival's own successors are never seen
-                    if bound:
-                        fr[F_DROPPED] = min(fr[F_DROPPED], g_new + _cost_to_go(
-                            guide, tg, goal_dist[tg], b_v[i], par, True))
+                    if bound and g_new + (relaxed[tg] if use_relaxed else 0.0) < fr[
+                            F_DROPPED]:  # (h >= relaxed >= 0: else no lower)
+                        ht = kd * goal_dist[tg] + kt * max(time_to_go_one(
+                            goal_dist[tg], b_v[i], v_max, a_max, a_min, vg, mode), 0.0)
+                        if use_relaxed:
+                            ht = max(ht, relaxed[tg])
+                        fr[F_DROPPED] = min(fr[F_DROPPED], g_new + ht)
                     continue
                 if not flags[ex] & CLOSED:
                     reg[Reg.MERGED] += 1  # nor those of the one it supersedes
