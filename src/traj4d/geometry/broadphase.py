@@ -107,3 +107,100 @@ class Broadphase:
                 if i is not None:
                     out[i] = True
         return out
+
+
+class TimeBoxes:
+    """Boxes in ``(x, y, h)``, each over a closed time interval ``[ta, tb]`` (``ta`` may
+    be ``-inf``, ``tb`` ``inf``): which can meet a batch of query boxes, and which
+    pairs of them share an instant.
+
+    The boxes are registered in a uniform grid over time (the cells as wide as the
+    median finite interval, at most :attr:`MAX_BINS` of them; an unbounded interval
+    runs to the grid's first or last cell, where every time outside the grid lands).
+    A query batch is taken in time order, :attr:`CHUNK` rows at a time: the boxes
+    in the cells of the chunk's times, narrowed by the chunk's own bounding box, then
+    tested row against box in one broadcast. Boxes and queries meet when their
+    closed boxes, grown by a hair, and their closed time intervals do: a box is only
+    left out when it is clear of the query.
+    """
+
+    MAX_BINS = 4096
+    CHUNK = 256
+
+    def __init__(self, lo: np.ndarray, hi: np.ndarray, ta: np.ndarray, tb: np.ndarray) -> None:
+        self.lo, self.hi = np.asarray(lo, float), np.asarray(hi, float)
+        self.ta, self.tb = np.asarray(ta, float), np.asarray(tb, float)
+        m = self.ta.size
+        ends = np.concatenate([self.ta, self.tb])
+        ends = ends[np.isfinite(ends)]
+        t_min, t_max = (float(ends.min()), float(ends.max())) if ends.size else (0.0, 0.0)
+        length = self.tb - self.ta
+        length = length[np.isfinite(length)]
+        width = max(float(np.median(length)) if length.size else 0.0,
+                    (t_max - t_min) / self.MAX_BINS)
+        self._origin = t_min
+        self._width = width if width > 0 else 1.0
+        self._bins = int((t_max - t_min) // self._width) + 1
+        first, last = self._bin(self.ta), self._bin(self.tb)
+        count = np.maximum(last - first + 1, 0)
+        ids = np.repeat(np.arange(m), count)
+        starts = np.cumsum(count) - count
+        cell = first[ids] + (np.arange(ids.size) - starts[ids])
+        self._entries = ids[np.argsort(cell, kind="stable")]
+        self._ptr = np.concatenate([[0], np.cumsum(np.bincount(cell, minlength=self._bins))])
+        self._pad = float(_hair(np.stack([self.lo, self.hi], axis=1)).max()) if m else 0.0
+
+    def _bin(self, t: np.ndarray) -> np.ndarray:
+        with np.errstate(invalid="ignore"):
+            cell = np.floor((np.asarray(t, float) - self._origin) / self._width)
+        cell = np.nan_to_num(cell, nan=0.0, posinf=self._bins - 1, neginf=0.0)
+        return np.clip(cell, 0, self._bins - 1).astype(np.int64)
+
+    def candidates(self, lo: np.ndarray, hi: np.ndarray, ta: np.ndarray, tb: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+        """Every (query row, box) whose boxes and time intervals meet: query boxes
+        ``[lo, hi]`` ``(k, 3)`` over ``[ta, tb]`` ``(k,)``; ``rows, boxes`` ``(p,)``."""
+        k = ta.size
+        if k == 0 or self.ta.size == 0:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        pad = max(self._pad, float(_hair(np.stack([lo, hi], axis=1)).max()))
+        order = np.argsort(ta, kind="stable")
+        rows_out, boxes_out = [], []
+        for c in range(0, k, self.CHUNK):
+            r = order[c:c + self.CHUNK]
+            t_lo, t_hi = float(ta[r].min()), float(tb[r].max())
+            b0, b1 = int(self._bin(t_lo)), int(self._bin(t_hi))
+            ids = self._entries[self._ptr[b0]:self._ptr[b1 + 1]]
+            if b1 > b0:
+                ids = np.unique(ids)
+            q_lo, q_hi = lo[r] - pad, hi[r] + pad
+            near = (np.all(self.lo[ids] <= q_hi.max(axis=0), axis=1)
+                    & np.all(self.hi[ids] >= q_lo.min(axis=0), axis=1)
+                    & (self.ta[ids] <= t_hi) & (self.tb[ids] >= t_lo))
+            ids = ids[near]
+            if ids.size == 0:
+                continue
+            meet = (np.all((q_lo[:, None] <= self.hi[ids][None])
+                           & (q_hi[:, None] >= self.lo[ids][None]), axis=2)
+                    & (ta[r][:, None] <= self.tb[ids][None])
+                    & (tb[r][:, None] >= self.ta[ids][None]))
+            i, j = np.nonzero(meet)
+            rows_out.append(r[i])
+            boxes_out.append(ids[j])
+        if not rows_out:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        return np.concatenate(rows_out), np.concatenate(boxes_out)
+
+    def pairs_in_time(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every pair of boxes ``(p, q)``, ``p != q``, whose closed time intervals meet,
+        each pair once: a sweep over the boxes sorted by ``ta`` (each meets the ones
+        after it that start before it ends)."""
+        order = np.argsort(self.ta, kind="stable")
+        ta = self.ta[order]
+        m = ta.size
+        end = np.searchsorted(ta, self.tb[order], "right")
+        count = np.maximum(end - np.arange(1, m + 1), 0)
+        i = np.repeat(np.arange(m), count)
+        starts = np.cumsum(count) - count
+        j = i + 1 + (np.arange(i.size) - starts[i])
+        return order[i], order[j]

@@ -47,13 +47,16 @@ from typing import Any, Protocol
 import numpy as np
 
 from ..errors import ArgumentError
+from .broadphase import TimeBoxes
 from .clearance import Approach, Clearance
 from .flight import Flight
+from .separation import BISECTIONS, Separation, box_ratio_floor, gaps, ratio_minimum
+from .separation import interior_minima as _interior_minima
+from .separation import relative_terms
+from .separation import taylor as _taylor
 
-#: bisection steps for a minimum on a stretch of ``[0, 1]``: 2**-54 is below the
-#: spacing of doubles near 1, so further steps change nothing
-BISECTIONS = 54
-
+__all__ = ["BISECTIONS", "OtherVehicle", "PairApproach", "Separation", "Traffic",
+           "closest_approach", "pairwise_approaches"]
 
 class Samples(Protocol):
     """Parallel sample arrays ``t, x, y, h, v`` (a :class:`traj4d.trajectory.Trajectory`)."""
@@ -68,14 +71,15 @@ class Samples(Protocol):
 @dataclass(frozen=True)
 class OtherVehicle:
     """Another vehicle: ``name``, its planned ``trajectory`` (samples ``t, x, y, h, v``
-    flown by the flight law), the ``separation`` (> 0, scenario length units) to keep
-    from it, and whether it is there before its first sample (``hold_start``: at its
-    first position) and after its last (``hold_end``: at its last position); False:
-    absent then."""
+    flown by the flight law), the ``separation`` to keep from it (a number ``S > 0``:
+    a sphere of that radius, scenario length units; or a :class:`Separation`: the
+    aviation rule, lateral and vertical), and whether it is there before its first
+    sample (``hold_start``: at its first position) and after its last
+    (``hold_end``: at its last position); False: absent then."""
 
     name: str
     trajectory: Samples
-    separation: float
+    separation: float | Separation
     hold_start: bool = True
     hold_end: bool = True
 
@@ -89,14 +93,16 @@ class _Track:
     duration (the flight clips a time to its segment, so they hold everywhere).
     """
 
-    def __init__(self, index: int, vehicle: OtherVehicle) -> None:
-        where = f"vehicles[{index}]"
+    def __init__(self, index: int, vehicle: OtherVehicle, where: str | None = None) -> None:
+        where = where or f"vehicles[{index}]"
         if not isinstance(vehicle.name, str) or not vehicle.name:
             raise ArgumentError(f"{where}.name",
                                 f"must be a non-empty string (got {vehicle.name!r})")
         s = vehicle.separation
-        if isinstance(s, bool) or not isinstance(s, Real) or not math.isfinite(s) or s <= 0:
-            raise ArgumentError(f"{where}.separation", f"must be a finite number > 0 (got {s!r})")
+        if not isinstance(s, Separation) and (isinstance(s, bool) or not isinstance(s, Real)
+                                              or not math.isfinite(s) or s <= 0):
+            raise ArgumentError(f"{where}.separation", "must be a finite number > 0 or a "
+                                                       f"Separation (got {s!r})")
         for flag in ("hold_start", "hold_end"):
             if not isinstance(getattr(vehicle, flag), bool):
                 raise ArgumentError(f"{where}.{flag}",
@@ -104,7 +110,14 @@ class _Track:
         t, p, v = _samples(f"{where}.trajectory", vehicle.trajectory)
         self.index: int = index
         self.name: str = vehicle.name
-        self.separation: float = float(s)
+        self.rule: float | Separation = s if isinstance(s, Separation) else float(s)
+        #: the sphere's radius, or (for a Separation) the lateral separation: the
+        #: length a clearance distance is compared with
+        self.separation: float = s.lateral if isinstance(s, Separation) else float(s)
+        self.sphere: bool = not isinstance(s, Separation)
+        #: how far each piece's box grows to hold every point closer than the rule
+        self.grow: np.ndarray = (np.full(3, self.separation) if self.sphere else
+                                 np.array([s.lateral, s.lateral, s.vertical]))
         self.start: float = float(t[0])
         self.end: float = float(t[-1])
         self.hold_start: bool = vehicle.hold_start
@@ -157,26 +170,6 @@ def _samples(field: str, traj: Samples) -> tuple[np.ndarray, np.ndarray, np.ndar
     return t, np.stack([x, y, h], axis=1), v
 
 
-def _taylor(fl: Flight, seg: np.ndarray, t: np.ndarray
-            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Position, velocity and half the acceleration ``(k, 3)`` of segments ``seg`` at
-    times ``t`` (inside their flights): the flight law as ``q + u vel + u^2 half``."""
-    t0 = fl.t0[seg]
-    dt = np.maximum(fl.t1[seg] - t0, 0.0)
-    tau = np.clip(t - t0, 0.0, dt)
-    total = fl.s_total[seg]
-    by_profile = total > 0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        # d(fraction)/dt: the speed over the profile's distance, or 1 / dt where the
-        # profile covers nothing (the flight goes by time), or 0 for an instant
-        per = np.where(by_profile, 1.0 / np.where(by_profile, total, 1.0),
-                       np.where(dt > 0, 1.0 / np.where(dt > 0, dt, 1.0), 0.0))
-    rate = np.where(by_profile, fl.v0[seg] + fl.acc[seg] * tau, 1.0) * per
-    curve = np.where(by_profile, 0.5 * fl.acc[seg], 0.0) * per
-    d = fl.p1[seg] - fl.p0[seg]
-    return fl.position(seg, t), d * rate[:, None], d * curve[:, None]
-
-
 def _pieces(lo: np.ndarray, hi: np.ndarray, bounds: np.ndarray
             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Every (row, piece) whose closed times meet, the closed intervals ``[lo, hi]``
@@ -193,45 +186,6 @@ def _pieces(lo: np.ndarray, hi: np.ndarray, bounds: np.ndarray
     return rows, piece, a, b
 
 
-def _cubic(c: tuple[np.ndarray, ...], w: np.ndarray) -> np.ndarray:
-    """``c3 w^3 + c2 w^2 + c1 w + c0`` (Horner) with ``c = (c0, c1, c2, c3)``."""
-    c0, c1, c2, c3 = c
-    return ((c3 * w + c2) * w + c1) * w + c0
-
-
-def _interior_minima(e0: np.ndarray, e1: np.ndarray, e2: np.ndarray
-                     ) -> tuple[np.ndarray, np.ndarray]:
-    """Every interior minimum ``w in [0, 1]`` of ``Q(w) = |e0 + e1 w + e2 w^2|^2``
-    (``(k, 3)`` rows), as ``(row, w)`` pairs: ``Q'`` is a cubic, monotone on each
-    stretch between the real roots of ``Q''`` (a quadratic, by the stable formula:
-    a vanishing leading term gives an infinite root, dropped), and each stretch on
-    which it rises through 0 holds one minimum, bisected to the last bit. With the
-    ends of ``[0, 1]`` these are all the candidates for the smallest ``Q``."""
-    dot = lambda a, b: np.einsum("ij,ij->i", a, b)  # noqa: E731
-    e01, e02, e11, e12, e22 = dot(e0, e1), dot(e0, e2), dot(e1, e1), dot(e1, e2), dot(e2, e2)
-    slope = (e01, e11 + 2.0 * e02, 3.0 * e12, 2.0 * e22)  # Q'(w) / 2, from c0 up
-    qa, qb, qc = 6.0 * e22, 6.0 * e12, e11 + 2.0 * e02  # Q''(w) / 2 = qa w^2 + qb w + qc
-    disc = qb * qb - 4.0 * qa * qc
-    with np.errstate(divide="ignore", invalid="ignore"):
-        q = -0.5 * (qb + np.copysign(np.sqrt(np.maximum(disc, 0.0)), qb))
-        r = np.stack([q / qa, qc / q], axis=1)
-    r = np.where((disc >= 0)[:, None] & np.isfinite(r) & (r > 0) & (r < 1), r, 0.0)
-    k = e0.shape[0]
-    ends = np.sort(np.column_stack([np.zeros(k), r, np.ones(k)]), axis=1)  # (k, 4)
-    lo, hi = ends[:, :-1], ends[:, 1:]  # three stretches each
-    cols = tuple(c[:, None] for c in slope)
-    rises = (_cubic(cols, lo) <= 0) & (_cubic(cols, hi) >= 0) & (hi > lo)
-    row, stretch = np.nonzero(rises)
-    a, b = lo[row, stretch], hi[row, stretch]
-    cs = tuple(c[row] for c in slope)
-    for _ in range(BISECTIONS):
-        mid = 0.5 * (a + b)
-        up = _cubic(cs, mid) >= 0
-        b = np.where(up, mid, b)
-        a = np.where(up, a, mid)
-    return row, 0.5 * (a + b)
-
-
 def _row_minimum(row: np.ndarray, value: np.ndarray, n: int) -> np.ndarray:
     """``(n,)`` the smallest ``value`` of each row (``inf`` for a row without any)."""
     out = np.full(n, np.inf)
@@ -239,12 +193,55 @@ def _row_minimum(row: np.ndarray, value: np.ndarray, n: int) -> np.ndarray:
     return out
 
 
+class _Fleet:
+    """Every piece of several tracks as one batch: ``flight`` (the pieces, track after
+    track) and, per piece, its ``vehicle``, its time bounds ``t_lo, t_hi`` (the
+    track's ``bounds``), the times its vehicle is there ``there_lo, there_hi``
+    (``-inf, inf`` where it holds), its box ``box_lo, box_hi`` ``(m, 3)``, how far
+    that box grows under its vehicle's rule (``grow`` ``(m, 3)``), and the rule as
+    ``sphere`` (bool), ``lateral`` (the sphere's radius, or the lateral separation),
+    ``vertical`` (the sphere's radius, or the vertical separation)."""
+
+    def __init__(self, tracks: Sequence[_Track]) -> None:
+        count = [tr.bounds.size - 1 for tr in tracks]
+        cat = lambda f: np.concatenate([f(tr) for tr in tracks]) if tracks else np.zeros(0)  # noqa: E731
+        each = lambda f: cat(lambda tr: np.full(tr.bounds.size - 1, f(tr)))  # noqa: E731
+        self.flight: Flight = Flight(*(
+            np.concatenate([getattr(tr.flight, k) for tr in tracks]) if tracks else
+            np.zeros((0, 3) if k in ("p0", "p1") else 0)
+            for k in ("p0", "p1", "t0", "t1", "v0", "acc", "s_total")))
+        self.vehicle: np.ndarray = np.repeat(np.arange(len(tracks)), count)
+        self.t_lo: np.ndarray = cat(lambda tr: tr.bounds[:-1])
+        self.t_hi: np.ndarray = cat(lambda tr: tr.bounds[1:])
+        self.there_lo: np.ndarray = each(lambda tr: -np.inf if tr.hold_start else tr.start)
+        self.there_hi: np.ndarray = each(lambda tr: np.inf if tr.hold_end else tr.end)
+        self.box_lo: np.ndarray = np.concatenate([tr.boxes[0] for tr in tracks]).reshape(-1, 3) \
+            if tracks else np.zeros((0, 3))
+        self.box_hi: np.ndarray = np.concatenate([tr.boxes[1] for tr in tracks]).reshape(-1, 3) \
+            if tracks else np.zeros((0, 3))
+        self.grow: np.ndarray = np.repeat(np.array([tr.grow for tr in tracks]).reshape(-1, 3),
+                                          count, axis=0)
+        self.sphere: np.ndarray = each(lambda tr: tr.sphere).astype(bool)
+        self.lateral: np.ndarray = each(lambda tr: tr.separation)
+        self.vertical: np.ndarray = each(lambda tr: tr.grow[2])
+
+    def boxes(self, t_min: float = -np.inf, t_max: float = np.inf, *, grown: bool
+              ) -> TimeBoxes:
+        """The pieces as space-time boxes: each over the times it is flown while its
+        vehicle is there (within ``[t_min, t_max]``), grown by its rule or not."""
+        g = self.grow if grown else 0.0
+        return TimeBoxes(self.box_lo - g, self.box_hi + g,
+                         np.maximum(np.maximum(self.t_lo, self.there_lo), t_min),
+                         np.minimum(np.minimum(self.t_hi, self.there_hi), t_max))
+
+
 class Traffic:
     """Other vehicles' trajectories, each kept ``separation`` away from; ``True`` = free.
 
     ``vehicles``: :class:`OtherVehicle` entries with distinct names. ``names[i]``
     names vehicle ``i``; :class:`~.clearance.Approach` ``obstacle`` indices refer to
-    it. See the module docstring for the rule and the flight law.
+    it; ``separations[i]`` is its rule as given (a number or a :class:`Separation`).
+    See the module docstring for the rules, the flight law and the broadphase.
     """
 
     def __init__(self, vehicles: Sequence[OtherVehicle]) -> None:
@@ -255,7 +252,9 @@ class Traffic:
                 raise ArgumentError(f"vehicles[{i}].name", f"must be unique ({name!r} repeats)")
         self.vehicles: tuple[OtherVehicle, ...] = tuple(vehicles)
         self.names: tuple[str, ...] = tuple(names)
-        self.separations: tuple[float, ...] = tuple(tr.separation for tr in self._tracks)
+        self.separations: tuple[float | Separation, ...] = tuple(tr.rule for tr in self._tracks)
+        self._fleet = _Fleet(self._tracks)
+        self._index = self._fleet.boxes(grown=True)
 
     # -- the exact closest approach ---------------------------------------------------
     def _approach(self, tr: _Track, fl: Flight, rows: np.ndarray, below: float | None = None
@@ -317,22 +316,118 @@ class Traffic:
         when[row[first]] = pt[first]
         return dist, when
 
+    def _ratio_approach(self, tr: _Track, fl: Flight, rows: np.ndarray
+                        ) -> tuple[np.ndarray, np.ndarray]:
+        """The smallest separation ratio ``(k,)`` of the flights ``rows`` to a vehicle
+        kept by a :class:`Separation`, and when (``inf``, ``nan`` where never flown
+        while it is there). Pieces whose boxes' ratio floor is above a ratio already
+        reached at a piece's end are left out."""
+        n = rows.size
+        ratio, when = np.full(n, np.inf), np.full(n, np.nan)
+        t0 = fl.t0[rows]
+        lo, hi = tr.present(t0, np.maximum(fl.t1[rows], t0))
+        there = np.flatnonzero(lo <= hi)
+        if there.size == 0:
+            return ratio, when
+        local, piece, a, b = _pieces(lo[there], hi[there], tr.bounds)
+        row = there[local]
+        seg = rows[row]
+        lat, vert = np.full(row.size, tr.grow[0]), np.full(row.size, tr.grow[2])
+        p0, p1 = fl.p0[seg], fl.p1[seg]
+        floor = box_ratio_floor(np.minimum(p0, p1), np.maximum(p0, p1), tr.boxes[0][piece],
+                                tr.boxes[1][piece], lat, vert)
+        ends = [np.maximum(hz / lat, np.abs(dh) / vert)
+                for hz, dh in (gaps(fl, seg, tr.flight, piece, t) for t in (a, b))]
+        k = np.flatnonzero(floor <= _row_minimum(row, np.minimum(*ends), n)[row])
+        r, t, _, _ = ratio_minimum(fl, seg[k], tr.flight, piece[k], a[k], b[k], lat[k], vert[k])
+        order = np.lexsort((t, r, row[k]))
+        first = order[np.r_[True, row[k][order][1:] != row[k][order][:-1]]]
+        ratio[row[k][first]] = r[first]
+        when[row[k][first]] = t[first]
+        return ratio, when
+
+    def _closest(self, tr: _Track, fl: Flight, rows: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each flight's clearance to one vehicle: ``distance, time, breached`` ``(k,)``
+        (the sphere: the distance, breached below ``S``; a :class:`Separation`: the
+        separation ratio times the lateral separation, breached where the ratio is
+        below 1)."""
+        if tr.sphere:
+            d, when = self._approach(tr, fl, rows)
+            return d, when, d < tr.separation
+        ratio, when = self._ratio_approach(tr, fl, rows)
+        return ratio * tr.separation, when, ratio < 1.0
+
     def distances(self, p0, p1, t0, t1, v0, v1) -> tuple[np.ndarray, np.ndarray]:
         """The exact closest approach of each flight (``segments_free``'s arguments) to
         each vehicle: distances and times ``(n, m)`` (``inf`` and ``nan`` where a flight
-        is never flown while the vehicle is there)."""
+        is never flown while the vehicle is there). For a vehicle kept by a
+        :class:`Separation`, the distance is its clearance distance (the module
+        docstring): the smallest separation ratio times the lateral separation."""
         fl = _flight(p0, p1, t0, t1, v0, v1)
         n = fl.p0.shape[0]
         dist = np.full((n, len(self._tracks)), np.inf)
         when = np.full((n, len(self._tracks)), np.nan)
         for j, tr in enumerate(self._tracks):
-            dist[:, j], when[:, j] = self._approach(tr, fl, np.arange(n))
+            dist[:, j], when[:, j], _ = self._closest(tr, fl, np.arange(n))
         return dist, when
+
+    def _losses(self, fl: Flight, by_vehicle: bool) -> np.ndarray:
+        """The flights that break some vehicle's rule at some instant, as sorted keys:
+        the flight's index, or (``by_vehicle``) ``flight * vehicles + vehicle``.
+
+        The broadphase pairs each flight with the pieces of every vehicle whose
+        space-time boxes, grown by their rule, meet its own; then the same time rule
+        as the exact distances (each piece whose half-open time interval meets the
+        flight's, :func:`_pieces`) and the same box floor leave the pairs that can
+        break it, and each is measured exactly: for a sphere its end distances first
+        and the interior minima only where no end breaks it; for a
+        :class:`Separation` its smallest ratio (:func:`~.separation.ratio_minimum`)."""
+        fleet = self._fleet
+        lo_t, hi_t = fl.t0, np.maximum(fl.t1, fl.t0)
+        seg_lo, seg_hi = np.minimum(fl.p0, fl.p1), np.maximum(fl.p0, fl.p1)
+        seg, g = self._index.candidates(seg_lo, seg_hi, lo_t, hi_t)
+        lo = np.maximum(lo_t[seg], fleet.there_lo[g])
+        hi = np.minimum(hi_t[seg], fleet.there_hi[g])
+        bk, bk1 = fleet.t_lo[g], fleet.t_hi[g]
+        keep = (lo <= hi) & (((bk <= lo) & (lo < bk1)) | ((lo < bk) & (bk < hi)))
+        seg, g, lo, hi, bk, bk1 = (x[keep] for x in (seg, g, lo, hi, bk, bk1))
+        a = np.maximum(lo, bk)
+        b = np.maximum(np.minimum(hi, bk1), a)
+        key = seg * len(self._tracks) + fleet.vehicle[g] if by_vehicle else seg
+        lat, vert = fleet.lateral[g], fleet.vertical[g]
+        lost: list[np.ndarray] = []
+        sphere = fleet.sphere[g]
+        i = np.flatnonzero(sphere)
+        if i.size:
+            gap = np.maximum(np.maximum(seg_lo[seg[i]] - fleet.box_hi[g[i]],
+                                        fleet.box_lo[g[i]] - seg_hi[seg[i]]), 0.0)
+            i = i[np.sqrt(np.einsum("ij,ij->i", gap, gap)) < lat[i]]
+            at = lambda t, k: np.linalg.norm(  # noqa: E731
+                fl.position(seg[k], t) - fleet.flight.position(g[k], t), axis=1)
+            ends = np.minimum(at(a[i], i), at(b[i], i)) < lat[i]
+            lost.append(key[i[ends]])
+            rest = i[~np.isin(key[i], key[i[ends]])]
+            e0, e1, e2 = relative_terms(fl, seg[rest], fleet.flight, g[rest], a[rest], b[rest])
+            j, w = _interior_minima(e0, e1, e2)
+            j = rest[j]
+            tm = np.minimum(a[j] + w * (b - a)[j], b[j])
+            lost.append(key[j[at(tm, j) < lat[j]]])
+        i = np.flatnonzero(~sphere)
+        if i.size:
+            i = i[box_ratio_floor(seg_lo[seg[i]], seg_hi[seg[i]], fleet.box_lo[g[i]],
+                                  fleet.box_hi[g[i]], lat[i], vert[i]) < 1.0]
+            ratio, _, _, _ = ratio_minimum(fl, seg[i], fleet.flight, g[i], a[i], b[i], lat[i],
+                                           vert[i])
+            lost.append(key[i[ratio < 1.0]])
+        return np.unique(np.concatenate(lost)) if lost else np.zeros(0, np.int64)
 
     # -- the validity interface -------------------------------------------------------
     def points_free(self, points: np.ndarray, t: float | np.ndarray = 0.0) -> np.ndarray:
         """``(n, 3)`` points, time ``t`` scalar or ``(n,)`` -> ``(n,) bool``: True when
-        at least each vehicle's separation from it at that time (or it is absent)."""
+        each vehicle's rule holds at that time (or it is absent): at least its
+        separation away, or for a :class:`Separation` at least the lateral separation
+        away horizontally or the vertical one in height."""
         pts = np.atleast_2d(np.asarray(points, float))
         tt = np.broadcast_to(np.asarray(t, float), (pts.shape[0],))
         free = np.ones(pts.shape[0], bool)
@@ -341,60 +436,146 @@ class Traffic:
             rows = np.flatnonzero(lo <= hi)
             if rows.size:
                 gap = pts[rows] - tr.positions(tt[rows])
-                free[rows[np.sqrt(np.einsum("ij,ij->i", gap, gap)) < tr.separation]] = False
+                if tr.sphere:
+                    lost = np.sqrt(np.einsum("ij,ij->i", gap, gap)) < tr.separation
+                else:
+                    lost = ((np.hypot(gap[:, 0], gap[:, 1]) < tr.grow[0])
+                            & (np.abs(gap[:, 2]) < tr.grow[2]))
+                free[rows[lost]] = False
         return free
 
     def segments_free(self, p0: np.ndarray, p1: np.ndarray, t0, t1, v0, v1) -> np.ndarray:
         """``(n, 3), (n, 3)``, times and speeds scalar or ``(n,)`` -> ``(n,) bool``: the
-        flight (docs/result-format.md's law, reaching ``p1`` at ``t1``) keeps at least
-        each vehicle's separation at every instant both are there. Exact; a flight with
+        flight (docs/result-format.md's law, reaching ``p1`` at ``t1``) keeps each
+        vehicle's rule at every instant both are there. Exact; a flight with
         ``t1 < t0`` is the instant ``t0`` at ``p0``, as in the World."""
         fl = _flight(p0, p1, t0, t1, v0, v1)
         free = np.ones(fl.p0.shape[0], bool)
-        for tr in self._tracks:
-            rows = np.flatnonzero(free)
-            if rows.size == 0:
-                break
-            d, _ = self._approach(tr, fl, rows, below=tr.separation)
-            free[rows[d < tr.separation]] = False
+        free[self._losses(fl, by_vehicle=False)] = False
         return free
 
     def segment_collisions(self, p0: np.ndarray, p1: np.ndarray, t0, t1, v0, v1
                            ) -> list[tuple[int, str]]:
-        """``(segment index, vehicle name)`` for every flight and vehicle it comes closer
-        to than the separation, sorted."""
+        """``(segment index, vehicle name)`` for every flight and vehicle whose rule it
+        breaks, sorted."""
         fl = _flight(p0, p1, t0, t1, v0, v1)
-        rows = np.arange(fl.p0.shape[0])
-        out: list[tuple[int, str]] = []
-        for tr in self._tracks:
-            d, _ = self._approach(tr, fl, rows, below=tr.separation)
-            out += [(int(k), tr.name) for k in np.flatnonzero(d < tr.separation)]
+        m = len(self._tracks)
+        out = [(int(k // m), self.names[int(k % m)]) for k in self._losses(fl, by_vehicle=True)]
         out.sort()
         return out
 
     def clearance(self, t: np.ndarray, p: np.ndarray, v: np.ndarray) -> Clearance:
         """The exact closest approach of the trajectory ``t (n,)``, ``p (n, 3)``,
         ``v (n,)`` to each vehicle it is flown beside (a single sample: that instant);
-        ``breaches``: those closer than their separation, closest first."""
+        ``breaches``: those whose rule it breaks, closest first. For a vehicle kept by
+        a :class:`Separation` the distance is the clearance distance of the module
+        docstring (the smallest separation ratio times the lateral separation)."""
         t, p, v = (np.asarray(a, float) for a in (t, p, v))
         if not self._tracks or t.size == 0:
             return Clearance(None, ())
         if t.size < 2:
             t, p, v = np.repeat(t[:1], 2), np.repeat(p[:1], 2, axis=0), np.repeat(v[:1], 2)
         fl = Flight.make(p[:-1], p[1:], t[:-1], t[1:], v[:-1], v[1:])
-        found = []
+        found, breaches = [], []
         for tr in self._tracks:
-            d, when = self._approach(tr, fl, np.arange(fl.p0.shape[0]))
+            d, when, breached = self._closest(tr, fl, np.arange(fl.p0.shape[0]))
             if np.isfinite(d).any():
                 k = int(np.argmin(d))
                 found.append(Approach(float(d[k]), tr.index, float(when[k])))
-        closest = min(found, key=lambda a: (a.distance, a.obstacle)) if found else None
-        breaches = sorted((a for a in found if a.distance < self.separations[a.obstacle]),
-                          key=lambda a: (a.distance, a.obstacle))
-        return Clearance(closest, tuple(breaches))
+                if breached.any():
+                    breaches.append(found[-1])
+        key = lambda a: (a.distance, a.obstacle)  # noqa: E731
+        closest = min(found, key=key) if found else None
+        return Clearance(closest, tuple(sorted(breaches, key=key)))
 
 
 def _flight(p0, p1, t0, t1, v0, v1) -> Flight:
     p0 = np.atleast_2d(np.asarray(p0, float))
     p1 = np.atleast_2d(np.asarray(p1, float))
     return Flight.make(p0, p1, t0, t1, v0, v1)
+
+
+@dataclass(frozen=True)
+class PairApproach:
+    """The closest approach of two flights under a :class:`Separation`: the ``time``
+    (s) of the smallest separation ratio, the ``horizontal`` distance and the height
+    difference ``vertical`` (``>= 0``) then, the ``ratio`` itself
+    (``max(horizontal / lateral, vertical / vertical)``, its minimum over time) and
+    whether separation is ``lost`` (``ratio < 1``: at some instant closer than both
+    minima at once). Two flights never there at one instant: ``time`` nan, the rest
+    ``inf`` and not lost."""
+
+    time: float
+    horizontal: float
+    vertical: float
+    ratio: float
+    lost: bool
+
+
+def pairwise_approaches(trajectories: Sequence[Samples], separation: Separation,
+                        hold_start: bool = True, hold_end: bool = True
+                        ) -> list[tuple[int, int, PairApproach]]:
+    """The exact closest approach (:class:`PairApproach`) of every pair ``i < j`` of
+    ``trajectories`` (samples ``t, x, y, h, v`` flown by the flight law) that are
+    there at one instant at least, sorted by ``(i, j)``. Before its first sample and
+    after its last each holds its position (``hold_start``, ``hold_end``) or is
+    absent.
+
+    All pieces of all trajectories go into one batch: outside the span of all the
+    samples every trajectory is still or absent, so holds are cut to that span; the
+    pieces' time boxes are swept in time order (:meth:`~.broadphase.TimeBoxes.
+    pairs_in_time`) for the pairs of pieces of two trajectories flown at one
+    instant; the ratio at both ends of each such pair bounds its pair of
+    trajectories' minimum from above, and only the pairs of pieces whose boxes' ratio
+    floor is not above that bound are measured exactly
+    (:func:`~.separation.ratio_minimum`)."""
+    if not isinstance(separation, Separation):
+        raise ArgumentError("separation", f"must be a Separation (got {separation!r})")
+    for flag, value in (("hold_start", hold_start), ("hold_end", hold_end)):
+        if not isinstance(value, bool):
+            raise ArgumentError(flag, f"must be True or False (got {value!r})")
+    tracks = [_Track(i, OtherVehicle(str(i), traj, separation, hold_start, hold_end),
+                     where=f"trajectories[{i}]") for i, traj in enumerate(trajectories)]
+    if len(tracks) < 2:
+        return []
+    fleet = _Fleet(tracks)
+    t_min = min(tr.start for tr in tracks)
+    t_max = max(tr.end for tr in tracks)
+    boxes = fleet.boxes(t_min, t_max, grown=False)
+    p, q = boxes.pairs_in_time()
+    va, vb = fleet.vehicle[p], fleet.vehicle[q]
+    other = va != vb
+    p, q, va, vb = p[other], q[other], va[other], vb[other]
+    if p.size == 0:
+        return []
+    swap = va > vb
+    p, q = np.where(swap, q, p), np.where(swap, p, q)
+    va, vb = np.minimum(va, vb), np.maximum(va, vb)
+    a = np.maximum(boxes.ta[p], boxes.ta[q])
+    b = np.maximum(np.minimum(boxes.tb[p], boxes.tb[q]), a)
+    pair, group = np.unique(va * len(tracks) + vb, return_inverse=True)
+    lat = np.full(p.size, separation.lateral)
+    vert = np.full(p.size, separation.vertical)
+    floor = box_ratio_floor(fleet.box_lo[p], fleet.box_hi[p], fleet.box_lo[q], fleet.box_hi[q],
+                            lat, vert)
+    ends = [separation.ratio(*gaps(fleet.flight, p, fleet.flight, q, t)) for t in (a, b)]
+    k = np.flatnonzero(floor <= _row_minimum(group, np.minimum(*ends), pair.size)[group])
+    r, t, hz, vt = ratio_minimum(fleet.flight, p[k], fleet.flight, q[k], a[k], b[k], lat[k],
+                                 vert[k])
+    order = np.lexsort((t, r, group[k]))
+    first = order[np.r_[True, group[k][order][1:] != group[k][order][:-1]]]
+    out = []
+    for f in first:
+        i, j = divmod(int(pair[group[k][f]]), len(tracks))
+        out.append((i, j, PairApproach(float(t[f]), float(hz[f]), float(vt[f]), float(r[f]),
+                                       bool(r[f] < 1.0))))
+    return out
+
+
+def closest_approach(a: Samples, b: Samples, separation: Separation, hold_start: bool = True,
+                     hold_end: bool = True) -> PairApproach:
+    """The exact closest approach of two trajectories under ``separation``: the
+    smallest over time of the separation ratio (:func:`pairwise_approaches` for the
+    pair, whose rules it follows; ``hold_start``, ``hold_end`` for both)."""
+    out = pairwise_approaches([a, b], separation, hold_start, hold_end)
+    return out[0][2] if out else PairApproach(math.nan, math.inf, math.inf, math.inf, False)
