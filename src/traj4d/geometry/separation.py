@@ -86,6 +86,70 @@ def taylor(fl: Flight, seg: np.ndarray, t: np.ndarray
     return fl.position(seg, t), d * rate[:, None], d * curve[:, None]
 
 
+def law_terms(fl: Flight) -> tuple[np.ndarray, ...]:
+    """Each segment's flight law as ``p0 + d (k1 tau + k2 tau^2)`` for ``tau = t - t0``
+    in ``[0, t1 - t0]``: ``p0, d`` ``(k, 3)``, ``t0, dt, k1, k2`` ``(k,)`` (the terms of
+    :func:`taylor`, computed once for a whole flight), and ``size`` ``(k,)``, a bound
+    of the coordinates' magnitude (what rounding is relative to)."""
+    dt = np.maximum(fl.t1 - fl.t0, 0.0)
+    by_profile = fl.s_total > 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        per = np.where(by_profile, 1.0 / np.where(by_profile, fl.s_total, 1.0),
+                       np.where(dt > 0, 1.0 / np.where(dt > 0, dt, 1.0), 0.0))
+    k1 = np.where(by_profile, fl.v0, 1.0) * per
+    k2 = np.where(by_profile, 0.5 * fl.acc, 0.0) * per
+    d = fl.p1 - fl.p0
+    return fl.p0, d, fl.t0, dt, k1, k2, np.abs(fl.p0).max(axis=1) + np.abs(d).max(axis=1)
+
+
+def relative_at(la: tuple[np.ndarray, ...], sa: np.ndarray, lb: tuple[np.ndarray, ...],
+                sb: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """``(k, 3)`` the largest the components of where segments ``sa`` (of the flight
+    with :func:`law_terms` ``la``) are relative to ``sb`` (``lb``) at times ``t`` can
+    be in magnitude: the law's terms gathered per pair, grown by a hair of the
+    positions' size (far above the rounding of the law). A cheap bound for pruning."""
+    out = np.zeros((t.size, 3))
+    size = np.zeros(t.size)
+    for (p0, d, t0, dt, k1, k2, big), seg, sign in ((la, sa, 1.0), (lb, sb, -1.0)):
+        tau = np.clip(t - t0[seg], 0.0, dt[seg])
+        out += (p0[seg] + d[seg] * ((k1[seg] + k2[seg] * tau) * tau)[:, None]) * sign
+        size += big[seg]
+    return np.abs(out) + (1e-9 * (1.0 + size))[:, None]
+
+
+def relative_box(la: tuple[np.ndarray, ...], sa: np.ndarray, lb: tuple[np.ndarray, ...],
+                 sb: np.ndarray, lo: np.ndarray, hi: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Where segments ``sa`` (of the flight with :func:`law_terms` ``la``) are relative
+    to segments ``sb`` (``lb``) over ``[lo, hi]``, as bounds for pruning, from the
+    law's terms gathered per pair: ``first, last`` ``(k, 3)``, the largest the
+    relative position's components can be (in magnitude) at ``lo`` and at ``hi``, and
+    ``box_lo, box_hi`` ``(k, 3)``, a box it stays in at every instant (the difference
+    is quadratic in time, so per axis its extremes are at the ends or the vertex).
+    All grown by a hair of the positions' size, far above the rounding of the law."""
+    e = [np.zeros((lo.size, 3)) for _ in range(3)]
+    size = np.zeros(lo.size)
+    for (p0, d, t0, dt, k1, k2, big), seg, sign in ((la, sa, 1.0), (lb, sb, -1.0)):
+        tau = np.clip(lo - t0[seg], 0.0, dt[seg])
+        c1, c2 = k1[seg], k2[seg]
+        dd = d[seg] * sign
+        e[0] += p0[seg] * sign + dd * ((c1 + c2 * tau) * tau)[:, None]
+        e[1] += dd * (c1 + 2.0 * c2 * tau)[:, None]
+        e[2] += dd * c2[:, None]
+        size += big[seg]
+    span = hi - lo
+    end = e[0] + (e[1] + e[2] * span[:, None]) * span[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = -e[1] / (2.0 * e[2])
+    inside = np.isfinite(u) & (u > 0) & (u < span[:, None])
+    u = np.where(inside, u, 0.0)
+    vertex = e[0] + (e[1] + e[2] * u) * u
+    pad = (1e-9 * (1.0 + size))[:, None]
+    return (np.abs(e[0]) + pad, np.abs(end) + pad,
+            np.minimum(np.minimum(e[0], end), vertex) - pad,
+            np.maximum(np.maximum(e[0], end), vertex) + pad)
+
+
 def relative_terms(fa: Flight, sa: np.ndarray, fb: Flight, sb: np.ndarray, lo: np.ndarray,
                    hi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``e0, e1, e2 (k, 3)``: where ``fa``'s segments ``sa`` are relative to ``fb``'s
@@ -139,6 +203,43 @@ def _bisect(f, a: np.ndarray, b: np.ndarray, rising: np.ndarray) -> np.ndarray:
     return 0.5 * (a + b)
 
 
+def _brackets(slope: tuple[np.ndarray, ...], rising_only: bool
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Where the cubics ``slope = (c0, ..., c3)`` (``(k,)`` each) have their roots on
+    ``[0, 1]``: each cubic is monotone on the stretches between the real roots of its
+    derivative (a quadratic, in closed form), and each stretch on which it crosses 0
+    (``rising_only``: rises through 0) holds one root. ``row, stretch, lo, hi,
+    rising`` ``(r,)`` per such stretch (``stretch`` 0-2 in order)."""
+    c0, c1, c2, c3 = slope
+    lo, hi = _stretches(_quadratic_roots(3.0 * c3, 2.0 * c2, c1))
+    cols = tuple(x[:, None] for x in slope)
+    s_lo, s_hi = _cubic(cols, lo), _cubic(cols, hi)
+    if rising_only:
+        take = (s_lo <= 0) & (s_hi >= 0) & (hi > lo)
+    else:
+        take = (hi > lo) & (np.minimum(s_lo, s_hi) <= 0) & (np.maximum(s_lo, s_hi) >= 0)
+    row, stretch = np.nonzero(take)
+    return row, stretch, lo[row, stretch], hi[row, stretch], s_lo[row, stretch] <= s_hi[
+        row, stretch]
+
+
+def _slope_of_square(e0: np.ndarray, e1: np.ndarray, e2: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``Q'(w) / 2`` of ``Q = |e0 + e1 w + e2 w^2|^2`` (``(k, d)`` rows), from c0 up."""
+    dot = lambda a, b: np.einsum("ij,ij->i", a, b)  # noqa: E731
+    return (dot(e0, e1), dot(e1, e1) + 2.0 * dot(e0, e2), 3.0 * dot(e1, e2), 2.0 * dot(e2, e2))
+
+
+def _bisect_cubics(parts: list[tuple[tuple[np.ndarray, ...], tuple]]) -> list[np.ndarray]:
+    """Bisect every bracket of every ``(slope, brackets)`` part (:func:`_brackets`)
+    in one batch; the roots, part by part."""
+    sizes = [br[0].size for _, br in parts]
+    cs = tuple(np.concatenate([sl[i][br[0]] for sl, br in parts]) for i in range(4))
+    w = _bisect(lambda m: _cubic(cs, m), np.concatenate([br[2] for _, br in parts]),
+                np.concatenate([br[3] for _, br in parts]),
+                np.concatenate([br[4] for _, br in parts]))
+    return np.split(w, np.cumsum(sizes)[:-1])
+
+
 def interior_minima(e0: np.ndarray, e1: np.ndarray, e2: np.ndarray
                     ) -> tuple[np.ndarray, np.ndarray]:
     """Every interior minimum ``w in [0, 1]`` of ``Q(w) = |e0 + e1 w + e2 w^2|^2``
@@ -147,17 +248,9 @@ def interior_minima(e0: np.ndarray, e1: np.ndarray, e2: np.ndarray
     each stretch on which it rises through 0 holds one minimum, bisected to the last
     bit. With the ends of ``[0, 1]`` these are all the candidates for the smallest
     ``Q``."""
-    dot = lambda a, b: np.einsum("ij,ij->i", a, b)  # noqa: E731
-    e01, e02, e11, e12, e22 = dot(e0, e1), dot(e0, e2), dot(e1, e1), dot(e1, e2), dot(e2, e2)
-    slope = (e01, e11 + 2.0 * e02, 3.0 * e12, 2.0 * e22)  # Q'(w) / 2, from c0 up
-    lo, hi = _stretches(_quadratic_roots(6.0 * e22, 6.0 * e12, e11 + 2.0 * e02))
-    cols = tuple(c[:, None] for c in slope)
-    rises = (_cubic(cols, lo) <= 0) & (_cubic(cols, hi) >= 0) & (hi > lo)
-    row, stretch = np.nonzero(rises)
-    cs = tuple(c[row] for c in slope)
-    w = _bisect(lambda m: _cubic(cs, m), lo[row, stretch], hi[row, stretch],
-                np.ones(row.size, bool))
-    return row, w
+    slope = _slope_of_square(e0, e1, e2)
+    br = _brackets(slope, rising_only=True)
+    return br[0], _bisect_cubics([(slope, br)])[0]
 
 
 def _square_coefficients(e0: np.ndarray, e1: np.ndarray, e2: np.ndarray
@@ -168,37 +261,34 @@ def _square_coefficients(e0: np.ndarray, e1: np.ndarray, e2: np.ndarray
             2.0 * dot(e1, e2), dot(e2, e2))
 
 
-def quartic_crossings(c: tuple[np.ndarray, ...]) -> tuple[np.ndarray, np.ndarray]:
-    """Every ``w in [0, 1]`` where the quartic ``P`` with coefficients ``c = (c0, ...,
-    c4)`` (``(k,)`` each) changes sign, as ``(row, w)`` pairs. ``P''`` is a quadratic
-    (its roots in closed form) between whose roots ``P'`` (a cubic) is monotone; each
-    of those stretches on which ``P'`` changes sign holds one critical point of
-    ``P``, bisected; between the critical points ``P`` is monotone, and each such
-    stretch on which it changes sign holds one crossing, bisected. A crossing at a
-    stretch's end (a critical point) is found too, the sign tests including ends."""
-    c0, c1, c2, c3, c4 = c
-    slope = (c1, 2.0 * c2, 3.0 * c3, 4.0 * c4)
-    lo, hi = _stretches(_quadratic_roots(12.0 * c4, 6.0 * c3, 2.0 * c2))
-    cols = tuple(x[:, None] for x in slope)
-    s_lo, s_hi = _cubic(cols, lo), _cubic(cols, hi)
-    turns = (hi > lo) & (np.minimum(s_lo, s_hi) <= 0) & (np.maximum(s_lo, s_hi) >= 0)
-    row, stretch = np.nonzero(turns)
-    cs = tuple(x[row] for x in slope)
-    crit = _bisect(lambda m: _cubic(cs, m), lo[row, stretch], hi[row, stretch],
-                   s_lo[row, stretch] <= s_hi[row, stretch])
-    k = c0.size
-    cuts = np.zeros((k, 3))
-    cuts[row, stretch] = crit  # at most one per stretch of P'; 0 stands for none
+def _crossings(c: tuple[np.ndarray, ...], turns: tuple, crit: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Every ``w in [0, 1]`` where the quartic ``P`` (coefficients ``c``) changes sign,
+    as ``(row, w)``, given its critical points ``crit`` in the stretches ``turns`` of
+    :func:`_brackets` of ``P'``: between them ``P`` is monotone, and each such stretch
+    on which it changes sign (ends included) holds one crossing, bisected."""
+    cuts = np.zeros((c[0].size, 3))
+    cuts[turns[0], turns[1]] = crit  # at most one per stretch of P'; 0 stands for none
     lo, hi = _stretches(cuts)
     cols = tuple(x[:, None] for x in c)
     v_lo, v_hi = _quartic(cols, lo), _quartic(cols, hi)
-    cross = (hi >= lo) & (np.minimum(v_lo, v_hi) <= 0) & (np.maximum(v_lo, v_hi) >= 0) & (
-        (v_lo != 0) | (v_hi != 0) | (hi > lo))
+    cross = (hi >= lo) & (np.minimum(v_lo, v_hi) <= 0) & (np.maximum(v_lo, v_hi) >= 0)
     row, stretch = np.nonzero(cross)
     cs = tuple(x[row] for x in c)
     w = _bisect(lambda m: _quartic(cs, m), lo[row, stretch], hi[row, stretch],
                 v_lo[row, stretch] <= v_hi[row, stretch])
     return row, w
+
+
+def quartic_crossings(c: tuple[np.ndarray, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Every ``w in [0, 1]`` where the quartic ``P`` with coefficients ``c = (c0, ...,
+    c4)`` (``(k,)`` each) changes sign, as ``(row, w)`` pairs: the critical points of
+    ``P`` are the roots of the cubic ``P'``, one per monotone stretch of ``P'`` on
+    which it changes sign (:func:`_brackets`), bisected; between them ``P`` is
+    monotone and each stretch on which it changes sign holds one crossing."""
+    slope = (c[1], 2.0 * c[2], 3.0 * c[3], 4.0 * c[4])
+    turns = _brackets(slope, rising_only=False)
+    return _crossings(c, turns, _bisect_cubics([(slope, turns)])[0])
 
 
 def gaps(fa: Flight, sa: np.ndarray, fb: Flight, sb: np.ndarray, t: np.ndarray
@@ -209,51 +299,70 @@ def gaps(fa: Flight, sa: np.ndarray, fb: Flight, sb: np.ndarray, t: np.ndarray
     return np.hypot(d[:, 0], d[:, 1]), d[:, 2]
 
 
+def piece_minimum(fa: Flight, sa: np.ndarray, fb: Flight, sb: np.ndarray, lo: np.ndarray,
+                  hi: np.ndarray, lateral: np.ndarray, vertical: np.ndarray,
+                  sphere: np.ndarray, terms: tuple[np.ndarray, ...] | None = None
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The closest approach of ``fa``'s segments ``sa`` to ``fb``'s ``sb`` over the
+    pieces ``[lo, hi]`` (``(k,)`` each, ``lo <= hi``, inside both flights), per piece,
+    under each piece's rule: where ``sphere``, the smallest distance (``lateral`` is
+    unused); elsewhere the smallest separation ratio of :class:`Separation`
+    ``(lateral, vertical)``. Returns ``value, time, horizontal, vertical`` (``|dh|``)
+    at it, the earliest of equal values (``terms``: :func:`relative_terms` of the
+    pieces, when already at hand).
+
+    **Why the candidates are all.** For a sphere, the ends and the interior minima of
+    the squared distance (:func:`interior_minima`). For the ratio, ``f = horizontal /
+    D`` and ``g = |dh| / H`` are continuous; let ``w*`` minimize ``max(f, g)``. If
+    ``f(w*) > g(w*)``, then ``max(f, g) = f`` near ``w*``, so ``w*`` is an end of the
+    piece or a local minimum of ``f``, that is of the quartic ``(D f)^2``: an
+    interior minimum of the horizontal terms. If ``g(w*) > f(w*)``, likewise a local
+    minimum of the quartic ``(H g)^2 = dh^2``. Otherwise ``f(w*) = g(w*)``: ``w*`` is
+    a root of the quartic ``P = f^2 - g^2``. Where ``P`` changes sign there, it is
+    one of its crossings (:func:`quartic_crossings`); where it does not (it touches
+    0, or vanishes around ``w*``), one of ``f >= g``, ``g >= f`` holds on a
+    neighbourhood, so ``max`` is that one there and ``w*`` is again one of its local
+    minima, listed already. So the ends, both sets of minima and the crossings hold
+    ``w*``; each is evaluated by the flight law, and the smallest value is the
+    minimum up to rounding. All the cubic roots (the minima and ``P``'s critical
+    points) are bisected in one batch, the crossings in a second."""
+    k = lo.size
+    if k == 0:
+        return np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0)
+    e0, e1, e2 = relative_terms(fa, sa, fb, sb, lo, hi) if terms is None else terms
+    ball, rule = np.flatnonzero(sphere), np.flatnonzero(~sphere)
+    flat = slice(0, 2), slice(2, 3)
+    slopes = [_slope_of_square(e0[ball], e1[ball], e2[ball])]
+    slopes += [_slope_of_square(e0[rule][:, ax], e1[rule][:, ax], e2[rule][:, ax])
+               for ax in flat]
+    ch = _square_coefficients(e0[rule][:, :2], e1[rule][:, :2], e2[rule][:, :2])
+    cv = _square_coefficients(e0[rule][:, 2:], e1[rule][:, 2:], e2[rule][:, 2:])
+    d2, h2 = (lateral[rule] * lateral[rule], vertical[rule] * vertical[rule])
+    c = tuple(x / d2 - y / h2 for x, y in zip(ch, cv, strict=True))
+    slopes.append((c[1], 2.0 * c[2], 3.0 * c[3], 4.0 * c[4]))
+    brackets = [_brackets(sl, rising_only=i < 3) for i, sl in enumerate(slopes)]
+    roots = _bisect_cubics(list(zip(slopes, brackets, strict=True)))
+    cr, cw = _crossings(c, brackets[3], roots[3])
+    row = np.concatenate([np.arange(k), np.arange(k), ball[brackets[0][0]],
+                          rule[brackets[1][0]], rule[brackets[2][0]], rule[cr]])
+    w = np.concatenate([np.zeros(k), np.ones(k), roots[0], roots[1], roots[2], cw])
+    t = np.where(w >= 1.0, hi[row], np.minimum(lo[row] + w * (hi - lo)[row], hi[row]))
+    d = fa.position(sa[row], t) - fb.position(sb[row], t)
+    horizontal, vert = np.hypot(d[:, 0], d[:, 1]), np.abs(d[:, 2])
+    value = np.where(sphere[row], np.linalg.norm(d, axis=1),
+                     np.maximum(horizontal / lateral[row], vert / vertical[row]))
+    order = np.lexsort((t, value, row))
+    first = order[np.r_[True, row[order][1:] != row[order][:-1]]]
+    return value[first], t[first], horizontal[first], vert[first]
+
+
 def ratio_minimum(fa: Flight, sa: np.ndarray, fb: Flight, sb: np.ndarray, lo: np.ndarray,
                   hi: np.ndarray, lateral: np.ndarray, vertical: np.ndarray
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The smallest separation ratio of ``fa``'s segments ``sa`` to ``fb``'s ``sb``
-    over the pieces ``[lo, hi]`` (``(k,)`` each, ``lo <= hi``, inside both flights),
-    per piece: ``ratio, time, horizontal, vertical`` (``|dh|``) there, the earliest
-    of equal ratios.
-
-    **Why these candidates are all.** ``f = horizontal / D`` and ``g = |dh| / H`` are
-    continuous; let ``w*`` minimize ``max(f, g)``. If ``f(w*) > g(w*)``, then
-    ``max(f, g) = f`` near ``w*``, so ``w*`` is an end of the piece or a local minimum
-    of ``f``, that is of the quartic ``(D f)^2``: one of :func:`interior_minima` of
-    the horizontal terms. If ``g(w*) > f(w*)``, likewise a local minimum of the
-    quartic ``(H g)^2 = dh^2``. Otherwise ``f(w*) = g(w*)``: ``w*`` is a root of
-    ``P = f^2 - g^2`` (a quartic). Where ``P`` changes sign there, it is one of
-    :func:`quartic_crossings`; where it does not (it touches 0 or vanishes near
-    ``w*``), one of ``f >= g``, ``g >= f`` holds on a neighbourhood, so ``max`` is
-    ``f`` (or ``g``) there and ``w*`` is again a local minimum of that one, listed
-    already. So the ends, both sets of minima and the crossings hold ``w*``; each is
-    evaluated by the flight law, and the smallest value is the minimum up to
-    rounding."""
-    k = lo.size
-    if k == 0:
-        return np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0)
-    e0, e1, e2 = relative_terms(fa, sa, fb, sb, lo, hi)
-    rows = [np.arange(k), np.arange(k)]
-    ws = [np.zeros(k), np.ones(k)]
-    for axes in (slice(0, 2), slice(2, 3)):
-        r, w = interior_minima(e0[:, axes], e1[:, axes], e2[:, axes])
-        rows.append(r)
-        ws.append(w)
-    ch = _square_coefficients(e0[:, :2], e1[:, :2], e2[:, :2])
-    cv = _square_coefficients(e0[:, 2:], e1[:, 2:], e2[:, 2:])
-    d2, h2 = lateral * lateral, vertical * vertical
-    r, w = quartic_crossings(tuple(a / d2 - b / h2 for a, b in zip(ch, cv, strict=True)))
-    rows.append(r)
-    ws.append(w)
-    row, w = np.concatenate(rows), np.concatenate(ws)
-    t = np.where(w >= 1.0, hi[row], np.minimum(lo[row] + w * (hi - lo)[row], hi[row]))
-    horizontal, dh = gaps(fa, sa[row], fb, sb[row], t)
-    vert = np.abs(dh)
-    ratio = np.maximum(horizontal / lateral[row], vert / vertical[row])
-    order = np.lexsort((t, ratio, row))
-    first = order[np.r_[True, row[order][1:] != row[order][:-1]]]
-    return ratio[first], t[first], horizontal[first], vert[first]
+    over the pieces ``[lo, hi]`` under :class:`Separation` ``(lateral, vertical)``
+    (``(k,)`` each): ``ratio, time, horizontal, vertical`` (:func:`piece_minimum`)."""
+    return piece_minimum(fa, sa, fb, sb, lo, hi, lateral, vertical, np.zeros(lo.size, bool))
 
 
 def box_ratio_floor(lo_a: np.ndarray, hi_a: np.ndarray, lo_b: np.ndarray, hi_b: np.ndarray,

@@ -50,9 +50,10 @@ from ..errors import ArgumentError
 from .broadphase import TimeBoxes
 from .clearance import Approach, Clearance
 from .flight import Flight
-from .separation import BISECTIONS, Separation, box_ratio_floor, gaps, ratio_minimum
+from .separation import (BISECTIONS, Separation, box_ratio_floor, gaps, piece_minimum,
+                         law_terms, ratio_minimum, relative_at, relative_box,
+                         relative_terms)
 from .separation import interior_minima as _interior_minima
-from .separation import relative_terms
 from .separation import taylor as _taylor
 
 __all__ = ["BISECTIONS", "OtherVehicle", "PairApproach", "Separation", "Traffic",
@@ -255,6 +256,7 @@ class Traffic:
         self.separations: tuple[float | Separation, ...] = tuple(tr.rule for tr in self._tracks)
         self._fleet = _Fleet(self._tracks)
         self._index = self._fleet.boxes(grown=True)
+        self._law = law_terms(self._fleet.flight)
 
     # -- the exact closest approach ---------------------------------------------------
     def _approach(self, tr: _Track, fl: Flight, rows: np.ndarray, below: float | None = None
@@ -396,30 +398,38 @@ class Traffic:
         b = np.maximum(np.minimum(hi, bk1), a)
         key = seg * len(self._tracks) + fleet.vehicle[g] if by_vehicle else seg
         lat, vert = fleet.lateral[g], fleet.vertical[g]
-        lost: list[np.ndarray] = []
         sphere = fleet.sphere[g]
-        i = np.flatnonzero(sphere)
-        if i.size:
-            gap = np.maximum(np.maximum(seg_lo[seg[i]] - fleet.box_hi[g[i]],
-                                        fleet.box_lo[g[i]] - seg_hi[seg[i]]), 0.0)
-            i = i[np.sqrt(np.einsum("ij,ij->i", gap, gap)) < lat[i]]
-            at = lambda t, k: np.linalg.norm(  # noqa: E731
-                fl.position(seg[k], t) - fleet.flight.position(g[k], t), axis=1)
-            ends = np.minimum(at(a[i], i), at(b[i], i)) < lat[i]
-            lost.append(key[i[ends]])
-            rest = i[~np.isin(key[i], key[i[ends]])]
-            e0, e1, e2 = relative_terms(fl, seg[rest], fleet.flight, g[rest], a[rest], b[rest])
-            j, w = _interior_minima(e0, e1, e2)
-            j = rest[j]
-            tm = np.minimum(a[j] + w * (b - a)[j], b[j])
-            lost.append(key[j[at(tm, j) < lat[j]]])
-        i = np.flatnonzero(~sphere)
-        if i.size:
-            i = i[box_ratio_floor(seg_lo[seg[i]], seg_hi[seg[i]], fleet.box_lo[g[i]],
-                                  fleet.box_hi[g[i]], lat[i], vert[i]) < 1.0]
-            ratio, _, _, _ = ratio_minimum(fl, seg[i], fleet.flight, g[i], a[i], b[i], lat[i],
-                                           vert[i])
-            lost.append(key[i[ratio < 1.0]])
+        def broken(x: np.ndarray) -> np.ndarray:  # (the pairs' current rules)
+            return np.where(sphere, np.linalg.norm(x, axis=1) < lat,
+                            (np.hypot(x[:, 0], x[:, 1]) < lat) & (x[:, 2] < vert))
+
+        # cheap bounds from the law's terms: where the farthest the two can be apart
+        # at a pair's start breaks the rule, it is broken for sure (and so the key);
+        # of the other pairs, those whose box of relative positions keeps it are kept
+        law = law_terms(fl)
+        sure = np.unique(key[broken(relative_at(law, seg, self._law, g, a))])
+        rest = ~np.isin(key, sure)
+        seg, g, a, b, key, lat, vert, sphere = (x[rest] for x in (seg, g, a, b, key, lat, vert,
+                                                                   sphere))
+        first, last, gap_lo, gap_hi = relative_box(law, seg, self._law, g, a, b)
+        gap = np.maximum(np.maximum(gap_lo, -gap_hi), 0.0)
+        more = key[broken(last)]
+        near = broken(gap) & ~np.isin(key, more)
+        sure = np.concatenate([sure, more])
+        seg, g, a, b, key, lat, vert, sphere = (x[near] for x in (seg, g, a, b, key, lat, vert,
+                                                                   sphere))
+        terms = relative_terms(fl, seg, fleet.flight, g, a, b)
+        # the ends, by the flight law (e0 is the gap at a): one broken settles its key
+        da, db = terms[0], fl.position(seg, b) - fleet.flight.position(g, b)
+        ends = np.where(sphere, np.minimum(np.linalg.norm(da, axis=1), np.linalg.norm(db, axis=1))
+                        < lat, np.minimum(*(np.maximum(np.hypot(d[:, 0], d[:, 1]) / lat,
+                                                       np.abs(d[:, 2]) / vert) for d in (da, db)))
+                        < 1)
+        lost = [sure, key[ends]]
+        i = np.flatnonzero(~ends & ~np.isin(key, lost[1]))
+        value, _, _, _ = piece_minimum(fl, seg[i], fleet.flight, g[i], a[i], b[i], lat[i],
+                                       vert[i], sphere[i], tuple(x[i] for x in terms))
+        lost.append(key[i[value < np.where(sphere[i], lat[i], 1.0)]])
         return np.unique(np.concatenate(lost)) if lost else np.zeros(0, np.int64)
 
     # -- the validity interface -------------------------------------------------------
