@@ -379,12 +379,16 @@ class Traffic:
         the flight's index, or (``by_vehicle``) ``flight * vehicles + vehicle``.
 
         The broadphase pairs each flight with the pieces of every vehicle whose
-        space-time boxes, grown by their rule, meet its own; then the same time rule
-        as the exact distances (each piece whose half-open time interval meets the
-        flight's, :func:`_pieces`) and the same box floor leave the pairs that can
-        break it, and each is measured exactly: for a sphere its end distances first
-        and the interior minima only where no end breaks it; for a
-        :class:`Separation` its smallest ratio (:func:`~.separation.ratio_minimum`)."""
+        space-time boxes, grown by their rule, meet its own; the same time rule as
+        the exact distances (each piece whose half-open time interval meets the
+        flight's, :func:`_pieces`) keeps the pairs flown at one instant. Then, from
+        the cheapest test up, each settling keys so that their other pairs drop out:
+        the farthest the two can be apart at a pair's start (from the law's terms,
+        grown by a hair) breaking the rule breaks it for sure; of the rest, a pair
+        whose box of relative positions keeps the rule is kept; the pair's ends by
+        the flight law; and last the exact minimum over the piece
+        (:func:`~.separation.piece_minimum`: the distance for a sphere, the
+        separation ratio for a :class:`Separation`)."""
         fleet = self._fleet
         lo_t, hi_t = fl.t0, np.maximum(fl.t1, fl.t0)
         seg_lo, seg_hi = np.minimum(fl.p0, fl.p1), np.maximum(fl.p0, fl.p1)
@@ -399,6 +403,7 @@ class Traffic:
         key = seg * len(self._tracks) + fleet.vehicle[g] if by_vehicle else seg
         lat, vert = fleet.lateral[g], fleet.vertical[g]
         sphere = fleet.sphere[g]
+
         def broken(x: np.ndarray) -> np.ndarray:  # (the pairs' current rules)
             return np.where(sphere, np.linalg.norm(x, axis=1) < lat,
                             (np.hypot(x[:, 0], x[:, 1]) < lat) & (x[:, 2] < vert))
@@ -407,15 +412,15 @@ class Traffic:
         # at a pair's start breaks the rule, it is broken for sure (and so the key);
         # of the other pairs, those whose box of relative positions keeps it are kept
         law = law_terms(fl)
-        sure = np.unique(key[broken(relative_at(law, seg, self._law, g, a))])
-        rest = ~np.isin(key, sure)
+        lost = np.zeros(fl.p0.shape[0] * (len(self._tracks) if by_vehicle else 1), bool)
+        lost[key[broken(relative_at(law, seg, self._law, g, a))]] = True
+        rest = ~lost[key]
         seg, g, a, b, key, lat, vert, sphere = (x[rest] for x in (seg, g, a, b, key, lat, vert,
                                                                    sphere))
-        first, last, gap_lo, gap_hi = relative_box(law, seg, self._law, g, a, b)
+        _, last, gap_lo, gap_hi = relative_box(law, seg, self._law, g, a, b)
         gap = np.maximum(np.maximum(gap_lo, -gap_hi), 0.0)
-        more = key[broken(last)]
-        near = broken(gap) & ~np.isin(key, more)
-        sure = np.concatenate([sure, more])
+        lost[key[broken(last)]] = True
+        near = broken(gap) & ~lost[key]
         seg, g, a, b, key, lat, vert, sphere = (x[near] for x in (seg, g, a, b, key, lat, vert,
                                                                    sphere))
         terms = relative_terms(fl, seg, fleet.flight, g, a, b)
@@ -425,12 +430,12 @@ class Traffic:
                         < lat, np.minimum(*(np.maximum(np.hypot(d[:, 0], d[:, 1]) / lat,
                                                        np.abs(d[:, 2]) / vert) for d in (da, db)))
                         < 1)
-        lost = [sure, key[ends]]
-        i = np.flatnonzero(~ends & ~np.isin(key, lost[1]))
+        lost[key[ends]] = True
+        i = np.flatnonzero(~lost[key])
         value, _, _, _ = piece_minimum(fl, seg[i], fleet.flight, g[i], a[i], b[i], lat[i],
                                        vert[i], sphere[i], tuple(x[i] for x in terms))
-        lost.append(key[i[value < np.where(sphere[i], lat[i], 1.0)]])
-        return np.unique(np.concatenate(lost)) if lost else np.zeros(0, np.int64)
+        lost[key[i[value < np.where(sphere[i], lat[i], 1.0)]]] = True
+        return np.flatnonzero(lost)
 
     # -- the validity interface -------------------------------------------------------
     def points_free(self, points: np.ndarray, t: float | np.ndarray = 0.0) -> np.ndarray:
