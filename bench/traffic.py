@@ -1,12 +1,15 @@
 """What 49 other vehicles cost the search, per expansion: one Traffic against none.
 
-In one process: the built-in ``city`` scenario is planned (W = 2, unrefined); 49
-other vehicles are made from that plan and from straight flights across the city
-(our own route flown backwards at other times and offsets, our route flown later,
-flights crossing it at other heights; transits, absent outside their samples, half
-kept by a sphere and half by the aviation rule); then the scenario is planned again
-with them as one :class:`~traj4d.geometry.traffic.Traffic`, and as 49 Traffics of
-one vehicle each (what a vehicle at a time costs). The table gives, medians over
+In one process: the built-in ``city`` scenario is planned (W = 2, unrefined); two
+fleets of 49 other vehicles are made (transits, absent outside their samples, half
+kept by a sphere of 120 ft and half by the aviation rule, 200 ft lateral and 50 ft
+vertical): straight flights between random points of the city at random heights
+and times, and a fleet in our own corridor (our route flown backwards at other
+times and offsets, our route flown later, flights crossing it at other heights),
+which makes the search wait and so test long steps against many vehicles. Then the
+scenario is planned again with each as one :class:`~traj4d.geometry.traffic.
+Traffic`, and with the corridor fleet as 49 Traffics of one vehicle each (what a
+vehicle at a time costs). The table gives, medians over
 ``--runs`` solves each, ``search_seconds``, expansions and the cost per expansion,
 and that cost against the search without traffic. Run by hand:
 ``PYTHONPATH=src .venv/bin/python bench/traffic.py``.
@@ -27,13 +30,17 @@ from traj4d.trajectory import Trajectory
 from traj4d.validity import Combined
 
 
-def fleet(route: Trajectory, n: int, seed: int = 1) -> list[OtherVehicle]:
-    """``n`` other vehicles around ``route`` (see the module docstring)."""
+def fleet(route: Trajectory, n: int, corridor: bool = True, seed: int = 1
+          ) -> list[OtherVehicle]:
+    """``n`` other vehicles (see the module docstring): around ``route`` (its
+    corridor: backwards, later, across it), or not (straight flights between random
+    points of the city, at random heights and times while we fly)."""
     rng = np.random.default_rng(seed)
     span = float(route.t[-1])
+    lo, hi = route.points.min(axis=0), route.points.max(axis=0)
     out = []
     for i in range(n):
-        kind = i % 3
+        kind = i % 3 if corridor else 3
         if kind == 0:  # our route backwards, arriving at our start well after we left
             shift = rng.uniform(-0.6, 0.6) * span
             offset = np.array([*rng.uniform(-300, 300, 2), rng.uniform(-40, 40)])
@@ -44,6 +51,15 @@ def fleet(route: Trajectory, n: int, seed: int = 1) -> list[OtherVehicle]:
             shift = rng.uniform(20.0, 0.8 * span)
             traj = Trajectory(route.t + shift, route.x + rng.uniform(-100, 100), route.y,
                               route.h, route.v)
+        elif kind == 3:  # a straight flight between two random points of the city
+            a, b = rng.uniform(lo[:2], hi[:2], (2, 2))
+            length = float(np.linalg.norm(b - a))
+            k = 12
+            w = np.linspace(0, 1, k)
+            speed = rng.uniform(20, 50)
+            traj = Trajectory(rng.uniform(-0.2, 1.0) * span + w * length / speed,
+                              a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1]),
+                              np.full(k, rng.uniform(40, 200)), np.full(k, speed))
         else:  # a straight flight across our route at some height and time
             mid = route.position_at(np.array([rng.uniform(0.1, 0.9) * span]))[0]
             heading = np.array([1.0, -1.0]) / np.sqrt(2) * rng.choice([-1, 1])
@@ -84,12 +100,15 @@ def main() -> None:
     s = traj4d.load_scenario("city")
     planner = Planner(s)
     route = planner.solve(refine=False, weight=2).coarse  # also loads the compiled code
-    vehicles = fleet(route, args.vehicles)
+    n = args.vehicles
+    crossing, corridor = fleet(route, n, corridor=False), fleet(route, n)
     cases = [("no traffic", planner.problem),
-             (f"{args.vehicles} vehicles, one Traffic",
-              planner.problem.with_obstacles(Traffic(vehicles))),
-             (f"{args.vehicles} vehicles, one Traffic each",
-              planner.problem.with_obstacles(Combined(*(Traffic([v]) for v in vehicles))))]
+             (f"{n} crossing the city, one Traffic",
+              planner.problem.with_obstacles(Traffic(crossing))),
+             (f"{n} in our corridor, one Traffic",
+              planner.problem.with_obstacles(Traffic(corridor))),
+             (f"{n} in our corridor, one Traffic each",
+              planner.problem.with_obstacles(Combined(*(Traffic([v]) for v in corridor))))]
     print("| case | search s | expansions | us / expansion | x no traffic | status |")
     print("|---|---|---|---|---|---|")
     base = None

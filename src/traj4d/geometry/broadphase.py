@@ -7,6 +7,8 @@ segments whose own boxes meet it.
 
 from __future__ import annotations
 
+import math
+
 import fcl
 import numpy as np
 
@@ -149,12 +151,20 @@ class TimeBoxes:
         self._entries = ids[np.argsort(cell, kind="stable")]
         self._ptr = np.concatenate([[0], np.cumsum(np.bincount(cell, minlength=self._bins))])
         self._pad = float(_hair(np.stack([self.lo, self.hi], axis=1)).max()) if m else 0.0
+        self._sides = np.column_stack([self.lo, self.ta, -self.hi, -self.tb])
 
     def _bin(self, t: np.ndarray) -> np.ndarray:
         with np.errstate(invalid="ignore"):
             cell = np.floor((np.asarray(t, float) - self._origin) / self._width)
         cell = np.nan_to_num(cell, nan=0.0, posinf=self._bins - 1, neginf=0.0)
         return np.clip(cell, 0, self._bins - 1).astype(np.int64)
+
+    def _cell(self, t: float) -> int:
+        """:meth:`_bin` of one time."""
+        cell = (t - self._origin) / self._width
+        if not cell > 0:  # also nan
+            return 0
+        return min(int(cell), self._bins - 1) if math.isfinite(cell) else self._bins - 1
 
     def candidates(self, lo: np.ndarray, hi: np.ndarray, ta: np.ndarray, tb: np.ndarray
                    ) -> tuple[np.ndarray, np.ndarray]:
@@ -164,27 +174,22 @@ class TimeBoxes:
         if k == 0 or self.ta.size == 0:
             return np.zeros(0, np.int64), np.zeros(0, np.int64)
         pad = max(self._pad, float(_hair(np.stack([lo, hi], axis=1)).max()))
-        order = np.argsort(ta, kind="stable")
+        # a box and a query meet when box_lo <= query_hi and -box_hi <= -query_lo on
+        # every axis and in time: one comparison of 8 columns
+        query = np.column_stack([hi + pad, tb, -(lo - pad), -ta])
+        order = np.argsort(ta, kind="stable") if k > self.CHUNK else np.arange(k)
         rows_out, boxes_out = [], []
         for c in range(0, k, self.CHUNK):
             r = order[c:c + self.CHUNK]
-            t_lo, t_hi = float(ta[r].min()), float(tb[r].max())
-            b0, b1 = int(self._bin(t_lo)), int(self._bin(t_hi))
+            q = query[r]
+            b0, b1 = self._cell(-float(q[:, 7].max())), self._cell(float(q[:, 3].max()))
             ids = self._entries[self._ptr[b0]:self._ptr[b1 + 1]]
             if b1 > b0:
                 ids = np.unique(ids)
-            q_lo, q_hi = lo[r] - pad, hi[r] + pad
-            near = (np.all(self.lo[ids] <= q_hi.max(axis=0), axis=1)
-                    & np.all(self.hi[ids] >= q_lo.min(axis=0), axis=1)
-                    & (self.ta[ids] <= t_hi) & (self.tb[ids] >= t_lo))
-            ids = ids[near]
+            ids = ids[np.all(self._sides[ids] <= q.max(axis=0), axis=1)]
             if ids.size == 0:
                 continue
-            meet = (np.all((q_lo[:, None] <= self.hi[ids][None])
-                           & (q_hi[:, None] >= self.lo[ids][None]), axis=2)
-                    & (ta[r][:, None] <= self.tb[ids][None])
-                    & (tb[r][:, None] >= self.ta[ids][None]))
-            i, j = np.nonzero(meet)
+            i, j = np.nonzero(np.all(self._sides[ids][None] <= q[:, None], axis=2))
             rows_out.append(r[i])
             boxes_out.append(ids[j])
         if not rows_out:

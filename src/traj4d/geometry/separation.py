@@ -118,36 +118,38 @@ def relative_at(la: tuple[np.ndarray, ...], sa: np.ndarray, lb: tuple[np.ndarray
 
 
 def relative_box(la: tuple[np.ndarray, ...], sa: np.ndarray, lb: tuple[np.ndarray, ...],
-                 sb: np.ndarray, lo: np.ndarray, hi: np.ndarray
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+                 sb: np.ndarray, lo: np.ndarray, hi: np.ndarray, parts: int = 1
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Where segments ``sa`` (of the flight with :func:`law_terms` ``la``) are relative
-    to segments ``sb`` (``lb``) over ``[lo, hi]``, as bounds for pruning, from the
-    law's terms gathered per pair: ``first, last`` ``(k, 3)``, the largest the
-    relative position's components can be (in magnitude) at ``lo`` and at ``hi``, and
-    ``box_lo, box_hi`` ``(k, 3)``, a box it stays in at every instant (the difference
-    is quadratic in time, so per axis its extremes are at the ends or the vertex).
-    All grown by a hair of the positions' size, far above the rounding of the law."""
-    e = [np.zeros((lo.size, 3)) for _ in range(3)]
+    to segments ``sb`` (``lb``) over ``[lo, hi]`` cut into ``parts`` equal stretches,
+    as bounds for pruning, from the law's terms gathered per pair: ``corner`` ``(k,
+    parts + 1, 3)``, the largest the relative position's components can be (in
+    magnitude) at the stretches' ends, and ``box_lo, box_hi`` ``(k, parts, 3)``, a box
+    it stays in over each stretch (the difference is quadratic in time, so per axis
+    its extremes are at the ends or the vertex). All grown by a hair of the
+    positions' size, far above the rounding of the law."""
+    e = [np.zeros((lo.size, 1, 3)) for _ in range(3)]
     size = np.zeros(lo.size)
     for (p0, d, t0, dt, k1, k2, big), seg, sign in ((la, sa, 1.0), (lb, sb, -1.0)):
         tau = np.clip(lo - t0[seg], 0.0, dt[seg])
         c1, c2 = k1[seg], k2[seg]
-        dd = d[seg] * sign
-        e[0] += p0[seg] * sign + dd * ((c1 + c2 * tau) * tau)[:, None]
-        e[1] += dd * (c1 + 2.0 * c2 * tau)[:, None]
-        e[2] += dd * c2[:, None]
+        dd = (d[seg] * sign)[:, None]
+        e[0] += (p0[seg] * sign)[:, None] + dd * ((c1 + c2 * tau) * tau)[:, None, None]
+        e[1] += dd * (c1 + 2.0 * c2 * tau)[:, None, None]
+        e[2] += dd * c2[:, None, None]
         size += big[seg]
-    span = hi - lo
-    end = e[0] + (e[1] + e[2] * span[:, None]) * span[:, None]
+    at = lambda u: e[0] + (e[1] + e[2] * u) * u  # noqa: E731
+    u = (hi - lo)[:, None, None] * (np.arange(parts + 1) / parts)[None, :, None]
+    ends = at(u)
+    u0, u1 = u[:, :-1], u[:, 1:]
     with np.errstate(divide="ignore", invalid="ignore"):
-        u = -e[1] / (2.0 * e[2])
-    inside = np.isfinite(u) & (u > 0) & (u < span[:, None])
-    u = np.where(inside, u, 0.0)
-    vertex = e[0] + (e[1] + e[2] * u) * u
-    pad = (1e-9 * (1.0 + size))[:, None]
-    return (np.abs(e[0]) + pad, np.abs(end) + pad,
-            np.minimum(np.minimum(e[0], end), vertex) - pad,
-            np.maximum(np.maximum(e[0], end), vertex) + pad)
+        v = -e[1] / (2.0 * e[2])
+    inside = np.isfinite(v) & (v > u0) & (v < u1)
+    vertex = np.where(inside, at(np.where(inside, v, 0.0)), ends[:, :-1])
+    pad = (1e-9 * (1.0 + size))[:, None, None]
+    first, last = ends[:, :-1], ends[:, 1:]
+    return (np.abs(ends) + pad, np.minimum(np.minimum(first, last), vertex) - pad,
+            np.maximum(np.maximum(first, last), vertex) + pad)
 
 
 def relative_terms(fa: Flight, sa: np.ndarray, fb: Flight, sb: np.ndarray, lo: np.ndarray,

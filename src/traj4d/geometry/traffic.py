@@ -393,6 +393,8 @@ class Traffic:
         lo_t, hi_t = fl.t0, np.maximum(fl.t1, fl.t0)
         seg_lo, seg_hi = np.minimum(fl.p0, fl.p1), np.maximum(fl.p0, fl.p1)
         seg, g = self._index.candidates(seg_lo, seg_hi, lo_t, hi_t)
+        if seg.size == 0:
+            return seg
         lo = np.maximum(lo_t[seg], fleet.there_lo[g])
         hi = np.minimum(hi_t[seg], fleet.there_hi[g])
         bk, bk1 = fleet.t_lo[g], fleet.t_hi[g]
@@ -404,25 +406,36 @@ class Traffic:
         lat, vert = fleet.lateral[g], fleet.vertical[g]
         sphere = fleet.sphere[g]
 
-        def broken(x: np.ndarray) -> np.ndarray:  # (the pairs' current rules)
-            return np.where(sphere, np.linalg.norm(x, axis=1) < lat,
-                            (np.hypot(x[:, 0], x[:, 1]) < lat) & (x[:, 2] < vert))
+        def broken(x: np.ndarray) -> np.ndarray:
+            """Whether the relative positions ``x`` ``(pairs, ..., 3)`` break the pairs'
+            rules (``(pairs, ...)``)."""
+            s_, l_, v_ = (r.reshape(r.shape + (1,) * (x.ndim - 2)) for r in (sphere, lat, vert))
+            return np.where(s_, np.linalg.norm(x, axis=-1) < l_,
+                            (np.hypot(x[..., 0], x[..., 1]) < l_) & (x[..., 2] < v_))
 
-        # cheap bounds from the law's terms: where the farthest the two can be apart
-        # at a pair's start breaks the rule, it is broken for sure (and so the key);
-        # of the other pairs, those whose box of relative positions keeps it are kept
+        def keep(mask: np.ndarray) -> None:
+            nonlocal seg, g, a, b, key, lat, vert, sphere
+            seg, g, a, b, key, lat, vert, sphere = (x[mask] for x in (
+                seg, g, a, b, key, lat, vert, sphere))
+
+        # cheap bounds from the law's terms, each settling keys so that their other
+        # pairs drop out: the farthest the two can be apart at a pair's start (then at
+        # its end, then at eight points of it) breaking the rule breaks it for sure;
+        # a pair whose box of relative positions (over the pair, then over each
+        # eighth) keeps the rule keeps it
         law = law_terms(fl)
         lost = np.zeros(fl.p0.shape[0] * (len(self._tracks) if by_vehicle else 1), bool)
         lost[key[broken(relative_at(law, seg, self._law, g, a))]] = True
-        rest = ~lost[key]
-        seg, g, a, b, key, lat, vert, sphere = (x[rest] for x in (seg, g, a, b, key, lat, vert,
-                                                                   sphere))
-        _, last, gap_lo, gap_hi = relative_box(law, seg, self._law, g, a, b)
-        gap = np.maximum(np.maximum(gap_lo, -gap_hi), 0.0)
-        lost[key[broken(last)]] = True
-        near = broken(gap) & ~lost[key]
-        seg, g, a, b, key, lat, vert, sphere = (x[near] for x in (seg, g, a, b, key, lat, vert,
-                                                                   sphere))
+        keep(~lost[key])
+        for parts in (1, 8):
+            if seg.size == 0:
+                return np.flatnonzero(lost)
+            corner, gap_lo, gap_hi = relative_box(law, seg, self._law, g, a, b, parts)
+            lost[key[broken(corner).any(axis=1)]] = True
+            gap = np.maximum(np.maximum(gap_lo, -gap_hi), 0.0)
+            keep(broken(gap).any(axis=1) & ~lost[key])
+        if seg.size == 0:
+            return np.flatnonzero(lost)
         terms = relative_terms(fl, seg, fleet.flight, g, a, b)
         # the ends, by the flight law (e0 is the gap at a): one broken settles its key
         da, db = terms[0], fl.position(seg, b) - fleet.flight.position(g, b)
