@@ -10,7 +10,7 @@ which makes the search wait and so test long steps against many vehicles. Then t
 scenario is planned again with each as one :class:`~traj4d.geometry.traffic.
 Traffic`, and with the corridor fleet as 49 Traffics of one vehicle each (what a
 vehicle at a time costs). The table gives, medians over
-``--runs`` solves each, ``search_seconds``, expansions and the cost per expansion,
+``--runs`` solves each (interleaved), ``search_seconds``, expansions and the cost per expansion,
 and that cost against the search without traffic. Run by hand:
 ``PYTHONPATH=src .venv/bin/python bench/traffic.py``.
 """
@@ -80,15 +80,9 @@ def fleet(route: Trajectory, n: int, corridor: bool = True, seed: int = 1
     return out
 
 
-def per_expansion(planner: Planner, problem, runs: int) -> tuple[float, float, int, str]:
-    secs, exps, status = [], [], ""
-    for _ in range(runs):
-        r = planner.solve(problem=problem, refine=False, weight=2)
-        secs.append(r.metrics["search_seconds"])
-        exps.append(r.metrics["expansions"])
-        status = str(r.status)
-    per = statistics.median(s / max(e, 1) for s, e in zip(secs, exps, strict=True))
-    return per, statistics.median(secs), int(statistics.median(exps)), status
+def solve(planner: Planner, problem) -> tuple[float, int, str]:
+    r = planner.solve(problem=problem, refine=False, weight=2)
+    return r.metrics["search_seconds"], r.metrics["expansions"], str(r.status)
 
 
 def main() -> None:
@@ -109,14 +103,20 @@ def main() -> None:
               planner.problem.with_obstacles(Traffic(corridor))),
              (f"{n} in our corridor, one Traffic each",
               planner.problem.with_obstacles(Combined(*(Traffic([v]) for v in corridor))))]
+    # interleaved, so that a change in the machine's load touches every case alike
+    runs: list[list[tuple[float, int, str]]] = [[] for _ in cases]
+    for _ in range(args.runs):
+        for k, (_, problem) in enumerate(cases):
+            runs[k].append(solve(planner, problem))
     print("| case | search s | expansions | us / expansion | x no traffic | status |")
     print("|---|---|---|---|---|---|")
     base = None
-    for name, problem in cases:
-        per, secs, exps, status = per_expansion(planner, problem, args.runs)
+    for (name, _), got in zip(cases, runs, strict=True):
+        per = statistics.median(sec / max(exp, 1) for sec, exp, _ in got)
         base = base or per
-        print(f"| {name} | {secs:.3f} | {exps} | {per * 1e6:.0f} | {per / base:.2f} |"
-              f" {status} |", flush=True)
+        print(f"| {name} | {statistics.median(g[0] for g in got):.3f} |"
+              f" {int(statistics.median(g[1] for g in got))} | {per * 1e6:.0f} |"
+              f" {per / base:.2f} | {got[-1][2]} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -173,7 +173,7 @@ class TimeBoxes:
         k = ta.size
         if k == 0 or self.ta.size == 0:
             return np.zeros(0, np.int64), np.zeros(0, np.int64)
-        pad = max(self._pad, float(_hair(np.stack([lo, hi], axis=1)).max()))
+        pad = max(self._pad, 1e-9 * (1.0 + max(float(np.abs(lo).max()), float(np.abs(hi).max()))))
         # a box and a query meet when box_lo <= query_hi and -box_hi <= -query_lo on
         # every axis and in time: one comparison of 8 columns
         query = np.column_stack([hi + pad, tb, -(lo - pad), -ta])

@@ -374,7 +374,7 @@ class Traffic:
             dist[:, j], when[:, j], _ = self._closest(tr, fl, np.arange(n))
         return dist, when
 
-    def _losses(self, fl: Flight, by_vehicle: bool) -> np.ndarray:
+    def _losses(self, p0, p1, t0, t1, v0, v1, by_vehicle: bool) -> np.ndarray:
         """The flights that break some vehicle's rule at some instant, as sorted keys:
         the flight's index, or (``by_vehicle``) ``flight * vehicles + vehicle``.
 
@@ -390,11 +390,15 @@ class Traffic:
         (:func:`~.separation.piece_minimum`: the distance for a sphere, the
         separation ratio for a :class:`Separation`)."""
         fleet = self._fleet
-        lo_t, hi_t = fl.t0, np.maximum(fl.t1, fl.t0)
-        seg_lo, seg_hi = np.minimum(fl.p0, fl.p1), np.maximum(fl.p0, fl.p1)
-        seg, g = self._index.candidates(seg_lo, seg_hi, lo_t, hi_t)
+        p0 = np.atleast_2d(np.asarray(p0, float))
+        p1 = np.atleast_2d(np.asarray(p1, float))
+        n = p0.shape[0]
+        lo_t = np.broadcast_to(np.asarray(t0, float), (n,))
+        hi_t = np.maximum(np.broadcast_to(np.asarray(t1, float), (n,)), lo_t)
+        seg, g = self._index.candidates(np.minimum(p0, p1), np.maximum(p0, p1), lo_t, hi_t)
         if seg.size == 0:
             return seg
+        fl = Flight.make(p0, p1, t0, t1, v0, v1)
         lo = np.maximum(lo_t[seg], fleet.there_lo[g])
         hi = np.minimum(hi_t[seg], fleet.there_hi[g])
         bk, bk1 = fleet.t_lo[g], fleet.t_hi[g]
@@ -477,18 +481,17 @@ class Traffic:
         flight (docs/result-format.md's law, reaching ``p1`` at ``t1``) keeps each
         vehicle's rule at every instant both are there. Exact; a flight with
         ``t1 < t0`` is the instant ``t0`` at ``p0``, as in the World."""
-        fl = _flight(p0, p1, t0, t1, v0, v1)
-        free = np.ones(fl.p0.shape[0], bool)
-        free[self._losses(fl, by_vehicle=False)] = False
+        free = np.ones(np.atleast_2d(np.asarray(p0)).shape[0], bool)
+        free[self._losses(p0, p1, t0, t1, v0, v1, by_vehicle=False)] = False
         return free
 
     def segment_collisions(self, p0: np.ndarray, p1: np.ndarray, t0, t1, v0, v1
                            ) -> list[tuple[int, str]]:
         """``(segment index, vehicle name)`` for every flight and vehicle whose rule it
         breaks, sorted."""
-        fl = _flight(p0, p1, t0, t1, v0, v1)
         m = len(self._tracks)
-        out = [(int(k // m), self.names[int(k % m)]) for k in self._losses(fl, by_vehicle=True)]
+        out = [(int(k // m), self.names[int(k % m)])
+               for k in self._losses(p0, p1, t0, t1, v0, v1, by_vehicle=True)]
         out.sort()
         return out
 
