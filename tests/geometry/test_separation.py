@@ -17,8 +17,13 @@ import pytest
 from traj4d.errors import ArgumentError
 from traj4d.geometry.broadphase import TimeBoxes
 from traj4d.geometry.separation import Separation
-from traj4d.geometry.traffic import (OtherVehicle, PairApproach, Traffic, closest_approach,
-                                     pairwise_approaches)
+from traj4d.geometry.traffic import (
+    OtherVehicle,
+    PairApproach,
+    Traffic,
+    closest_approach,
+    pairwise_approaches,
+)
 from traj4d.trajectory import Trajectory
 
 from .test_traffic import law, one, other_at, track
@@ -320,9 +325,10 @@ def test_time_boxes_find_what_brute_force_finds() -> None:
     rows, ids = boxes.candidates(qlo, qhi, qa, qb)
     brute = (np.all((qlo[:, None] <= hi[None]) & (qhi[:, None] >= lo[None]), axis=2)
              & (qa[:, None] <= tb[None]) & (qb[:, None] >= ta[None]))
-    assert sorted(zip(rows.tolist(), ids.tolist())) == sorted(zip(*np.nonzero(brute)))
+    got_pairs = sorted(zip(rows.tolist(), ids.tolist(), strict=True))
+    assert got_pairs == sorted(zip(*np.nonzero(brute), strict=True))
     p, q = boxes.pairs_in_time()
-    got = {(min(x, y), max(x, y)) for x, y in zip(p.tolist(), q.tolist())}
+    got = {(min(x, y), max(x, y)) for x, y in zip(p.tolist(), q.tolist(), strict=True)}
     assert len(got) == p.size
     both = (ta[:, None] <= tb[None]) & (tb[:, None] >= ta[None])
-    assert got == {(x, y) for x, y in zip(*np.nonzero(np.triu(both, 1)))}
+    assert got == {(x, y) for x, y in zip(*np.nonzero(np.triu(both, 1)), strict=True)}

@@ -176,19 +176,21 @@ class TimeBoxes:
         pad = max(self._pad, 1e-9 * (1.0 + max(float(np.abs(lo).max()), float(np.abs(hi).max()))))
         # a box and a query meet when box_lo <= query_hi and -box_hi <= -query_lo on
         # every axis and in time: one comparison of 8 columns
-        query = np.column_stack([hi + pad, tb, -(lo - pad), -ta])
         order = np.argsort(ta, kind="stable") if k > self.CHUNK else np.arange(k)
         rows_out, boxes_out = [], []
         for c in range(0, k, self.CHUNK):
             r = order[c:c + self.CHUNK]
-            q = query[r]
-            b0, b1 = self._cell(-float(q[:, 7].max())), self._cell(float(q[:, 3].max()))
+            q_lo, q_hi = lo[r] - pad, hi[r] + pad
+            t_lo, t_hi = float(ta[r].min()), float(tb[r].max())
+            b0, b1 = self._cell(t_lo), self._cell(t_hi)
             ids = self._entries[self._ptr[b0]:self._ptr[b1 + 1]]
             if b1 > b0:
                 ids = np.unique(ids)
-            ids = ids[np.all(self._sides[ids] <= q.max(axis=0), axis=1)]
+            union = np.concatenate([q_hi.max(axis=0), [t_hi], -q_lo.min(axis=0), [-t_lo]])
+            ids = ids[np.all(self._sides[ids] <= union, axis=1)]
             if ids.size == 0:
                 continue
+            q = np.column_stack([q_hi, tb[r], -q_lo, -ta[r]])
             i, j = np.nonzero(np.all(self._sides[ids][None] <= q[:, None], axis=2))
             rows_out.append(r[i])
             boxes_out.append(ids[j])

@@ -50,9 +50,18 @@ from ..errors import ArgumentError
 from .broadphase import TimeBoxes
 from .clearance import Approach, Clearance
 from .flight import Flight
-from .separation import (BISECTIONS, Separation, box_ratio_floor, gaps, piece_minimum,
-                         law_terms, ratio_minimum, relative_at, relative_box,
-                         relative_terms)
+from .separation import (
+    BISECTIONS,
+    Separation,
+    box_ratio_floor,
+    gaps,
+    law_terms,
+    piece_minimum,
+    ratio_minimum,
+    relative_at,
+    relative_box,
+    relative_terms,
+)
 from .separation import interior_minima as _interior_minima
 from .separation import taylor as _taylor
 
@@ -402,8 +411,8 @@ class Traffic:
         lo = np.maximum(lo_t[seg], fleet.there_lo[g])
         hi = np.minimum(hi_t[seg], fleet.there_hi[g])
         bk, bk1 = fleet.t_lo[g], fleet.t_hi[g]
-        keep = (lo <= hi) & (((bk <= lo) & (lo < bk1)) | ((lo < bk) & (bk < hi)))
-        seg, g, lo, hi, bk, bk1 = (x[keep] for x in (seg, g, lo, hi, bk, bk1))
+        flown = (lo <= hi) & (((bk <= lo) & (lo < bk1)) | ((lo < bk) & (bk < hi)))
+        seg, g, lo, hi, bk, bk1 = (x[flown] for x in (seg, g, lo, hi, bk, bk1))
         a = np.maximum(lo, bk)
         b = np.maximum(np.minimum(hi, bk1), a)
         key = seg * len(self._tracks) + fleet.vehicle[g] if by_vehicle else seg
