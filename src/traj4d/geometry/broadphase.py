@@ -2,7 +2,8 @@
 
 :class:`Broadphase` answers for a batch's box (a sorted sweep over the boxes, or
 FCL's AABB tree); :func:`boxes_meeting` then narrows one obstacle's box to the
-segments whose own boxes meet it.
+segments whose own boxes meet it. :class:`TimeBoxes` does the same in space and
+time, for boxes that exist over an interval of time (other vehicles' pieces).
 """
 
 from __future__ import annotations

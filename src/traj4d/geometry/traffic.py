@@ -3,16 +3,28 @@
 :class:`Traffic` answers the same questions as :class:`~.world.World` (``points_free``,
 ``segments_free``, ``segment_collisions``, ``clearance``; the interface of
 :mod:`traj4d.validity`) for a set of other vehicles, each an :class:`OtherVehicle`:
-a name, its planned samples ``t, x, y, h, v`` and a separation ``S > 0``.
+a name, its planned samples ``t, x, y, h, v`` and a separation: a number ``S > 0``
+(a sphere) or a :class:`~.separation.Separation` (the aviation rule).
 
-**The rule.** A segment of our flight is free when, at every instant of its time
-interval at which the other vehicle is there, the distance between the two vehicles
-is at least ``S``; exactly ``S`` is free, as a segment at exactly an obstacle's margin
-is free in the World. Both vehicles fly the flight law of :mod:`traj4d.kinematics`
-in the form of :class:`~.flight.Flight`: straight between samples, speed linear in
-time, the position normalized by the distance the speed profile covers so that each
-sample is reached at its time exactly (where both speeds are 0 the vehicle moves
-linearly in time: on a segment of no length, it holds its position).
+**The rules.** With a sphere, a segment of our flight is free when, at every
+instant of its time interval at which the other vehicle is there, the distance
+between the two vehicles is at least ``S``; exactly ``S`` is free, as a segment at
+exactly an obstacle's margin is free in the World. With a ``Separation(lateral D,
+vertical H)`` separation is lost only at an instant when the horizontal distance is
+below ``D`` **and** the height difference below ``H``; exactly at either is kept.
+Both vehicles fly the flight law of :mod:`traj4d.kinematics` in the form of
+:class:`~.flight.Flight`: straight between samples, speed linear in time, the
+position normalized by the distance the speed profile covers so that each sample is
+reached at its time exactly (where both speeds are 0 the vehicle moves linearly in
+time: on a segment of no length, it holds its position).
+
+**Clearance under the aviation rule.** A :class:`~.clearance.Approach` has one
+distance, compared with one threshold; for a ``Separation`` it is the *clearance
+distance* ``r * D``, ``r = min over time of max(horizontal / D, |dh| / H)`` (the
+separation ratio, :mod:`.separation`): a length that is the horizontal distance
+itself wherever the lateral minimum is what keeps the two apart, is below ``D``
+exactly when separation is lost (a breach), and orders vehicles by how near they
+come to losing it. ``distances`` reports the same.
 
 **Before and after.** By default another vehicle holds its first position before
 its first sample and its last position after its last (``hold_start``,
@@ -30,10 +42,19 @@ holds one minimum, found by bisection to the last bit. The smallest distance ove
 the piece's ends and those minima, each evaluated by the flight law itself, is the
 piece's minimum up to rounding: no sampling, and no dependence on a polynomial
 solver's conditioning (degenerate pieces, constant relative motion, zero length or
-zero duration, need no branch). Everything is vectorized over segments and pieces;
-pieces that cannot hold a segment's minimum (their bounding boxes farther apart
-than a distance already reached, or than ``S`` where only ``S`` matters) are left
-out before the minima are sought.
+zero duration, need no branch). The aviation rule's minimum on a piece is found
+the same way (:func:`~.separation.piece_minimum` says why its candidates are all).
+
+**Many vehicles.** Every vehicle's pieces are one batch, boxed in space and time
+(each box grown by its vehicle's rule: ``S`` on every axis, or ``D`` in ``x, y``
+and ``H`` in ``h``) and indexed by a uniform grid over time
+(:class:`~.broadphase.TimeBoxes`): ``segments_free`` and ``segment_collisions``
+pair each flight only with the pieces whose boxes meet its own, for every vehicle
+at once, then settle most pairs by cheap bounds before any exact minimum
+(:meth:`Traffic._losses`). ``distances`` and ``clearance`` go vehicle by vehicle,
+leaving out the pieces whose bounding boxes are farther apart than a distance
+already reached. :func:`pairwise_approaches` (and :func:`closest_approach` for one
+pair) measures planned trajectories against each other under a ``Separation``.
 """
 
 from __future__ import annotations
