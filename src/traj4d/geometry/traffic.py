@@ -605,7 +605,7 @@ def pairwise_approaches(trajectories: Sequence[Samples], separation: Separation,
     boxes = fleet.boxes(t_min, t_max, grown=False)
     p, q = boxes.pairs_in_time()
     va, vb = fleet.vehicle[p], fleet.vehicle[q]
-    other = va != vb
+    other = (va != vb) & (boxes.ta[p] <= boxes.tb[p]) & (boxes.ta[q] <= boxes.tb[q])
     p, q, va, vb = p[other], q[other], va[other], vb[other]
     if p.size == 0:
         return []
