@@ -16,14 +16,16 @@ keeping apart are measured on it:
   and their height difference below ``H`` at once; exactly at either is kept. Its
   measure is the *separation ratio* ``r(w) = max(f, g)``, ``f = horizontal / D``,
   ``g = |dh| / H``: separation is lost exactly where ``r < 1``.
-  :func:`ratio_minimum` finds the minimum of ``r`` over a piece exactly (see
-  there for why its candidates are all the candidates).
+  :func:`piece_minimum` finds the minimum of either measure over a batch of
+  pieces exactly (its docstring says why its candidates are all the candidates).
 
 Every candidate instant is evaluated by the flight law itself (not by the
 polynomial), so the value reported is one actually reached, and the minimum is
 exact up to rounding; no polynomial solver's conditioning is involved, and
 degenerate pieces (no length, no duration, constant relative motion) need no
-branch.
+branch. :func:`law_terms`, :func:`relative_at` and :func:`relative_box` give cheap
+bounds (from the law's terms, grown by a hair far above its rounding) that settle
+most pairs of pieces before any bisection.
 """
 
 from __future__ import annotations
