@@ -98,8 +98,8 @@ def test_one_climbing_through_the_others_level(c) -> None:
 
 
 def test_a_sphere_and_a_separation_side_by_side() -> None:
-    # 30 to the side, 30 below: a sphere of 40 is broken (42.4 > 40? no: kept), a
-    # separation of 50 lateral and 40 vertical is broken (both closer)
+    # 30 to the side and 30 below (42.4 apart): a sphere of 40 is kept; 50 lateral and
+    # 40 vertical are both broken at once (lost); 50 and 30 keep the vertical (kept)
     other = track([0, 20], [[200, 30, -30], [0, 30, -30]], 10)
     seg = one((0, 0, 0), (200, 0, 0), 0, 20, 10, 10)
     tr = Traffic([OtherVehicle("ball", other, 40.0),
