@@ -2,10 +2,13 @@
 
 :class:`Broadphase` answers for a batch's box (a sorted sweep over the boxes, or
 FCL's AABB tree); :func:`boxes_meeting` then narrows one obstacle's box to the
-segments whose own boxes meet it.
+segments whose own boxes meet it. :class:`TimeBoxes` does the same in space and
+time, for boxes that exist over an interval of time (other vehicles' pieces).
 """
 
 from __future__ import annotations
+
+import math
 
 import fcl
 import numpy as np
@@ -107,3 +110,105 @@ class Broadphase:
                 if i is not None:
                     out[i] = True
         return out
+
+
+class TimeBoxes:
+    """Boxes in ``(x, y, h)``, each over a closed time interval ``[ta, tb]`` (``ta`` may
+    be ``-inf``, ``tb`` ``inf``): which can meet a batch of query boxes, and which
+    pairs of them share an instant.
+
+    The boxes are registered in a uniform grid over time (the cells as wide as the
+    median finite interval, at most :attr:`MAX_BINS` of them; an unbounded interval
+    runs to the grid's first or last cell, where every time outside the grid lands).
+    A query batch is taken in time order, :attr:`CHUNK` rows at a time: the boxes
+    in the cells of the chunk's times, narrowed by the chunk's own bounding box, then
+    tested row against box in one broadcast. Boxes and queries meet when their
+    closed boxes, grown by a hair, and their closed time intervals do: a box is only
+    left out when it is clear of the query.
+    """
+
+    MAX_BINS = 4096
+    CHUNK = 256
+
+    def __init__(self, lo: np.ndarray, hi: np.ndarray, ta: np.ndarray, tb: np.ndarray) -> None:
+        self.lo, self.hi = np.asarray(lo, float), np.asarray(hi, float)
+        self.ta, self.tb = np.asarray(ta, float), np.asarray(tb, float)
+        m = self.ta.size
+        ends = np.concatenate([self.ta, self.tb])
+        ends = ends[np.isfinite(ends)]
+        t_min, t_max = (float(ends.min()), float(ends.max())) if ends.size else (0.0, 0.0)
+        length = self.tb - self.ta
+        length = length[np.isfinite(length)]
+        width = max(float(np.median(length)) if length.size else 0.0,
+                    (t_max - t_min) / self.MAX_BINS)
+        self._origin = t_min
+        self._width = width if width > 0 else 1.0
+        self._bins = int((t_max - t_min) // self._width) + 1
+        first, last = self._bin(self.ta), self._bin(self.tb)
+        count = np.maximum(last - first + 1, 0)
+        ids = np.repeat(np.arange(m), count)
+        starts = np.cumsum(count) - count
+        cell = first[ids] + (np.arange(ids.size) - starts[ids])
+        self._entries = ids[np.argsort(cell, kind="stable")]
+        self._ptr = np.concatenate([[0], np.cumsum(np.bincount(cell, minlength=self._bins))])
+        self._pad = float(_hair(np.stack([self.lo, self.hi], axis=1)).max()) if m else 0.0
+        self._sides = np.column_stack([self.lo, self.ta, -self.hi, -self.tb])
+
+    def _bin(self, t: np.ndarray) -> np.ndarray:
+        with np.errstate(invalid="ignore"):
+            cell = np.floor((np.asarray(t, float) - self._origin) / self._width)
+        cell = np.nan_to_num(cell, nan=0.0, posinf=self._bins - 1, neginf=0.0)
+        return np.clip(cell, 0, self._bins - 1).astype(np.int64)
+
+    def _cell(self, t: float) -> int:
+        """:meth:`_bin` of one time."""
+        cell = (t - self._origin) / self._width
+        if not cell > 0:  # also nan
+            return 0
+        return min(int(cell), self._bins - 1) if math.isfinite(cell) else self._bins - 1
+
+    def candidates(self, lo: np.ndarray, hi: np.ndarray, ta: np.ndarray, tb: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+        """Every (query row, box) whose boxes and time intervals meet: query boxes
+        ``[lo, hi]`` ``(k, 3)`` over ``[ta, tb]`` ``(k,)``; ``rows, boxes`` ``(p,)``."""
+        k = ta.size
+        if k == 0 or self.ta.size == 0:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        pad = max(self._pad, 1e-9 * (1.0 + max(float(np.abs(lo).max()), float(np.abs(hi).max()))))
+        # a box and a query meet when box_lo <= query_hi and -box_hi <= -query_lo on
+        # every axis and in time: one comparison of 8 columns
+        order = np.argsort(ta, kind="stable") if k > self.CHUNK else np.arange(k)
+        rows_out, boxes_out = [], []
+        for c in range(0, k, self.CHUNK):
+            r = order[c:c + self.CHUNK]
+            q_lo, q_hi = lo[r] - pad, hi[r] + pad
+            t_lo, t_hi = float(ta[r].min()), float(tb[r].max())
+            b0, b1 = self._cell(t_lo), self._cell(t_hi)
+            ids = self._entries[self._ptr[b0]:self._ptr[b1 + 1]]
+            if b1 > b0:
+                ids = np.unique(ids)
+            union = np.concatenate([q_hi.max(axis=0), [t_hi], -q_lo.min(axis=0), [-t_lo]])
+            ids = ids[np.all(self._sides[ids] <= union, axis=1)]
+            if ids.size == 0:
+                continue
+            q = np.column_stack([q_hi, tb[r], -q_lo, -ta[r]])
+            i, j = np.nonzero(np.all(self._sides[ids][None] <= q[:, None], axis=2))
+            rows_out.append(r[i])
+            boxes_out.append(ids[j])
+        if not rows_out:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        return np.concatenate(rows_out), np.concatenate(boxes_out)
+
+    def pairs_in_time(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every pair of boxes ``(p, q)``, ``p != q``, whose closed time intervals meet,
+        each pair once: a sweep over the boxes sorted by ``ta`` (each meets the ones
+        after it that start before it ends)."""
+        order = np.argsort(self.ta, kind="stable")
+        ta = self.ta[order]
+        m = ta.size
+        end = np.searchsorted(ta, self.tb[order], "right")
+        count = np.maximum(end - np.arange(1, m + 1), 0)
+        i = np.repeat(np.arange(m), count)
+        starts = np.cumsum(count) - count
+        j = i + 1 + (np.arange(i.size) - starts[i])
+        return order[i], order[j]
