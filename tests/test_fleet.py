@@ -20,7 +20,7 @@ from traj4d.fleet.record import fleet_from_json
 
 LATERAL, VERTICAL = 100.0, 50.0
 
-#: a street 160 ft wide between two long blocks: too narrow to pass side by side at
+#: a street 80 ft wide between two long blocks: too narrow to pass side by side at
 #: 100 ft lateral separation, so one vehicle must climb 50 ft over the other or wait
 STREET: dict[str, Any] = {
     "format": 1,
@@ -35,9 +35,9 @@ STREET: dict[str, Any] = {
     "cost": {"kd": 0.5, "kt": 0.5},
     "search": {"weight": 2},
     "obstacles": [
-        {"name": "north", "type": "cuboid", "center": [1200, 280, 150],
+        {"name": "north", "type": "cuboid", "center": [1200, 240, 150],
          "size": [2000, 400, 300]},
-        {"name": "south", "type": "cuboid", "center": [1200, -280, 150],
+        {"name": "south", "type": "cuboid", "center": [1200, -240, 150],
          "size": [2000, 400, 300]},
     ],
 }
@@ -107,7 +107,9 @@ def test_reciprocal_tracks_on_one_street_pass_with_separation(street_result) -> 
     # the street is too narrow to pass side by side: one climbed over or waited
     ts = np.linspace(max(east.t[0], west.t[0]), min(east.t[-1], west.t[-1]), 2000)
     lateral = [math.hypot(*(_position(east, t)[:2] - _position(west, t)[:2])) for t in ts]
-    assert min(lateral) < LATERAL or east.t[-1] < west.t[0] or west.t[-1] < east.t[0]
+    assert min(lateral) < LATERAL  # they met in the street: one above the other
+    i = int(np.argmin(lateral))
+    assert abs(_position(east, ts[i])[2] - _position(west, ts[i])[2]) >= VERTICAL - 1e-6
     assert verify_fleet(fleet, fleet_from_json(json.loads(json.dumps(doc)))) == []
 
 

@@ -14,7 +14,10 @@ times ``t_k = k t_f / N`` (decision variables) are where the planes evaluate it,
 they do a moving obstacle. Its support function is ``n . c(t)``.
 
 A plane per (segment ``k``, vehicle) keeps both ends of our segment ``separation +
-margin + top speed * moving_margin_time`` away on one side and the vehicle's
+margin + top speed * moving_margin_time`` away on one side (under the aviation rule,
+:class:`~traj4d.geometry.traffic.Separation`, the vehicle is a cylinder of radius
+``lateral`` and half-height ``vertical`` around that point, its support in the
+plane's condition, and the plane keeps ``margin + allowance`` from the cylinder) and the vehicle's
 positions at ``t_k`` and ``t_{k+1}`` on the other. Where the vehicle flies straight
 over the interval every position it passes lies between those two, so the whole
 interval keeps the distance; where it turns inside the interval its positions may
@@ -34,6 +37,7 @@ count toward the pair total the NLP reports, not toward the obstacles'
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -41,7 +45,7 @@ import casadi as ca
 import numpy as np
 
 from ..geometry.flight import Flight
-from ..geometry.traffic import OtherVehicle, Traffic
+from ..geometry.traffic import OtherVehicle, Separation, Traffic
 from ..trajectory import Trajectory
 from ..validity import Combined
 from .corridor import segment_box_distances
@@ -79,12 +83,15 @@ class VehicleBody:
     expressions short. None: every sample segment."""
 
     is_fixed = False
-    needs_radial = False
 
     def __init__(self, vehicle: OtherVehicle, t0: float, origin: np.ndarray, scale: float,
                  horizon: float, windows: tuple[np.ndarray, np.ndarray] | None = None) -> None:
         traj = vehicle.trajectory
         self.vehicle, self.t0 = vehicle, float(t0)
+        # the aviation rule keeps our path out of a cylinder around the vehicle (radius
+        # lateral, half-height vertical): its support takes the normal's horizontal norm
+        self.cylinder = isinstance(vehicle.separation, Separation)
+        self.needs_radial = self.cylinder
         self.t = np.asarray(traj.t, float) - t0
         self.p = np.stack([np.asarray(traj.x, float), np.asarray(traj.y, float),
                            np.asarray(traj.h, float)], axis=1)
@@ -176,10 +183,22 @@ class VehicleBody:
             lo, hi = self.windows
         if not hasattr(t, "shape"):  # one time for every column
             t = ca.DM(np.full((1, K), float(t)))
-        return [ca.sum1(n * self.position(t, lo, hi))]
+        centre = ca.sum1(n * self.position(t, lo, hi))
+        if not self.cylinder:
+            return [centre]
+        sep = self.vehicle.separation
+        assert isinstance(sep, Separation)
+        lateral, vertical = sep.lateral / self.scale, sep.vertical / self.scale
+        rho = radial if radial is not None else ca.sqrt(self.radial_sq(n, t))
+        # the cylinder's support along n: its centre's, its rim's and its top's or bottom's
+        return [centre + lateral * rho + vertical * n[2, :],
+                centre + lateral * rho - vertical * n[2, :]]
 
     def radial_sq(self, n: Any, t: Any) -> Any:
-        raise NotImplementedError("a point's support takes no radial quantity")
+        """The squared horizontal part of the normals ``n (3, K)`` (a cylinder's rim)."""
+        if not self.cylinder:
+            raise NotImplementedError("a point's support takes no radial quantity")
+        return n[0, :] ** 2 + n[1, :] ** 2
 
     def bounding_sphere(self, t: np.ndarray) -> tuple[np.ndarray, float]:
         """World positions ``(len(t), 3)`` at NLP times ``t`` and radius 0."""
@@ -191,7 +210,9 @@ def plane_margin(nlp: RefineNLP, body: VehicleBody) -> float:
     solver's buffer (grown on retries) and its top speed's allowance for the motion
     between the interval ends."""
     options = nlp.options
-    return body.vehicle.separation + options.margin + body.top_speed() * options.moving_margin_time
+    sep = body.vehicle.separation
+    kept = 0.0 if isinstance(sep, Separation) else float(sep)  # a cylinder: in its support
+    return kept + options.margin + body.top_speed() * options.moving_margin_time
 
 
 def near_segments(body: VehicleBody, nodes: np.ndarray, times: np.ndarray, pad: float,
@@ -236,9 +257,12 @@ def add_vehicle_planes(nlp: RefineNLP, vehicles: Sequence[OtherVehicle],
     for vehicle in vehicles:
         body = VehicleBody(vehicle, nlp.t0, nlp.start, nlp.L, horizon)
         margin = plane_margin(nlp, body)
+        sep = vehicle.separation
+        extent = margin + (math.hypot(sep.lateral, sep.vertical)
+                           if isinstance(sep, Separation) else 0.0)  # how far it keeps out
         ks = np.unique(np.concatenate([
             near_segments(body, nodes, times, pad,
-                          None if reach is None else reach + margin / nlp.L, nlp.start, nlp.L)
+                          None if reach is None else reach + extent / nlp.L, nlp.start, nlp.L)
             for nodes, times in walks])).astype(int)
         if ks.size:
             windowed = body.with_windows(warm_times[ks] - pad, warm_times[ks + 1] + pad)
