@@ -140,7 +140,7 @@ class _Reader:
         entries = doc.get("vehicles")
         if not isinstance(entries, list) or not entries:
             raise self.fail("vehicles", "must be a non-empty list of vehicles")
-        world.world  # built once, shared by every vehicle's scenario
+        _ = world.world  # built once, shared by every vehicle's scenario
         vehicles = []
         names: set[str] = set()
         for i, entry in enumerate(entries):
