@@ -18,7 +18,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import time
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import Any
 
 from .errors import ArgumentError, InputError
@@ -111,13 +111,17 @@ class Planner:
         max_memory: int | float | str | None = UNSET,
         anytime: bool = False,
         prove: bool = True,
+        anytime_weights: Sequence[float] | None = None,
     ) -> Result:
         """Plan a verified trajectory (see :func:`plan` for the arguments).
 
         ``anytime``: the best path of :meth:`solve_anytime` (refined when asked),
         ``ok`` whenever a path was found before the stop; ``prove=False`` leaves out
         its last pass, the one keeping every arrival that proves the bound (the
-        answer is then the W = 1 search's, with a path at once meanwhile).
+        answer is then the W = 1 search's, with a path at once meanwhile);
+        ``anytime_weights``: the passes instead of the default schedule, one search
+        per weight in order (each keeping one arrival per grid point and time step,
+        guided by eq. 60-79 alone), e.g. ``(100, 2)``: a path at once, then W = 2's.
         ``problem``: a problem derived from this planner's (``planner.problem
         .with_obstacles(...)``, ``.with_start(...)``), solved on the same set-up;
         ``start``: this planner's problem (or ``problem``) from another start
@@ -132,7 +136,8 @@ class Planner:
             return self._best_anytime(refine=refine, start=start, problem=problem, stop=stop,
                                       time_limit=time_limit, max_expansions=max_expansions,
                                       progress=progress, cancel=cancel, max_memory=max_memory,
-                                      prove=check_flag(prove, "prove"))
+                                      prove=check_flag(prove, "prove"),
+                                      weights=_weights(anytime_weights))
         problem = self._derived(problem, start)
         weight = None if weight is None else check_weight(weight)
         condition = stop_condition(stop, time_limit=time_limit, max_expansions=max_expansions,
@@ -213,13 +218,17 @@ class Planner:
     def _anytime(self, problem: PlanningProblem, watch: Stopwatch, refine: bool,
                  progress: Callable[[dict], None] | None,
                  on_solution: Callable[[Result], None] | None,
-                 prove: bool = True) -> Iterator[Result]:
-        from .search.anytime import SCHEDULE, AnytimeSearch, bound_of
+                 prove: bool = True, weights: tuple[float, ...] | None = None
+                 ) -> Iterator[Result]:
+        from .search.anytime import SCHEDULE, AnytimeSearch, Pass, bound_of
         from .verification import verify
 
         s = problem.as_scenario()
         others = problem.others
-        schedule = SCHEDULE if prove else tuple(p for p in SCHEDULE if not p.every_arrival)
+        if weights:
+            schedule = tuple(Pass(w) for w in weights)
+        else:
+            schedule = SCHEDULE if prove else tuple(p for p in SCHEDULE if not p.every_arrival)
         search = AnytimeSearch(self._search, problem, progress, schedule)
         self.last_anytime = search
         trail: list[dict[str, Any]] = []
@@ -269,7 +278,8 @@ class Planner:
             yield result
 
     def _best_anytime(self, *, refine: bool, start, problem, stop, time_limit,
-                      max_expansions, progress, cancel, max_memory, prove: bool) -> Result:
+                      max_expansions, progress, cancel, max_memory, prove: bool,
+                      weights: tuple[float, ...] | None = None) -> Result:
         """The anytime search's best path, refined when asked: what ``solve(anytime=True)``
         returns."""
         problem = self._derived(problem, start)
@@ -287,7 +297,8 @@ class Planner:
         s = problem.as_scenario()
         best: Result | None = None
         try:
-            for best in self._anytime(problem, search_watch, False, progress, None, prove):
+            for best in self._anytime(problem, search_watch, False, progress, None, prove,
+                                      weights):
                 if best.status is not Status.OK:
                     return best
         finally:
@@ -445,6 +456,16 @@ def trajectory_metrics(s: Scenario, traj: Trajectory,
     if others is not None:
         out.update(clearance_metrics(others, traj.t, traj.points, traj.v, key="separation"))
     return out
+
+
+def _weights(weights: Sequence[float] | None) -> tuple[float, ...] | None:
+    """``anytime_weights`` checked: None, or a non-empty sequence of weights."""
+    if weights is None:
+        return None
+    if isinstance(weights, str | bytes) or not isinstance(weights, Sequence) or not weights:
+        raise ArgumentError("anytime_weights", f"must be a non-empty sequence of weights"
+                                               f" (got {weights!r})")
+    return tuple(check_weight(w, "anytime_weights") for w in weights)
 
 
 def _ticks(progress: Callable[[dict], None], weight: float | None) -> Callable[[dict], None]:

@@ -99,8 +99,9 @@ def _parser() -> argparse.ArgumentParser:
                                      " separation (docs/fleet-format.md)")
     s.add_argument("fleet", help="fleet file (YAML/JSON)")
     s.add_argument("--out", help="fleet result JSON path (default: NAME.fleet.json)")
-    s.add_argument("--vehicle-time-limit", type=_checked(float, check_time_limit), default=30.0,
-                   help="seconds for each vehicle's plan (default 30)")
+    s.add_argument("--vehicle-time-limit", type=_checked(float, check_time_limit), default=10.0,
+                   help="seconds for each vehicle's plan (default 10): a path at once (W = 100),"
+                        " improved by the world's weight within it")
     s.add_argument("--weight", type=_checked(float, check_weight),
                    help="A* weight W for every vehicle (overrides the world's)")
     s.add_argument("--no-refine", action="store_true", help="skip the smoothing stage")

@@ -12,6 +12,12 @@ its start time it is not in the air, after its arrival it has landed
 (``hold_start`` and ``hold_end`` False), so vehicles may share a depot at
 different times.
 
+Each vehicle is searched anytime with two passes: the greedy W = 100 (a path
+at once), then the world's own weight (or the one given), which replaces it
+when it finishes within the vehicle's time limit; its result reports the proven
+bound of the path it flies. A corridor at an angle to a city's streets can
+take a weighted search far longer than the greedy one.
+
 *When a vehicle cannot be planned in its turn* (earlier trajectories leave it no
 way), the fleet is planned once more with the vehicles that failed moved to
 the front of the order (their priorities raised above every other), and the
@@ -33,7 +39,10 @@ from ..result import Result, Status
 from .spec import Fleet, FleetVehicle
 
 #: seconds each vehicle's plan may take by default (search and refinement)
-VEHICLE_TIME_LIMIT = 30.0
+VEHICLE_TIME_LIMIT = 10.0
+#: the weight of each vehicle's first search: a path at once, which the world's own
+#: weight then improves on within the vehicle's time limit
+GREEDY_WEIGHT = 100.0
 
 
 @dataclass(frozen=True)
@@ -113,7 +122,13 @@ def _round(fleet: Fleet, order: list[FleetVehicle], planners: dict[str, Planner]
         problem = planner.problem
         if others:
             problem = problem.with_obstacles(Traffic(list(others)))
-        result = planner.solve(problem=problem, refine=refine, weight=weight, time_limit=limit)
+        # a path at once (W = 100), then the world's (or the given) weight's within the
+        # limit: a vehicle whose corridor the weighted search cannot finish in time
+        # still flies the greedy path (an anytime search of two passes)
+        w = weight if weight is not None else veh.scenario.search.weight
+        weights = (GREEDY_WEIGHT,) if w >= GREEDY_WEIGHT else (GREEDY_WEIGHT, w)
+        result = planner.solve(problem=problem, refine=refine, time_limit=limit,
+                               anytime=True, anytime_weights=weights)
         results[veh.name] = result
         if _planned(result):
             others.append(OtherVehicle(veh.name, flown(result), separation,

@@ -135,7 +135,7 @@ class AnytimeSearch:
         t0 = time.perf_counter()
         best: SearchOutcome | None = None
         best_cost, lower = math.inf, 0.0
-        for step in self.schedule:
+        for index, step in enumerate(self.schedule):
             if best is not None and bound_of(best_cost, lower) == 1.0:
                 break
             limit = watch.condition.max_expansions
@@ -153,9 +153,15 @@ class AnytimeSearch:
             # a pass at weight 1 after a path runs in slices, so that the bound it proves
             # as it goes reaches the caller, not only at its end
             sliced = best is not None and step.weight <= 1
+            # before any path, a pass may take its share of the time left, not all of it:
+            # a greedy search that loses itself in a maze of streets gives way to the next
+            left = len(self.schedule) - index
+            share = math.inf
+            if best is None and left > 1 and math.isfinite(watch.deadline):
+                share = time.perf_counter() + (watch.deadline - time.perf_counter()) / left
             counted: dict[str, float] = {}
             while True:
-                until = time.perf_counter() + SLICE_SECONDS if sliced else math.inf
+                until = time.perf_counter() + SLICE_SECONDS if sliced else share
                 out = session.solve(_share(watch, end.expansions, until))
                 _add_stats(end, out, counted)
                 before = lower
@@ -176,6 +182,9 @@ class AnytimeSearch:
                                and not _spent(watch, end.expansions))
                 if not slice_ended or bound_of(best_cost, lower) == 1.0:
                     break
+            if (out.status is Status.TIMEOUT and share < math.inf and not watch.reason()
+                    and not _spent(watch, end.expansions)):
+                continue  # its share is spent: the next pass
             if out.status is Status.TIMEOUT and bound_of(best_cost, lower) != 1.0:
                 if limit is not None and out.message.startswith("stopped by the expansion"):
                     out = dataclasses.replace(
