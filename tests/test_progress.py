@@ -219,18 +219,23 @@ def test_display_with_a_broken_stream_never_raises() -> None:
         assert stream.writes == 1  # after the first failure nothing more is tried
 
 
+def _refresh_threads() -> int:
+    """rich's live-refresh threads running now (other tests' threads may come and go)."""
+    return sum(type(t).__name__ == "_RefreshThread" for t in threading.enumerate())
+
+
 def test_display_on_a_stream_leaves_no_thread_running() -> None:
     stream = _BrokenStream()
     stream.write = io.StringIO().write  # type: ignore[method-assign]
-    before = threading.active_count()
+    before = _refresh_threads()
     display = ProgressDisplay(stream=stream)
     display(_anytime_run()[0])
-    assert threading.active_count() == before + 1  # rich's refresh thread
+    assert _refresh_threads() == before + 1  # rich's refresh thread
     display(None)
     deadline = time.monotonic() + 5.0  # stopped, it ends on its own at once
-    while threading.active_count() > before and time.monotonic() < deadline:
+    while _refresh_threads() > before and time.monotonic() < deadline:
         time.sleep(0.01)
-    assert threading.active_count() == before
+    assert _refresh_threads() == before
 
 
 def test_display_survives_a_second_live_display() -> None:
