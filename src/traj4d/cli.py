@@ -398,9 +398,25 @@ def _cmd_plot(args) -> int:
     from .plotting import plot_result
     from .scenario import load_scenario
 
+    if _is_fleet_result(args.result):
+        return _plot_fleet(args)
     result = read_result(args.result)
     scenario = load_scenario(args.scenario) if args.scenario else None
     fig = plot_result(result, scenario)
+    fig.savefig(args.out, dpi=110, bbox_inches="tight")
+    print(f"Figure written to {args.out}.")
+    return EXIT_OK
+
+
+def _plot_fleet(args) -> int:
+    from .fleet import load_fleet, read_fleet_result
+    from .plotting.fleet import plot_fleet
+
+    record = read_fleet_result(args.result)
+    world = load_fleet(args.scenario).world if args.scenario else None
+    fig = plot_fleet(record.results, world, pairs=record.pairs,
+                     separation=(record.lateral, record.vertical),
+                     title=f"{record.fleet} ({record.status.value})")
     fig.savefig(args.out, dpi=110, bbox_inches="tight")
     print(f"Figure written to {args.out}.")
     return EXIT_OK
@@ -411,11 +427,38 @@ def _cmd_export(args) -> int:
     from .io import read_result
     from .scenario import load_scenario
 
+    if _is_fleet_result(args.result):
+        return _export_fleet(args)
     scenario = load_scenario(args.scenario)
     _refuse_input_as_output(args.out, scenario, args.result)
     result = read_result(args.result)
     export_result(result, scenario, args.format, args.out)
     print(f"{args.format} written to {args.out}.")
+    return EXIT_OK
+
+
+def _export_fleet(args) -> int:
+    from .export import ExportError
+    from .export.fleet import FleetFlight, prepare_fleet_export
+    from .fleet import load_fleet, read_fleet_result, verify_fleet
+
+    fleet = load_fleet(args.scenario)
+    record = read_fleet_result(args.result)
+    problems = verify_fleet(fleet, record)
+    if problems:
+        raise ExportError(f"{args.result}: fails verification against {args.scenario}, not"
+                          f" exported: {problems[0]}"
+                          + (f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""))
+    flights = [FleetFlight(v.name, record.results[v.name], v.scenario) for v in fleet.vehicles]
+    export = prepare_fleet_export(flights, args.format, args.out, name=fleet.name)
+    for target in export.files:
+        _refuse_input_as_output(str(target), fleet.world, *fleet.input_files, args.result)
+    export.write()
+    where = args.out if export.directory is None else f"{args.out} (one file per vehicle)"
+    print(f"{args.format} of {len(export.exported)} vehicles written to {where}."
+          + (" Not planned, not exported: " + ", ".join(f"{n} ({s})" for n, s in
+                                                     export.skipped.items()) + "."
+             if export.skipped else ""))
     return EXIT_OK
 
 
