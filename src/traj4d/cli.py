@@ -410,7 +410,7 @@ def _cmd_plot(args) -> int:
 
 def _plot_fleet(args) -> int:
     from .fleet import load_fleet, read_fleet_result
-    from .plotting.fleet import plot_fleet
+    from .plotting import plot_fleet
 
     record = read_fleet_result(args.result)
     world = load_fleet(args.scenario).world if args.scenario else None

@@ -6,7 +6,9 @@ Obstacles are drawn as surfaces (3-D) and filled footprints (top view); the
 coarse A* path with markers and a dashed line, the refined one as a solid line.
 Moving obstacles are drawn at a few *snapshot* times, lighter, each beside the
 vehicle's position at the same time (:meth:`Trajectory.position_at`) and
-labelled with that time. :func:`plot_scenario` draws the problem alone.
+labelled with that time. :func:`plot_scenario` draws the problem alone, and
+:func:`plot_fleet` a planned fleet (:mod:`.fleet`: every vehicle's flight over the
+world, altitude against time, the closest pair).
 
 matplotlib is imported inside the functions only (never at module import), no
 function calls ``show()``, and the figures are plain
@@ -25,12 +27,14 @@ The package, one idea a module: :mod:`.surfaces` (obstacle surfaces as world
 polygons, pure numpy), :mod:`.obstacles` (drawing them, static once and moving
 at each snapshot), :mod:`.snapshots` (when snapshots are taken, their colours
 and labels, the vehicle at them), :mod:`.layout` (axes, limits, search space,
-endpoints, speed limits, title) and :mod:`.figures` (the two figures).
+endpoints, speed limits, title), :mod:`.figures` (the two figures) and :mod:`.fleet`
+(the fleet's figure).
 """
 
 from __future__ import annotations
 
 from .figures import LABEL_COARSE, LABEL_REFINED, plot_result, plot_scenario
+from .fleet import plot_fleet
 from .snapshots import snapshot_times
 from .surfaces import obstacle_surface, rotation_matrix
 
@@ -38,6 +42,7 @@ __all__ = [
     "LABEL_COARSE",
     "LABEL_REFINED",
     "obstacle_surface",
+    "plot_fleet",
     "plot_result",
     "plot_scenario",
     "rotation_matrix",

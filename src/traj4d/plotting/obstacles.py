@@ -85,20 +85,16 @@ def draw_footprint(ax: Axes, surf: Surface, *, color, alpha: float, gid: str, zo
 def draw_obstacles(ax3, axt, scenario: Scenario, times: np.ndarray, bounds: Bounds) -> None:
     """Static obstacles once, moving ones at every snapshot time; a fixed obstacle with a
     time window once too, its window beside its name, a moving one only at the
-    snapshot times inside its window."""
+    snapshot times inside its window. ``ax3`` ``None``: the top view only."""
     colors = snapshot_colors(len(times))
     names: list[tuple[np.ndarray, str]] = []
     for spec in scenario.obstacles:
         if spec.is_fixed:
             surf = obstacle_surface(spec, 0.0)
             bounds.add(surf.vertices)
-            draw_surface_3d(
-                ax3,
-                surf,
-                color=OBSTACLE_COLOR,
-                alpha=OBSTACLE_ALPHA_3D,
-                gid=f"obstacle:{spec.name}",
-            )
+            if ax3 is not None:
+                draw_surface_3d(ax3, surf, color=OBSTACLE_COLOR, alpha=OBSTACLE_ALPHA_3D,
+                                gid=f"obstacle:{spec.name}")
             draw_footprint(
                 axt,
                 surf,
@@ -116,7 +112,8 @@ def draw_obstacles(ax3, axt, scenario: Scenario, times: np.ndarray, bounds: Boun
             surf = obstacle_surface(spec, float(t))
             bounds.add(surf.vertices)
             gid = f"snapshot:{spec.name}:t={t:g}"
-            draw_surface_3d(ax3, surf, color=col, alpha=SNAPSHOT_ALPHA_3D, gid=gid)
+            if ax3 is not None:
+                draw_surface_3d(ax3, surf, color=col, alpha=SNAPSHOT_ALPHA_3D, gid=gid)
             draw_footprint(axt, surf, color=col, alpha=SNAPSHOT_ALPHA_TOP, gid=gid, zorder=1.5)
             c = surf.vertices[:, :2].mean(axis=0)
             text = (f"{spec.name}{window_note(spec)}\nt = {fmt_t(t)}" if i == 0
