@@ -43,7 +43,7 @@ DESIGN_LAYERS = [
     "result | validity",
     "geometry | vehicle | trajectory | geography",
     "grid | kinematics | state",
-    "expressions | options | units | progress",
+    "expressions | options | units | progress | writing",
     "errors",
 ]
 

@@ -21,6 +21,7 @@ import numpy as np
 from .errors import ResultFormatError
 from .result import STATUSES, Result
 from .trajectory import Trajectory
+from .writing import replace_text
 
 FORMAT = 1
 COLUMNS = ("t", "x", "y", "h", "v")
@@ -137,15 +138,7 @@ def dumps_result(result: Result) -> str:
 
 def write_result(result: Result, path: str | os.PathLike[str]) -> None:
     """Write ``result`` to ``path`` (docs/result-format.md); replaces the file atomically."""
-    path = Path(path)
-    text = dumps_result(result)
-    tmp = path.with_name(path.name + ".tmp")
-    try:
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
-    except OSError as exc:  # name the file asked for, not the temporary one
-        tmp.unlink(missing_ok=True)
-        raise OSError(exc.errno, exc.strerror, str(path)) from exc
+    replace_text(path, dumps_result(result))
 
 
 def trajectory_to_csv(traj: Trajectory, path: str | os.PathLike[str]) -> None:

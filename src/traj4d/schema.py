@@ -25,13 +25,11 @@ the full check.
 
 from __future__ import annotations
 
-import contextlib
 import copy
 import inspect
 import json
 import math
 import os
-import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -42,6 +40,7 @@ from pydantic_core import core_schema
 from . import scenario as _scenario
 from .errors import InputError
 from .scenario import document as _document
+from .writing import replace_text
 
 __all__ = [
     "SCHEMA_DIALECT",
@@ -295,13 +294,4 @@ def write_scenario_schema(path: str | os.PathLike[str]) -> None:
             label, "--out", "exists and is not a traj4d schema: refusing to overwrite it"
         )
     text = scenario_schema_text()
-    folder = target.parent if str(target.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, target)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+    replace_text(target, text)

@@ -24,12 +24,12 @@ from __future__ import annotations
 
 import importlib
 import os
-from pathlib import Path
 from typing import Any, Literal
 
 from ..errors import ArgumentError, InputError, Traj4dError
 from ..result import Result
 from ..scenario import Scenario
+from ..writing import replace_text
 from .samples import DEFAULT_TOLERANCE, TrackSamples, dense_samples
 from .source import Source
 
@@ -122,12 +122,4 @@ def export_result(result: Result, scenario: Scenario, fmt: str,
                   path: str | os.PathLike[str], *, tolerance: float = DEFAULT_TOLERANCE,
                   check: bool = True) -> None:
     """Write :func:`export_text` to ``path`` (replaced atomically)."""
-    text = export_text(result, scenario, fmt, tolerance=tolerance, check=check)
-    target = Path(path)
-    tmp = target.with_name(target.name + ".tmp")
-    try:
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, target)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise OSError(exc.errno, exc.strerror, str(target)) from exc
+    replace_text(path, export_text(result, scenario, fmt, tolerance=tolerance, check=check))

@@ -32,6 +32,7 @@ from pathlib import Path
 from ..errors import InputError
 from ..result import Result, Status
 from ..scenario import Scenario
+from ..writing import replace_text
 from . import DEFAULT_TOLERANCE, ExportError, export_text
 
 #: the file name ending of each format's per-vehicle file
@@ -74,13 +75,7 @@ class FleetExport:
         if self.directory is not None:
             self.directory.mkdir(exist_ok=True)
         for target, text in self.files.items():
-            tmp = target.with_name(target.name + ".tmp")
-            try:
-                tmp.write_text(text, encoding="utf-8")
-                os.replace(tmp, target)
-            except OSError as exc:
-                tmp.unlink(missing_ok=True)
-                raise OSError(exc.errno, exc.strerror, str(target)) from exc
+            replace_text(target, text)
 
 
 def prepare_fleet_export(flights: Sequence[FleetFlight], fmt: str,

@@ -14,6 +14,7 @@ from ..errors import FleetError, ResultFormatError
 from ..geometry.traffic import PairApproach, Separation, pairwise_approaches
 from ..io import result_from_json, result_to_json
 from ..result import Result, Status
+from ..writing import replace_text
 from .plan import FleetResult, flown
 
 FORMAT = 1
@@ -88,10 +89,7 @@ def fleet_to_json(result: FleetResult) -> dict[str, Any]:
 def write_fleet(result: FleetResult, path: str | os.PathLike[str]) -> dict[str, Any]:
     """Write the fleet result to ``path`` (atomically); the document written."""
     doc = fleet_to_json(result)
-    target = Path(path)
-    tmp = target.with_name(f".{target.name}.tmp")
-    tmp.write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n", encoding="utf-8")
-    os.replace(tmp, target)
+    replace_text(path, json.dumps(doc, indent=1, allow_nan=False) + "\n")
     return doc
 
 

@@ -1,0 +1,36 @@
+"""Writing an output file whole or not at all.
+
+Every file traj4d writes (results, fleet results, exports, the schema) is
+written to a new temporary file beside it and moved over the target in one
+step (``os.replace``), so a reader, or a second run, never sees half a file,
+and a failed write leaves the old file as it was. The temporary file has a
+name of its own (``tempfile``), so no file of the user's is ever clobbered.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from pathlib import Path
+
+
+def replace_text(path: str | os.PathLike[str], text: str) -> None:
+    """Write ``text`` (UTF-8) to ``path``, replacing it atomically; an ``OSError``
+    names ``path``, not the temporary file."""
+    target = Path(path)
+    folder = target.parent if str(target.parent) else Path(".")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
+    except OSError as exc:
+        raise OSError(exc.errno, exc.strerror, str(target)) from exc
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, target)
+    except BaseException as exc:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        if isinstance(exc, OSError):
+            raise OSError(exc.errno, exc.strerror, str(target)) from exc
+        raise
