@@ -15,7 +15,10 @@ segment tests, the relaxed and speed-chain bounds), each a fresh
 4. the search at W = 1 keeping every arrival, told the best cost so far: its
    least f popped is a lower bound on every trajectory the grid holds, so it
    ends either with a cheaper path, proven optimal, or with the proof that none
-   is cheaper (bound 1), unless the deadline comes first.
+   is cheaper (bound 1), unless the deadline comes first. It first runs, before
+   pass 3, for as long as the passes before took: where it ends fast it proves
+   the optimum without pass 3; otherwise it waits, its tables kept, and goes on
+   after pass 3 with that pass's cost as its incumbent.
 
 Each pass is a restart, not a continuation: a pass keeps nothing of the last
 one's open list but what the set-up caches (the expensive part of a state's
@@ -131,98 +134,138 @@ class AnytimeSearch:
     def run(self, watch: Stopwatch) -> Iterator[Improvement]:
         """Yield each improvement until the bound is 1, the schedule ends or ``watch``
         stops it; :attr:`end` then says how it ended."""
-        end = self.end = AnytimeEnd()
-        t0 = time.perf_counter()
-        best: SearchOutcome | None = None
-        best_cost, lower = math.inf, 0.0
+        self.end = AnytimeEnd()
+        self._t0 = time.perf_counter()
+        self._best: SearchOutcome | None = None
+        self._cost, self._lower = math.inf, 0.0
+        proof: tuple[Pass, SearchSession, dict[str, float]] | None = None
         for index, step in enumerate(self.schedule):
-            if best is not None and bound_of(best_cost, lower) == 1.0:
-                break
-            limit = watch.condition.max_expansions
-            if limit is not None and end.expansions >= limit:
-                end.message = f"stopped by the expansion limit ({limit})"
-                if best is None:
-                    end.status = Status.TIMEOUT
+            if self._optimal():
                 return
-            self._report("phase", t0, end, best_cost, lower, step.name)
-            session = SearchSession(
-                self.setup, Weighting(step.weight, guided=step.guided), problem=self.problem,
-                progress=self._ticker(t0, end, best_cost, lower, step.name),
-                every_arrival=step.every_arrival,
-                incumbent=best_cost if step.weight <= 1 else math.inf)
-            # a pass at weight 1 after a path runs in slices, so that the bound it proves
-            # as it goes reaches the caller, not only at its end
-            sliced = best is not None and step.weight <= 1
+            if self._out_of_expansions(watch):
+                return
+            if (self._best is not None and step.weight <= 1 and not step.every_arrival
+                    and proof is None):
+                # before the W = 1 search keeping one arrival per state, the search keeping
+                # every arrival gets as long as the passes so far took: where it ends
+                # fast (the paper's fig10-12) it proves the optimum at once; else it
+                # waits, its tables kept, and goes on after the W = 1 pass
+                later = [p for p in self.schedule[index + 1:] if p.every_arrival]
+                if later:
+                    proof = (later[0], self._session(later[0]), {})
+                    probe = time.perf_counter() + (time.perf_counter() - self._t0)
+                    stopped = yield from self._drive(watch, proof, probe)
+                    if stopped or self._optimal():
+                        return
+            if step.every_arrival and proof is not None and proof[0] is step:
+                proof[1].lower_incumbent(self._cost)
+                job = proof
+            else:
+                job = (step, self._session(step), {})
             # before any path, a pass may take its share of the time left, not all of it:
             # a greedy search that loses itself in a maze of streets gives way to the next
             left = len(self.schedule) - index
             share = math.inf
-            if best is None and left > 1 and math.isfinite(watch.deadline):
+            if self._best is None and left > 1 and math.isfinite(watch.deadline):
                 share = time.perf_counter() + (watch.deadline - time.perf_counter()) / left
-            counted: dict[str, float] = {}
-            while True:
-                until = time.perf_counter() + SLICE_SECONDS if sliced else share
-                out = session.solve(_share(watch, end.expansions, until))
-                _add_stats(end, out, counted)
-                before = lower
-                if math.isfinite(out.lower_bound) and (
-                        out.status is not Status.NO_PATH or best is not None):
-                    lower = max(lower, out.lower_bound)  # ("none cheaper": at least the cost)
-                if out.status is Status.OK and out.cost < best_cost:
-                    best, best_cost = out, out.cost
-                    end.status, end.outcome, end.message = Status.OK, best, ""
-                    self._report("solution", t0, end, best_cost, lower, step.name)
-                    yield Improvement(best, best_cost, lower, self._clock(t0),
-                                      end.expansions, step.name, True)
-                elif best is not None and lower > before:
-                    self._report("bound", t0, end, best_cost, lower, step.name)
-                    yield Improvement(best, best_cost, lower, self._clock(t0),
-                                      end.expansions, step.name, False)
-                slice_ended = (out.status is Status.TIMEOUT and sliced and not watch.reason()
-                               and not _spent(watch, end.expansions))
-                if not slice_ended or bound_of(best_cost, lower) == 1.0:
-                    break
-            if (out.status is Status.TIMEOUT and share < math.inf and not watch.reason()
-                    and not _spent(watch, end.expansions)):
-                continue  # its share is spent: the next pass
-            if out.status is Status.TIMEOUT and bound_of(best_cost, lower) != 1.0:
+            stopped = yield from self._drive(watch, job, share)
+            if stopped:
+                return
+
+    def _session(self, step: Pass) -> SearchSession:
+        return SearchSession(
+            self.setup, Weighting(step.weight, guided=step.guided), problem=self.problem,
+            progress=self._ticker(step.name), every_arrival=step.every_arrival,
+            incumbent=self._cost if step.weight <= 1 else math.inf)
+
+    def _optimal(self) -> bool:
+        return self._best is not None and bound_of(self._cost, self._lower) == 1.0
+
+    def _out_of_expansions(self, watch: Stopwatch) -> bool:
+        limit = watch.condition.max_expansions
+        if limit is None or self.end.expansions < limit:
+            return False
+        self.end.message = f"stopped by the expansion limit ({limit})"
+        if self._best is None:
+            self.end.status = Status.TIMEOUT
+        return True
+
+    def _drive(self, watch: Stopwatch, job: tuple[Pass, SearchSession, dict[str, float]],
+               until: float):
+        """Run ``job``'s session until it ends, ``until`` or ``watch`` stops it, yielding
+        each improvement; a pass at weight 1 after a path runs in slices, so that the
+        bound it proves as it goes reaches the caller, not only at its end. Returns
+        True when the anytime search must end (the stop condition, or a proof)."""
+        step, session, counted = job
+        end = self.end
+        self._report("phase", step.name)
+        limit = watch.condition.max_expansions
+        while True:
+            sliced = self._best is not None and step.weight <= 1
+            cut = min(time.perf_counter() + SLICE_SECONDS, until) if sliced else until
+            out = session.solve(_share(watch, end.expansions, cut))
+            _add_stats(end, out, counted)
+            before = self._lower
+            if math.isfinite(out.lower_bound) and (
+                    out.status is not Status.NO_PATH or self._best is not None):
+                self._lower = max(self._lower, out.lower_bound)  # (none cheaper: >= cost)
+            if out.status is Status.OK and out.cost < self._cost:
+                self._best, self._cost = out, out.cost
+                end.status, end.outcome, end.message = Status.OK, out, ""
+                self._report("solution", step.name)
+                yield Improvement(out, self._cost, self._lower, self._clock(self._t0),
+                                  end.expansions, step.name, True)
+            elif self._best is not None and self._lower > before:
+                self._report("bound", step.name)
+                yield Improvement(self._best, self._cost, self._lower,
+                                  self._clock(self._t0), end.expansions, step.name, False)
+            if self._optimal():
+                return True
+            running = (out.status is Status.TIMEOUT and not watch.reason()
+                       and not _spent(watch, end.expansions))
+            if running and time.perf_counter() < until:
+                continue  # a slice ended
+            if running:
+                return False  # its time is up: the next pass
+            if out.status is Status.TIMEOUT:
                 if limit is not None and out.message.startswith("stopped by the expansion"):
                     out = dataclasses.replace(
                         out, message=f"stopped by the expansion limit ({limit})")
-                if best is None:
+                if self._best is None:
                     end.status, end.message = Status.TIMEOUT, out.message
                 else:
                     end.message = watch.reason() or out.message
-                return
-            if out.status is Status.NO_PATH and best is None:
+                return True
+            if out.status is Status.NO_PATH and self._best is None:
                 end.status, end.message = Status.NO_PATH, out.message  # a proof: no pass helps
-                return
+                return True
+            return False
 
     def _clock(self, t0: float) -> float:
         """Seconds since ``t0``, without the time spent loading compiled code."""
         return time.perf_counter() - t0 - self.end.compile_seconds
 
-    def _ticker(self, t0: float, end: AnytimeEnd, cost: float, lower: float,
-                name: str) -> Callable[[dict], None] | None:
+    def _ticker(self, name: str) -> Callable[[dict], None] | None:
         if self.progress is None:
             return None
-        done = end.expansions
+        done = self.end.expansions
         report = self.progress
 
         def tick(p: dict) -> None:
-            lb = max(lower, float(p.get("lower_bound", 0.0)))
-            report({"event": "tick", "elapsed": self._clock(t0),
+            lb = max(self._lower, float(p.get("lower_bound", 0.0)))
+            cost = self._cost
+            report({"event": "tick", "elapsed": self._clock(self._t0),
                     "expansions": done + int(p["expansions"]), "f": p.get("f"),
                     "cost": cost if math.isfinite(cost) else None,
                     "bound": bound_of(cost, lb), "lower_bound": lb or None, "pass": name})
 
         return tick
 
-    def _report(self, event: str, t0: float, end: AnytimeEnd, cost: float, lower: float,
-                name: str) -> None:
+    def _report(self, event: str, name: str) -> None:
         if self.progress is not None:
-            self.progress({"event": event, "elapsed": self._clock(t0),
-                           "expansions": end.expansions,
+            cost, lower = self._cost, self._lower
+            self.progress({"event": event, "elapsed": self._clock(self._t0),
+                           "expansions": self.end.expansions,
                            "cost": cost if math.isfinite(cost) else None,
                            "bound": bound_of(cost, lower), "lower_bound": lower or None,
                            "pass": name})

@@ -459,6 +459,13 @@ class SearchSession:
         self._proofs_done = False
         self._sources: list[int] = []
 
+    def lower_incumbent(self, cost: float) -> None:
+        """A path of ``cost`` is known now: a search at weights <= 1 stops once its lower
+        bound reaches it (a lower incumbent only ends the search sooner)."""
+        self.incumbent = min(self.incumbent, cost)
+        if self._pass is not None:
+            self._pass.par[Par.INCUMBENT] = self.incumbent
+
     @property
     def done(self) -> bool:
         """Whether the search has ended (found the goal or proven there is no path)."""
