@@ -28,7 +28,7 @@ from typing import Any
 
 from ..errors import FleetError, ScenarioError
 from ..scenario import Scenario, load_scenario
-from ..scenario.files import read_document
+from ..scenario.files import read_document, read_fleet_document
 
 FORMAT = 1
 #: the world's top-level keys a vehicle's own scenario takes (all but the obstacles)
@@ -73,13 +73,14 @@ class Fleet:
 
 def load_fleet(fleet: str | os.PathLike[str] | Mapping[str, Any], /, *,
                source: str | None = None) -> Fleet:
-    """Read and validate a fleet (a file or a parsed mapping); any broken rule raises one
+    """Read and validate a fleet (a file, a built-in fleet's name such as
+    ``city-deliveries``, or a parsed mapping); any broken rule raises one
     :class:`~traj4d.errors.FleetError` naming the file, the vehicle and the field."""
     if isinstance(fleet, Mapping):
         doc, file, default_name, folder = fleet, source or "<dict>", "fleet", Path.cwd()
     else:
         try:
-            doc, file, default_name, folder = read_document(fleet, source=source)
+            doc, file, default_name, folder = read_fleet_document(fleet, source=source)
         except ScenarioError as exc:
             raise FleetError(exc.file, exc.field, exc.rule) from None
     return _Reader(file, folder).fleet(doc, default_name)

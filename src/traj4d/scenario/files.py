@@ -198,13 +198,28 @@ def _builtin_dir() -> Any:
     return resources.files("traj4d") / "scenarios"
 
 
+#: how a built-in fleet file's name ends (docs/fleet-format.md); it is not a scenario
+FLEET_SUFFIX = ".fleet.yaml"
+
+
 def builtin_scenarios() -> dict[str, Path]:
     """The built-in scenarios (the paper's examples), by name -> file, sorted by name."""
-    folder = _builtin_dir()
     found = {
         entry.name[: -len(".yaml")]: Path(str(entry))
-        for entry in folder.iterdir()
+        for entry in _builtin_dir().iterdir()
         if entry.is_file() and entry.name.endswith(".yaml")
+        and not entry.name.endswith(FLEET_SUFFIX)
+    }
+    return dict(sorted(found.items()))
+
+
+def builtin_fleets() -> dict[str, Path]:
+    """The built-in fleet files (``NAME.fleet.yaml`` beside the built-in scenarios), by
+    name -> file, sorted by name."""
+    found = {
+        entry.name[: -len(FLEET_SUFFIX)]: Path(str(entry))
+        for entry in _builtin_dir().iterdir()
+        if entry.is_file() and entry.name.endswith(FLEET_SUFFIX)
     }
     return dict(sorted(found.items()))
 
@@ -214,9 +229,21 @@ def read_document(scenario: str | os.PathLike[str], /, *, source: str | None = N
     """The parsed, unvalidated document of a scenario file or built-in name, with the
     label its messages use, its default name and the folder its mesh files are in
     (what :func:`load_scenario` reads; for files that derive scenarios from one)."""
+    return _read_named(scenario, builtin_scenarios(), source)
+
+
+def read_fleet_document(fleet: str | os.PathLike[str], /, *, source: str | None = None
+                        ) -> tuple[Any, str, str, Path]:
+    """As :func:`read_document`, for a fleet file or a built-in fleet's name."""
+    return _read_named(fleet, builtin_fleets(), source)
+
+
+def _read_named(scenario: str | os.PathLike[str], builtins: dict[str, Path],
+                source: str | None) -> tuple[Any, str, str, Path]:
+    """The document of a file, or of the built-in file ``builtins`` names (a name is
+    read as a built-in only when no file of that name exists)."""
     text = os.fspath(scenario)
     path = Path(text)
-    builtins = builtin_scenarios()
     is_name = isinstance(scenario, str) and os.sep not in text and path.suffix == ""
     if is_name and text in builtins and not path.is_file():
         file = builtins[text]
