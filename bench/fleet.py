@@ -129,7 +129,20 @@ def run_case(n: int, seed: int, refine: bool) -> dict:
     t0 = time.perf_counter()
     fleet = load_fleet(fleet_document(kept, f"crossing-{n}"), source=f"<crossing-{n}>")
     out["setup_seconds"] = time.perf_counter() - t0
-    result = plan_fleet(fleet, refine=refine)
+    timeline: list[tuple[str, str, float]] = []  # (vehicle, status, seconds) in both rounds
+    last = [time.perf_counter()]
+
+    def progress(name: str, r) -> None:
+        now = time.perf_counter()
+        timeline.append((name, r.status.value, now - last[0]))
+        last[0] = now
+
+    result = plan_fleet(fleet, refine=refine, progress=progress)
+    first_round = timeline[:n]
+    out["round1_failed"] = [f"{name}: {status} ({s:.1f} s)" for name, status, s in first_round
+                            if status not in ("ok", "refine_failed")]
+    out["slowest"] = [f"{name}: {status} ({s:.1f} s)" for name, status, s in
+                      sorted(timeline, key=lambda e: -e[2])[:3]]
     out.update(seconds=result.seconds, planned=len(result.planned), rounds=result.rounds,
                status=result.status.value)
     out["failed"] = {name: f"{r.status.value}: {r.message}" for name, r in result.results.items()
