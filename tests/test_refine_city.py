@@ -137,7 +137,7 @@ def _ipopt_budget(monkeypatch, s, coarse, **kwargs) -> float:
     """The IPOPT time cap the first attempt is built with."""
     seen: list[float] = []
 
-    def capture(scenario, guess, options, select_from=()):
+    def capture(scenario, guess, options, select_from=(), vehicles=()):
         seen.append(options.max_cpu_time)
         raise _Captured
 
