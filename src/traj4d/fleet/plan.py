@@ -12,11 +12,11 @@ its start time it is not in the air, after its arrival it has landed
 (``hold_start`` and ``hold_end`` False), so vehicles may share a depot at
 different times.
 
-Each vehicle is searched anytime with two passes: the greedy W = 100 (a path
-at once), then the world's own weight (or the one given), which replaces it
-when it finishes within the vehicle's time limit; its result reports the proven
-bound of the path it flies. A corridor at an angle to a city's streets can
-take a weighted search far longer than the greedy one.
+Each vehicle is searched at the world's own weight (or the one given) within
+half its time limit, and, when that search runs out of time, at the greedy
+W = 100 with the rest: a corridor at an angle to a city's streets can take a
+weighted search far longer than the greedy one (or the other way round). Its
+result reports the proven bound of the path it flies.
 
 *When a vehicle cannot be planned in its turn* (earlier trajectories leave it no
 way), the fleet is planned once more with the vehicles that failed moved to
@@ -28,6 +28,7 @@ status and message, never dropped.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -40,9 +41,11 @@ from .spec import Fleet, FleetVehicle
 
 #: seconds each vehicle's plan may take by default (search and refinement)
 VEHICLE_TIME_LIMIT = 10.0
-#: the weight of each vehicle's first search: a path at once, which the world's own
-#: weight then improves on within the vehicle's time limit
+#: the weight of a vehicle's second search, when the first (the world's weight) did not
+#: end within its share of the vehicle's time limit
 GREEDY_WEIGHT = 100.0
+#: the share of a vehicle's time limit its first search (the world's weight) may take
+FIRST_SHARE = 0.5
 
 
 @dataclass(frozen=True)
@@ -122,13 +125,7 @@ def _round(fleet: Fleet, order: list[FleetVehicle], planners: dict[str, Planner]
         problem = planner.problem
         if others:
             problem = problem.with_obstacles(Traffic(list(others)))
-        # a path at once (W = 100), then the world's (or the given) weight's within the
-        # limit: a vehicle whose corridor the weighted search cannot finish in time
-        # still flies the greedy path (an anytime search of two passes)
-        w = weight if weight is not None else veh.scenario.search.weight
-        weights = (GREEDY_WEIGHT,) if w >= GREEDY_WEIGHT else (GREEDY_WEIGHT, w)
-        result = planner.solve(problem=problem, refine=refine, time_limit=limit,
-                               anytime=True, anytime_weights=weights)
+        result = _solve_vehicle(planner, problem, veh, refine, limit, weight)
         results[veh.name] = result
         if _planned(result):
             others.append(OtherVehicle(veh.name, flown(result), separation,
@@ -136,6 +133,31 @@ def _round(fleet: Fleet, order: list[FleetVehicle], planners: dict[str, Planner]
         if progress is not None:
             progress(veh.name, result)
     return results
+
+
+def _solve_vehicle(planner: Planner, problem, veh: FleetVehicle, refine: bool,
+                   limit: float | None, weight: float | None) -> Result:
+    """One vehicle's plan: the world's (or the given) weight within its share of the
+    limit, then, if that search ran out of time, the greedy W = 100 with the rest (a
+    corridor at an angle to a city's streets can take a weighted search far longer
+    than the greedy one, or the other way round). A proof of no path is final."""
+    w = weight if weight is not None else veh.scenario.search.weight
+    t0 = time.perf_counter()
+    share = None if limit is None or w >= GREEDY_WEIGHT else limit * FIRST_SHARE
+    first = planner.solve(problem=problem, refine=refine, weight=w,
+                          time_limit=share if share is not None else limit)
+    if _planned(first) or first.status is not Status.TIMEOUT or share is None:
+        return first
+    left = None if limit is None else max(limit - (time.perf_counter() - t0), 0.0)
+    if left is not None and left <= 0:
+        return first
+    second = planner.solve(problem=problem, refine=refine, weight=GREEDY_WEIGHT,
+                           time_limit=left)
+    if not _planned(second):
+        return first
+    return dataclasses.replace(second, message=f"W = {w:g} {first.message}; planned at"
+                               f" W = {GREEDY_WEIGHT:g}" + (f" ({second.message})"
+                                                            if second.message else ""))
 
 
 def _planned(result: Result) -> bool:
