@@ -317,7 +317,8 @@ class Planner:
                            f" ({search_watch.condition.time_limit:g} of {limit:g} s)")
         bound = best.metrics["bound"]
         said = "proven optimal over the grid" if bound == 1.0 else (
-            f"proven bound {format_bound(bound)}" if bound is not None else "no bound known")
+            f"proven bound {format_bound(bound, epsilon='')}" if bound is not None
+            else "no bound known")
         message = f"{end.message}: the best path found, {said}" if end.message else (
             f"anytime search finished: {said}")
         stopped = bool(end.message) and watch.condition.cancel is not None and bool(

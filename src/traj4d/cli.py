@@ -296,8 +296,16 @@ def summarize(result, out: str | None = None) -> str:
             f"Closest approach: {best['clearance']:.1f} from {best['clearance_obstacle']!r}"
             f" at t {best['clearance_time']:.1f} s."
         )
+    bound = m.get("bound")
+    proven = ""
+    if bound is not None:
+        from .progress import format_bound
+
+        proven = (", proven optimal over the grid" if bound <= 1.0
+                  else f", proven bound {format_bound(bound, epsilon='')}")
     parts.append(
-        f"Search: {m.get('expansions', 0)} expansions, {m.get('search_seconds', 0.0):.3f} s."
+        f"Search: {m.get('expansions', 0)} expansions, {m.get('search_seconds', 0.0):.3f} s"
+        f"{proven}."
     )
     if m.get("compile_seconds", 0.0) >= 1.0:
         parts.append(f"Compiling the search code first took {m['compile_seconds']:.1f} s"
