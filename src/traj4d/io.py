@@ -220,6 +220,9 @@ class _Reader:
             if value < 0:
                 raise self.fail(f"metrics.{key}", f"must be >= 0 (got {value!r})")
             out[key] = value
+        bound = d.get("bound")
+        if bound is not None and not (self.number(bound, "metrics.bound") >= 1):
+            raise self.fail("metrics.bound", f"must be null or a number >= 1 (got {bound!r})")
         out.update({k: d[k] for k in sorted(d) if k not in out})
         return out
 

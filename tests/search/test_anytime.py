@@ -282,3 +282,16 @@ def test_a_result_file_with_a_bad_progress_entry_is_refused(anytime_result, key,
         result_from_json(doc)
     assert err.value.field == f"progress[0].{key}"
     assert f"progress[0].{key}" in str(err.value)
+
+
+@pytest.mark.parametrize("bound", [0.5, "1", -1.0])
+def test_a_result_file_with_a_bound_below_1_is_refused(bound):
+    from traj4d.errors import ResultFormatError
+    from traj4d.io import result_from_json, result_to_json
+
+    doc = result_to_json(traj4d.plan("paper-fig10", weight=100, refine=False))
+    assert doc["metrics"]["bound"] >= 1
+    doc["metrics"]["bound"] = bound
+    with pytest.raises(ResultFormatError) as err:
+        result_from_json(doc)
+    assert "metrics.bound" in str(err.value)
