@@ -220,7 +220,7 @@ class Planner:
                  on_solution: Callable[[Result], None] | None,
                  prove: bool = True, weights: tuple[float, ...] | None = None
                  ) -> Iterator[Result]:
-        from .search.anytime import SCHEDULE, AnytimeSearch, Pass, bound_of
+        from .search.anytime import SCHEDULE, AnytimeSearch, Pass
         from .verification import verify
 
         s = problem.as_scenario()
@@ -235,12 +235,7 @@ class Planner:
         coarse, refined = Trajectory.empty(), Trajectory.empty()
         refine_metrics: dict[str, Any] = {}
         for imp in search.run(watch):
-            end = search.end
-            metrics: dict[str, Any] = {"coarse": _zero_metrics(), "refined": _zero_metrics(),
-                       "expansions": end.expansions, "search_seconds": end.search_seconds,
-                       "compile_seconds": end.compile_seconds, "refine_seconds": 0.0,
-                       "successors_pushed": end.pushed, "setup_seconds": end.setup_seconds,
-                       "weight": None}
+            metrics = _anytime_metrics(search.end)
             if imp.new_path:
                 out = imp.outcome
                 coarse = Trajectory.from_points(out.t, out.points, out.v)
@@ -253,7 +248,7 @@ class Planner:
                     return
                 refined, refine_metrics = Trajectory.empty(), {}
             metrics["coarse"] = trajectory_metrics(s, coarse, others)
-            bound = bound_of(imp.cost, imp.lower_bound)
+            bound = imp.bound
             metrics.update({"bound": bound, "lower_bound": imp.lower_bound or None,
                             "found_seconds": imp.seconds, "anytime_pass": imp.pass_name})
             trail.append({"t": imp.seconds, "cost": metrics["coarse"]["cost"], "bound": bound,
@@ -305,11 +300,7 @@ class Planner:
             if search_watch is not watch:
                 watch.pause(search_watch.paused)
         end = self.last_anytime.end
-        metrics: dict[str, Any] = {"coarse": _zero_metrics(), "refined": _zero_metrics(),
-                   "expansions": end.expansions, "search_seconds": end.search_seconds,
-                   "compile_seconds": end.compile_seconds, "refine_seconds": 0.0,
-                   "successors_pushed": end.pushed, "setup_seconds": end.setup_seconds,
-                   "weight": None}
+        metrics = _anytime_metrics(end)
         if best is None:
             return Result(s.name, end.status, end.message, metrics=metrics)
         if search_watch is not watch and end.message.startswith("stopped by the time limit"):
@@ -457,6 +448,15 @@ def trajectory_metrics(s: Scenario, traj: Trajectory,
     if others is not None:
         out.update(clearance_metrics(others, traj.t, traj.points, traj.v, key="separation"))
     return out
+
+
+def _anytime_metrics(end) -> dict[str, Any]:
+    """The metrics of an anytime search so far (``end``: its ``AnytimeEnd``)."""
+    return {"coarse": _zero_metrics(), "refined": _zero_metrics(),
+            "expansions": end.expansions, "search_seconds": end.search_seconds,
+            "compile_seconds": end.compile_seconds, "refine_seconds": 0.0,
+            "successors_pushed": end.pushed, "setup_seconds": end.setup_seconds,
+            "weight": None}
 
 
 def _weights(weights: Sequence[float] | None) -> tuple[float, ...] | None:

@@ -367,7 +367,9 @@ def _is_fleet_result(path: str) -> bool:
             doc = json.load(f)
     except (OSError, ValueError):
         return False
-    return isinstance(doc, dict) and "vehicles" in doc and "fleet" in doc
+    from .fleet.record import is_fleet_document
+
+    return is_fleet_document(doc)
 
 
 def _cmd_verify(args) -> int:

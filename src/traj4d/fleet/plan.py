@@ -31,8 +31,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass
 
 from ..api import Planner
 from ..geometry.traffic import OtherVehicle, Separation, Traffic
@@ -58,7 +57,6 @@ class FleetResult:
     order: tuple[str, ...]
     rounds: int
     seconds: float
-    stats: dict[str, Any] = field(default_factory=dict)
 
     @property
     def status(self) -> Status:

@@ -106,6 +106,7 @@ def read_fleet_result(path: str | os.PathLike[str]) -> FleetRecord:
 
 
 def is_fleet_document(doc: Any) -> bool:
+    """Whether a parsed JSON document is a fleet result (not a single result)."""
     return isinstance(doc, dict) and "vehicles" in doc and "fleet" in doc
 
 

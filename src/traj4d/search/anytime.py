@@ -152,7 +152,7 @@ class AnytimeSearch:
                 # waits, its tables kept, and goes on after the W = 1 pass
                 later = [p for p in self.schedule[index + 1:] if p.every_arrival]
                 if later:
-                    proof = (later[0], self._session(later[0]), {})
+                    proof = self._job(later[0])
                     probe = time.perf_counter() + (time.perf_counter() - self._t0)
                     stopped = yield from self._drive(watch, proof, probe)
                     if stopped or self._optimal():
@@ -161,7 +161,7 @@ class AnytimeSearch:
                 proof[1].lower_incumbent(self._cost)
                 job = proof
             else:
-                job = (step, self._session(step), {})
+                job = self._job(step)
             # before any path, a pass may take its share of the time left, not all of it:
             # a greedy search that loses itself in a maze of streets gives way to the next
             left = len(self.schedule) - index
@@ -172,11 +172,14 @@ class AnytimeSearch:
             if stopped:
                 return
 
-    def _session(self, step: Pass) -> SearchSession:
-        return SearchSession(
+    def _job(self, step: Pass) -> tuple[Pass, SearchSession, dict[str, float]]:
+        """``step``'s session, and the counts of it already added to :attr:`end`."""
+        counted: dict[str, float] = {}
+        session = SearchSession(
             self.setup, Weighting(step.weight, guided=step.guided), problem=self.problem,
-            progress=self._ticker(step.name), every_arrival=step.every_arrival,
+            progress=self._ticker(step.name, counted), every_arrival=step.every_arrival,
             incumbent=self._cost if step.weight <= 1 else math.inf)
+        return step, session, counted
 
     def _optimal(self) -> bool:
         return self._best is not None and bound_of(self._cost, self._lower) == 1.0
@@ -245,30 +248,31 @@ class AnytimeSearch:
         """Seconds since ``t0``, without the time spent loading compiled code."""
         return time.perf_counter() - t0 - self.end.compile_seconds
 
-    def _ticker(self, name: str) -> Callable[[dict], None] | None:
+    def _ticker(self, name: str, counted: dict[str, float]
+                ) -> Callable[[dict], None] | None:
+        """A session's progress reports as the anytime search's (``counted``: what of
+        the session :attr:`end` already holds, its reports counting from its start)."""
         if self.progress is None:
             return None
-        done = self.end.expansions
-        report = self.progress
 
         def tick(p: dict) -> None:
-            lb = max(self._lower, float(p.get("lower_bound", 0.0)))
-            cost = self._cost
-            report({"event": "tick", "elapsed": self._clock(self._t0),
-                    "expansions": done + int(p["expansions"]), "f": p.get("f"),
-                    "cost": cost if math.isfinite(cost) else None,
-                    "bound": bound_of(cost, lb), "lower_bound": lb or None, "pass": name})
+            done = self.end.expansions + int(p["expansions"]) - int(counted.get("expansions", 0))
+            self._report("tick", name, done, max(self._lower, float(p.get("lower_bound", 0.0))),
+                         f=p.get("f"))
 
         return tick
 
-    def _report(self, event: str, name: str) -> None:
-        if self.progress is not None:
-            cost, lower = self._cost, self._lower
-            self.progress({"event": event, "elapsed": self._clock(self._t0),
-                           "expansions": self.end.expansions,
-                           "cost": cost if math.isfinite(cost) else None,
-                           "bound": bound_of(cost, lower), "lower_bound": lower or None,
-                           "pass": name})
+    def _report(self, event: str, name: str, expansions: int | None = None,
+                lower: float | None = None, **extra: object) -> None:
+        if self.progress is None:
+            return
+        cost = self._cost
+        lower = self._lower if lower is None else lower
+        self.progress({"event": event, "elapsed": self._clock(self._t0),
+                       "expansions": self.end.expansions if expansions is None else expansions,
+                       "cost": cost if math.isfinite(cost) else None,
+                       "bound": bound_of(cost, lower), "lower_bound": lower or None,
+                       "pass": name, **extra})
 
 
 def _spent(watch: Stopwatch, expansions: int) -> bool:

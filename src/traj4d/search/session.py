@@ -383,37 +383,32 @@ class _Pass:
         be pushed (between a state's expansion and the push, its successors are
         nowhere else)."""
         tables = self.tables
-        reg = tables.reg
-        least = math.inf
+        reg, recs, buf = tables.reg, tables.recs, tables.buf
+        cells, speeds, costs = [], [], []
         k = int(reg[Reg.NBUF])
         if int(reg[Reg.PHASE]) != core.IDLE and k > 0:
-            buf = tables.buf
-            h = self.heur.cost_from_distance(self.gen.goal_distance_at[buf.target[:k]],
-                                             buf.v[:k])
-            if self.relaxed is not None:
-                h = np.maximum(h, self.relaxed[buf.target[:k]])
-            least = float(np.min(buf.g[:k] + h))
+            cells.append(buf.target[:k])
+            speeds.append(buf.v[:k])
+            costs.append(buf.g[:k])
         n = int(reg[Reg.HEAP])
-        if n == 0:
-            return least
         live = tables.heap.run[:n]
         pos, end = tables.runs.pos[live], tables.runs.end[live]
         lens = end - pos
         total = int(lens.sum())
-        if total == 0:
-            return least
-        first = np.cumsum(lens) - lens
-        at = np.repeat(pos - first, lens) + np.arange(total)
-        recs = tables.recs
-        r = recs.order[at]
-        r = r[(recs.flags[r] & (core.CLOSED | core.SUPERSEDED)) == 0]
-        if r.size == 0:
-            return least
-        cells = recs.cell[r]
-        h = self.heur.cost_from_distance(self.gen.goal_distance_at[cells], recs.v[r])
+        if total > 0:
+            first = np.cumsum(lens) - lens
+            r = recs.order[np.repeat(pos - first, lens) + np.arange(total)]
+            r = r[(recs.flags[r] & (core.CLOSED | core.SUPERSEDED)) == 0]
+            cells.append(recs.cell[r])
+            speeds.append(recs.v[r])
+            costs.append(recs.g[r])
+        if not cells or sum(c.size for c in cells) == 0:
+            return math.inf
+        at = np.concatenate(cells)
+        h = self.heur.cost_from_distance(self.gen.goal_distance_at[at], np.concatenate(speeds))
         if self.relaxed is not None:
-            h = np.maximum(h, self.relaxed[cells])
-        return min(least, float(np.min(recs.g[r] + h)))
+            h = np.maximum(h, self.relaxed[at])
+        return float(np.min(np.concatenate(costs) + h))
 
     def args(self) -> tuple:
         """``core.run``'s arguments now (the tables and the static table may have grown)."""
