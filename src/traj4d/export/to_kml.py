@@ -4,8 +4,9 @@ sample (or per point kept by ``simplify``), written with fastkml.
 Altitudes are written with ``altitudeMode absolute``, which KML (and Google
 Earth) reads as metres above mean sea level: each sample's height above the
 WGS-84 ellipsoid minus the geoid height N at its latitude and longitude
-(EGM2008, :mod:`.geoid`; about 47.7 m in Zurich), as the document's description
-says with N at the start. Headings (``gx:angles``) are the direction of travel,
+(EGM96, Google Earth's sea level, where PROJ's grid is installed, else EGM2008:
+:mod:`.geoid`; about 47.3 m in Zurich). The document's description names the
+model and gives N at the start. Headings (``gx:angles``) are the direction of travel,
 clockwise from north.
 
 With ``with_obstacles`` a Folder ``obstacles`` follows the track: one Placemark
@@ -23,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from ..geography import format_instant, instant_at
-from .geoid import geoid_heights
+from .geoid import default_geoid
 from .obstacles import outlines, properties
 from .source import Source
 
@@ -32,7 +33,8 @@ SIMPLIFIES = True  # takes ``simplify`` (Source.points)
 DRAWS_OBSTACLES = True  # takes ``with_obstacles``
 
 _NOTE = ("altitudes are metres above mean sea level: heights above the WGS-84 ellipsoid"
-         " minus the EGM2008 geoid height ({geoid:.2f} m at the start); times are UTC,"
+         " minus the {model} geoid height ({geoid:.2f} m at the start; {source});"
+         " times are UTC,"
          " t = 0 at {start}")
 
 
@@ -56,7 +58,8 @@ def render(src: Source) -> str:
     assert s.lat is not None and s.lon is not None and s.alt is not None
     start = src.start_time
     whens = [KmlDateTime(instant_at(float(t), start)) for t in s.t]
-    above_sea = s.alt - geoid_heights(s.lat, s.lon)
+    geoid = default_geoid()
+    above_sea = s.alt - geoid.heights(s.lat, s.lon)
     coords = [(float(a), float(b), float(c)) for a, b, c in zip(s.lon, s.lat, above_sea,
                                                                    strict=True)]
     angles = [(float(a), 0.0, 0.0) for a in _headings(s.x, s.y)]
@@ -68,7 +71,8 @@ def render(src: Source) -> str:
         parts.append(containers.Folder(name="obstacles", features=obstacle_placemarks(src)))
     document = containers.Document(
         name=src.name,
-        description=_NOTE.format(geoid=float(s.alt[0] - above_sea[0]),
+        description=_NOTE.format(model=geoid.name, source=geoid.source,
+                                 geoid=float(s.alt[0] - above_sea[0]),
                                  start=format_instant(start)),
         features=parts,
     )
