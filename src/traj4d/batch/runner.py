@@ -28,7 +28,7 @@ from typing import Any
 from ..errors import Traj4dError
 from .database import RunDatabase
 from .spec import BatchSpec, Run
-from .task import request_for, run_tasks
+from .task import pack_requests, request_for, run_tasks
 
 #: worker losses a task survives on the local cluster before it is recorded as an error
 ALLOWED_WORKER_LOSSES = 1
@@ -229,7 +229,7 @@ def _completed(client, spec: BatchSpec, pending: list[Run], chunk: int, workers:
             else:
                 return
             requests = [request_for(run, spec.task) for run in runs]
-            future = client.submit(run_tasks, requests, pure=False, retries=1,
+            future = client.submit(run_tasks, pack_requests(requests), pure=False, retries=1,
                                    key=f"traj4d-runs-{runs[0].key}-{len(runs)}")
             flight[future.key] = (runs, future)
             stream.add(future)

@@ -18,6 +18,7 @@ import math
 import os
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -88,11 +89,12 @@ class BatchSpec:
     settings: tuple[Settings, ...]
     repetitions: int
 
-    @property
+    @cached_property
     def experiment_hash(self) -> str:
         """The SHA-256 of what the runs are (the task, the scenarios' names and contents,
         the settings grid), not of how many repetitions: a spec given one more repetition
-        is the same experiment, and only its new runs are run."""
+        is the same experiment, and only its new runs are run. Computed once: every
+        recorded run carries it, and it reads every scenario."""
         identity = {"task": self.task,
                     "scenarios": [[s.label, s.sha256] for s in self.scenarios],
                     "settings": [s.as_dict() for s in self.settings]}

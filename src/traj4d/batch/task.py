@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import os
+import pickle
 import resource
 import sys
 import time
@@ -36,9 +37,17 @@ def request_for(run: Run, task: str) -> dict[str, Any]:
             "repetition": run.repetition}
 
 
-def run_tasks(requests: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Do several runs one after the other (one Dask task); their outcomes in order."""
-    return [run_task(request) for request in requests]
+def pack_requests(requests: list[dict[str, Any]]) -> bytes:
+    """Several requests as one opaque argument of a Dask task: Dask walks every dict
+    and list it is handed, looking for futures, which for a scenario's whole document
+    costs the client more than sending it."""
+    return pickle.dumps(requests, protocol=pickle.HIGHEST_PROTOCOL)
+
+
+def run_tasks(packed: bytes) -> list[dict[str, Any]]:
+    """Do the runs of :func:`pack_requests` one after the other (one Dask task); their
+    outcomes in order."""
+    return [run_task(request) for request in pickle.loads(packed)]
 
 
 def run_task(request: dict[str, Any]) -> dict[str, Any]:
