@@ -51,8 +51,8 @@ EXPAND_TYPES = (_I, _I, _F, _I, _F, np.zeros(1, np.int32), np.zeros((1, 1), np.i
 class FirstSteps:
     """The first arrivals of a start that is not a grid point: per arrival, its grid
     point, grid time index, speed, step time, past cost, heading (radians), length,
-    and which of the candidate steps it flies (``step``, an index of
-    ``step_heading``, the candidates' headings)."""
+    and the heading it flies as an index of ``step_heading`` (``step``: the
+    candidate steps' distinct headings)."""
 
     target: np.ndarray
     l: np.ndarray
@@ -195,6 +195,9 @@ def _first_steps(start: State, point: np.ndarray, nearest: tuple[int, int, int],
                                     float(start.t) + step_time, np.full(k, float(start.v)),
                                     vs), bool)
     g = kd * length[off] + kt * step_time
+    # steps to the grid points above and below one another share a heading: the
+    # heading table (and the turn window each entry gets) holds each heading once
+    step_heading, entry = np.unique(heading, return_inverse=True)
     return FirstSteps(target[ok].copy(), lv[ok].copy(), vs[ok].copy(), step_time[ok].copy(),
                       g[ok].copy(), heading[off[ok]].copy(), length[off[ok]].copy(),
-                      off[ok].copy(), heading)
+                      entry[off[ok]].astype(np.int64), step_heading)
