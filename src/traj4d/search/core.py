@@ -53,11 +53,12 @@ one per successor, so it stays in cache.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Callable
 from enum import IntEnum
-from typing import Annotated, NamedTuple, TypeVar, get_type_hints
+from typing import Annotated, Any, NamedTuple, TypeVar, get_type_hints
 
 import numba
 import numpy as np
@@ -301,12 +302,18 @@ def allocate(table: type[T], size: int, *, filled: bool = True) -> T:
     """A ``table`` (one of the NamedTuples of 1-D columns above) of ``size`` entries,
     each column of its declared dtype and, when ``filled``, its declared fill
     (else unwritten, for columns always written before they are read)."""
-    hints = get_type_hints(table, include_extras=True)
     columns = []
-    for name in table._fields:  # type: ignore[attr-defined]
-        dtype, fill = hints[name].__metadata__
+    for dtype, fill in _columns(table):
         columns.append(np.full(size, fill, dtype) if filled else np.empty(size, dtype))
     return table(*columns)
+
+
+@functools.cache
+def _columns(table: type) -> tuple[tuple[Any, Any], ...]:
+    """Each column's (dtype, fill) of a table, in field order (from its annotations,
+    read once: resolving them costs more than a short search's allocations)."""
+    hints = get_type_hints(table, include_extras=True)
+    return tuple(tuple(hints[name].__metadata__) for name in table._fields)
 
 
 def prepare(dispatcher, args: tuple) -> float:
