@@ -22,7 +22,8 @@ elsewhere, mid-flight:
   climb and heading: the rule is the compiled one, given a table of these
   first steps in place of the grid's offsets. The steps that pass are the
   search's first arrivals; each arrives with its step's heading, which joins the
-  heading table like the start's (one entry per candidate step).
+  heading table like the start's (one entry per distinct heading: the steps to
+  grid points above and below one another share one).
 """
 
 from __future__ import annotations
