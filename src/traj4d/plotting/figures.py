@@ -16,6 +16,7 @@ from .layout import (
     setup_3d,
     setup_top,
     title_lines,
+    top_legend,
 )
 from .obstacles import draw_obstacles
 from .snapshots import N_SNAPSHOTS, draw_vehicle_snapshots, snapshot_times
@@ -126,7 +127,7 @@ def plot_scenario(scenario: Scenario, *, times: Sequence[float] | None = None) -
     Axes labelled ``"3d"`` and ``"top"``.
     """
     if times is None:
-        moving = any(not o.is_static for o in scenario.obstacles)
+        moving = any(not o.is_fixed for o in scenario.obstacles)
         times_arr = (
             np.linspace(0.0, float(scenario.grid.horizon), N_SNAPSHOTS) if moving else np.zeros(0)
         )
@@ -146,7 +147,7 @@ def plot_scenario(scenario: Scenario, *, times: Sequence[float] | None = None) -
     bounds.add(np.array([[s.x, s.y, s.h], [g.x, g.y, g.h]]))
     setup_3d(ax3, bounds, scenario.units)
     setup_top(axt, scenario.units)
-    axt.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, framealpha=0.85)
+    top_legend(axt)
     fig.suptitle(
         f"{scenario.name}: {len(scenario.obstacles)} obstacles, "
         f"space {scenario.space.length:g} x {scenario.space.width:g} x "

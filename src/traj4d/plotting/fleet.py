@@ -25,9 +25,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .labels import add_key, place_names
 from .layout import Bounds, new_figure, setup_top
 from .obstacles import draw_obstacles
 from .snapshots import N_SNAPSHOTS
+from .windows import shade_windows
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -78,7 +80,7 @@ def plot_fleet(results: Mapping[str, Result], world: Scenario | None = None, *,
     axh = fig.add_subplot(gs[1], label="altitude")
 
     if world is not None:
-        moving = any(not o.is_static for o in world.obstacles)
+        moving = any(not o.is_fixed for o in world.obstacles)
         times = np.zeros(0)
         if moving and flown:
             t0 = min(float(tr.t[0]) for tr in flown.values())
@@ -99,6 +101,10 @@ def plot_fleet(results: Mapping[str, Result], world: Scenario | None = None, *,
 
     setup_top(axt, units)
     axt.set_title("top view (\u25b2 start, \u25a0 end)", fontsize=10)
+    add_key(axt, place_names(axt))
+    if world is not None and flown:
+        shade_windows((axh,), world, (min(float(tr.t[0]) for tr in flown.values()),
+                                      max(float(tr.t[-1]) for tr in flown.values())))
     entries = len(axt.get_legend_handles_labels()[0])
     axt.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, framealpha=0.85,
                ncol=1 if entries <= LEGEND_ROWS else 2, title="vehicles", title_fontsize=8)

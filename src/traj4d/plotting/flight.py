@@ -48,7 +48,8 @@ from .layout import (
     finish_panels,
     new_figure,
 )
-from .obstacles import draw_footprint, draw_obstacles, draw_surface_3d, window_note
+from .labels import short_names
+from .obstacles import draw_footprint, draw_obstacles, draw_surface_3d
 from .snapshots import N_SNAPSHOTS, draw_vehicle_snapshots, fmt_t
 from .surfaces import obstacle_surface
 
@@ -125,7 +126,8 @@ def plot_flight(flight: FlightRecord, scenario: Scenario | None = None, *,
 
     if scenario is not None:
         draw_space(ax3, axt, scenario, bounds, box=False)
-        draw_obstacles(ax3, axt, scenario, times_arr, bounds)
+        draw_obstacles(ax3, axt, scenario, times_arr, bounds,
+                       apart={b.name for b in scenario.beliefs})
         _mark_beliefs(ax3, axt, scenario, times_arr, bounds)
 
     _draw_plans(axes, flight.plans, bounds)
@@ -186,7 +188,7 @@ def _count(n: int, word: str) -> str:
 
 def _snapshot_times(flown: Trajectory, scenario: Scenario | None) -> np.ndarray:
     """``N_SNAPSHOTS`` times over the flight when something in the scenario moves."""
-    if scenario is None or all(o.is_static for o in scenario.obstacles) or len(flown) < 2:
+    if scenario is None or all(o.is_fixed for o in scenario.obstacles) or len(flown) < 2:
         return np.zeros(0)
     return np.linspace(float(flown.t[0]), float(flown.t[-1]), N_SNAPSHOTS)
 
@@ -394,6 +396,7 @@ def _mark_beliefs(ax3, axt, scenario: Scenario, times: np.ndarray, bounds: Bound
     """Set apart the obstacles not known as they are: their true shapes (drawn already)
     hatched or edged and labelled, and each forecast drawn faded and dashed."""
     truth = {o.name for o in scenario.obstacles}
+    short = short_names(o.name for o in scenario.obstacles)
     named: set[str] = set()
 
     def legend(coll, label: str) -> None:  # each kind of drawing once in the legend
@@ -411,7 +414,8 @@ def _mark_beliefs(ax3, axt, scenario: Scenario, times: np.ndarray, bounds: Bound
                    else "forecast until learned (truth)")
             _relabel_truth(axt, scenario, belief.name, "unknown" if unknown else "truth", edge)
         if forecast is not None:
-            legend(_draw_forecast(ax3, axt, forecast, times, bounds),
+            legend(_draw_forecast(ax3, axt, forecast, times, bounds,
+                                  short.get(forecast.name, forecast.name)),
                    "forecast (believed until learned)")
 
 
@@ -446,6 +450,7 @@ def _relabel_truth(axt, scenario: Scenario, name: str, note: str, color) -> None
     the footprints, where a larger obstacle around it would hide the note), appended
     to its name at its snapshots when it moves."""
     spec = next(o for o in scenario.obstacles if o.name == name)
+    short = short_names(o.name for o in scenario.obstacles)[name]
     suffix = f" ({note})"
     for text in list(axt.texts):
         gid = text.get_gid()
@@ -453,7 +458,7 @@ def _relabel_truth(axt, scenario: Scenario, name: str, note: str, color) -> None
             continue
         if spec.is_fixed and gid.startswith("name:"):
             lines = text.get_text().split("\n")
-            kept = [line for line in lines if not _names(line, name)]
+            kept = [line for line in lines if line != short]
             if len(kept) < len(lines):
                 if kept:
                     text.set_text("\n".join(kept))
@@ -461,17 +466,12 @@ def _relabel_truth(axt, scenario: Scenario, name: str, note: str, color) -> None
                     text.remove()
         elif not spec.is_fixed and gid.startswith(f"snapshot-label:{name}:"):
             lines = text.get_text().split("\n")
-            if _names(lines[0], name):
+            if lines[0] == short:
                 lines[0] += suffix
                 text.set_text("\n".join(lines))
     if spec.is_fixed:
-        _label_below(axt, obstacle_surface(spec, 0.0), name + window_note(spec) + suffix, color,
+        _label_below(axt, obstacle_surface(spec, 0.0), short + suffix, color,
                      f"belief-label:{name}")
-
-
-def _names(line: str, name: str) -> bool:
-    """Whether a line of a name label is obstacle ``name``'s (its window may follow)."""
-    return line == name or line.startswith(name + " (")
 
 
 def _label_below(axt, surf, text: str, color, gid: str) -> None:
@@ -482,7 +482,7 @@ def _label_below(axt, surf, text: str, color, gid: str) -> None:
                  zorder=2.5, gid=gid)
 
 
-def _draw_forecast(ax3, axt, spec, times: np.ndarray, bounds: Bounds):
+def _draw_forecast(ax3, axt, spec, times: np.ndarray, bounds: Bounds, short: str):
     """The forecast of an obstacle, faded and dashed (as :func:`draw_obstacles` draws the
     truth: once when it is fixed, else at the snapshot times within its window, at t 0
     with none), labelled once; its first footprint (None when none is drawn)."""
@@ -503,6 +503,6 @@ def _draw_forecast(ax3, axt, spec, times: np.ndarray, bounds: Bounds):
         if first is None:
             first = coll
             note = "forecast" if spec.is_fixed else f"forecast, t = {fmt_t(t)}"
-            _label_below(axt, surf, f"{spec.name} ({note})", FORECAST_COLOR,
+            _label_below(axt, surf, f"{short} ({note})", FORECAST_COLOR,
                          f"forecast-label:{spec.name}")
     return first

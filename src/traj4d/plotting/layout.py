@@ -8,6 +8,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .labels import add_key, place_names
+from .windows import shade_windows
+
 if TYPE_CHECKING:
     from ..result import Result
     from ..scenario import Scenario
@@ -135,7 +138,9 @@ def finish_panels(fig, axes, bounds: Bounds, units: str, scenario: Scenario | No
     ax3.set_title("3-D view", fontsize=10)
     setup_top(axt, units)
     axt.set_title(top_title, fontsize=10)
-    axt.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, framealpha=0.85)
+    if scenario is not None and not flown.is_empty:
+        shade_windows((axh, axv), scenario, (float(flown.t[0]), float(flown.t[-1])))
+    top_legend(axt)
     u = f" [{units}]" if units else ""
     axh.set_xlabel("time [s]")
     axh.set_ylabel(f"altitude{u}")
@@ -152,6 +157,14 @@ def finish_panels(fig, axes, bounds: Bounds, units: str, scenario: Scenario | No
         if ax.get_legend_handles_labels()[0]:
             ax.legend(loc="best", fontsize=8)
     fig.suptitle(title, fontsize=11)
+
+
+def top_legend(axt) -> None:
+    """The top view's legend beside it, the numbered key of the names that would have
+    overprinted (:func:`~.labels.place_names`) at its end; call it once the limits are
+    final (after :func:`setup_top` and everything drawn)."""
+    add_key(axt, place_names(axt))
+    axt.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, framealpha=0.85)
 
 
 def title_lines(result: Result, scenario: Scenario | None) -> str:

@@ -25,10 +25,11 @@ def snapshot_times(
 ) -> np.ndarray:
     """Default snapshot times: ``n`` times spread over the flight (0 to its end).
 
-    Empty when nothing moves (no scenario, or only static obstacles). Without a
+    Empty when nothing moves (no scenario, or only fixed obstacles: a fixed one with a
+    time window is drawn once, its window shaded on the time panels). Without a
     trajectory the scenario's horizon is spread instead.
     """
-    if scenario is None or all(o.is_static for o in scenario.obstacles):
+    if scenario is None or all(o.is_fixed for o in scenario.obstacles):
         return np.zeros(0)
     end = result.best.duration if result is not None else 0.0
     if end <= 0:
