@@ -177,7 +177,9 @@ def _parser() -> argparse.ArgumentParser:
     s = sub.add_parser("plot", help="draw a result (3-D, top view, altitude and speed)")
     s.add_argument("result")
     s.add_argument("--scenario", help="scenario file or built-in name, for the obstacles")
-    s.add_argument("--out", required=True, help="figure path (.png, .pdf, .svg)")
+    s.add_argument("--out", help="figure path (.png, .pdf, .svg); --out or --show or both")
+    s.add_argument("--show", action="store_true",
+                   help="open the figure in a window (needs a display)")
 
     s = sub.add_parser("view", help="write an interactive 4-D view (one HTML page: 3-D scene,"
                                     " time slider) of a result, a flight or a fleet result")
@@ -638,11 +640,19 @@ def _cmd_simulate(args) -> int:
 def _cmd_plot(args) -> int:
     from pathlib import Path
 
-    suffix = Path(args.out).suffix.lstrip(".").lower()
-    if suffix not in _FIGURE_FORMATS:
-        raise InputError(
-            args.out, "--out", f"unsupported figure format (use {', '.join(_FIGURE_FORMATS)})"
-        )
+    if args.out is None and not args.show:
+        raise ArgumentError("plot", "needs --out FILE, --show, or both")
+    if args.out is not None:
+        suffix = Path(args.out).suffix.lstrip(".").lower()
+        if suffix not in _FIGURE_FORMATS:
+            raise InputError(
+                args.out, "--out", f"unsupported figure format (use {', '.join(_FIGURE_FORMATS)})"
+            )
+    if args.show and args.out is None:
+        problem = _no_display()
+        if problem is not None:  # said before anything is read or drawn
+            raise ArgumentError("--show", f"cannot open a window: {problem} (write the figure"
+                                          " with --out instead)")
     from .io import read_result
     from .plotting import plot_result
     from .scenario import load_scenario
@@ -655,13 +665,56 @@ def _cmd_plot(args) -> int:
     result = read_result(args.result)
     scenario = load_scenario(args.scenario) if args.scenario else None
     fig = plot_result(result, scenario)
-    return _saved(fig, args.out)
+    return _saved(fig, args)
 
 
-def _saved(fig, out: str) -> int:
-    fig.savefig(out, dpi=110, bbox_inches="tight")
-    print(f"Figure written to {out}.")
+def _saved(fig, args) -> int:
+    """Write the figure to ``--out`` when given, then show it in a window for ``--show``
+    (a window that cannot be opened: exit 2 without ``--out``, a warning with it)."""
+    if args.out is not None:
+        fig.savefig(args.out, dpi=110, bbox_inches="tight")
+        print(f"Figure written to {args.out}.")
+    if not args.show:
+        return EXIT_OK
+    problem = _no_display() or _shown_in_window(fig)
+    if problem is None:
+        return EXIT_OK
+    if args.out is None:
+        raise ArgumentError("--show", f"cannot open a window: {problem} (write the figure"
+                                      " with --out instead)")
+    print(f"traj4d: warning: --show: cannot open a window: {problem}; the figure is only"
+          f" written to {args.out}", file=sys.stderr)
     return EXIT_OK
+
+
+def _no_display() -> str | None:
+    """Why no window can open here (None when one may): on Linux and the BSDs, neither
+    DISPLAY nor WAYLAND_DISPLAY is set (macOS and Windows always have a desktop)."""
+    import os
+
+    if sys.platform.startswith(("linux", "freebsd", "openbsd", "netbsd")) and not (
+            os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        return "no display (DISPLAY and WAYLAND_DISPLAY are unset)"
+    return None
+
+
+def _shown_in_window(fig) -> str | None:
+    """Hand ``fig`` to pyplot and show it until its window is closed; why it could not
+    be (None when it was): matplotlib's backend has no windows (Agg, or MPLBACKEND set
+    to a file format), or no GUI toolkit could start."""
+    import matplotlib.pyplot as plt
+
+    try:
+        plt.figure(fig)  # an untracked figure: pyplot gives it a canvas and a manager
+    except Exception as exc:  # the backend's toolkit failed to start (no display, ...)
+        return f"matplotlib's backend {plt.get_backend()!r} failed ({_one_line(exc)})"
+    try:
+        if type(fig.canvas).required_interactive_framework is None:
+            return f"matplotlib's backend {plt.get_backend()!r} does not open windows"
+        plt.show()
+        return None
+    finally:
+        plt.close(fig)
 
 
 def _plot_fleet(args) -> int:
@@ -673,7 +726,7 @@ def _plot_fleet(args) -> int:
     fig = plot_fleet(record.results, world, pairs=record.pairs,
                      separation=(record.lateral, record.vertical),
                      title=f"{record.fleet} ({record.status.value})")
-    return _saved(fig, args.out)
+    return _saved(fig, args)
 
 
 def _plot_flight(args) -> int:
@@ -684,7 +737,7 @@ def _plot_flight(args) -> int:
     flight = read_flight(args.result)
     scenario = load_scenario(args.scenario) if args.scenario else None
     fig = plot_flight(flight, scenario)
-    return _saved(fig, args.out)
+    return _saved(fig, args)
 
 
 def _cmd_view(args) -> int:
