@@ -9,12 +9,23 @@ speed against time). The PNGs are reduced to an adaptive palette so that each
 stays well under 200 KB in the repository, and carry no timestamps, so running
 the script again on the same code gives the same files. It prints a Markdown
 table of the results (the one in docs/examples.md).
+
+It also writes ``figures.json`` beside them, the manifest that tells when they are
+stale: the SHA-256 of what determines each figure (:func:`inputs`: the scenario
+document, the planned result's coarse and refined samples rounded to
+:data:`DECIMALS`, and the drawing code, the plotting package and this script,
+docstrings and comments left out) and of the PNG written from them.
+tests/test_figures.py recomputes the inputs from the current code and fails when
+they differ (run this script again then).
 """
 
 from __future__ import annotations
 
 import argparse
+import ast
+import hashlib
 import io
+import json
 import sys
 import time
 from pathlib import Path
@@ -31,6 +42,65 @@ from traj4d.plotting import plot_result  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ("paper-fig10", "paper-fig11", "paper-fig12", "paper-fig13", "paper-fig14")
 MAX_BYTES = 200_000
+MANIFEST = "figures.json"
+DPI = 80.0
+#: decimals the result's samples are rounded to before hashing: far below what a figure
+#: shows, far above the rounding noise of a solver run on another machine
+DECIMALS = 2
+PLOTTING = ROOT / "src" / "traj4d" / "plotting"
+
+
+def _digest(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def code_digest(path: Path) -> str:
+    """The SHA-256 of a Python file's syntax tree without docstrings (comments are not
+    in it): what it does, not how it is explained."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if (isinstance(body, list) and body and isinstance(body[0], ast.Expr)
+                and isinstance(body[0].value, ast.Constant)
+                and isinstance(body[0].value.value, str)):
+            node.body = body[1:] or [ast.Pass()]
+    return _digest(ast.dump(tree, annotate_fields=False).encode())
+
+
+def drawing_digest() -> str:
+    """The SHA-256 of the drawing code: every module of the plotting package and this
+    script (its resolution and palette)."""
+    files = sorted(PLOTTING.glob("*.py")) + [Path(__file__).resolve()]
+    return _digest("\n".join(f"{f.name} {code_digest(f)}" for f in files).encode())
+
+
+def result_digest(result: traj4d.Result) -> str:
+    """The SHA-256 of the samples drawn (coarse and refined t, x, y, h, v, rounded to
+    :data:`DECIMALS`) and the status."""
+    parts = [str(result.status)]
+    for traj in (result.coarse, result.refined):
+        rows = [traj.t, traj.x, traj.y, traj.h, traj.v] if not traj.is_empty else []
+        parts.append(";".join(",".join(f"{v:.{DECIMALS}f}" for v in row) for row in rows))
+    return _digest("\n".join(parts).encode())
+
+
+def inputs(name: str, result: traj4d.Result) -> dict[str, str]:
+    """What determines the figure of ``name``'s planned ``result``, as SHA-256 digests."""
+    from traj4d.scenario.files import builtin_scenarios
+
+    return {"scenario": _digest(builtin_scenarios()[name].read_bytes()),
+            "result": result_digest(result), "drawing": drawing_digest()}
+
+
+def plan(name: str) -> tuple[traj4d.Scenario, traj4d.Result]:
+    """The built-in scenario ``name`` and its result as the figures plan it."""
+    scenario = traj4d.load_scenario(name)
+    return scenario, traj4d.plan(scenario, refine=True)
+
+
+def read_manifest(out_dir: Path) -> dict[str, dict[str, str]]:
+    path = out_dir / MANIFEST
+    return json.loads(path.read_text(encoding="utf-8")) if path.is_file() else {}
 
 
 def save_small_png(fig, path: Path, dpi: float, colors: int = 96) -> int:
@@ -63,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
     parser.add_argument("names", nargs="*", default=list(PAPER), help="scenarios to draw")
     parser.add_argument("--out-dir", type=Path, default=ROOT / "docs" / "figures")
-    parser.add_argument("--dpi", type=float, default=80.0)
+    parser.add_argument("--dpi", type=float, default=DPI)
     args = parser.parse_args(argv)
     args.out_dir.mkdir(parents=True, exist_ok=True)
 
@@ -71,17 +141,21 @@ def main(argv: list[str] | None = None) -> int:
           " | refined: time, distance, cost | planning |")
     print("| --- | --- | --- | --- | --- | --- | --- |")
     too_big = []
+    manifest = read_manifest(args.out_dir)
     for name in args.names:
-        scenario = traj4d.load_scenario(name)
         t0 = time.perf_counter()
-        result = traj4d.plan(scenario, refine=True)
+        scenario, result = plan(name)
         seconds = time.perf_counter() - t0
         fig = plot_result(result, scenario)
         path = args.out_dir / f"{name}.png"
         size = save_small_png(fig, path, args.dpi)
         if size > MAX_BYTES:
             too_big.append(f"{path.name}: {size:,} bytes")
+        manifest[name] = {**inputs(name, result), "dpi": f"{args.dpi:g}",
+                          "png": _digest(path.read_bytes())}
         print(_row(name, result, seconds), flush=True)
+    (args.out_dir / MANIFEST).write_text(
+        json.dumps(dict(sorted(manifest.items())), indent=2) + "\n", encoding="utf-8")
     if too_big:
         print("larger than 200 KB (lower --dpi): " + "; ".join(too_big), file=sys.stderr)
         return 1
