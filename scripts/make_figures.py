@@ -106,7 +106,7 @@ def read_manifest(out_dir: Path) -> dict[str, dict[str, str]]:
 def save_small_png(fig, path: Path, dpi: float, colors: int = 96) -> int:
     """Write ``fig`` as a palette PNG (no metadata); return its size in bytes."""
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=dpi, facecolor="white")
+    fig.savefig(buffer, format="png", dpi=dpi, facecolor="white", bbox_inches="tight")
     buffer.seek(0)
     with Image.open(buffer) as image:
         small = image.convert("RGB").quantize(colors=colors, method=Image.Quantize.MEDIANCUT)
