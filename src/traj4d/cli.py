@@ -707,7 +707,7 @@ def _shown_in_window(fig) -> str | None:
     try:
         plt.figure(fig)  # an untracked figure: pyplot gives it a canvas and a manager
     except Exception as exc:  # the backend's toolkit failed to start (no display, ...)
-        return f"matplotlib's backend {plt.get_backend()!r} failed ({_one_line(exc)})"
+        return f"matplotlib's backend {plt.get_backend()!r} failed ({_one_line(str(exc))})"
     try:
         if type(fig.canvas).required_interactive_framework is None:
             return f"matplotlib's backend {plt.get_backend()!r} does not open windows"

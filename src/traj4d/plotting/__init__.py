@@ -4,6 +4,9 @@
 (x east, y north, equal aspect), altitude against time and speed against time.
 Obstacles are drawn as surfaces (3-D) and filled footprints (top view); the
 coarse A* path with markers and a dashed line, the refined one as a solid line.
+A fixed obstacle with a time window is faded, hatched and in its own colour, its
+window in the legend and shaded on the time panels (:mod:`.windows`); names are
+abbreviated and never overprint (:mod:`.labels`).
 Moving obstacles are drawn at a few *snapshot* times, lighter, each beside the
 vehicle's position at the same time (:meth:`Trajectory.position_at`) and
 labelled with that time. :func:`plot_scenario` draws the problem alone,
@@ -22,15 +25,19 @@ The obstacle surfaces are built here from the :class:`ObstacleSpec` at a time
 ``R = T(phi) T(theta) T(psi)`` (eq. 2-5) mapping world offsets to the principal
 frame, so ``world = anchor + R.T @ local``. Artists carry gids so tests and
 callers can find them: ``"coarse"``, ``"refined"``, ``"start"``, ``"goal"``,
-``"obstacle:NAME"``, ``"snapshot:NAME:t=T"``, ``"vehicle:t=T"``, and the axes
-labels ``"3d"``, ``"top"``, ``"altitude"``, ``"speed"``.
+``"obstacle:NAME"`` (``"obstacles"`` for the merged always-there obstacles of a
+large world), ``"snapshot:NAME:t=T"``, ``"vehicle:t=T"``, ``"window:NAME"`` (a
+window shaded on a time panel), ``"name:A+B"`` and ``"name-number:A+B"`` (names
+written, or numbered) with the key's ``"key:N"``, and the axes labels ``"3d"``,
+``"top"``, ``"altitude"``, ``"speed"``.
 
 The package, one idea a module: :mod:`.surfaces` (obstacle surfaces as world
 polygons, pure numpy), :mod:`.obstacles` (drawing them, static once and moving
-at each snapshot), :mod:`.snapshots` (when snapshots are taken, their colours
-and labels, the vehicle at them), :mod:`.layout` (axes, limits, search space,
-endpoints, speed limits, title), :mod:`.figures` (the two figures), :mod:`.fleet`
-(the fleet's figure) and :mod:`.flight` (the flight's figure).
+at each snapshot), :mod:`.windows` (how a windowed obstacle is drawn),
+:mod:`.labels` (names that do not overprint), :mod:`.snapshots` (when snapshots
+are taken, their colours and labels, the vehicle at them), :mod:`.layout` (axes,
+limits, search space, endpoints, speed limits, title), :mod:`.figures` (the two
+figures), :mod:`.fleet` (the fleet's figure) and :mod:`.flight` (the flight's figure).
 """
 
 from __future__ import annotations

@@ -41,6 +41,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
+from .labels import short_names
 from .layout import (
     Bounds,
     draw_endpoints,
@@ -48,7 +49,6 @@ from .layout import (
     finish_panels,
     new_figure,
 )
-from .labels import short_names
 from .obstacles import draw_footprint, draw_obstacles, draw_surface_3d
 from .snapshots import N_SNAPSHOTS, draw_vehicle_snapshots, fmt_t
 from .surfaces import obstacle_surface
