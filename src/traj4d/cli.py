@@ -649,7 +649,9 @@ def _cmd_plot(args) -> int:
                 args.out, "--out", f"unsupported figure format (use {', '.join(_FIGURE_FORMATS)})"
             )
     if args.show and args.out is None:
-        problem = _no_display()
+        from .plotting.screen import no_display
+
+        problem = no_display()
         if problem is not None:  # said before anything is read or drawn
             raise ArgumentError("--show", f"cannot open a window: {problem} (write the figure"
                                           " with --out instead)")
@@ -671,12 +673,14 @@ def _cmd_plot(args) -> int:
 def _saved(fig, args) -> int:
     """Write the figure to ``--out`` when given, then show it in a window for ``--show``
     (a window that cannot be opened: exit 2 without ``--out``, a warning with it)."""
+    from .plotting import show_in_window
+
     if args.out is not None:
         fig.savefig(args.out, dpi=110, bbox_inches="tight")
         print(f"Figure written to {args.out}.")
     if not args.show:
         return EXIT_OK
-    problem = _no_display() or _shown_in_window(fig)
+    problem = show_in_window(fig)
     if problem is None:
         return EXIT_OK
     if args.out is None:
@@ -685,36 +689,6 @@ def _saved(fig, args) -> int:
     print(f"traj4d: warning: --show: cannot open a window: {problem}; the figure is only"
           f" written to {args.out}", file=sys.stderr)
     return EXIT_OK
-
-
-def _no_display() -> str | None:
-    """Why no window can open here (None when one may): on Linux and the BSDs, neither
-    DISPLAY nor WAYLAND_DISPLAY is set (macOS and Windows always have a desktop)."""
-    import os
-
-    if sys.platform.startswith(("linux", "freebsd", "openbsd", "netbsd")) and not (
-            os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        return "no display (DISPLAY and WAYLAND_DISPLAY are unset)"
-    return None
-
-
-def _shown_in_window(fig) -> str | None:
-    """Hand ``fig`` to pyplot and show it until its window is closed; why it could not
-    be (None when it was): matplotlib's backend has no windows (Agg, or MPLBACKEND set
-    to a file format), or no GUI toolkit could start."""
-    import matplotlib.pyplot as plt
-
-    try:
-        plt.figure(fig)  # an untracked figure: pyplot gives it a canvas and a manager
-    except Exception as exc:  # the backend's toolkit failed to start (no display, ...)
-        return f"matplotlib's backend {plt.get_backend()!r} failed ({_one_line(str(exc))})"
-    try:
-        if type(fig.canvas).required_interactive_framework is None:
-            return f"matplotlib's backend {plt.get_backend()!r} does not open windows"
-        plt.show()
-        return None
-    finally:
-        plt.close(fig)
 
 
 def _plot_fleet(args) -> int:

@@ -16,9 +16,10 @@ mission (:mod:`.flight`: the flown trajectory, the plans made on the way faded, 
 splices, where each obstacle was learned, what was not known of the world).
 
 matplotlib is imported inside the functions only (never at module import), no
-function calls ``show()``, and the figures are plain
-:class:`matplotlib.figure.Figure` objects not registered with pyplot: save them
-with ``fig.savefig(...)`` or display them in a notebook.
+function but :func:`show_in_window` (:mod:`.screen`) calls ``show()``, and the
+figures are plain :class:`matplotlib.figure.Figure` objects not registered with
+pyplot: save them with ``fig.savefig(...)``, display them in a notebook, or show
+them in a window with :func:`show_in_window`.
 
 The obstacle surfaces are built here from the :class:`ObstacleSpec` at a time
 ``t`` (pure numpy, coarse enough to draw fast), with the paper's rotation
@@ -32,12 +33,13 @@ written, or numbered) with the key's ``"key:N"``, and the axes labels ``"3d"``,
 ``"top"``, ``"altitude"``, ``"speed"``.
 
 The package, one idea a module: :mod:`.surfaces` (obstacle surfaces as world
-polygons, pure numpy), :mod:`.obstacles` (drawing them, static once and moving
-at each snapshot), :mod:`.windows` (how a windowed obstacle is drawn),
-:mod:`.labels` (names that do not overprint), :mod:`.snapshots` (when snapshots
-are taken, their colours and labels, the vehicle at them), :mod:`.layout` (axes,
-limits, search space, endpoints, speed limits, title), :mod:`.figures` (the two
-figures), :mod:`.fleet` (the fleet's figure) and :mod:`.flight` (the flight's figure).
+polygons, pure numpy), :mod:`.obstacles` (drawing them, static once and moving at
+each snapshot), :mod:`.windows` (how a windowed obstacle is drawn), :mod:`.labels`
+(names that do not overprint), :mod:`.screen` (showing a figure in a window),
+:mod:`.snapshots` (when snapshots are taken, their colours and labels, the vehicle
+at them), :mod:`.layout` (axes, limits, search space, endpoints, speed limits,
+title), :mod:`.figures` (the two figures), :mod:`.fleet` (the fleet's figure) and
+:mod:`.flight` (the flight's figure).
 """
 
 from __future__ import annotations
@@ -45,6 +47,7 @@ from __future__ import annotations
 from .figures import LABEL_COARSE, LABEL_REFINED, plot_result, plot_scenario
 from .fleet import plot_fleet
 from .flight import plot_flight
+from .screen import no_display, show_in_window
 from .snapshots import snapshot_times
 from .surfaces import obstacle_surface, rotation_matrix
 
@@ -56,6 +59,8 @@ __all__ = [
     "plot_flight",
     "plot_result",
     "plot_scenario",
+    "no_display",
     "rotation_matrix",
+    "show_in_window",
     "snapshot_times",
 ]
