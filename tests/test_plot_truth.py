@@ -328,3 +328,36 @@ def test_show_and_out_both_write_and_show(result_file, tmp_path, monkeypatch) ->
 def test_plot_needs_out_or_show(result_file, capsys) -> None:
     assert main(["plot", str(result_file)]) == 2
     assert "--out" in capsys.readouterr().err
+
+
+def test_a_name_with_no_free_place_near_is_listed_with_a_dash() -> None:
+    from matplotlib.figure import Figure
+
+    from traj4d.plotting.labels import add_key, place_names
+
+    fig = Figure(figsize=(4, 3))
+    ax = fig.add_subplot(label="top")
+    ax.set_xlim(0, 10)
+    ax.set_ylim(0, 10)
+    ax.text(5, 5, "\u2588", fontsize=400, ha="center", va="center", gid="other")  # covers all
+    ax.text(5, 5, "buried", ha="center", va="center", gid="name:buried")
+    key = place_names(ax)
+    assert key == [("-", "buried")]
+    (name,) = [t for t in ax.texts if str(t.get_gid()).startswith("name")]
+    assert not name.get_visible()
+    add_key(ax, key)
+    assert [ln.get_label() for ln in ax.lines if ln.get_gid() == "key:-"] == ["buried"]
+
+
+def test_a_windowed_mover_is_drawn_inside_its_window_with_it_in_the_legend() -> None:
+    s = traj4d.load_scenario("paper-fig12")
+    mover = next(o for o in s.obstacles if not o.is_fixed)
+    s = dataclasses.replace(s, obstacles=tuple(
+        dataclasses.replace(o, active=(20.0, 60.0)) if o is mover else o for o in s.obstacles))
+    fig = plot_result(traj4d.plan(s, weight=100), s, times=[0.0, 30.0, 50.0, 90.0])
+    top = _axes(fig, "top")
+    drawn = sorted(c.get_gid() for c in top.collections
+                   if str(c.get_gid()).startswith(f"snapshot:{mover.name}:"))
+    assert drawn == [f"snapshot:{mover.name}:t=30", f"snapshot:{mover.name}:t=50"]
+    assert f"{mover.name}: 20..60 s" in _legend(top)
+    assert _gid(_axes(fig, "speed"), f"window:{mover.name}")
