@@ -6,12 +6,12 @@ footprint's centre (names of coincident obstacles stacked in one text); once the
 panel's limits are final, :func:`place_names` measures every text of the top view
 and keeps a name where it overprints nothing written before it (the other texts,
 snapshot and event labels, are kept where they are), or nudges it up or down a
-little to a free place (crossing as few lines and markers as it can). A name that finds no place
-is replaced by a number, at its place or the nearest free place around it, and
-listed beside that number in the legend (the numbered key); a number with no free
-place anywhere near is left off the map and listed with a dash. Names are not
-written for a world of more than :data:`MAX_NAMED` static obstacles (a city):
-they would only hide the map.
+little to a free place (crossing as few lines and markers as it can). A name that
+finds no place is replaced by a number, at its place or the nearest free place
+around it, and listed beside that number in the legend (the numbered key); a number
+with no free place anywhere near is left off the map and listed with a dash. Names
+are not written for a world of more than :data:`MAX_NAMED` static obstacles (a
+city): they would only hide the map.
 """
 
 from __future__ import annotations
