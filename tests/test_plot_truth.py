@@ -238,6 +238,9 @@ def test_a_crowd_is_one_collection_per_view_its_windowed_ones_apart() -> None:
     (merged,) = _gid(top, "obstacles")
     assert len(merged.get_paths()) == len(s.obstacles) - 1  # a hull each
     (merged3,) = _gid(ax3, "obstacles")
+    # one collection cannot be depth-sorted against the paths: drawn by z-order, under them
+    assert ax3.computed_zorder is False and merged3.get_zorder() < 2
+    assert _axes(plot_scenario(_crowded(2, 60.0)), "3d").computed_zorder is True  # depth-sorted
     assert not [c for c in top.collections if str(c.get_gid()).startswith("obstacle:E1")]
     (pop,) = _gid(top, "obstacle:lots.geojson#pop-up")
     assert pop.get_hatch() == WINDOWED_HATCH

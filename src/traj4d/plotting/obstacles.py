@@ -8,7 +8,9 @@ their window, lighter and in the snapshot's colour, labelled with the time.
 Each obstacle is drawn as its own collections (gid ``obstacle:NAME``), except in a
 world of more than :data:`~.labels.MAX_NAMED` fixed obstacles (a city): there
 those always there (and not asked to be drawn ``apart``) are one collection in
-each view (gid ``obstacles``), since matplotlib's cost is per collection. Faces
+each view (gid ``obstacles``), since matplotlib's cost is per collection; its 3-D
+view then draws by z-order, the paths over the buildings (one collection is
+depth-sorted as a whole, which would hide the paths behind all of it). Faces
 wholly on or under the ground (h = 0) are never drawn: nothing above the ground
 sees them.
 """
@@ -207,6 +209,9 @@ def _draw_merged(ax3, axt, specs: list[ObstacleSpec], bounds: Bounds) -> None:
     if ax3 is not None and faces_3d:
         add_faces_3d(ax3, faces_3d, shaded(ALWAYS.color, faces_3d, ALWAYS.alpha_3d),
                      "obstacles")
+        # one collection is depth-sorted as a whole, so the paths would sink behind the
+        # whole city: the 3-D view draws by z-order instead, the obstacles under the paths
+        ax3.computed_zorder = False
     coll = PolyCollection(foot, facecolors=face_c, edgecolors=edge_c, linewidths=widths,
                           zorder=ALWAYS.zorder)
     coll.set_gid("obstacles")
