@@ -18,6 +18,18 @@ start, so one plan) for the price of not knowing: the flown cost over the
 omniscient one. The table: statuses, verification, replanning latency (event to
 spliced plan: the replan's compute seconds), cost ratios. Run by hand:
 ``.venv/bin/python bench/fly.py --worlds 100 --seed 1``.
+
+The worlds are drawn here (drawing one plans it, twice) and written as scenario
+files, each beside its omniscient twin, in a folder beside the database (``--db``,
+else a temporary folder's, kept for ``traj4d report``); the flights go through the
+batch machinery (bench/through_batch.py: a spec of task ``fly``, refined, 10 s
+before take-off, on ``--workers`` warmed worker processes, default one so that no
+flight's replanning latency is perturbed by another's), and the table is read back
+from the database: the statuses, verdicts and costs from its ``runs`` table, the
+latencies from the flight documents. A flight that fails verification is verified
+again here, to count its violations by rule. Given the same ``--db``, ``--seed``
+and ``--worlds`` again, the worlds drawn before are reused and nothing recorded
+is flown again.
 """
 
 from __future__ import annotations
@@ -32,16 +44,18 @@ import time
 from pathlib import Path
 
 import numpy as np
+import through_batch  # bench/
 import yaml
 
 import traj4d
 from traj4d.errors import InputError
-from traj4d.flight import fly, verify_flight
+from traj4d.flight import verify_flight
 
 SCENARIOS = Path(traj4d.__file__).parent / "scenarios"
 BASES = ("paper-fig10", "paper-fig11", "paper-fig12")
 LATENCY = 1.0
 PERIOD = 1.0
+TIME_LIMIT = 10.0  # s: the plan before take-off
 
 
 def base_document(name: str) -> dict:
@@ -128,44 +142,94 @@ def omniscient(doc: dict) -> dict:
     return out
 
 
+def draw_worlds(count: int, seed: int, folder: Path) -> int:
+    """Draw ``count`` worlds from ``seed`` and write each, and its omniscient twin, as a
+    scenario file in ``folder`` (``world-NNN.json``, ``world-NNN-omniscient.json``);
+    returns how many draws it took (a draw that is no valid world is redrawn). A folder
+    that holds its worlds already is kept as it is."""
+    done = folder / "drawn"
+    if done.exists():  # drawn before (a draw plans, in time limits: drawn again, it may differ)
+        return int(done.read_text())
+    rng = np.random.default_rng(seed)
+    folder.mkdir(parents=True, exist_ok=True)
+    kept = index = 0
+    while kept < count:
+        doc = random_world(rng, index)
+        index += 1
+        if doc is None:
+            continue
+        # JSON keeps every number exactly (the draws' numpy floats included)
+        (folder / f"world-{kept:03d}.json").write_text(json.dumps(doc))
+        (folder / f"world-{kept:03d}-omniscient.json").write_text(json.dumps(omniscient(doc)))
+        kept += 1
+    done.write_text(str(index))
+    return index
+
+
+def rule_counts(path: Path, document: dict) -> tuple[int, int]:
+    """(limit breaks, collisions) among the verifier's violations of a flight that failed
+    verification: the database keeps their messages, the table counts their rules."""
+    from traj4d.flight.record import flight_from_json
+
+    check = verify_flight(traj4d.load_scenario(path), flight_from_json(document, str(path)))
+    return (sum(1 for v in check.violations if v.rule not in ("collision", "status")),
+            sum(1 for v in check.violations if v.rule == "collision"))
+
+
+def flight_rows(recorded: list[dict], folder: Path) -> list[dict]:
+    """Each world's row (as the old loop made it) from its two recorded flights."""
+    by_label = {r["scenario"]: r for r in recorded}
+    rows = []
+    for label in sorted(by_label):
+        if label.endswith("-omniscient.json"):
+            continue
+        flight, known = by_label[label], by_label.get(label.replace(".json", "-omniscient.json"))
+        doc = flight["document"] or {}
+        breaks = collisions = 0
+        if flight["verdict"] == 0 and doc:
+            breaks, collisions = rule_counts(folder / label, doc)
+        arrived = flight["status"] == "arrived" and known and known["status"] == "arrived"
+        rows.append({"world": doc.get("scenario", label), "status": flight["status"],
+                     "message": flight["message"] or "", "verified": flight["verdict"] == 1,
+                     "limit_breaks": breaks, "collisions": collisions,
+                     "replans": len(doc.get("plans", [])[1:]),
+                     "latencies": [p["compute_seconds"] for p in doc.get("plans", [])[1:]],
+                     "fallbacks": flight.get("fallbacks"),
+                     "cost_ratio": flight["cost"] / known["cost"] if arrived else None,
+                     "omniscient": known["status"] if known else None})
+    return rows
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--worlds", type=int, default=100)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--json", help="write every flight's row here")
+    ap.add_argument("--workers", type=int, default=1,
+                    help="worker processes (default 1: replanning latencies unperturbed)")
+    ap.add_argument("--db", help="the batch database (default: a new temporary folder's);"
+                                 " the worlds are written beside it")
+    ap.add_argument("--progress", action="store_true", help="the batch's progress bar")
     args = ap.parse_args()
-    rng = np.random.default_rng(args.seed)
-    traj4d.plan("paper-fig10", weight=100, refine=False)  # compile before timing
-    rows = []
-    index = 0
+    db = through_batch.database_path(args.db, "fly")
+    folder = db.parent / f"fly-worlds-{args.seed}-{args.worlds}"
     t_all = time.perf_counter()
-    while len(rows) < args.worlds:
-        doc = random_world(rng, index)
-        index += 1
-        if doc is None:
-            continue
-        s = traj4d.load_scenario(doc)
-        flight = fly(s, time_limit=10.0)
-        check = verify_flight(s, flight)
-        known = fly(traj4d.load_scenario(omniscient(doc)), time_limit=10.0)
-        ratio = (flight.metrics["cost"] / known.metrics["cost"]
-                 if flight and known else None)
-        latencies = [p.compute_seconds for p in flight.replans]
-        rows.append({"world": doc["name"], "status": flight.status.value,
-                     "message": flight.message, "verified": check.ok,
-                     "limit_breaks": sum(1 for v in check.violations
-                                         if v.rule not in ("collision", "status")),
-                     "collisions": sum(1 for v in check.violations if v.rule == "collision"),
-                     "replans": len(flight.replans), "latencies": latencies,
-                     "fallbacks": flight.metrics["fallbacks"], "cost_ratio": ratio,
-                     "omniscient": known.status.value})
-        r = rows[-1]
-        print(f"{len(rows):3d} {doc['name']}: {r['status']}, {r['replans']} replans,"
+    drawn = draw_worlds(args.worlds, args.seed, folder)
+    spec = through_batch.write_spec(db.parent, f"fly-{args.seed}-{args.worlds}", {
+        "scenarios": [f"{folder.name}/world-*.json"],
+        "settings": {"time_limit": [TIME_LIMIT], "refine": [True]}, "task": "fly"})
+    summary = through_batch.run(spec, db, workers=args.workers, show_progress=args.progress,
+                                warm=True)
+    through_batch.say_where(db, summary)
+    seconds = time.perf_counter() - t_all
+    rows = flight_rows(through_batch.recorded(db, spec), folder)
+    for i, r in enumerate(rows, 1):
+        ratio = r["cost_ratio"]
+        print(f"{i:3d} {r['world']}: {r['status']}, {r['replans']} replans,"
               f" verified {r['verified']}, cost ratio"
               f" {'-' if ratio is None else f'{ratio:.4f}'} {r['message'][:90]}",
               file=sys.stderr, flush=True)
-    seconds = time.perf_counter() - t_all
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1))
     n = len(rows)
@@ -173,7 +237,7 @@ def main() -> None:
              for k in ("arrived", "held", "collision", "stopped", "error")}
     lat = sorted(x for r in rows for x in r["latencies"])
     ratios = sorted(r["cost_ratio"] for r in rows if r["cost_ratio"] is not None)
-    print(f"seed {args.seed}: {n} worlds ({index} drawn), {seconds:.0f} s, latency"
+    print(f"seed {args.seed}: {n} worlds ({drawn} drawn), {seconds:.0f} s, latency"
           f" {LATENCY:g} s, period {PERIOD:g} s")
     print("| worlds | arrived | held | collision | error | verified | limit breaks |"
           " replans | latency p50 s | latency p95 s | latency max s | late (> latency) |"

@@ -1,12 +1,18 @@
 """Benchmark: the paper's five examples at the scenario's W, W = 1 and W = 100.
 
 Run by hand (``make bench`` or ``.venv/bin/python bench/paper.py``); prints a
-table. Search seconds are the median of 5 runs on one core, wall time around
-``plan_search``; ``load_s`` is the part of the first run that loaded the
-compiled search code (once per process; the first run on a machine compiles
-it, about 10 s). The paper's times are from a 2000-era workstation (section
-VII). Pass ``--refine`` to add the smoothing stage's columns, ``--runs N`` to
-change the repeat count.
+table. The runs go through the batch machinery (bench/through_batch.py): a spec
+of task ``plan`` (the examples, the weights, ``refine`` as ``--refine`` says, a
+time limit of 120 s, ``--runs`` repetitions) written beside the database
+(``--db``, else a temporary folder's, kept for ``traj4d report``), run on
+``--workers`` worker processes (default one, so that no run's time is perturbed
+by another's), the table read back from the database. Search seconds are the
+median of the repetitions' ``search_seconds``, measured in the worker; ``load_s``
+is the part of the worker's first run that loaded the compiled search code (once
+per worker process; the first run on a machine compiles it, about 10 s). The
+paper's times are from a 2000-era workstation (section VII). Pass ``--refine`` to
+add the smoothing stage's columns (every repetition then refines; ``refine_s`` is
+their median), ``--runs N`` to change the repeat count.
 """
 
 from __future__ import annotations
@@ -14,66 +20,103 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
-import time
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import traj4d  # noqa: E402
-from traj4d.options import StopCondition
+import through_batch  # noqa: E402  (bench/)
+
+from traj4d.batch import BatchSpec  # noqa: E402
 from traj4d.scenario import load_scenario  # noqa: E402
-from traj4d.search.astar import Weighting, plan_search  # noqa: E402
 
 PAPER_SECONDS = {"paper-fig10": 21.824, "paper-fig11": 22.0, "paper-fig12": 167.0}
 LOWER_BOUND_COST = 5051.2  # straight line at the fastest profile, fig10-12
+TIME_LIMIT = 120.0
+NAMES = [f"paper-fig{n}" for n in (10, 11, 12, 13, 14)]
 
 
-def run(name: str, weight: float, runs: int, refine: bool) -> dict:
-    s = load_scenario(name)
-    times = []
-    out = None
-    load = 0.0
-    for _ in range(runs):
-        t0 = time.perf_counter()
-        out = plan_search(s, Weighting(weight=weight), stop=StopCondition(time_limit=120))
-        times.append(time.perf_counter() - t0)
-        load += out.stats.get("compile_seconds", 0.0)
+def weights_of(name: str) -> list[float]:
+    """The weights a scenario is run at, in the table's order: its own, 1, 100."""
+    return list(dict.fromkeys([float(load_scenario(name).search.weight), 1.0, 100.0]))
+
+
+def specs(names: list[str], runs: int, refine: bool, folder) -> list[BatchSpec]:
+    """The batch specs of the runs, one per set of weights (a settings grid is shared
+    by every scenario of a spec: the examples whose own weight is 1 or 100 share one)."""
+    groups: dict[tuple[float, ...], list[str]] = {}
+    for name in names:
+        groups.setdefault(tuple(sorted(weights_of(name))), []).append(name)
+    return [through_batch.write_spec(folder, f"paper-{i}" if i else "paper", {
+        "scenarios": group,
+        "settings": {"weight": list(weights), "time_limit": [TIME_LIMIT], "refine": [refine]},
+        "repetitions": runs, "task": "plan"}) for i, (weights, group) in enumerate(groups.items())]
+
+
+def row_of(name: str, weight: float, runs: list[dict], refine: bool) -> dict:
+    """The table's row of one scenario at one weight, from its recorded repetitions."""
+    last = runs[-1]
+    final = last["status"]
     row = {
         "name": name,
         "W": weight,
-        "status": out.status,
-        "seconds": statistics.median(times),
-        "expansions": out.stats["expansions"],
-        "pushed": out.stats["pushed"],
-        "load_s": load,  # loading the compiled code, once per process (in the first run)
+        "status": "ok" if final in ("ok", "refine_failed") else final,  # the search's
+        "seconds": statistics.median(r["search_seconds"] for r in runs),
+        "expansions": last.get("expansions"),
+        "pushed": last.get("successors_pushed"),
+        # loading the compiled code, once per worker process (in its first run)
+        "load_s": sum(r.get("compile_seconds") or 0.0 for r in runs),
+        "verified": all(r["verdict"] == 1 for r in runs),
     }
-    if out.status == "ok":
-        r = traj4d.plan(s, weight=weight, refine=refine, time_limit=120)
-        m = r.metrics
-        row.update(flight=m["coarse"]["time"], distance=m["coarse"]["distance"],
-                   cost=m["coarse"]["cost"])
-        if refine and not r.refined.is_empty:
-            row.update(refine_s=m["refine_seconds"], r_flight=m["refined"]["time"],
-                       r_distance=m["refined"]["distance"], r_cost=m["refined"]["cost"],
-                       saving=m["coarse"]["cost"] - m["refined"]["cost"],
-                       total_s=row["seconds"] + m["refine_seconds"],
-                       ipopt=m.get("refine_ipopt_status"))
+    if row["status"] == "ok":
+        row.update(flight=last["coarse_time"], distance=last["coarse_distance"],
+                   cost=last["coarse_cost"])
+        refined = (last["document"] or {}).get("refined", {}).get("t")
+        if refine and refined:
+            refine_s = statistics.median(r["refine_seconds"] for r in runs)
+            row.update(refine_s=refine_s, r_flight=last["refined_time"],
+                       r_distance=last["refined_distance"], r_cost=last["refined_cost"],
+                       saving=last["coarse_cost"] - last["refined_cost"],
+                       total_s=row["seconds"] + refine_s,
+                       ipopt=last.get("refine_ipopt_status"))
             if name in PAPER_SECONDS:
-                row["vs_bound"] = m["refined"]["cost"] / LOWER_BOUND_COST
-        row["final"] = r.status
+                row["vs_bound"] = last["refined_cost"] / LOWER_BOUND_COST
+        row["final"] = final
     paper = PAPER_SECONDS.get(name)
     row["paper_s"] = paper
     row["speedup"] = paper / row["seconds"] if paper else None
     return row
 
 
+def table_rows(names: list[str], recorded: list[dict], refine: bool) -> list[dict]:
+    """The rows, scenario by scenario in ``names``' order, each at its weights in order."""
+    rows = []
+    for name in names:
+        for w in weights_of(name):
+            runs = [r for r in recorded if r["scenario"] == name and r["weight"] == w]
+            if runs:
+                rows.append(row_of(name, w, runs, refine))
+    return rows
+
+
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__)
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--refine", action="store_true")
     ap.add_argument("--only", nargs="*")
+    ap.add_argument("--workers", type=int, default=1,
+                    help="worker processes (default 1: times unperturbed)")
+    ap.add_argument("--db", help="the batch database (default: a new temporary folder's)")
+    ap.add_argument("--progress", action="store_true", help="the batch's progress bar")
     args = ap.parse_args()
-    names = args.only or [f"paper-fig{n}" for n in (10, 11, 12, 13, 14)]
+    names = args.only or NAMES
+    db = through_batch.database_path(args.db, "paper")
+    recorded: list[dict] = []
+    for spec in specs(names, args.runs, args.refine, db.parent):
+        summary = through_batch.run(spec, db, workers=args.workers,
+                                    show_progress=args.progress)
+        through_batch.say_where(db, summary)
+        recorded += through_batch.recorded(db, spec, documents=args.refine)
     cols = ["name", "W", "status", "seconds", "load_s", "expansions", "pushed", "flight",
             "distance", "cost", "paper_s", "speedup"]
     if args.refine:
@@ -81,23 +124,25 @@ def main() -> None:
                  "vs_bound", "ipopt"]
     print("| " + " | ".join(cols) + " |")
     print("|" + "---|" * len(cols))
-    for name in names:
-        own = load_scenario(name).search.weight
-        for w in dict.fromkeys([own, 1.0, 100.0]):
-            row = run(name, w, args.runs, args.refine)
-            cells = []
-            for c in cols:
-                v = row.get(c)
-                if v is None:
-                    cells.append("")
-                elif isinstance(v, float):
-                    exact = c in ("seconds", "load_s", "refine_s", "total_s", "vs_bound")
-                    cells.append(f"{v:.4g}" if exact else f"{v:.1f}")
-                else:
-                    cells.append(str(v))
-            print("| " + " | ".join(cells) + " |", flush=True)
+    rows = table_rows(names, recorded, args.refine)
+    for row in rows:
+        cells = []
+        for c in cols:
+            v = row.get(c)
+            if v is None:
+                cells.append("")
+            elif isinstance(v, float):
+                exact = c in ("seconds", "load_s", "refine_s", "total_s", "vs_bound")
+                cells.append(f"{v:.4g}" if exact else f"{v:.1f}")
+            else:
+                cells.append(str(v))
+        print("| " + " | ".join(cells) + " |", flush=True)
     if args.refine:
         print(f"\nstraight-line lower bound on fig10-12: cost {LOWER_BOUND_COST}")
+    unverified = [f"{r['name']} W={r['W']:g}" for r in rows if not r["verified"]]
+    if unverified:
+        print(f"\nNOT VERIFIED (a run's verdict false): {', '.join(unverified)}")
+    print(f"\ndatabase: {db}")
 
 
 if __name__ == "__main__":

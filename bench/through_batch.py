@@ -1,0 +1,102 @@
+"""A benchmark's runs through the batch machinery: the spec written, run, read back.
+
+The benchmark scripts (paper.py, fly.py, fleet.py) build their runs as a batch spec
+(docs/batch-format.md), written beside the database so that ``traj4d batch`` can run
+it again, run it with :func:`traj4d.batch.run_batch` (one worker by default, so that
+the runs' times are not perturbed by each other), and print their tables from what
+the database holds: the ``runs`` table's columns and the result documents. The
+database is left for ``traj4d report``. A database given again with the same spec
+skips the runs it holds (the batch is resumable), so its table is printed again
+without planning anything.
+"""
+
+from __future__ import annotations
+
+import os
+import sqlite3
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from traj4d.batch import BatchSpec, BatchSummary, load_spec
+from traj4d.batch.database import read_result_document
+from traj4d.batch.runner import run_batch
+
+#: what a warmed worker plans first, so that loading the compiled search code is not
+#: part of any measured run (the request format of ``traj4d.batch.task``)
+WARM_REQUEST = {"key": "warm", "task": "plan", "label": "paper-fig10", "path": "paper-fig10",
+                "document": None, "repetition": 0,
+                "settings": {"weight": 100.0, "time_limit": 30.0, "anytime": False,
+                             "margin": None, "refine": False}}
+
+
+def database_path(given: str | None, name: str) -> Path:
+    """The database to record in: ``given`` (``--db``), else ``NAME.sqlite`` in a new
+    temporary folder, which is kept for ``traj4d report``."""
+    if given:
+        path = Path(given).resolve()
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return path
+    return Path(tempfile.mkdtemp(prefix=f"traj4d-{name}-")) / f"{name}.sqlite"
+
+
+def write_spec(folder: Path, name: str, mapping: dict[str, Any]) -> BatchSpec:
+    """The spec ``mapping`` written to ``folder/NAME.yaml`` (its scenario paths are
+    relative to that folder) and loaded from there."""
+    path = folder / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(mapping, sort_keys=False), encoding="utf-8")
+    return load_spec(path)
+
+
+def run(spec: BatchSpec, db: Path, *, workers: int = 1, show_progress: bool = False,
+        warm: bool = False) -> BatchSummary:
+    """Run ``spec``'s runs not yet in ``db`` on a local cluster of ``workers``;
+    ``warm``: each worker plans ``WARM_REQUEST`` first (the script's old loop loaded
+    the compiled code before its clock started; a worker's first run would pay it)."""
+    if not warm:
+        return run_batch(spec, str(db), workers=workers, show_progress=show_progress)
+    import logging
+
+    import dask
+    from distributed import Client, LocalCluster
+
+    from traj4d.batch.runner import LOCAL_SCHEDULER_CONFIG
+    from traj4d.batch.task import run_task
+
+    with dask.config.set(LOCAL_SCHEDULER_CONFIG):
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=":0", silence_logs=logging.CRITICAL)
+    try:
+        with Client(cluster) as client:
+            client.run(run_task, WARM_REQUEST)
+            return run_batch(spec, str(db), client=client, show_progress=show_progress)
+    finally:
+        cluster.close()
+
+
+def recorded(db: Path, spec: BatchSpec, *, documents: bool = True) -> list[dict[str, Any]]:
+    """Every run of ``spec`` recorded in ``db``, in the spec's order (a run recorded
+    twice, by two invocations, once): its ``runs`` row as a mapping, with its result
+    document under ``document`` (None when it left none)."""
+    connection = sqlite3.connect(db)
+    connection.row_factory = sqlite3.Row
+    try:
+        rows = {row["run_key"]: dict(row) for row in connection.execute(
+            "SELECT * FROM runs WHERE spec_hash = ?", (spec.experiment_hash,))}
+        out = [rows[r.key] for r in spec.runs() if r.key in rows]
+        for row in out:
+            row["document"] = read_result_document(connection, row["id"]) if documents else None
+        return out
+    finally:
+        connection.close()
+
+
+def say_where(db: Path, summary: BatchSummary) -> None:
+    """One line on stderr: what the batch did and where its database is."""
+    skipped = f", {summary.skipped} recorded before" if summary.skipped else ""
+    failed = f", {summary.failed} FAILED (error or false verdict)" if summary.failed else ""
+    print(f"batch: {summary.recorded} runs recorded{skipped}{failed} in {summary.seconds:.0f} s;"
+          f" database {db} (traj4d report {os.path.relpath(db)})", file=sys.stderr, flush=True)
