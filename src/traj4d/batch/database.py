@@ -79,6 +79,7 @@ CREATE TABLE IF NOT EXISTS runs (
   cost REAL,
   wall_seconds REAL,
   cpu_seconds REAL,
+  verify_seconds REAL,
   peak_memory INTEGER,
   worker TEXT,
   finished_at TEXT NOT NULL
@@ -104,6 +105,9 @@ FIXED_RUN_COLUMNS = frozenset(re.findall(r"^  (\w+) ", SCHEMA.split("CREATE TABL
                                                                       " runs")[1].split(");")[0],
                                          re.MULTILINE))
 RESULT_KINDS = {"plan": "result", "fly": "flight", "fleet": "fleet"}
+#: the columns of ``runs`` added to schema 1 since its first databases, with their types:
+#: a database that lacks one gets it when opened (NULL in the runs it holds)
+ADDED_RUN_COLUMNS = {"verify_seconds": "REAL"}
 
 
 def _now() -> str:
@@ -188,6 +192,11 @@ class RunDatabase:
                         (str(SCHEMA_VERSION),))
         self.db.commit()
         self._columns = {row[1] for row in self.db.execute("PRAGMA table_info(runs)")}
+        for name, kind in ADDED_RUN_COLUMNS.items():
+            if name not in self._columns:
+                self.db.execute(f'ALTER TABLE runs ADD COLUMN "{name}" {kind}')
+                self._columns.add(name)
+        self.db.commit()
         self._settings: dict[str, int] = {}
 
     def close(self) -> None:
@@ -266,6 +275,7 @@ class RunDatabase:
             "violations": outcome.get("violations") or "", "cost": outcome.get("cost"),
             "wall_seconds": outcome.get("wall_seconds"),
             "cpu_seconds": outcome.get("cpu_seconds"),
+            "verify_seconds": outcome.get("verify_seconds"),
             "peak_memory": outcome.get("peak_memory"), "worker": outcome.get("worker"),
             "finished_at": _now(),
         }

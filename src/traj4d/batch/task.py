@@ -4,7 +4,7 @@
 :class:`~traj4d.batch.spec.Run`) and returns a plain outcome: the status, the result
 file's document, the verifier's verdict on that document (run here, independently
 of the planner's own checks, on the result as the file holds it), wall and CPU
-seconds, the worker process's peak memory and address. Nothing a run does escapes
+seconds, the verifier's seconds, the worker process's peak memory and address. Nothing a run does escapes
 as an exception: a failure is an outcome of status ``error`` with the reason, so
 the batch goes on.
 """
@@ -45,7 +45,8 @@ def run_task(request: dict[str, Any]) -> dict[str, Any]:
     """Do one run (in a worker process) and return its outcome; never raises."""
     wall0, cpu0 = time.perf_counter(), time.process_time()
     outcome: dict[str, Any] = {"key": request["key"], "status": "error", "message": "",
-                               "document": None, "verdict": None, "violations": ""}
+                               "document": None, "verdict": None, "violations": "",
+                               "verify_seconds": None}
     try:
         memory = _memory_budget()
         kind = request["task"]
@@ -142,11 +143,13 @@ def _plan(request: dict[str, Any], memory: int | str) -> dict[str, Any]:
                   anytime=settings["anytime"])
     document = result_to_json(result)
     # the verdict is the verifier's on the result as its file holds it
+    t0 = time.perf_counter()
     checks = verify_result(scenario, result_from_json(document, request["label"]))
     problems = [f"{kind}: {v.message}" for kind, check in checks.items()
                 for v in check.violations]
     return {"status": result.status.value, "message": result.message, "document": document,
-            "verdict": not problems, "violations": "; ".join(problems)}
+            "verdict": not problems, "violations": "; ".join(problems),
+            "verify_seconds": time.perf_counter() - t0}
 
 
 def _fly(request: dict[str, Any]) -> dict[str, Any]:
@@ -157,10 +160,12 @@ def _fly(request: dict[str, Any]) -> dict[str, Any]:
     scenario = _scenario(request)
     flight = fly(scenario, refine=settings["refine"], time_limit=settings["time_limit"])
     document = flight_to_json(flight)
+    t0 = time.perf_counter()
     check = verify_flight(scenario, flight_from_json(document, request["label"]))
     problems = [v.message for v in check.violations]
     return {"status": flight.status.value, "message": flight.message, "document": document,
-            "verdict": not problems, "violations": "; ".join(problems)}
+            "verdict": not problems, "violations": "; ".join(problems),
+            "verify_seconds": time.perf_counter() - t0}
 
 
 def _fleet(request: dict[str, Any]) -> dict[str, Any]:
@@ -172,6 +177,8 @@ def _fleet(request: dict[str, Any]) -> dict[str, Any]:
     result = plan_fleet(fleet, refine=settings["refine"],
                         vehicle_time_limit=settings["time_limit"], weight=settings["weight"])
     document = json.loads(json.dumps(fleet_to_json(result), allow_nan=False))
+    t0 = time.perf_counter()
     problems = verify_fleet(fleet, fleet_from_json(document, request["label"]))
     return {"status": document["status"], "message": document["message"],
-            "document": document, "verdict": not problems, "violations": "; ".join(problems)}
+            "document": document, "verdict": not problems, "violations": "; ".join(problems),
+            "verify_seconds": time.perf_counter() - t0}
