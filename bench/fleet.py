@@ -16,11 +16,22 @@ it alone within ``REACH_EXPANSIONS`` expansions (a few trips to intersections
 among the towers take it hundreds of thousands; the table counts the trips
 redrawn), so that what is measured is the deconfliction.
 
-Each case runs in a fresh process (the compiled search code loaded from the
-tree's cache, warmed first): the vehicles' trajectories alone (each planned with
-no other traffic), then ``plan_fleet`` timed (its wall ``seconds``), then
-``fleet_to_json`` (the exact table of pairs) and ``verify_fleet`` on the result
-read back, timed. The table gives the vehicles planned, the rounds, the pairs
+Each case is drawn here (the vehicles' trajectories alone, each planned with no
+other traffic, are the drawing's check) and written as a fleet file in a folder
+beside the database (``--db``, else a temporary folder's, kept for ``traj4d
+report``); the fleets are planned through the batch machinery
+(bench/through_batch.py: a spec of task ``fleet``, ``plan_fleet`` with its default
+time limit per vehicle, on ``--workers`` worker processes, default one, each warmed
+first so that loading the compiled search code is not timed). The worker times
+``plan_fleet`` (its wall ``seconds``), writes the fleet's file (the exact table of
+pairs) and verifies it read back, timed (``verify_seconds``: the reading back and
+``verify_fleet``, no longer the writing), and the table is read back from the
+database: its ``runs`` table's columns and the fleet documents. "process wall s" is
+the drawing's seconds here and the run's in the worker (load, plan, write, verify).
+The per-vehicle timeline (which vehicles failed the first round, the slowest) is
+the worker's and no longer in ``--json``.
+
+The table gives the vehicles planned, the rounds, the pairs
 in the air together, the pairwise losses of separation (0 by construction), the
 verification's verdict, the fleet's total cost against the same vehicles'
 costs alone (the price of deconfliction) and, for the trajectories alone, the
@@ -34,8 +45,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -51,6 +60,7 @@ from make_fleet import (  # noqa: E402  (the built-in fleet's drawing and its se
     intersection,
     trip_vehicle,
 )
+from through_batch import database_path, recorded, run, say_where, write_spec  # noqa: E402
 
 SIZES = [10, 25, 50, 100]
 SPREAD = 120.0  # s: departures within
@@ -82,11 +92,11 @@ def draw_trip(d: Draw, starts: set, goals: set) -> tuple[tuple[float, float], fl
         return start, float(round(d.u(0.0, SPREAD))), goal
 
 
-def run_case(n: int, seed: int, refine: bool) -> dict:
-    """One case, in this process: what the table shows (see the module docstring)."""
+def draw_case(n: int, seed: int, refine: bool) -> tuple[dict, dict]:
+    """One case's fleet file mapping, drawn here, and what the table shows of the same
+    vehicles alone (see the module docstring)."""
     from traj4d.api import Planner
-    from traj4d.fleet import fleet_to_json, load_fleet, plan_fleet, verify_fleet
-    from traj4d.fleet.record import fleet_from_json
+    from traj4d.fleet import load_fleet
     from traj4d.geometry.traffic import Separation, pairwise_approaches
     from traj4d.result import Status
 
@@ -125,42 +135,7 @@ def run_case(n: int, seed: int, refine: bool) -> dict:
     out["alone_losses"] = sum(ap.lost for _, _, ap in pairwise_approaches(
         alone_trajs, separation, hold_start=False, hold_end=False))
     out["alone_cost"] = sum(_cost(r) for _, r in alone)
-
-    t0 = time.perf_counter()
-    fleet = load_fleet(fleet_document(kept, f"crossing-{n}"), source=f"<crossing-{n}>")
-    out["setup_seconds"] = time.perf_counter() - t0
-    timeline: list[tuple[str, str, float]] = []  # (vehicle, status, seconds) in both rounds
-    last = [time.perf_counter()]
-
-    def progress(name: str, r) -> None:
-        now = time.perf_counter()
-        timeline.append((name, r.status.value, now - last[0]))
-        last[0] = now
-
-    result = plan_fleet(fleet, refine=refine, progress=progress)
-    first_round = timeline[:n]
-    out["round1_failed"] = [f"{name}: {status} ({s:.1f} s)" for name, status, s in first_round
-                            if status not in ("ok", "refine_failed")]
-    out["slowest"] = [f"{name}: {status} ({s:.1f} s)" for name, status, s in
-                      sorted(timeline, key=lambda e: -e[2])[:3]]
-    out.update(seconds=result.seconds, planned=len(result.planned), rounds=result.rounds,
-               status=result.status.value)
-    out["failed"] = {name: f"{r.status.value}: {r.message}" for name, r in result.results.items()
-                     if name not in result.planned}
-    out["cost"] = sum(_cost(r) for r in result.results.values()
-                      if r.status in (Status.OK, Status.REFINE_FAILED))
-    out["refine_failed"] = sum(r.status is Status.REFINE_FAILED
-                               for r in result.results.values())
-    t0 = time.perf_counter()
-    doc = json.loads(json.dumps(fleet_to_json(result)))
-    out["pairs"] = len(doc["pairs"])
-    out["losses"] = sum(p["loss_of_separation"] for p in doc["pairs"])
-    out["min_ratio"] = min((p["ratio"] for p in doc["pairs"]), default=None)
-    problems = verify_fleet(fleet, fleet_from_json(doc))
-    out["verify_seconds"] = time.perf_counter() - t0
-    out["verified"] = not problems
-    out["problems"] = problems[:3]
-    return out
+    return fleet_document(kept, f"crossing-{n}"), out
 
 
 def _cost(r) -> float:
@@ -168,32 +143,27 @@ def _cost(r) -> float:
     return float(r.metrics[kind]["cost"])
 
 
-def run_child(n: int, seed: int, refine: bool) -> dict:
-    """The case in a fresh process; its JSON line, or a crash's status."""
-    env = dict(os.environ, PYTHONPATH=str(ROOT / "src"), OMP_NUM_THREADS="1",
-               OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1", NUMBA_NUM_THREADS="1")
-    cmd = [sys.executable, str(Path(__file__).resolve()), "--child", str(n), "--seed", str(seed)]
-    if refine:
-        cmd.append("--refine")
-    t0 = time.perf_counter()
-    proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
-    lines = proc.stdout.strip().splitlines()
-    if proc.returncode == 0 and lines:
-        out = json.loads(lines[-1])
-    else:
-        err = proc.stderr.strip().splitlines()
-        out = {"n": n, "refine": refine, "status": f"crashed ({proc.returncode})",
-               "error": err[-1] if err else ""}
-    out["wall"] = time.perf_counter() - t0
+def fleet_row(out: dict, run: dict) -> dict:
+    """A case's row: what :func:`draw_case` measured and its recorded run (the ``runs``
+    table's columns and the fleet document)."""
+    from traj4d.batch.database import best_cost
+
+    out = dict(out, status=run["status"], wall=out["draw_seconds"] + run["wall_seconds"])
+    doc = run["document"]
+    if doc is None:  # the run failed before planning: its message says why
+        return dict(out, error=run["message"] or "")
+    results = {v["name"]: v["result"] for v in doc["vehicles"]}
+    planned = {name for name, r in results.items() if r["status"] in ("ok", "refine_failed")}
+    out.update(seconds=run["seconds"], planned=run["planned"], rounds=run["rounds"],
+               pairs=run["pairs"], min_ratio=run["least_separation_ratio"],
+               losses=sum(p["loss_of_separation"] for p in doc["pairs"]),
+               verified=run["verdict"] == 1, verify_seconds=run["verify_seconds"],
+               problems=(run["violations"] or "").split("; ")[:3] if run["verdict"] != 1 else [],
+               cost=sum(best_cost("plan", results[name]) for name in planned),
+               refine_failed=sum(r["status"] == "refine_failed" for r in results.values()),
+               failed={name: f"{r['status']}: {r['message']}" for name, r in results.items()
+                       if name not in planned})
     return out
-
-
-def warm() -> None:
-    """Fill the tree's on-disk cache of compiled search code (a first compile is not
-    what is measured): one tiny plan of paper-fig10."""
-    env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
-    code = "import traj4d\ntraj4d.plan('paper-fig10', refine=False, max_expansions=50)"
-    subprocess.run([sys.executable, "-c", code], env=env, check=True)
 
 
 def _f(x, spec: str) -> str:
@@ -228,17 +198,35 @@ def main() -> None:
     ap.add_argument("--refine", action="store_true", help="refine the fleet and the vehicles"
                                                           " alone (seconds per vehicle)")
     ap.add_argument("--json", help="write every measurement to this file")
-    ap.add_argument("--child", type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--workers", type=int, default=1,
+                    help="worker processes (default 1: planning times unperturbed)")
+    ap.add_argument("--db", help="the batch database (default: a new temporary folder's);"
+                                 " the fleet files are written beside it")
+    ap.add_argument("--progress", action="store_true", help="the batch's progress bar")
     args = ap.parse_args()
-    if args.child is not None:
-        print(json.dumps(run_case(args.child, args.seed, args.refine)))
-        return
-    warm()
-    rows = []
+    from traj4d.fleet.plan import VEHICLE_TIME_LIMIT
+
+    db = database_path(args.db, "fleet")
+    kind = "refined" if args.refine else "coarse"
+    folder = db.parent / f"fleets-{args.seed}-{kind}"
+    folder.mkdir(parents=True, exist_ok=True)
+    drawn: dict[int, dict] = {}
     for n in args.sizes:
-        row = run_child(n, args.seed, args.refine)
-        print(f"  {json.dumps(row)}", file=sys.stderr, flush=True)
-        rows.append(row)
+        t0 = time.perf_counter()
+        doc, out = draw_case(n, args.seed, args.refine)
+        out["draw_seconds"] = time.perf_counter() - t0
+        (folder / f"crossing-{n}.json").write_text(json.dumps(doc))
+        print(f"  drawn: {json.dumps(out)}", file=sys.stderr, flush=True)
+        drawn[n] = out
+    spec = write_spec(db.parent, f"fleet-{args.seed}-{kind}", {
+        "scenarios": [f"{folder.name}/crossing-{n}.json" for n in args.sizes],
+        "settings": {"refine": [args.refine], "time_limit": [VEHICLE_TIME_LIMIT]},
+        "task": "fleet"})
+    summary = run(spec, db, workers=args.workers, show_progress=args.progress,
+                                warm=True)
+    say_where(db, summary)
+    runs = {r["scenario"]: r for r in recorded(db, spec)}
+    rows = [fleet_row(drawn[n], runs[f"{folder.name}/crossing-{n}.json"]) for n in args.sizes]
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1))
     n_target, s_target = TARGET
@@ -246,6 +234,7 @@ def main() -> None:
           f"{'refined' if args.refine else 'unrefined'}; target: {n_target} vehicles planned "
           f"and verified within {s_target:g} s\n")
     print(table(rows))
+    print(f"\ndatabase: {db}")
 
 
 if __name__ == "__main__":
