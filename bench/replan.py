@@ -8,6 +8,13 @@ table gives each search's ``setup_seconds`` (everything before the loop: the
 shared set-up where it is built, the start's placement and first steps, the
 proofs, the bounds) and ``search_seconds``, medians over ``--runs`` processes.
 Run by hand: ``.venv/bin/python bench/replan.py``.
+
+This benchmark keeps its own loop rather than the batch machinery's
+(bench/through_batch.py): what it measures is a second solve on the Planner of a
+first, from a state of the first's trajectory, and how much of the first's set-up it
+shares; a batch run is one plan (or flight) of a scenario, whose metrics are its own
+solve's. A flight's replans, which do share a Planner, are measured through the
+batch by bench/fly.py (their latencies, from the flight documents).
 """
 
 from __future__ import annotations

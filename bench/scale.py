@@ -23,6 +23,15 @@ process reports its load seconds (file read, validated, world built), the
 search's own ``search_seconds``, the plan's wall seconds (until it stopped, for a
 case over memory), expansions, status and its peak RSS (VmHWM);
 the table gives medians over ``--runs`` processes. Prints a Markdown table.
+
+This benchmark keeps its own loop rather than the batch machinery's
+(bench/through_batch.py, which paper.py, fly.py and fleet.py use): what it measures
+is per process. A batch worker runs one run after another, so its ``peak_memory`` is
+a high-water mark over all of them, not a run's own peak RSS, and a run over memory
+ends in the nanny's kill rather than under an address-space cap that lets it say so;
+the load-only cases plan nothing (no batch task), and the load seconds are not apart
+from the plan's in a worker's ``wall_seconds``; and ``--base`` runs two source trees
+side by side, where a batch's workers import one.
 """
 
 from __future__ import annotations
