@@ -12,7 +12,6 @@ without planning anything.
 
 from __future__ import annotations
 
-import os
 import sqlite3
 import sys
 import tempfile
@@ -99,4 +98,4 @@ def say_where(db: Path, summary: BatchSummary) -> None:
     skipped = f", {summary.skipped} recorded before" if summary.skipped else ""
     failed = f", {summary.failed} FAILED (error or false verdict)" if summary.failed else ""
     print(f"batch: {summary.recorded} runs recorded{skipped}{failed} in {summary.seconds:.0f} s;"
-          f" database {db} (traj4d report {os.path.relpath(db)})", file=sys.stderr, flush=True)
+          f" database {db} (traj4d report {db} --out report.html)", file=sys.stderr, flush=True)
