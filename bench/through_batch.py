@@ -32,6 +32,17 @@ WARM_REQUEST = {"key": "warm", "task": "plan", "label": "paper-fig10", "path": "
                              "margin": None, "refine": False}}
 
 
+#: the local cluster's worker processes closer to the plain process the scripts' old
+#: loops timed their runs in: no statistical profiler (a thread sampling the running
+#: thread's stack every 10 ms, for the dashboard), and the nanny's environment without
+#: its MALLOC_TRIM_THRESHOLD_ (glibc's malloc would return freed memory to the system
+#: eagerly, its adaptive threshold ended); the thread counts kept at one, as the nanny
+#: sets them
+WORKER_CONFIG = {"distributed.worker.profile.enabled": False,
+                 "distributed.nanny.pre-spawn-environ": {
+                     "OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1, "OPENBLAS_NUM_THREADS": 1}}
+
+
 def database_path(given: str | None, name: str) -> Path:
     """The database to record in: ``given`` (``--db``), else ``NAME.sqlite`` in a new
     temporary folder, which is kept for ``traj4d report``."""
@@ -52,20 +63,23 @@ def write_spec(folder: Path, name: str, mapping: dict[str, Any]) -> BatchSpec:
 
 def run(spec: BatchSpec, db: Path, *, workers: int = 1, show_progress: bool = False,
         warm: bool = False) -> BatchSummary:
-    """Run ``spec``'s runs not yet in ``db`` on a local cluster of ``workers``;
-    ``warm``: each worker plans ``WARM_REQUEST`` first (the script's old loop loaded
-    the compiled code before its clock started; a worker's first run would pay it)."""
+    """Run ``spec``'s runs not yet in ``db`` on a local cluster of ``workers`` (set up
+    as ``WORKER_CONFIG`` says); ``warm``: each worker plans ``WARM_REQUEST``
+    first (the scripts' old loops loaded the compiled code before their clocks
+    started; a worker's first run would pay it)."""
+    import dask
+
     if not warm:
-        return run_batch(spec, str(db), workers=workers, show_progress=show_progress)
+        with dask.config.set(WORKER_CONFIG):
+            return run_batch(spec, str(db), workers=workers, show_progress=show_progress)
     import logging
 
-    import dask
     from distributed import Client, LocalCluster
 
     from traj4d.batch.runner import LOCAL_SCHEDULER_CONFIG
     from traj4d.batch.task import run_task
 
-    with dask.config.set(LOCAL_SCHEDULER_CONFIG):
+    with dask.config.set({**LOCAL_SCHEDULER_CONFIG, **WORKER_CONFIG}):
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                dashboard_address=":0", silence_logs=logging.CRITICAL)
     try:
