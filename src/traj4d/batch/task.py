@@ -4,9 +4,9 @@
 :class:`~traj4d.batch.spec.Run`) and returns a plain outcome: the status, the result
 file's document, the verifier's verdict on that document (run here, independently
 of the planner's own checks, on the result as the file holds it), wall and CPU
-seconds, the verifier's seconds, the worker process's peak memory and address. Nothing a run does escapes
-as an exception: a failure is an outcome of status ``error`` with the reason, so
-the batch goes on.
+seconds, the verifier's seconds, the worker process's peak memory and address.
+Nothing a run does escapes as an exception: a failure is an outcome of status
+``error`` with the reason, so the batch goes on.
 """
 
 from __future__ import annotations
