@@ -56,16 +56,19 @@ def row_of(name: str, weight: float, runs: list[dict], refine: bool) -> dict:
     """The table's row of one scenario at one weight, from its recorded repetitions."""
     last = runs[-1]
     final = last["status"]
+    times = [r["search_seconds"] for r in runs if r.get("search_seconds") is not None]
     row = {
         "name": name,
         "W": weight,
-        "status": "ok" if final in ("ok", "refine_failed") else final,  # the search's
-        "seconds": statistics.median(r["search_seconds"] for r in runs),
+        # the search's (a run of status error, which planned nothing, has no seconds)
+        "status": "ok" if final in ("ok", "refine_failed") else final,
+        "seconds": statistics.median(times) if times else None,
         "expansions": last.get("expansions"),
         "pushed": last.get("successors_pushed"),
         # loading the compiled code, once per worker process (in its first run)
         "load_s": sum(r.get("compile_seconds") or 0.0 for r in runs),
         "verified": all(r["verdict"] == 1 for r in runs),
+        "message": last["message"],
     }
     if row["status"] == "ok":
         row.update(flight=last["coarse_time"], distance=last["coarse_distance"],
@@ -83,7 +86,7 @@ def row_of(name: str, weight: float, runs: list[dict], refine: bool) -> dict:
         row["final"] = final
     paper = PAPER_SECONDS.get(name)
     row["paper_s"] = paper
-    row["speedup"] = paper / row["seconds"] if paper else None
+    row["speedup"] = paper / row["seconds"] if paper and row["seconds"] else None
     return row
 
 
@@ -139,6 +142,9 @@ def main() -> None:
         print("| " + " | ".join(cells) + " |", flush=True)
     if args.refine:
         print(f"\nstraight-line lower bound on fig10-12: cost {LOWER_BOUND_COST}")
+    for r in rows:
+        if r["status"] == "error":
+            print(f"\n{r['name']} W={r['W']:g}: error: {r['message']}")
     unverified = [f"{r['name']} W={r['W']:g}" for r in rows if not r["verified"]]
     if unverified:
         print(f"\nNOT VERIFIED (a run's verdict false): {', '.join(unverified)}")

@@ -108,3 +108,12 @@ def test_the_spec_written_beside_the_database_is_the_one_run(paper_batch):
     assert [r.key for r in again.runs()] == [r.key for r in spec.runs()]
     assert {(r.settings.weight, r.settings.refine) for r in again.runs()} == {
         (100.0, False), (1.0, False)}
+
+
+def test_a_paper_run_recorded_as_an_error_is_a_row_not_a_crash():
+    run = {"status": "error", "message": "MemoryError at astar.py:1", "verdict": None,
+           "search_seconds": None}
+    row = paper.row_of("paper-fig10", 1.0, [run], refine=False)
+    assert (row["status"], row["seconds"], row["speedup"], row["verified"]) == (
+        "error", None, None, False)
+    assert "cost" not in row and row["message"].startswith("MemoryError")
