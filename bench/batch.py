@@ -14,9 +14,11 @@ The runs are ``--runs`` plans, coarse (refine off, time limit 10 s), of the
 ``fuzz`` generator's scenarios (seed 1), one each.
 
 The table gives, per worker count: the wall seconds, the throughput (plans/s) and
-its ratio to one worker's; the mean of the runs' own seconds (``wall_seconds``,
-measured in the worker around load, plan and verification) and their CPU seconds
-(wall above CPU: the worker waited for a core); the overhead per run (wall x
+its ratio to the one-worker row measured last before it (``--rounds`` alternates
+the counts and gives the medians: the machine's share of the cores drifts); the
+mean of the runs' own seconds (``wall_seconds``, measured in the worker around
+load, plan and verification) and their CPU seconds (wall above CPU: the worker
+waited for a core); the overhead per run (wall x
 workers / runs minus that mean: what the scheduling, the transfer and the
 recording cost each run); the CPU the client process spent per run (the local
 scheduler runs in it, beside the database); and the same loop over no-op tasks
@@ -33,6 +35,7 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import statistics
 import tempfile
 import time
 from itertools import islice
@@ -100,7 +103,7 @@ def pool_rate(workers: int, spec) -> float:
         return len(requests) / (time.perf_counter() - t0)
 
 
-def measure(workers: int, runs: int, folder: Path) -> dict[str, float]:
+def measure(workers: int, runs: int, folder: Path, index: int = 0) -> dict[str, float]:
     import dask
     from distributed import Client, LocalCluster
 
@@ -112,7 +115,7 @@ def measure(workers: int, runs: int, folder: Path) -> dict[str, float]:
         "scenarios": [{"generator": "fuzz", "seed": 1, "count": runs}],
         "settings": {"refine": [False], "time_limit": [10]}, "task": "plan"}))
     spec = load_spec(spec_file)
-    db = folder / f"bench-{workers}.sqlite"
+    db = folder / f"bench-{index}-{workers}.sqlite"
     with dask.config.set(LOCAL_SCHEDULER_CONFIG):
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                dashboard_address=":0", silence_logs=logging.ERROR)
@@ -147,26 +150,38 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=1000)
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--rounds", type=int, default=1,
+                        help="measure the worker counts this many times, alternating")
     args = parser.parse_args()
     print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}"
           f" ({os.cpu_count()} cores)")
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        for n in args.workers:
-            rows.append(measure(n, args.runs, Path(tmp)))
+        for i, n in enumerate(args.workers * args.rounds):
+            rows.append(measure(n, args.runs, Path(tmp), i))
             print(f"  {n} workers done; load average"
                   f" {' '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
-    one = next((r for r in rows if r["workers"] == 1), rows[0])
-    base, pool_base = one["rate"], one["pool"]
+    # each row against the one-worker row measured nearest before it (the machine's
+    # share of the cores drifts over minutes), and the medians' ratio over the rounds
+    one = rows[0]
     print(f"\n{args.runs} coarse plans of fuzz scenarios (seed 1)\n")
     print("| workers | wall s | plans/s | vs 1 | own s/run | own CPU s/run | overhead ms/run |"
           " client CPU ms/run | no-op ms/task | failed | pool plans/s | pool vs 1 |")
     print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
     for r in rows:
+        if r["workers"] == 1:
+            one = r
+        base, pool_base = one["rate"], one["pool"]
         print(f"| {r['workers']} | {r['wall']:.1f} | {r['rate']:.1f} | {r['rate'] / base:.2f}x"
               f" | {r['own']:.4f} | {r['cpu']:.4f} | {1000 * r['overhead']:.1f}"
               f" | {1000 * r['client']:.1f} | {1000 * r['noop']:.1f}"
               f" | {r['failed']} | {r['pool']:.1f} | {r['pool'] / pool_base:.2f}x |")
+    if args.rounds > 1:
+        rates = {n: statistics.median(r["rate"] for r in rows if r["workers"] == n)
+                 for n in args.workers}
+        first = rates[args.workers[0]]
+        print("\nmedians over the rounds: " + ", ".join(
+            f"{n} workers {rate:.1f} plans/s ({rate / first:.2f}x)" for n, rate in rates.items()))
     print(f"\nload average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
