@@ -21,8 +21,8 @@ other traffic, are the drawing's check) and written as a fleet file in a folder
 beside the database (``--db``, else a temporary folder's, kept for ``traj4d
 report``); the fleets are planned through the batch machinery
 (bench/through_batch.py: a spec of task ``fleet``, ``plan_fleet`` with its default
-time limit per vehicle, on ``--workers`` worker processes, default one, each warmed
-first so that loading the compiled search code is not timed). The worker times
+time limit per vehicle, on ``--workers`` worker processes, by default none (in
+this process), warmed first so that loading the compiled search code is not timed). The worker times
 ``plan_fleet`` (its wall ``seconds``), writes the fleet's file (the exact table of
 pairs) and verifies it read back, timed (``verify_seconds``: the reading back and
 ``verify_fleet``, no longer the writing), and the table is read back from the
@@ -198,8 +198,9 @@ def main() -> None:
     ap.add_argument("--refine", action="store_true", help="refine the fleet and the vehicles"
                                                           " alone (seconds per vehicle)")
     ap.add_argument("--json", help="write every measurement to this file")
-    ap.add_argument("--workers", type=int, default=1,
-                    help="worker processes (default 1: planning times unperturbed)")
+    ap.add_argument("--workers", type=int, default=0,
+                    help="worker processes (default 0: in this process, planning times"
+                         " unperturbed)")
     ap.add_argument("--db", help="the batch database (default: a new temporary folder's);"
                                  " the fleet files are written beside it")
     ap.add_argument("--progress", action="store_true", help="the batch's progress bar")

@@ -23,8 +23,8 @@ The worlds are drawn here (drawing one plans it, twice) and written as scenario
 files, each beside its omniscient twin, in a folder beside the database (``--db``,
 else a temporary folder's, kept for ``traj4d report``); the flights go through the
 batch machinery (bench/through_batch.py: a spec of task ``fly``, refined, 10 s
-before take-off, on ``--workers`` warmed worker processes, default one so that no
-flight's replanning latency is perturbed by another's), and the table is read back
+before take-off, on ``--workers`` warmed worker processes, by default none: in
+this process, so that no flight's replanning latency is perturbed), and the table is read back
 from the database: the statuses, verdicts and costs from its ``runs`` table, the
 latencies from the flight documents. A flight that fails verification is verified
 again here, to count its violations by rule. Given the same ``--db``, ``--seed``
@@ -206,8 +206,9 @@ def main() -> None:
     ap.add_argument("--worlds", type=int, default=100)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--json", help="write every flight's row here")
-    ap.add_argument("--workers", type=int, default=1,
-                    help="worker processes (default 1: replanning latencies unperturbed)")
+    ap.add_argument("--workers", type=int, default=0,
+                    help="worker processes (default 0: in this process, replanning latencies"
+                         " unperturbed)")
     ap.add_argument("--db", help="the batch database (default: a new temporary folder's);"
                                  " the worlds are written beside it")
     ap.add_argument("--progress", action="store_true", help="the batch's progress bar")

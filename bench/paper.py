@@ -5,11 +5,11 @@ table. The runs go through the batch machinery (bench/through_batch.py): a spec
 of task ``plan`` (the examples, the weights, ``refine`` as ``--refine`` says, a
 time limit of 120 s, ``--runs`` repetitions) written beside the database
 (``--db``, else a temporary folder's, kept for ``traj4d report``), run on
-``--workers`` worker processes (default one, so that no run's time is perturbed
-by another's), the table read back from the database. Search seconds are the
-median of the repetitions' ``search_seconds``, measured in the worker; ``load_s``
-is the part of the worker's first run that loaded the compiled search code (once
-per worker process; the first run on a machine compiles it, about 10 s). The
+``--workers`` worker processes (default 0: in this process, so that no run's time
+is perturbed by another's or by Dask's), the table read back from the database.
+Search seconds are the median of the repetitions' ``search_seconds``, measured in
+the run; ``load_s`` is the part of the first run that loaded the compiled search
+code (once per process; the first run on a machine compiles it, about 10 s). The
 paper's times are from a 2000-era workstation (section VII). Pass ``--refine`` to
 add the smoothing stage's columns (every repetition then refines; ``refine_s`` is
 their median), ``--runs N`` to change the repeat count.
@@ -107,8 +107,9 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--refine", action="store_true")
     ap.add_argument("--only", nargs="*")
-    ap.add_argument("--workers", type=int, default=1,
-                    help="worker processes (default 1: times unperturbed)")
+    ap.add_argument("--workers", type=int, default=0,
+                    help="worker processes (default 0: in this process, times"
+                         " unperturbed)")
     ap.add_argument("--db", help="the batch database (default: a new temporary folder's)")
     ap.add_argument("--progress", action="store_true", help="the batch's progress bar")
     args = ap.parse_args()

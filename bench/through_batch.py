@@ -61,12 +61,19 @@ def write_spec(folder: Path, name: str, mapping: dict[str, Any]) -> BatchSpec:
     return load_spec(path)
 
 
-def run(spec: BatchSpec, db: Path, *, workers: int = 1, show_progress: bool = False,
+def run(spec: BatchSpec, db: Path, *, workers: int = 0, show_progress: bool = False,
         warm: bool = False) -> BatchSummary:
-    """Run ``spec``'s runs not yet in ``db`` on a local cluster of ``workers`` (set up
-    as ``WORKER_CONFIG`` says); ``warm``: each worker plans ``WARM_REQUEST``
+    """Run ``spec``'s runs not yet in ``db`` in this process (``workers`` 0) or on a
+    local cluster of ``workers`` (set up as ``WORKER_CONFIG`` says); ``warm``: this
+    process, or each worker, plans ``WARM_REQUEST``
     first (the scripts' old loops loaded the compiled code before their clocks
     started; a worker's first run would pay it)."""
+    if workers == 0:
+        if warm:
+            from traj4d.batch.task import run_task
+
+            run_task(WARM_REQUEST)
+        return run_batch(spec, str(db), workers=0, show_progress=show_progress)
     import dask
 
     if not warm:

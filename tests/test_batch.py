@@ -162,6 +162,30 @@ def test_a_separate_cluster_gives_the_same_results_row_for_row(local_batch, dask
     assert scheduler == (address,)
 
 
+def test_in_this_process_gives_the_same_results_row_for_row(local_batch, tmp_path,
+                                                            capsys):
+    folder, spec, local_db, _ = local_batch
+    db = tmp_path / "inline.sqlite"
+    assert main(["batch", str(spec), "--out", str(db), "--workers", "0"]) == 0
+    assert "in this process" in capsys.readouterr().out
+    local = [r for r in _rows(local_db) if r[2] < 2]  # before the third repetition
+    assert _rows(db) == local
+    assert _rows(db, "SELECT scheduler, workers FROM experiments") == [("in-process", 0)]
+    assert main(["batch", str(spec), "--out", str(db), "--workers", "0", "--quiet"]) == 0
+    assert len(_rows(db)) == len(local)  # nothing run twice
+    assert len(_rows(db, "SELECT id FROM experiments")) == 1  # the rerun found all done
+
+
+def test_in_this_process_takes_no_scheduler(local_batch, tmp_path, capsys):
+    _, spec, _, _ = local_batch
+    db = tmp_path / "never.sqlite"
+    assert main(["batch", str(spec), "--out", str(db), "--workers", "0",
+                 "--scheduler", "tcp://127.0.0.1:1"]) == 2
+    err = capsys.readouterr().err
+    assert "--workers" in err and "--scheduler" in err and "Traceback" not in err
+    assert not db.exists()
+
+
 def test_a_stopped_batch_keeps_what_it_recorded_and_resumes(dask_cluster, tmp_path):
     from traj4d.batch.runner import run_batch
 

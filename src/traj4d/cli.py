@@ -60,6 +60,16 @@ def _memory_budget(text: str):
     return _checked(str, check_max_memory)(text)
 
 
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid integer: {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0 (got {value})")
+    return value
+
+
 def _positive_int(text: str) -> int:
     try:
         value = int(text)
@@ -137,8 +147,9 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("spec", help="batch spec (YAML)")
     s.add_argument("--out", required=True, help="SQLite database (created when new; the"
                                                 " runs it holds are not run again)")
-    s.add_argument("--workers", type=_positive_int,
-                   help="worker processes of the local cluster (default: one per core)")
+    s.add_argument("--workers", type=_count,
+                   help="worker processes of the local cluster (default: one per core);"
+                        " 0: every run in this process, no Dask (for timing or debugging)")
     s.add_argument("--scheduler", help="tcp://HOST:PORT of an existing Dask scheduler"
                                        " (instead of a local cluster)")
     s.add_argument("--chunk", type=_positive_int,
@@ -848,13 +859,17 @@ def _cmd_schema(args) -> int:
 def _cmd_batch(args) -> int:
     from .batch import batch, load_spec
 
+    if args.workers == 0 and args.scheduler:
+        raise ArgumentError("--workers", "0 runs every run in this process: it takes no"
+                                         " --scheduler")
     spec = load_spec(args.spec)
     summary = batch(spec, args.out, workers=args.workers, scheduler=args.scheduler,
                     chunk=args.chunk, memory_limit=args.memory_limit,
                     show_progress=not args.quiet)
     if not args.quiet:
         print(f"{args.spec}: {summary.recorded} runs recorded in {summary.seconds:.1f} s"
-              f" on {summary.workers} workers ({summary.skipped} of {summary.total} recorded"
+              + (f" on {summary.workers} workers" if summary.workers else " in this process")
+              + f" ({summary.skipped} of {summary.total} recorded"
               f" before), {summary.failed} failed"
               + (", interrupted: the rest runs when the batch is started again"
                  if summary.interrupted else "") + f". Written to {args.out}.")

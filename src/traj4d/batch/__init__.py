@@ -29,7 +29,8 @@ def batch(spec: str | os.PathLike[str] | BatchSpec, out: str | os.PathLike[str],
 
     Runs already recorded there (the same experiment, scenario, settings and
     repetition) are skipped, so a stopped batch is resumed by running it again.
-    ``workers``: the local cluster's worker processes (default: one per core);
+    ``workers``: the local cluster's worker processes (default: one per core; 0:
+    every run in this process, one after another, no Dask);
     ``scheduler``: ``tcp://HOST:PORT`` of an existing Dask cluster instead;
     ``chunk``: runs submitted at a time (default: twice the workers);
     ``memory_limit``: each local worker's (Dask's ``"auto"``: the machine's memory
@@ -37,10 +38,15 @@ def batch(spec: str | os.PathLike[str] | BatchSpec, out: str | os.PathLike[str],
     A bad spec raises :class:`BatchSpecError` (an ``InputError``) naming the field."""
     loaded = spec if isinstance(spec, BatchSpec) else load_spec(spec)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
-                                or workers < 1):
+                                or workers < 0):
         from ..errors import ArgumentError
 
-        raise ArgumentError("workers", f"must be an integer >= 1 (got {workers!r})")
+        raise ArgumentError("workers", f"must be an integer >= 0 (got {workers!r})")
+    if workers == 0 and scheduler is not None:
+        from ..errors import ArgumentError
+
+        raise ArgumentError("workers", "0 runs every run in this process: it takes no"
+                                       " scheduler")
     return run_batch(loaded, os.fspath(out), workers=workers, scheduler=scheduler,
                      chunk=chunk, memory_limit=memory_limit, show_progress=show_progress)
 

@@ -13,6 +13,12 @@ has its task run once more elsewhere: the local scheduler allows one failure
 one it runs (``worker-saturation`` 1), so that no other task is lost with it; a
 second loss is recorded as status ``error`` with the reason, and the batch goes on.
 Ctrl-C stops submitting, cancels what is queued, and keeps what is recorded.
+
+``workers=0`` runs every run in this process, one after another, with no Dask: the
+same runs, outcomes and database, for a debugger or a profiler, and for timing
+benchmarks (a run timed in a worker process beside a nanny and a scheduler on a
+machine of two cores takes longer than the same run alone). A run that crashes
+the process stops the batch there; what is recorded stays.
 """
 
 from __future__ import annotations
@@ -28,8 +34,10 @@ from typing import Any
 from ..errors import Traj4dError
 from .database import RunDatabase
 from .spec import BatchSpec, Run
-from .task import pack_requests, request_for, run_tasks
+from .task import pack_requests, request_for, run_task, run_tasks
 
+#: the ``scheduler`` an experiment run with ``workers=0`` records
+IN_PROCESS = "in-process"
 #: worker losses a task survives on the local cluster before it is recorded as an error
 ALLOWED_WORKER_LOSSES = 1
 #: the local scheduler's settings: a task survives one worker loss, and a worker holds
@@ -128,7 +136,7 @@ def run_batch(spec: BatchSpec, out: str, *, workers: int | None = None,
               client: Any = None) -> BatchSummary:
     """Run every run of ``spec`` not yet recorded in the database ``out``, record each
     (``on_record(run, outcome)`` after each); ``client``: a Dask client to run on
-    (left open) instead of a new one."""
+    (left open) instead of a new one; ``workers=0``: every run in this process."""
     t0 = time.perf_counter()
     with RunDatabase(out) as db:
         recorded = db.recorded_keys()
@@ -136,6 +144,14 @@ def run_batch(spec: BatchSpec, out: str, *, workers: int | None = None,
         skipped = spec.run_count - len(pending)
         if not pending:
             return BatchSummary(spec.run_count, skipped, 0, 0, False,
+                                time.perf_counter() - t0, 0)
+        if workers == 0 and client is None and scheduler is None:
+            experiment = db.start_experiment(spec, scheduler=IN_PROCESS, workers=0)
+            with _Bar(len(pending), skipped, enabled=show_progress) as bar:
+                done, failed, interrupted = _record_all(
+                    db, experiment, spec, _in_process(spec, pending), bar, on_record)
+            db.end_experiment(experiment, interrupted=interrupted)
+            return BatchSummary(spec.run_count, skipped, done, failed, interrupted,
                                 time.perf_counter() - t0, 0)
         own = client is None
         if own:
@@ -149,21 +165,12 @@ def run_batch(spec: BatchSpec, out: str, *, workers: int | None = None,
                 print(f"Dask dashboard: {dashboard}", file=sys.stderr)
             where = scheduler if own else client.scheduler.address
             experiment = db.start_experiment(spec, scheduler=where, workers=n_workers)
-            done, failed, interrupted = 0, 0, False
             with _Bar(len(pending), skipped, enabled=show_progress) as bar:
                 completed = _completed(client, spec, pending, chunk or 2 * max(n_workers, 1),
                                        n_workers)
                 try:
-                    for run, outcome in completed:
-                        if db.record(experiment, spec, run, outcome):
-                            done += 1
-                            bad = outcome["status"] == "error" or outcome.get("verdict") is False
-                            failed += bad
-                            if on_record is not None:
-                                on_record(run, outcome)
-                        bar.advance(failed)
-                except KeyboardInterrupt:
-                    interrupted = True
+                    done, failed, interrupted = _record_all(db, experiment, spec, completed,
+                                                            bar, on_record)
                 finally:
                     completed.close()  # cancels what is still in flight
             db.end_experiment(experiment, interrupted=interrupted)
@@ -174,6 +181,29 @@ def run_batch(spec: BatchSpec, out: str, *, workers: int | None = None,
                 cluster.close()
     return BatchSummary(spec.run_count, skipped, done, failed, interrupted,
                         time.perf_counter() - t0, n_workers, dashboard)
+
+
+def _record_all(db: RunDatabase, experiment: int, spec: BatchSpec, completed, bar,
+                on_record) -> tuple[int, int, bool]:
+    """Record each (run, outcome) as it comes; (recorded, failed, interrupted)."""
+    done, failed = 0, 0
+    try:
+        for run, outcome in completed:
+            if db.record(experiment, spec, run, outcome):
+                done += 1
+                failed += outcome["status"] == "error" or outcome.get("verdict") is False
+                if on_record is not None:
+                    on_record(run, outcome)
+            bar.advance(failed)
+    except KeyboardInterrupt:
+        return done, failed, True
+    return done, failed, False
+
+
+def _in_process(spec: BatchSpec, pending: list[Run]):
+    """(run, outcome) for each run, done here, one after another."""
+    for run in pending:
+        yield run, run_task(request_for(run, spec.task))
 
 
 class _TaskSize:
