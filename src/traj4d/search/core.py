@@ -313,7 +313,8 @@ def _columns(table: type) -> tuple[tuple[Any, Any], ...]:
     """Each column's (dtype, fill) of a table, in field order (from its annotations,
     read once: resolving them costs more than a short search's allocations)."""
     hints = get_type_hints(table, include_extras=True)
-    return tuple(tuple(hints[name].__metadata__) for name in table._fields)
+    return tuple(tuple(hints[name].__metadata__)
+                 for name in table._fields)  # type: ignore[attr-defined]
 
 
 def prepare(dispatcher, args: tuple) -> float:
