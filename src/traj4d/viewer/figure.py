@@ -51,7 +51,8 @@ if TYPE_CHECKING:
 STATIC_COLOR = "#8c96a3"
 MOVING_COLOR = "#8e44ad"
 WINDOWED_COLOR = "#e67e22"
-TRACK_COLORS = {"refined": "#1f77b4", "coarse": "#7f7f7f", "flown": "#1f77b4",
+#: as the static plots draw them (plotting/figures.py): coarse blue, refined red
+TRACK_COLORS = {"refined": "#d62728", "coarse": "#1f77b4", "flown": "#1f77b4",
                 "plan": "rgba(120,120,120,0.6)"}
 VEHICLE_PALETTE = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b",
                    "#e377c2", "#17becf", "#bcbd22", "#7f7f7f")
