@@ -60,7 +60,14 @@ from make_fleet import (  # noqa: E402  (the built-in fleet's drawing and its se
     intersection,
     trip_vehicle,
 )
-from through_batch import database_path, recorded, run, say_where, write_spec  # noqa: E402
+from through_batch import (  # noqa: E402
+    add_arguments,
+    database_path,
+    recorded,
+    run,
+    say_where,
+    write_spec,
+)
 
 SIZES = [10, 25, 50, 100]
 SPREAD = 120.0  # s: departures within
@@ -198,12 +205,7 @@ def main() -> None:
     ap.add_argument("--refine", action="store_true", help="refine the fleet and the vehicles"
                                                           " alone (seconds per vehicle)")
     ap.add_argument("--json", help="write every measurement to this file")
-    ap.add_argument("--workers", type=int, default=0,
-                    help="worker processes (default 0: in this process, planning times"
-                         " unperturbed)")
-    ap.add_argument("--db", help="the batch database (default: a new temporary folder's);"
-                                 " the fleet files are written beside it")
-    ap.add_argument("--progress", action="store_true", help="the batch's progress bar")
+    add_arguments(ap, unperturbed="planning times", beside="the fleet files")
     args = ap.parse_args()
     from traj4d.fleet.plan import VEHICLE_TIME_LIMIT
 

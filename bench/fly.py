@@ -206,12 +206,7 @@ def main() -> None:
     ap.add_argument("--worlds", type=int, default=100)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--json", help="write every flight's row here")
-    ap.add_argument("--workers", type=int, default=0,
-                    help="worker processes (default 0: in this process, replanning latencies"
-                         " unperturbed)")
-    ap.add_argument("--db", help="the batch database (default: a new temporary folder's);"
-                                 " the worlds are written beside it")
-    ap.add_argument("--progress", action="store_true", help="the batch's progress bar")
+    through_batch.add_arguments(ap, unperturbed="replanning latencies", beside="the worlds")
     args = ap.parse_args()
     db = through_batch.database_path(args.db, "fly")
     folder = db.parent / f"fly-worlds-{args.seed}-{args.worlds}"

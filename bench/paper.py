@@ -107,11 +107,7 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--refine", action="store_true")
     ap.add_argument("--only", nargs="*")
-    ap.add_argument("--workers", type=int, default=0,
-                    help="worker processes (default 0: in this process, times"
-                         " unperturbed)")
-    ap.add_argument("--db", help="the batch database (default: a new temporary folder's)")
-    ap.add_argument("--progress", action="store_true", help="the batch's progress bar")
+    through_batch.add_arguments(ap, unperturbed="times")
     args = ap.parse_args()
     names = args.only or NAMES
     db = through_batch.database_path(args.db, "paper")

@@ -43,6 +43,19 @@ WORKER_CONFIG = {"distributed.worker.profile.enabled": False,
                      "OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1, "OPENBLAS_NUM_THREADS": 1}}
 
 
+def add_arguments(parser, *, unperturbed: str, beside: str = "") -> None:
+    """The flags every script run through the batch takes: ``--workers`` (default 0: in
+    this process, so that ``unperturbed`` are), ``--db`` (with what is written
+    ``beside`` it) and ``--progress``."""
+    parser.add_argument("--workers", type=int, default=0,
+                        help=f"worker processes (default 0: in this process, {unperturbed}"
+                             " unperturbed)")
+    parser.add_argument("--db", help="the batch database (default: a new temporary"
+                                     " folder's)" + (f"; {beside} are written beside it"
+                                                     if beside else ""))
+    parser.add_argument("--progress", action="store_true", help="the batch's progress bar")
+
+
 def database_path(given: str | None, name: str) -> Path:
     """The database to record in: ``given`` (``--db``), else ``NAME.sqlite`` in a new
     temporary folder, which is kept for ``traj4d report``."""
