@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
+from ..scenario.quoting import _type_name
 from .generate import GENERATORS, generate
 
 TASKS = ("plan", "fly", "fleet")
@@ -141,12 +142,6 @@ def load_spec(path: str | os.PathLike[str]) -> BatchSpec:
     return _Reader(file, Path(file).resolve().parent).spec(doc, text)
 
 
-def _type(value: Any) -> str:
-    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
-            list: "a list", dict: "a mapping", type(None): "null"}.get(type(value),
-                                                                     type(value).__name__)
-
-
 class _Reader:
     def __init__(self, file: str, folder: Path) -> None:
         self.file = file
@@ -157,7 +152,8 @@ class _Reader:
 
     def spec(self, doc: Any, text: str) -> BatchSpec:
         if not isinstance(doc, dict):
-            raise self.fail("", f"must be a mapping of {', '.join(TOP_KEYS)} (got {_type(doc)})")
+            raise self.fail("", f"must be a mapping of {', '.join(TOP_KEYS)}"
+                                f" (got {_type_name(doc)})")
         for key in doc:
             if key not in TOP_KEYS:
                 raise self.fail(str(key), f"unknown key (the keys are {', '.join(TOP_KEYS)})")
@@ -181,7 +177,7 @@ class _Reader:
 
     def settings(self, doc: Any, task: str) -> tuple[Settings, ...]:
         if not isinstance(doc, dict):
-            raise self.fail("settings", f"must be a mapping of lists (got {_type(doc)})")
+            raise self.fail("settings", f"must be a mapping of lists (got {_type_name(doc)})")
         lists: dict[str, list[Any]] = {}
         for key, values in doc.items():
             if key not in SETTING_DEFAULTS:
@@ -189,7 +185,7 @@ class _Reader:
                                                    f" {', '.join(SETTING_DEFAULTS)})")
             if not isinstance(values, list) or not values:
                 raise self.fail(f"settings.{key}", f"must be a non-empty list (got"
-                                                   f" {_type(values)}); the product is taken")
+                                                   f" {_type_name(values)}); the product is taken")
             lists[key] = [self.setting(key, v, f"settings.{key}[{i}]")
                           for i, v in enumerate(values)]
             if len(set(map(repr, lists[key]))) != len(lists[key]):
@@ -219,7 +215,7 @@ class _Reader:
             return None
         if isinstance(value, bool) or not isinstance(value, int | float):
             extra = " or null (the scenario's own)" if key in ("weight", "margin") else ""
-            raise self.fail(field, f"must be a number{extra} (got {_type(value)})")
+            raise self.fail(field, f"must be a number{extra} (got {_type_name(value)})")
         number = float(value)
         if key == "weight" and not (math.isfinite(number) and number > 0):
             raise self.fail(field, f"must be a finite number > 0 (got {value!r})")
@@ -233,7 +229,7 @@ class _Reader:
 
     def scenarios(self, doc: Any, task: str) -> tuple[ScenarioSource, ...]:
         if not isinstance(doc, list) or not doc:
-            raise self.fail("scenarios", f"must be a non-empty list (got {_type(doc)})")
+            raise self.fail("scenarios", f"must be a non-empty list (got {_type_name(doc)})")
         found: list[ScenarioSource] = []
         for i, entry in enumerate(doc):
             field = f"scenarios[{i}]"
@@ -243,7 +239,7 @@ class _Reader:
                 found += self.named(entry, field, task)
             else:
                 raise self.fail(field, "must be a path, a glob, a built-in name or"
-                                       f" {{generator, seed, count}} (got {_type(entry)})")
+                                       f" {{generator, seed, count}} (got {_type_name(entry)})")
         labels = [s.label for s in found]
         twice = sorted({x for x in labels if labels.count(x) > 1})
         if twice:
