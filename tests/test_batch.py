@@ -323,6 +323,15 @@ def test_the_report_is_one_self_contained_page(local_batch, tmp_path):
     assert main(["report", str(out), "--out", str(tmp_path / "r2.html")]) == 2
 
 
+def test_a_report_never_writes_over_its_database(local_batch, tmp_path, capsys):
+    _, _, db, _ = local_batch
+    copy = tmp_path / "runs.sqlite"
+    copy.write_bytes(db.read_bytes())
+    assert main(["report", str(copy), "--out", str(copy)]) == 2
+    assert "--out" in capsys.readouterr().err
+    assert copy.read_bytes() == db.read_bytes()  # the runs are all still there
+
+
 def test_anytime_progress_is_recorded_and_drawn(dask_cluster, tmp_path):
     spec = tmp_path / "anytime.yaml"
     spec.write_text(yaml.safe_dump({"scenarios": ["paper-fig10"],

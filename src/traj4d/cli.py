@@ -853,13 +853,12 @@ def _cmd_schema(args) -> int:
 
 
 def _cmd_batch(args) -> int:
-    from .batch import batch, load_spec
+    from .batch import batch
 
-    if args.workers == 0 and args.scheduler:
+    if args.workers == 0 and args.scheduler:  # named as the command line names it
         raise ArgumentError("--workers", "0 runs every run in this process: it takes no"
                                          " --scheduler")
-    spec = load_spec(args.spec)
-    summary = batch(spec, args.out, workers=args.workers, scheduler=args.scheduler,
+    summary = batch(args.spec, args.out, workers=args.workers, scheduler=args.scheduler,
                     chunk=args.chunk, memory_limit=args.memory_limit,
                     show_progress=not args.quiet)
     if not args.quiet:

@@ -36,7 +36,6 @@ def batch(spec: str | os.PathLike[str] | BatchSpec, out: str | os.PathLike[str],
     ``memory_limit``: each local worker's (Dask's ``"auto"``: the machine's memory
     shared among them); ``show_progress``: a progress bar on stderr.
     A bad spec raises :class:`BatchSpecError` (an ``InputError``) naming the field."""
-    loaded = spec if isinstance(spec, BatchSpec) else load_spec(spec)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 0):
         from ..errors import ArgumentError
@@ -47,6 +46,8 @@ def batch(spec: str | os.PathLike[str] | BatchSpec, out: str | os.PathLike[str],
 
         raise ArgumentError("workers", "0 runs every run in this process: it takes no"
                                        " scheduler")
+    # the arguments first: loading a spec reads every scenario it names
+    loaded = spec if isinstance(spec, BatchSpec) else load_spec(spec)
     return run_batch(loaded, os.fspath(out), workers=workers, scheduler=scheduler,
                      chunk=chunk, memory_limit=memory_limit, show_progress=show_progress)
 

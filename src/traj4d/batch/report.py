@@ -167,9 +167,15 @@ def report_html(path: str | os.PathLike[str]) -> str:
 
 
 def write_report(path: str | os.PathLike[str], out: str | os.PathLike[str]) -> int:
-    """Write the report of the database ``path`` to ``out``; the runs it covers."""
+    """Write the report of the database ``path`` to ``out`` (an ``.html`` page, never
+    the database); the runs it covers."""
+    from ..writing import replace_text
+
+    if Path(out).suffix.lower() not in (".html", ".htm"):
+        raise InputError(os.fspath(out), "--out", "must be an .html file (a page, never"
+                                                   " an input)")
     page = report_html(path)
-    Path(out).write_text(page, encoding="utf-8")
+    replace_text(out, page)
     db = open_database(path)
     try:
         (count,) = db.execute("SELECT COUNT(*) FROM runs").fetchone()

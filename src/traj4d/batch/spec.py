@@ -16,6 +16,7 @@ import itertools
 import json
 import math
 import os
+from collections import Counter
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass
 from functools import cached_property
@@ -241,7 +242,7 @@ class _Reader:
                 raise self.fail(field, "must be a path, a glob, a built-in name or"
                                        f" {{generator, seed, count}} (got {_type_name(entry)})")
         labels = [s.label for s in found]
-        twice = sorted({x for x in labels if labels.count(x) > 1})
+        twice = sorted(x for x, n in Counter(labels).items() if n > 1)
         if twice:
             raise self.fail("scenarios", f"names {twice[0]!r} twice")
         return tuple(found)
