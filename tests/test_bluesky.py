@@ -156,6 +156,21 @@ def test_an_aircraft_named_is_flown_and_checked(fig10) -> None:
         scenario_lines(src, aircraft="EC 35")
 
 
+def test_simulate_flies_the_aircraft_named_not_the_default(fig10, monkeypatch) -> None:
+    from traj4d.export import to_bluesky
+    from traj4d.simulate import BlueSkyMissing, fly_in_bluesky
+
+    scenario, result = fig10
+
+    def no_default(plan):
+        raise AssertionError("the default aircraft was chosen though one was named")
+
+    monkeypatch.setattr(to_bluesky, "default_aircraft", no_default)
+    monkeypatch.setitem(sys.modules, "bluesky", None)  # stops right before the flight
+    with pytest.raises(BlueSkyMissing):
+        fly_in_bluesky(result, scenario, aircraft="EC35")
+
+
 def test_rotorcraft_table_is_bluesky_s() -> None:
     bluesky = pytest.importorskip("bluesky")
     path = (Path(bluesky.__file__).parent / "resources" / "performance" / "OpenAP" / "rotor"

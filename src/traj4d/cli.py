@@ -809,7 +809,8 @@ def _export_fleet(args) -> int:
                           + (f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""))
     flights = [FleetFlight(v.name, record.results[v.name], v.scenario) for v in fleet.vehicles]
     export = prepare_fleet_export(flights, args.format, args.out, name=fleet.name,
-                                  simplify=args.simplify, with_obstacles=args.with_obstacles)
+                                  simplify=args.simplify, with_obstacles=args.with_obstacles,
+                                  aircraft=args.aircraft)
     for target in export.files:
         _refuse_input_as_output(str(target), fleet.world, *fleet.input_files, args.result)
     export.write()

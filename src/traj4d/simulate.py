@@ -26,7 +26,7 @@ from typing import Any, Literal
 import numpy as np
 
 from .errors import ArgumentError, Traj4dError
-from .export import Source, export_text
+from .export import export_source
 from .export.to_bluesky import CALLSIGN, WAYPOINT_TOLERANCE, scenario_lines, scenario_text
 from .geography import format_instant, instant_at, to_local
 from .result import Result
@@ -163,9 +163,8 @@ def fly_in_bluesky(result: Result, scenario: Scenario, *, aircraft: str | None =
     otherwise."""
     if not dt > 0 or not np.isfinite(dt):
         raise ArgumentError("dt", f"must be a finite number of seconds > 0 (got {dt!r})")
-    export_text(result, scenario, "bluesky")  # the checks of every export
-    best = result.best
-    src = Source(scenario, best, "coarse" if best is result.coarse else "refined", 0.1)
+    src = export_source(result, scenario, "bluesky", aircraft=aircraft)
+    best = src.trajectory
     lines = scenario_lines(src, aircraft=aircraft, timing=timing, tolerance=tolerance)
     craft = lines[1].split()[2]
     t0 = float(best.t[0])
@@ -175,8 +174,7 @@ def fly_in_bluesky(result: Result, scenario: Scenario, *, aircraft: str | None =
                                           f" (got {time_limit!r})")
     _bluesky_installed()
     if scenario_out is not None:
-        replace_text(scenario_out, scenario_text(src, aircraft=aircraft, timing=timing,
-                                                 tolerance=tolerance))
+        replace_text(scenario_out, scenario_text(src, lines, tolerance=tolerance))
     spawn = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=1, mp_context=spawn) as pool:
         rows, arrived = pool.submit(_fly, lines, float(dt), limit).result()

@@ -169,6 +169,25 @@ def test_per_vehicle_formats_write_a_file_each(copied) -> None:
             result.results[vehicle.name], vehicle.scenario, "wpl")
 
 
+def test_every_format_names_its_per_vehicle_files() -> None:
+    from traj4d.export import FORMATS
+    from traj4d.export.fleet import SUFFIXES
+
+    assert set(SUFFIXES) == set(FORMATS)
+
+
+def test_a_bluesky_export_of_a_fleet_is_flown_by_the_aircraft_named(copied) -> None:
+    fleet, result, fleet_file, result_file = copied
+    out = fleet_file.parent / "scn"
+    assert main(["export", str(result_file), "--scenario", str(fleet_file), "--format",
+                 "bluesky", "--aircraft", "EC35", "--out", str(out)]) == 0
+    for vehicle in fleet.vehicles:
+        text = (out / f"{vehicle.name}.scn").read_text()
+        assert text == export_text(result.results[vehicle.name], vehicle.scenario, "bluesky",
+                                   aircraft="EC35")
+        assert " TRAJ4D EC35 " in text
+
+
 def test_a_vehicle_not_planned_is_not_exported_and_said(copied, capsys) -> None:
     _, _, fleet_file, result_file = copied
     doc = json.loads(result_file.read_text())

@@ -29,7 +29,7 @@ SOLIDS = [
 @pytest.mark.parametrize("solid", SOLIDS, ids=[s["name"] for s in SOLIDS])
 def test_a_footprint_holds_the_solid_and_little_more(solid) -> None:
     scenario = load_scenario(variant(obstacles=[solid], safety={"margin": 0}))
-    (outline,) = outlines(scenario.obstacles, scenario.units, scenario.origin)
+    (outline,) = outlines(scenario, scenario.origin)
     o = scenario.origin
     east, north, _ = to_local(outline.ring[:, 0], outline.ring[:, 1],
                               np.full(len(outline.ring), o.alt), o)

@@ -113,3 +113,18 @@ def test_with_obstacles_is_refused_by_the_other_formats(fmt) -> None:
     scenario, result = zurich()
     with pytest.raises(ArgumentError, match="with_obstacles: applies to geojson, kml only"):
         export_text(result, scenario, fmt, with_obstacles=True)
+
+
+def test_windows_are_the_scenarios_own_not_widened_by_a_tracking_allowance() -> None:
+    import dataclasses
+
+    scenario, result = zurich()
+    # as the loader plans with safety.tracking: windows widened, the given ones kept apart
+    widened = tuple(o if o.active is None else dataclasses.replace(
+        o, active=(o.active[0] - 5.0, o.active[1] + 5.0)) for o in scenario.obstacles)
+    tracked = dataclasses.replace(scenario, obstacles=widened,
+                                  flown_obstacles=scenario.obstacles)
+    doc = json.loads(export_text(result, tracked, "geojson", with_obstacles=True,
+                                 check=False))
+    props = {f["properties"]["name"]: f["properties"] for f in doc["features"][1:]}
+    assert props[NAMES[1]]["active_to"] == "2026-12-15T09:02:30Z"

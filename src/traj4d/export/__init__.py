@@ -147,15 +147,26 @@ def export_text(result: Result, scenario: Scenario, fmt: str, *,
     scenario lacks a field the format needs, :class:`ExportError` when there is
     nothing to export, ``ArgumentError`` for an unknown format or an option the
     format does not take."""
+    source = export_source(result, scenario, fmt, tolerance=tolerance, check=check,
+                           simplify=simplify, with_obstacles=with_obstacles,
+                           aircraft=aircraft)
+    return str(_module(fmt).render(source))
+
+
+def export_source(result: Result, scenario: Scenario, fmt: str, *,
+                  tolerance: float = DEFAULT_TOLERANCE, check: bool = True,
+                  simplify: float | None = None, with_obstacles: bool = False,
+                  aircraft: str | None = None) -> Source:
+    """What :func:`export_text` renders as ``fmt``, every check of it done (the same
+    arguments and errors): for a caller that renders it its own way (``simulate``)."""
     module = _module(fmt)
     if not tolerance > 0 or tolerance == float("inf"):
         raise ArgumentError("tolerance", f"must be a finite number > 0 (got {tolerance!r})")
     _check_options(fmt, module, simplify, with_obstacles, aircraft)
     _check_needs(fmt, scenario)
     trajectory, kind = _trajectory(result, scenario, check)
-    source = Source(scenario, trajectory, kind, tolerance, simplify=simplify,
-                    with_obstacles=with_obstacles, aircraft=aircraft)
-    return str(module.render(source))
+    return Source(scenario, trajectory, kind, tolerance, simplify=simplify,
+                  with_obstacles=with_obstacles, aircraft=aircraft)
 
 
 def export_result(result: Result, scenario: Scenario, fmt: str,

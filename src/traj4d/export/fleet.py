@@ -43,6 +43,7 @@ SUFFIXES: dict[str, str] = {
     "wpl": ".waypoints",
     "qgc": ".plan",
     "f3548": ".json",
+    "bluesky": ".scn",
 }
 #: formats written as one document holding every vehicle; the others as a directory
 COLLECTED: tuple[str, ...] = ("geojson",)
@@ -81,23 +82,25 @@ class FleetExport:
 def prepare_fleet_export(flights: Sequence[FleetFlight], fmt: str,
                          out: str | os.PathLike[str], *, name: str = "",
                          tolerance: float = DEFAULT_TOLERANCE, check: bool = True,
-                         simplify: float | None = None,
-                         with_obstacles: bool = False) -> FleetExport:
+                         simplify: float | None = None, with_obstacles: bool = False,
+                         aircraft: str | None = None) -> FleetExport:
     """Render the planned ``flights`` as ``fmt`` for ``out`` (a directory, or one file
     for :data:`COLLECTED` formats), writing nothing; ``name`` is the fleet's (the
     FeatureCollection's ``name``). Raises :class:`ExportError` when no vehicle was
     planned or one fails verification, :class:`~traj4d.errors.InputError` when
     ``out`` is of the wrong kind or a directory holds a file of that format that is
     not one of this fleet's vehicles (a reader of the directory would take it for
-    one), or a vehicle's name cannot be a file name. ``simplify`` and
-    ``with_obstacles`` reach every vehicle's :func:`~traj4d.export.export_text`."""
+    one), or a vehicle's name cannot be a file name. ``simplify``,
+    ``with_obstacles`` and ``aircraft`` reach every vehicle's
+    :func:`~traj4d.export.export_text`."""
     planned = [f for f in flights if f.result.status in _PLANNED]
     skipped = {f.name: f.result.status.value for f in flights if f.result.status not in _PLANNED}
     if not planned:
         raise ExportError(f"no vehicle of the fleet was planned, nothing to export"
                           f" ({', '.join(f'{n}: {s}' for n, s in skipped.items())})")
     texts = {f.name: export_text(f.result, f.scenario, fmt, tolerance=tolerance, check=check,
-                                 simplify=simplify, with_obstacles=with_obstacles)
+                                 simplify=simplify, with_obstacles=with_obstacles,
+                                 aircraft=aircraft)
              for f in planned}
     target = Path(out)
     if fmt in COLLECTED:

@@ -32,6 +32,7 @@ from ..geography import Origin, format_instant, instant_at
 from ..geometry.frames import rotation
 from ..geometry.kinds import kind_of
 from ..geometry.motion import ObstacleSpec
+from ..scenario import Scenario
 from ..units import to_metres
 from .to_f3548 import footprint_geodetic
 
@@ -132,11 +133,14 @@ def _solid(spec: ObstacleSpec, units: str) -> tuple[np.ndarray, float, float,
     return _hull(world[:, :2]), float(world[:, 2].min()), float(world[:, 2].max()), None
 
 
-def outlines(obstacles: tuple[ObstacleSpec, ...], units: str, origin: Origin
-             ) -> Iterator[Outline]:
-    """The footprints of the fixed ``obstacles`` in latitude and longitude (see the
-    module's text), in the scenario's order."""
-    for spec in obstacles:
+def outlines(scenario: Scenario, origin: Origin) -> Iterator[Outline]:
+    """The footprints of the scenario's fixed obstacles in latitude and longitude (see
+    the module's text), in its order: as the scenario gives them, their windows not
+    widened by a tracking allowance (that is the planner's keep-out, not the world)."""
+    given = (scenario.flown_obstacles if scenario.flown_obstacles is not None
+             else scenario.obstacles)
+    units = scenario.units
+    for spec in given:
         if not spec.is_fixed:
             continue
         ring, floor, ceiling, circle = _solid(spec, units)

@@ -48,7 +48,8 @@ from typing import Literal
 import numpy as np
 
 from ..errors import ArgumentError
-from ..units import to_metres
+from ..units import from_metres, to_metres
+from .simplify import thinned
 from .source import Source
 
 NEEDS: tuple[str, ...] = ("origin", "start_time")
@@ -65,7 +66,6 @@ MIN_SPEED = 2.0
 DEFAULT_BANK, MAX_BANK = 25.0, 75.0
 GRAVITY = 9.80665
 KNOT = 1852.0 / 3600.0  # m/s
-FOOT = 0.3048  # m
 
 
 @dataclass(frozen=True, slots=True)
@@ -116,35 +116,11 @@ class Plan:
         return np.where(dt > 0, dh / np.where(dt > 0, dt, 1.0), 0.0)
 
 
-def _synchronized_distances(plan: Plan, i: int, j: int) -> np.ndarray:
-    """How far samples ``i+1 .. j-1`` are from where steady flight from ``i`` to ``j``
-    puts the vehicle at their times."""
-    t, p = plan.t, plan.p
-    span = t[j] - t[i]
-    inner = slice(i + 1, j)
-    frac = (t[inner] - t[i]) / span if span > 0 else np.zeros(j - i - 1)
-    steady = p[i] + frac[:, None] * (p[j] - p[i])
-    return np.linalg.norm(p[inner] - steady, axis=1)
-
-
 def waypoint_indices(plan: Plan, tolerance: float = WAYPOINT_TOLERANCE) -> list[int]:
-    """The samples kept as waypoints (the first and the last always): a sample is kept
-    while some sample between its kept neighbours is more than ``tolerance`` metres
-    from their steady flight (Ramer-Douglas-Peucker on the synchronized distance)."""
-    n = len(plan.t)
-    keep = {0, n - 1}
-    pending = [(0, n - 1)] if n > 2 else []
-    while pending:
-        i, j = pending.pop()
-        if j - i < 2:
-            continue
-        d = _synchronized_distances(plan, i, j)
-        k = int(np.argmax(d))
-        if d[k] > tolerance:
-            m = i + 1 + k
-            keep.add(m)
-            pending += [(i, m), (m, j)]
-    return sorted(keep)
+    """The samples kept as waypoints (the first and the last always): those
+    :func:`~traj4d.export.simplify.thinned` keeps, so that steady flight between
+    kept neighbours stays within ``tolerance`` metres of every sample dropped."""
+    return thinned(plan.t, plan.p, tolerance).tolist()
 
 
 def _headings(p: np.ndarray) -> np.ndarray:
@@ -198,7 +174,7 @@ def _knots(tas: float, altitude: float) -> str:
 
 
 def _feet(alt: float) -> str:
-    return f"{alt / FOOT:.2f}"
+    return f"{from_metres(alt, 'ft'):.2f}"
 
 
 def _clock(seconds: float) -> str:
@@ -233,8 +209,8 @@ def scenario_lines(src: Source, *, aircraft: str | None = None,
     it; the first leg's with ``SPD``): the alternative the module's text measures."""
     from ..geography import instant_at, to_geodetic
 
-    if not tolerance > 0 or not math.isfinite(tolerance):
-        raise ArgumentError("tolerance", f"must be a finite number > 0 (got {tolerance!r})")
+    if not tolerance >= 0 or not math.isfinite(tolerance):
+        raise ArgumentError("tolerance", f"must be a finite number >= 0 (got {tolerance!r})")
     if timing not in ("rta", "leg-speed"):
         raise ArgumentError("timing", f"must be 'rta' or 'leg-speed' (got {timing!r})")
     plan = Plan.of(src)
@@ -277,11 +253,10 @@ def scenario_lines(src: Source, *, aircraft: str | None = None,
     return lines
 
 
-def scenario_text(src: Source, *, aircraft: str | None = None,
-                  tolerance: float = WAYPOINT_TOLERANCE,
-                  timing: Literal["rta", "leg-speed"] = "rta") -> str:
-    """The ``.scn`` text: :func:`scenario_lines`, each at time zero."""
-    lines = scenario_lines(src, aircraft=aircraft, tolerance=tolerance, timing=timing)
+def scenario_text(src: Source, lines: list[str], *,
+                  tolerance: float = WAYPOINT_TOLERANCE) -> str:
+    """The ``.scn`` text of ``src``'s :func:`scenario_lines` (made with ``tolerance``),
+    each at time zero."""
     head = [f"# traj4d: {src.name} ({src.kind} trajectory), waypoints within"
             f" {tolerance:g} m; simulation time 0 is t = {float(src.trajectory.t[0]):g} s"]
     return "\n".join(head + [f"00:00:00.00>{line}" for line in lines]) + "\n"
@@ -291,5 +266,6 @@ def render(src: Source) -> str:
     """The export's text: :func:`scenario_text` flown by ``src.aircraft`` (None: the
     default), the waypoints within ``src.simplify`` metres (``--tolerance``) or
     :data:`WAYPOINT_TOLERANCE`."""
-    return scenario_text(src, aircraft=src.aircraft,
-                         tolerance=src.simplify if src.simplify else WAYPOINT_TOLERANCE)
+    tolerance = WAYPOINT_TOLERANCE if src.simplify is None else src.simplify
+    return scenario_text(src, scenario_lines(src, aircraft=src.aircraft, tolerance=tolerance),
+                         tolerance=tolerance)

@@ -142,7 +142,7 @@ def render(src: Source) -> str:
 def obstacle_features(src: Source) -> list[dict[str, object]]:
     """One Polygon Feature per fixed obstacle (``[lon, lat]`` rings, closed)."""
     out: list[dict[str, object]] = []
-    for outline in outlines(src.scenario.obstacles, src.scenario.units, src.origin):
+    for outline in outlines(src.scenario, src.origin):
         ring = [[float(lon), float(lat)] for lat, lon in outline.ring]
         out.append({"type": "Feature",
                     "geometry": {"type": "Polygon", "coordinates": [ring + ring[:1]]},

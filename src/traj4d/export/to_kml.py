@@ -86,7 +86,7 @@ def obstacle_placemarks(src: Source) -> list[Any]:
     from pygeoif.geometry import Polygon
 
     out = []
-    for outline in outlines(src.scenario.obstacles, src.scenario.units, src.origin):
+    for outline in outlines(src.scenario, src.origin):
         ring = [(float(lon), float(lat)) for lat, lon in outline.ring]
         shown = properties(outline, src.start_time)
         window = None

@@ -51,7 +51,7 @@ def _item(index: int, item: Any) -> dict[str, Any]:
 def geofence(src: Source) -> dict[str, Any]:
     """The ``geoFence`` of the module's text: one exclusion per fixed obstacle."""
     circles, polygons = [], []
-    for outline in outlines(src.scenario.obstacles, src.scenario.units, src.origin):
+    for outline in outlines(src.scenario, src.origin):
         if outline.center is not None and outline.radius is not None:
             circles.append({"circle": {"center": list(outline.center),
                                        "radius": outline.radius},
