@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import functools
 import hashlib
 import io
 import json
@@ -64,13 +65,27 @@ def code_digest(path: Path) -> str:
                 and isinstance(body[0].value, ast.Constant)
                 and isinstance(body[0].value.value, str)):
             node.body = body[1:] or [ast.Pass()]
-    return _digest(ast.dump(tree, annotate_fields=False).encode())
+    return _digest(repr(_tree(tree)).encode())
 
 
+def _tree(node: object) -> object:
+    """A syntax tree as nested tuples of its node names and the fields it sets: the
+    same for the same code on every Python (``ast.dump`` is not: 3.12 writes the new
+    empty ``type_params``, 3.13 leaves empty lists out)."""
+    if isinstance(node, ast.AST):
+        return (type(node).__name__, *((f, _tree(v)) for f in node._fields
+                                       if (v := getattr(node, f, None)) not in (None, [])))
+    if isinstance(node, list):
+        return tuple(_tree(n) for n in node)
+    return node
+
+
+@functools.cache
 def drawing_digest() -> str:
-    """The SHA-256 of the drawing code: every module of the plotting package and this
-    script (its resolution and palette)."""
-    files = sorted(PLOTTING.glob("*.py")) + [Path(__file__).resolve()]
+    """The SHA-256 of the drawing code: the plotting package's modules that draw these
+    figures (all but the batch report's) and this script (its resolution and palette)."""
+    files = sorted(f for f in PLOTTING.glob("*.py") if f.name != "batch.py")
+    files.append(Path(__file__).resolve())
     return _digest("\n".join(f"{f.name} {code_digest(f)}" for f in files).encode())
 
 
@@ -88,7 +103,8 @@ def inputs(name: str, result: traj4d.Result) -> dict[str, str]:
     """What determines the figure of ``name``'s planned ``result``, as SHA-256 digests."""
     from traj4d.scenario.files import builtin_scenarios
 
-    return {"scenario": _digest(builtin_scenarios()[name].read_bytes()),
+    source = builtin_scenarios().get(name) or Path(name)  # a built-in name, or a file
+    return {"scenario": _digest(source.read_bytes()),
             "result": result_digest(result), "drawing": drawing_digest()}
 
 

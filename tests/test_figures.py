@@ -63,3 +63,14 @@ def test_the_drawing_digest_follows_code_not_docstrings(make_figures, tmp_path) 
     assert make_figures.code_digest(path) == before
     path.write_text(base.replace("x + 1", "x + 2"))
     assert make_figures.code_digest(path) != before
+
+
+def test_the_drawing_digest_is_the_same_on_every_python(make_figures) -> None:
+    import ast
+
+    tree = ast.parse("def f(x):\n    return x\n")
+    plain = make_figures._tree(tree)
+    tree.body[0].type_params = []  # what Python 3.12 adds, empty, to every def
+    assert make_figures._tree(tree) == plain
+    tree.body[0].returns = ast.Name("int")
+    assert make_figures._tree(tree) != plain
