@@ -473,3 +473,15 @@ def test_refinement_sees_moving_obstacles_on_the_start_clock() -> None:
     assert out.status == "ok", out.message
     assert out.trajectory.t[0] == 20.0
     assert verify(s, out.trajectory, kind="refined").ok
+
+
+def test_speed_at_follows_the_time_law_and_is_clamped() -> None:
+    from traj4d.trajectory import Trajectory
+
+    traj = Trajectory(np.array([0.0, 10.0, 30.0]), np.array([0.0, 100.0, 500.0]),
+                      np.zeros(3), np.full(3, 50.0), np.array([5.0, 15.0, 25.0]))
+    got = traj.speed_at(np.array([-1.0, 0.0, 5.0, 10.0, 20.0, 30.0, 99.0]))
+    np.testing.assert_allclose(got, [5.0, 5.0, 10.0, 15.0, 20.0, 25.0, 25.0])
+    # the speed state_at reports, at every instant
+    for t in (2.5, 12.0, 29.0):
+        assert traj.speed_at(np.array([t]))[0] == pytest.approx(traj.state_at(t).v)

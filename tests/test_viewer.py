@@ -151,14 +151,14 @@ def _straight(t1: float = 100.0) -> Trajectory:
                       np.full_like(t, 100.0))
 
 
-def _windowed_scenario():
+def _windowed_scenario(active=(20, 40)):
     import yaml
 
     from traj4d.scenario import builtin_scenarios
 
     doc = yaml.safe_load(builtin_scenarios()["paper-fig10"].read_text())
     doc["obstacles"].append({"name": "gate", "type": "cuboid", "center": [1500, 1500, 500],
-                             "size": [100, 100, 1000], "active": [20, 40]})
+                             "size": [100, 100, 1000], "active": list(active)})
     return load_scenario(doc)
 
 
@@ -167,10 +167,13 @@ def test_a_windowed_obstacle_is_shown_only_inside_its_window() -> None:
     result = Result(scenario.name, Status.OK, coarse=_straight())
     fig = view(result, scenario, frames=51)
     times = _times(fig)
-    shown = np.array([bool(_frame_trace(fig, k, "gate (exists 20 to 40 s)").visible)
+    shown = np.array([bool(_frame_trace(fig, k, "gate: 20..40 s").visible)
                       for k in range(len(times))])
     np.testing.assert_array_equal(shown, (times >= 20.0) & (times <= 40.0))
     assert shown.any() and not shown.all()
+    # a window open before t = 0 reads as the plots' legend reads it
+    opened = view(result, _windowed_scenario((-5, 40)), frames=11)
+    assert any(d.name == "gate: until 40 s" for d in opened.data)
     gate = next(d for d in fig.data if d.name.startswith("gate"))
     assert gate.visible is False  # frame 0, t = 0, before the window
 

@@ -101,6 +101,14 @@ class Trajectory:
     def metrics(self, kd: float, kt: float) -> dict[str, float]:
         return {"distance": self.distance, "time": self.duration, "cost": self.cost(kd, kt)}
 
+    def speed_at(self, times: np.ndarray) -> np.ndarray:
+        """Speeds at ``times``: linear in time on each segment (constant acceleration),
+        clamped to the first and last samples as :meth:`position_at` is."""
+        times = np.asarray(times, float)
+        if len(self) < 2:
+            return np.repeat(self.v[:1], times.size).reshape(times.shape)
+        return np.interp(times, self.t, self.v)
+
     def position_at(self, times: np.ndarray) -> np.ndarray:
         """(m, 3) positions at ``times`` under constant acceleration per segment.
 

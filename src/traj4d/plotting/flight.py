@@ -237,7 +237,7 @@ def _mark_splices(axes, pieces: Sequence[Any], flown: Trajectory) -> list[_Label
         if i == 0:
             continue
         t = float(piece.t0)
-        (x, y, h), v = flown.position_at(np.array([t]))[0], _speed_at(flown, t)
+        (x, y, h), v = flown.position_at(np.array([t]))[0], float(flown.speed_at(np.array(t)))
         gid = f"splice:{i}"
         label = "a new plan flown from here" if i == 1 else "_nolegend_"
         axt.plot([x], [y], gid=gid, zorder=7, label=label, **SPLICE_STYLE)
@@ -258,7 +258,7 @@ def _mark_events(axes, events: Sequence[Any], flown: Trajectory) -> list[_Label]
     alike: dict[tuple[float, str, bool], list[str]] = {}
     for ev in events:
         t, valid = float(ev.t), bool(ev.valid)
-        (x, y, h), v = flown.position_at(np.array([t]))[0], _speed_at(flown, t)
+        (x, y, h), v = flown.position_at(np.array([t]))[0], float(flown.speed_at(np.array(t)))
         color = EVENT_COLORS[valid]
         style = dict(marker=EVENT_MARKERS.get(ev.kind, "o"), ms=8, mfc=color, mec="black",
                      mew=0.9, ls="none")
@@ -282,11 +282,6 @@ def _mark_events(axes, events: Sequence[Any], flown: Trajectory) -> list[_Label]
         anchor = flown.position_at(np.array([t]))[0][:2]
         out.append(_Label(anchor, text, "event-label:" + "+".join(names), t))
     return out
-
-
-def _speed_at(traj: Trajectory, t: float) -> float:
-    """The speed at ``t`` (linear in time on a segment under constant acceleration)."""
-    return float(np.interp(t, traj.t, traj.v))
 
 
 #: the label font, and the estimate of its extent in points (DejaVu Sans, generous)

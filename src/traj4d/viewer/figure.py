@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..plotting.surfaces import obstacle_surface
+from ..plotting.windows import windowed_label
 from .meshes import TriangleMesh, lifted, merged, surface_mesh
 from .scene import (
     DEFAULT_FRAMES,
@@ -72,8 +73,9 @@ class _Obstacle:
     """One time-dependent obstacle's mesh at every frame: the same triangles, over
     vertices that move (shared between the polygons that meet there)."""
 
-    def __init__(self, spec: ObstacleSpec, times: np.ndarray) -> None:
+    def __init__(self, spec: ObstacleSpec, times: np.ndarray, horizon: float) -> None:
         self.spec = spec
+        self.horizon = horizon
         self.visible = spec.active_at(times)
         first = surface_mesh(obstacle_surface(spec, float(times[0])), keep_underground=True)
         # polygons meeting at a corner repeat it: keep one copy, found at the first instant
@@ -97,9 +99,9 @@ class _Obstacle:
             v = self.vertices[n].astype(np.float32)
             out.update(x=v[:, 0], y=v[:, 1], z=v[:, 2])
         if base:
-            window = self.spec.active
-            note = f" (exists {window[0]:g} to {window[1]:g} s)" if window else ""
-            out.update(name=self.spec.name + note, color=self.color, opacity=0.55,
+            name = (self.spec.name if self.spec.active is None
+                    else windowed_label(self.spec, self.spec.name, self.horizon))
+            out.update(name=name, color=self.color, opacity=0.55,
                        i=self.triangles[:, 0], j=self.triangles[:, 1], k=self.triangles[:, 2],
                        flatshading=True, hovertemplate=f"{self.spec.name}<extra></extra>",
                        showlegend=True, scene="scene")
@@ -143,7 +145,8 @@ def view_figure(shown: Any, scenario: Any = None, *, frames: int = DEFAULT_FRAME
     static_specs = [o for o in scene.obstacles if o.is_static]
     static: TriangleMesh = merged(surface_mesh(obstacle_surface(o, 0.0), keep_underground=False)
                                   for o in static_specs)
-    moving = [_Obstacle(o, times) for o in time_dependent(scene)]
+    horizon = float(scene.scenario.grid.horizon) if scene.scenario is not None else np.inf
+    moving = [_Obstacle(o, times, horizon) for o in time_dependent(scene)]
     followed = [n for n, t in enumerate(scene.tracks) if t.follows]
     states = {n: vehicle_states(scene.tracks[n].trajectory, times, scene.scenario)
               for n in followed}

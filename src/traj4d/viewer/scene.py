@@ -20,7 +20,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .. import kinematics
 from ..errors import InputError
 from ..trajectory import Trajectory
 
@@ -156,20 +155,6 @@ def frame_times(scene: Scene, frames: int = DEFAULT_FRAMES) -> np.ndarray:
     return np.linspace(t0, t1, frames)
 
 
-def speed_at(trajectory: Trajectory, times: np.ndarray) -> np.ndarray:
-    """Speeds ``(m,)`` at ``times`` on the time law (linear in time on each segment),
-    clamped to the first and last samples as :meth:`Trajectory.position_at` is."""
-    times = np.asarray(times, float)
-    if len(trajectory) < 2:
-        return np.repeat(trajectory.v[:1], times.size)
-    t, v = trajectory.t, trajectory.v
-    k = np.clip(np.searchsorted(t, times, side="right") - 1, 0, len(trajectory) - 2)
-    dt = t[k + 1] - t[k]
-    tau = np.clip(times - t[k], 0.0, dt)
-    acc = kinematics.acceleration(v[k], v[k + 1], dt)
-    return np.maximum(kinematics.speed(v[k], acc, tau), 0.0)
-
-
 @dataclass(frozen=True)
 class VehicleStates:
     """A followed trajectory at every frame: ``positions (n, 3)``, ``speeds (n,)`` and
@@ -189,7 +174,7 @@ def vehicle_states(trajectory: Trajectory, times: np.ndarray,
     vehicle's point at each instant: exact for a static obstacle, a proven lower
     bound for a moving one, only obstacles existing then counted."""
     positions = trajectory.position_at(times)
-    speeds = speed_at(trajectory, times)
+    speeds = trajectory.speed_at(times)
     clearance = np.full(len(times), np.nan)
     if scenario is not None and scenario.obstacles:
         world = scenario.world
