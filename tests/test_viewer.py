@@ -251,6 +251,10 @@ def test_traj4d_view_writes_one_self_contained_page(fig12, tmp_path: Path) -> No
     assert "<script src=" not in html  # plotly.js inlined, nothing fetched
     assert "plotly.js v" in html and STATE_ID in html
     assert main(["view", str(tmp_path / "r.json"), "--out", str(tmp_path / "v.png")]) == 2
+    with pytest.raises(SystemExit) as exit_:  # 0 frames is no default: it is refused
+        main(["view", str(tmp_path / "r.json"), "--out", str(tmp_path / "w.html"),
+              "--frames", "0"])
+    assert exit_.value.code == 2 and not (tmp_path / "w.html").exists()
 
 
 def test_traj4d_view_tells_a_flight_file_apart(tmp_path: Path) -> None:

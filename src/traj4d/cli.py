@@ -194,7 +194,7 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--scenario", help="scenario file or built-in name (the fleet file for a"
                                       " fleet result), for the obstacles")
     s.add_argument("--out", required=True, help="HTML page to write (never an input)")
-    s.add_argument("--frames", type=int, default=None,
+    s.add_argument("--frames", type=_int_at_least(2), default=None,
                    help="instants on the time slider (default 121, at least 2)")
     s.add_argument("--open", action="store_true", help="open the page in the web browser")
 
@@ -748,7 +748,7 @@ def _cmd_view(args) -> int:
         from .scenario import load_scenario
 
         scenario = load_scenario(args.scenario)
-    fig = view(shown, scenario, frames=args.frames or DEFAULT_FRAMES)
+    fig = view(shown, scenario, frames=DEFAULT_FRAMES if args.frames is None else args.frames)
     write_view(fig, args.out, open_browser=args.open)
     print(f"View ({kind}, {len(fig.frames)} frames) written to {args.out}.")
     return EXIT_OK

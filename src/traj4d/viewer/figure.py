@@ -33,7 +33,7 @@ import numpy as np
 
 from ..plotting.surfaces import obstacle_surface
 from ..plotting.windows import windowed_label
-from .meshes import TriangleMesh, lifted, merged, surface_mesh
+from .meshes import TriangleMesh, lifted, merged, shared_corners, surface_mesh
 from .scene import (
     DEFAULT_FRAMES,
     Scene,
@@ -78,11 +78,10 @@ class _Obstacle:
         self.horizon = horizon
         self.visible = spec.active_at(times)
         first = surface_mesh(obstacle_surface(spec, float(times[0])), keep_underground=True)
-        # polygons meeting at a corner repeat it: keep one copy, found at the first instant
-        # (the kind draws the same polygons at every instant, so they meet alike)
-        _, keep, inverse = np.unique(np.round(first.vertices, 6), axis=0, return_index=True,
-                                     return_inverse=True)
-        self.triangles = inverse.reshape(-1)[first.triangles].astype(np.int32)
+        # each corner once, found at the first instant (the kind draws the same polygons
+        # at every instant, so they meet alike)
+        keep, inverse = shared_corners(first.vertices)
+        self.triangles = inverse[first.triangles].astype(np.int32)
         if spec.is_fixed:
             self.vertices = [lifted(first.vertices[keep])] * len(times)
         else:

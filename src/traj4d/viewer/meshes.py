@@ -105,10 +105,11 @@ def surface_mesh(surface: Surface, *, keep_underground: bool) -> TriangleMesh:
     """One obstacle's surface as triangles.
 
     ``keep_underground`` False (a static obstacle): the polygons wholly under the
-    ground (h = 0) are dropped and the other vertices lifted to it where they lie
-    below. True (a time-dependent one): every polygon is kept as it is, so that
-    its mesh has the same triangles at every instant and only its vertices move;
-    the caller lifts them (:func:`lifted`) once it has matched them across instants.
+    ground (h = 0) are dropped, each corner kept once (:func:`shared_corners`) and
+    lifted to the ground where it lies below. True (a time-dependent one): every
+    polygon is kept as it is, so that its mesh has the same triangles at every
+    instant and only its vertices move; the caller lifts them (:func:`lifted`) once
+    it has matched them across instants.
     """
     vertices: list[np.ndarray] = []
     triangles: list[np.ndarray] = []
@@ -123,9 +124,19 @@ def surface_mesh(surface: Surface, *, keep_underground: bool) -> TriangleMesh:
     if not vertices:
         return TriangleMesh(np.zeros((0, 3)), np.zeros((0, 3), np.int64), ())
     v = np.concatenate(vertices).astype(float)
+    tri = np.concatenate(triangles)
     if not keep_underground:
-        v = lifted(v)
-    return TriangleMesh(v, np.concatenate(triangles), (surface.name,) * v.shape[0])
+        keep, inverse = shared_corners(v)
+        v, tri = lifted(v[keep]), inverse[tri]
+    return TriangleMesh(v, tri, (surface.name,) * v.shape[0])
+
+
+def shared_corners(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Polygons that meet at a corner each repeat it: ``keep``, the index of one copy
+    of each corner (to 1e-6), and ``inverse``, each vertex's corner in ``keep``."""
+    _, keep, inverse = np.unique(np.round(vertices, 6), axis=0, return_index=True,
+                                 return_inverse=True)
+    return keep, inverse.reshape(-1)
 
 
 def lifted(vertices: np.ndarray) -> np.ndarray:
