@@ -33,7 +33,6 @@ machine, the throughput measures the cores it was given.
 from __future__ import annotations
 
 import argparse
-import logging
 import os
 import statistics
 import tempfile
@@ -104,10 +103,7 @@ def pool_rate(workers: int, spec) -> float:
 
 
 def measure(workers: int, runs: int, folder: Path, index: int = 0) -> dict[str, float]:
-    import dask
-    from distributed import Client, LocalCluster
-
-    from traj4d.batch.runner import LOCAL_SCHEDULER_CONFIG, run_batch
+    from traj4d.batch.runner import local_client, run_batch
     from traj4d.batch.spec import load_spec
 
     spec_file = folder / "bench.yaml"
@@ -116,9 +112,7 @@ def measure(workers: int, runs: int, folder: Path, index: int = 0) -> dict[str, 
         "settings": {"refine": [False], "time_limit": [10]}, "task": "plan"}))
     spec = load_spec(spec_file)
     db = folder / f"bench-{index}-{workers}.sqlite"
-    with dask.config.set(LOCAL_SCHEDULER_CONFIG):
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=":0", silence_logs=logging.ERROR)
+    client, cluster = local_client(workers)
     own: list[float] = []
     cpu: list[float] = []
 
@@ -127,15 +121,15 @@ def measure(workers: int, runs: int, folder: Path, index: int = 0) -> dict[str, 
         cpu.append(outcome["cpu_seconds"])
 
     try:
-        with Client(cluster) as client:
-            client.run(_warm)
-            chunk = 2 * workers
-            t0, c0 = time.perf_counter(), time.process_time()
-            summary = run_batch(spec, str(db), client=client, show_progress=False,
-                                on_record=measured)
-            wall, client_cpu = time.perf_counter() - t0, time.process_time() - c0
-            noop = _noop_loop(client, runs, chunk)
+        client.run(_warm)
+        chunk = 2 * workers
+        t0, c0 = time.perf_counter(), time.process_time()
+        summary = run_batch(spec, str(db), client=client, show_progress=False,
+                            on_record=measured)
+        wall, client_cpu = time.perf_counter() - t0, time.process_time() - c0
+        noop = _noop_loop(client, runs, chunk)
     finally:
+        client.close()
         cluster.close()
     assert summary.recorded == runs, summary
     pool = pool_rate(workers, spec)

@@ -88,25 +88,19 @@ def run(spec: BatchSpec, db: Path, *, workers: int = 0, show_progress: bool = Fa
             run_task(WARM_REQUEST)
         return run_batch(spec, str(db), workers=0, show_progress=show_progress)
     import dask
+    import distributed  # noqa: F401  (its defaults loaded before they are overridden)
 
-    if not warm:
-        with dask.config.set(WORKER_CONFIG):
-            return run_batch(spec, str(db), workers=workers, show_progress=show_progress)
-    import logging
-
-    from distributed import Client, LocalCluster
-
-    from traj4d.batch.runner import LOCAL_SCHEDULER_CONFIG
+    from traj4d.batch.runner import local_client
     from traj4d.batch.task import run_task
 
-    with dask.config.set({**LOCAL_SCHEDULER_CONFIG, **WORKER_CONFIG}):
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=":0", silence_logs=logging.CRITICAL)
+    with dask.config.set(WORKER_CONFIG):
+        client, cluster = local_client(workers)
     try:
-        with Client(cluster) as client:
+        if warm:
             client.run(run_task, WARM_REQUEST)
-            return run_batch(spec, str(db), client=client, show_progress=show_progress)
+        return run_batch(spec, str(db), client=client, show_progress=show_progress)
     finally:
+        client.close()
         cluster.close()
 
 

@@ -197,7 +197,7 @@ class RunDatabase:
                 self.db.execute(f'ALTER TABLE runs ADD COLUMN "{name}" {kind}')
                 self._columns.add(name)
         self.db.commit()
-        self._settings: dict[str, int] = {}
+        self._settings: dict[Settings, int] = {}
 
     def close(self) -> None:
         self.db.close()
@@ -241,16 +241,17 @@ class RunDatabase:
         self.db.commit()
 
     def setting_id(self, settings: Settings) -> int:
-        key = json.dumps(settings.as_dict(), sort_keys=True)
-        if key not in self._settings:
+        """The ``settings`` row's id (inserted the first time), remembered per setting."""
+        if settings not in self._settings:
+            key = json.dumps(settings.as_dict(), sort_keys=True)
             self.db.execute(
                 "INSERT OR IGNORE INTO settings (key, weight, time_limit, anytime, margin,"
                 " refine) VALUES (?, ?, ?, ?, ?, ?)",
                 (key, settings.weight, settings.time_limit, int(settings.anytime),
                  settings.margin, int(settings.refine)))
-            (self._settings[key],) = self.db.execute(
+            (self._settings[settings],) = self.db.execute(
                 "SELECT id FROM settings WHERE key = ?", (key,)).fetchone()
-        return self._settings[key]
+        return self._settings[settings]
 
     def _add_columns(self, names: Iterable[str]) -> None:
         for name in names:

@@ -82,14 +82,23 @@ def _lost_outcome(run: Run, exc: BaseException | None) -> dict[str, Any]:
 def _client(workers: int | None, scheduler: str | None, memory_limit: str | int):
     """A Dask client on the given scheduler, or on a new local cluster."""
     try:
-        import dask
-        from distributed import Client, LocalCluster
+        from distributed import Client
     except ImportError:
         raise Traj4dError("traj4d batch runs on Dask, which is not installed: pip install"
                           " 'traj4d[batch]' (dask[distributed])") from None
 
     if scheduler is not None:
         return Client(scheduler, timeout="30s"), None
+    return local_client(workers, memory_limit)
+
+
+def local_client(workers: int | None = None, memory_limit: str | int = "auto"):
+    """``(client, cluster)``: a new local cluster as ``traj4d batch`` runs on, of
+    ``workers`` single-threaded worker processes (None: one per core); the caller
+    closes both."""
+    import dask
+    from distributed import Client, LocalCluster
+
     with dask.config.set(LOCAL_SCHEDULER_CONFIG):
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
                                processes=True, memory_limit=memory_limit,

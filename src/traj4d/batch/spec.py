@@ -105,11 +105,12 @@ class BatchSpec:
     def runs(self) -> Iterator[Run]:
         """Every run, scenario by scenario, then settings, then repetition."""
         experiment = self.experiment_hash
+        grid = [(settings, settings.as_dict()) for settings in self.settings]
         for scenario in self.scenarios:
-            for settings in self.settings:
+            for settings, values in grid:
                 for repetition in range(self.repetitions):
                     identity = {"experiment": experiment, "scenario": scenario.label,
-                                "sha256": scenario.sha256, "settings": settings.as_dict(),
+                                "sha256": scenario.sha256, "settings": values,
                                 "repetition": repetition}
                     yield Run(_sha256(json.dumps(identity, sort_keys=True)), scenario,
                               settings, repetition)
