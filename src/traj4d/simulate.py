@@ -28,7 +28,8 @@ import numpy as np
 from .errors import ArgumentError, Traj4dError
 from .export import export_source
 from .export.to_bluesky import CALLSIGN, WAYPOINT_TOLERANCE, scenario_lines, scenario_text
-from .geography import format_instant, instant_at, to_local
+from .export.to_csv import csv_text
+from .geography import to_local
 from .result import Result
 from .scenario import Scenario
 from .units import from_metres
@@ -187,15 +188,9 @@ def fly_in_bluesky(result: Result, scenario: Scenario, *, aircraft: str | None =
 def track_csv(track: FlownTrack, scenario: Scenario) -> str:
     """The track in the ``csv`` export's columns: ``t,x,y,h,v,lat,lon,alt`` (and ``time``
     with a start_time); floats as Python ``repr``."""
-    columns = {"t": track.t, "x": track.x, "y": track.y, "h": track.h, "v": track.v,
-               "lat": track.lat, "lon": track.lon, "alt": track.alt}
-    header = list(columns)
-    rows = [[repr(float(c[k])) for c in columns.values()] for k in range(len(track))]
-    if scenario.start_time is not None:
-        header.append("time")
-        for row, t in zip(rows, track.t, strict=True):
-            row.append(format_instant(instant_at(float(t), scenario.start_time)))
-    return "\n".join([",".join(header)] + [",".join(row) for row in rows]) + "\n"
+    return csv_text({"t": track.t, "x": track.x, "y": track.y, "h": track.h, "v": track.v,
+                     "lat": track.lat, "lon": track.lon, "alt": track.alt},
+                    scenario.start_time)
 
 
 def write_track(track: FlownTrack, scenario: Scenario, path: str | os.PathLike[str]) -> None:

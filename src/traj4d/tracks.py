@@ -85,6 +85,7 @@ class TrackCheck:
 def check_track(scenario: Scenario, track: Trajectory) -> TrackCheck:
     """Whether ``track`` keeps out of every obstacle and its margin at every instant
     (``safety.margin``, not the tracking allowance the plan kept on top of it)."""
+    from .geometry.clearance import clearance_metrics
     from .verification import verify
 
     # a flown track keeps the margins alone: the tracking allowance is the plan's
@@ -93,11 +94,11 @@ def check_track(scenario: Scenario, track: Trajectory) -> TrackCheck:
     collisions = tuple(v.message for v in found if v.rule == "collision")
     if world is None:
         return TrackCheck(collisions, None, None, None)
-    closest = world.clearance(track.t, track.points, track.v).closest
-    if closest is None:
+    m = clearance_metrics(world, track.t, track.points, track.v)
+    if m["clearance"] is None:
         return TrackCheck(collisions, None, None, None)
-    return TrackCheck(collisions, float(closest.distance), str(world.names[closest.obstacle]),
-                      float(closest.time))
+    return TrackCheck(collisions, float(m["clearance"]), str(m["clearance_obstacle"]),
+                      float(m["clearance_time"]))
 
 
 @dataclass(frozen=True)

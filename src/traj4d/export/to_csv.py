@@ -8,6 +8,9 @@ the WGS-84 ellipsoid; ``time`` RFC 3339 UTC. Floats are written as Python
 
 from __future__ import annotations
 
+from datetime import datetime
+from typing import Any
+
 from ..geography import format_instant, instant_at
 from .source import Source
 
@@ -19,12 +22,18 @@ def render(src: Source) -> str:
     columns = {"t": s.t, "x": s.x, "y": s.y, "h": s.h, "v": s.v}
     if s.lat is not None and s.lon is not None and s.alt is not None:
         columns.update(lat=s.lat, lon=s.lon, alt=s.alt)
-    rows = [[repr(float(c[i])) for c in columns.values()] for i in range(len(s))]
+    return csv_text(columns, src.scenario.start_time)
+
+
+def csv_text(columns: dict[str, Any], start_time: datetime | None) -> str:
+    """The ``columns`` (name -> values; ``t`` among them) as CSV, floats as Python
+    ``repr``, and a ``time`` column (UTC, RFC 3339) when there is a ``start_time``."""
+    n = len(columns["t"])
+    rows = [[repr(float(c[i])) for c in columns.values()] for i in range(n)]
     header = list(columns)
-    if src.scenario.start_time is not None:
+    if start_time is not None:
         header.append("time")
-        start = src.scenario.start_time
-        for row, t in zip(rows, s.t, strict=True):
-            row.append(format_instant(instant_at(float(t), start)))
+        for row, t in zip(rows, columns["t"], strict=True):
+            row.append(format_instant(instant_at(float(t), start_time)))
     lines = [",".join(header)] + [",".join(row) for row in rows]
     return "\n".join(lines) + "\n"
