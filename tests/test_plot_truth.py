@@ -305,6 +305,7 @@ def test_show_hands_the_figure_to_pyplot_and_writes_nothing(result_file, tmp_pat
         shown.append([plt.figure(n) for n in plt.get_fignums()])
 
     monkeypatch.setenv("DISPLAY", ":0")
+    plt.switch_backend("agg")  # pyplot's backend settled before Agg poses as interactive
     monkeypatch.setattr(FigureCanvasAgg, "required_interactive_framework", "test")
     monkeypatch.setattr(plt, "show", show)
     monkeypatch.chdir(tmp_path)
@@ -320,6 +321,7 @@ def test_show_and_out_both_write_and_show(result_file, tmp_path, monkeypatch) ->
 
     shown = []
     monkeypatch.setenv("DISPLAY", ":0")
+    plt.switch_backend("agg")  # pyplot's backend settled before Agg poses as interactive
     monkeypatch.setattr(FigureCanvasAgg, "required_interactive_framework", "test")
     monkeypatch.setattr(plt, "show", lambda *a, **k: shown.append(len(plt.get_fignums())))
     out_png = tmp_path / "f.png"

@@ -407,7 +407,8 @@ def _mark_beliefs(ax3, axt, scenario: Scenario, times: np.ndarray, bounds: Bound
             coll = _restyle_truth(ax3, axt, belief.name, edge, hatch=unknown)
             legend(coll, "unknown until learned (truth)" if unknown
                    else "forecast until learned (truth)")
-            _relabel_truth(axt, scenario, belief.name, "unknown" if unknown else "truth", edge)
+            _relabel_truth(axt, scenario, belief.name, short[belief.name],
+                           "unknown" if unknown else "truth", edge)
         if forecast is not None:
             legend(_draw_forecast(ax3, axt, forecast, times, bounds,
                                   short.get(forecast.name, forecast.name)),
@@ -439,13 +440,14 @@ def _restyle_truth(ax3, axt, name: str, edge, *, hatch: bool):
     return first
 
 
-def _relabel_truth(axt, scenario: Scenario, name: str, note: str, color) -> None:
-    """Label the true shape of an obstacle not known as it is ``NAME (note)``: below its
-    footprint in ``color`` when it is fixed (its line taken out of the names written at
-    the footprints, where a larger obstacle around it would hide the note), appended
-    to its name at its snapshots when it moves."""
+def _relabel_truth(axt, scenario: Scenario, name: str, short: str, note: str,
+                   color) -> None:
+    """Label the true shape of an obstacle not known as it is ``NAME (note)`` (``short``:
+    its name as the map writes it): below its footprint in ``color`` when it is fixed
+    (its line taken out of the names written at the footprints, where a larger obstacle
+    around it would hide the note), appended to its name at its snapshots when it
+    moves."""
     spec = next(o for o in scenario.obstacles if o.name == name)
-    short = short_names(o.name for o in scenario.obstacles)[name]
     suffix = f" ({note})"
     for text in list(axt.texts):
         gid = text.get_gid()
