@@ -537,27 +537,29 @@ def _check_start_believed(beliefs: list[Belief], where: list[str], start: Start)
 FORECAST_LABEL = "{} (forecast)"
 
 
-def _allowances(doc: _Document, where: list[str], names: list[str]) -> dict[str, Tracking]:
-    """Each obstacle's tracking allowance: its entry's ``tracking``, else
-    ``safety.tracking``, else none."""
-    default = doc.safety.tracking
-    out = {}
-    for name, entry in zip(names, where, strict=True):
-        raw = doc.obstacles[int(entry[len("obstacles["):-1])]
-        own = getattr(raw, "tracking", None) or default
-        out[name] = Tracking() if own is None else Tracking(own.lateral, own.vertical, own.time)
-    return out
+def _tracking(raw: Any) -> Tracking:
+    """A document's ``tracking`` mapping as a :class:`Tracking` (none: no allowance)."""
+    return Tracking() if raw is None else Tracking(raw.lateral, raw.vertical, raw.time)
 
 
-def _tracked(spec: ObstacleSpec, allowance: Tracking, doc: _Document, entry: str
+def _allowances(doc: _Document, entries: list[int], names: list[str]) -> dict[str, Tracking]:
+    """Each obstacle's tracking allowance (``entries``: the index of the obstacles entry
+    each came from): its entry's ``tracking``, else ``safety.tracking``, else none."""
+    return {name: _tracking(getattr(doc.obstacles[i], "tracking", None)
+                            or doc.safety.tracking)
+            for name, i in zip(names, entries, strict=True)}
+
+
+def _tracked(spec: ObstacleSpec, allowance: Tracking, doc: _Document, i: int
              ) -> ObstacleSpec:
-    """``spec`` as the plan keeps clear of it (:mod:`..geometry.tracking`)."""
+    """``spec``, of obstacles entry ``i``, as the plan keeps clear of it
+    (:mod:`..geometry.tracking`)."""
     try:
         return with_tracking(spec, allowance, doc.grid.horizon)
     except TrackingError as exc:
-        raw = doc.obstacles[int(entry[len("obstacles["):-1])]
-        field = f"{entry}.tracking.time" if getattr(raw, "tracking", None) is not None \
-            else "safety.tracking.time"
+        entry = f"obstacles[{i}]"
+        field = f"{entry}.tracking.time" if getattr(doc.obstacles[i], "tracking", None) \
+            is not None else "safety.tracking.time"
         raise _Rule(field, f"{exc} (obstacle {spec.name!r} of {entry})") from None
 
 
@@ -617,8 +619,10 @@ def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Sc
         )
     obstacles: list[ObstacleSpec] = []
     where: list[str] = []  # the entry each obstacle came from
+    at: list[int] = []  # ... and its index
     beliefs: list[Belief] = []
     believed_where: list[str] = []  # the entry each belief came from
+    believed_at: list[int] = []  # ... and its index
     seen: dict[str, int] = {}
     for i, raw in enumerate(doc.obstacles):
         if isinstance(raw, _Expanding):
@@ -630,6 +634,7 @@ def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Sc
         for belief in beliefs_of(f"obstacles[{i}]", raw, specs, forecast):
             beliefs.append(belief)
             believed_where.append(f"obstacles[{i}]")
+            believed_at.append(i)
         for spec in specs:
             if spec.name in seen:
                 raise _Rule(
@@ -639,6 +644,7 @@ def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Sc
             seen[spec.name] = i
             obstacles.append(spec)
             where.append(f"obstacles[{i}]")
+            at.append(i)
     v = doc.vehicle
     vehicle = VehicleLimits(
         v_min=SpeedField.of(v.v_min),
@@ -655,17 +661,17 @@ def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Sc
     _check_cost_range(doc, vehicle.v_max)
     sensing = sensing_of(doc)
     forecasts = tuple(b.forecast for b in beliefs if b.forecast is not None)
-    allowances = _allowances(doc, where, [o.name for o in obstacles])
+    allowances = _allowances(doc, at, [o.name for o in obstacles])
     flown = None
     if any(not a.is_zero for a in allowances.values()):
         # the world a flown track is checked in: the margins alone, sealed on its own
         flown = _close_seams(tuple(obstacles), (), doc)[0]
-        obstacles = [_tracked(o, allowances[o.name], doc, where[k])
+        obstacles = [_tracked(o, allowances[o.name], doc, at[k])
                      for k, o in enumerate(obstacles)]
-        forecast_where = [w for b, w in zip(beliefs, believed_where, strict=True)
-                          if b.forecast is not None]
-        forecasts = tuple(_tracked(f, allowances[f.name], doc, w)
-                          for f, w in zip(forecasts, forecast_where, strict=True))
+        forecast_at = [i for b, i in zip(beliefs, believed_at, strict=True)
+                       if b.forecast is not None]
+        forecasts = tuple(_tracked(f, allowances[f.name], doc, i)
+                          for f, i in zip(forecasts, forecast_at, strict=True))
     sealed, sealed_forecasts, contacts = _close_seams(tuple(obstacles), forecasts, doc)
     world = _check_clearance(sealed, where, start, goal)
     believed = _sealed_beliefs(beliefs, sealed_forecasts)
@@ -697,8 +703,7 @@ def _build(doc: _Document, source: str, default_name: str, base_dir: Path) -> Sc
         ),
         obstacles=sealed,
         margin=doc.safety.margin,
-        tracking=Tracking() if doc.safety.tracking is None else Tracking(
-            doc.safety.tracking.lateral, doc.safety.tracking.vertical, doc.safety.tracking.time),
+        tracking=_tracking(doc.safety.tracking),
         flown_obstacles=flown,
         origin=None if doc.origin is None
         else Origin(lat=doc.origin.lat, lon=doc.origin.lon, alt=doc.origin.alt),
