@@ -160,6 +160,22 @@ def test_geojson_is_one_feature_collection_with_a_feature_per_vehicle(copied) ->
     assert not np.allclose(a[0], b[0])
 
 
+def test_geojson_with_obstacles_draws_the_shared_world_once(copied) -> None:
+    from traj4d.export.fleet import collection
+
+    fleet, result, fleet_file, result_file = copied
+    out = fleet_file.parent / "world.geojson"
+    assert main(["export", str(result_file), "--scenario", str(fleet_file), "--format",
+                 "geojson", "--with-obstacles", "--out", str(out)]) == 0
+    doc = json.loads(out.read_text(encoding="utf-8"))
+    # as every vehicle's own export with its obstacles, joined, gives it
+    each = {v.name: export_text(result.results[v.name], v.scenario, "geojson",
+                                with_obstacles=True) for v in fleet.vehicles}
+    assert doc == json.loads(collection(each, fleet.name))
+    polygons = [f for f in doc["features"] if f["geometry"]["type"] == "Polygon"]
+    assert polygons and len(polygons) == len(json.loads(each["east"])["features"]) - 1
+
+
 def test_per_vehicle_formats_write_a_file_each(copied) -> None:
     fleet, result, fleet_file, result_file = copied
     out = fleet_file.parent / "missions"

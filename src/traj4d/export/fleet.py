@@ -98,10 +98,13 @@ def prepare_fleet_export(flights: Sequence[FleetFlight], fmt: str,
     if not planned:
         raise ExportError(f"no vehicle of the fleet was planned, nothing to export"
                           f" ({', '.join(f'{n}: {s}' for n, s in skipped.items())})")
+    # the vehicles share one world: a collected document draws its obstacles once, with
+    # the first vehicle's flight (collection() puts them after every flight)
     texts = {f.name: export_text(f.result, f.scenario, fmt, tolerance=tolerance, check=check,
-                                 simplify=simplify, with_obstacles=with_obstacles,
-                                 aircraft=aircraft)
-             for f in planned}
+                                 simplify=simplify, aircraft=aircraft,
+                                 with_obstacles=with_obstacles and (k == 0
+                                                                    or fmt not in COLLECTED))
+             for k, f in enumerate(planned)}
     target = Path(out)
     if fmt in COLLECTED:
         if target.is_dir():
