@@ -298,8 +298,8 @@ class RunDatabase:
                     self.db.execute("INSERT INTO results VALUES (?, ?, ?)",
                                     (run_id, RESULT_KINDS[spec.task], outcome["blob"]))
         except sqlite3.IntegrityError:
-            if run.key in self.recorded_keys():
-                return False
+            if self.db.execute("SELECT 1 FROM runs WHERE run_key = ?", (run.key,)).fetchone():
+                return False  # recorded already (by another invocation)
             raise
         return True
 
