@@ -219,9 +219,9 @@ def test_display_with_a_broken_stream_never_raises() -> None:
         assert stream.writes == 1  # after the first failure nothing more is tried
 
 
-def _refresh_threads() -> int:
+def _refresh_threads() -> set[threading.Thread]:
     """rich's live-refresh threads running now (other tests' threads may come and go)."""
-    return sum(type(t).__name__ == "_RefreshThread" for t in threading.enumerate())
+    return {t for t in threading.enumerate() if type(t).__name__ == "_RefreshThread"}
 
 
 def test_display_on_a_stream_leaves_no_thread_running() -> None:
@@ -230,12 +230,12 @@ def test_display_on_a_stream_leaves_no_thread_running() -> None:
     before = _refresh_threads()
     display = ProgressDisplay(stream=stream)
     display(_anytime_run()[0])
-    assert _refresh_threads() == before + 1  # rich's refresh thread
+    started = _refresh_threads() - before  # an earlier test's thread may end meanwhile
+    assert len(started) == 1  # rich's refresh thread, this display's own
     display(None)
-    deadline = time.monotonic() + 5.0  # stopped, it ends on its own at once
-    while _refresh_threads() > before and time.monotonic() < deadline:
-        time.sleep(0.01)
-    assert _refresh_threads() == before
+    (thread,) = started
+    thread.join(timeout=5.0)  # stopped, it ends on its own at once
+    assert not thread.is_alive()
 
 
 def test_display_survives_a_second_live_display() -> None:
