@@ -154,3 +154,41 @@ def test_fractional_power_of_a_base_from_zero_is_bounded():
     assert (float(lo), float(hi)) == (0.0, 2.0)
     lo, hi = parse_expression("x**0.5", VARS).bounds(x=(-1.0, 4.0))
     assert (float(lo), float(hi)) == (-math.inf, math.inf)
+
+
+@pytest.mark.parametrize("text, coefficients", [
+    ("-1000 + 10*t", (-1000.0, 10.0)),
+    ("3", (3.0, 0.0)),
+    ("2 * (t - 4) / 5", (-1.6, 0.4)),
+    ("-(t * 3) + pi", (math.pi, -3.0)),
+    ("2 ** 3 * t", (0.0, 8.0)),
+    ("t * 0 + 1", (1.0, 0.0)),
+])
+def test_affine_expressions_give_their_coefficients(text, coefficients):
+    e = parse_expression(text, ("t",))
+    a, b = e.affine_in("t")
+    assert (a, b) == pytest.approx(coefficients)
+    t = np.linspace(-50.0, 50.0, 11)
+    np.testing.assert_allclose(e.evaluate(t=t), a + b * t, rtol=1e-12, atol=1e-9)
+
+
+@pytest.mark.parametrize("text", ["t * t", "t / t", "t ** 1", "sin(t)", "abs(t)",
+                                  "1 / t", "min(t, 3)", "t / 0", "x + t"])
+def test_expressions_not_affine_by_their_tree_say_so(text):
+    e = parse_expression(text, ("t", "x"))
+    assert e.affine_in("t") is None
+
+
+def test_affine_time_functions_are_bounded_by_their_ends():
+    from traj4d.geometry.motion import TimeExpression
+
+    f = TimeExpression(parse_expression("-1000 + 10 * t", ("t",)))
+    assert f.affine
+    t0, t1 = np.array([0.0, 5.0, 7.0]), np.array([10.0, 2.0, 7.0])  # either order
+    lo, hi = f.bounds(t0, t1)
+    np.testing.assert_array_equal(lo, [-1000.0, -980.0, -930.0])
+    np.testing.assert_array_equal(hi, [-900.0, -950.0, -930.0])
+    curved = TimeExpression(parse_expression("t * t", ("t",)))
+    assert not curved.affine
+    lo, hi = curved.bounds(np.array([-1.0]), np.array([2.0]))
+    assert lo[0] <= 0.0 and hi[0] >= 4.0

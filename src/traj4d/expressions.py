@@ -215,12 +215,56 @@ class Expression:
             a, b = np.concatenate([a, m]), np.concatenate([m, b])
         return None  # pragma: no cover (the loop returns at level == depth)
 
+    # -- structure ----------------------------------------------------------
+    def affine_in(self, name: str) -> tuple[float, float] | None:
+        """``(a, b)`` with the expression equal to ``a + b * name`` for every value of
+        ``name``, read from its tree (sums, differences, products and quotients by
+        constants); ``None`` when the tree is not of that form, or depends on another
+        variable. A tree that is affine only after simplification (``t * t / t``)
+        gives ``None``: never a false claim."""
+        if any(v != name for v in self.variables):
+            return None
+        return _affine(self.node, name)
+
     # -- CasADi -------------------------------------------------------------
     def to_casadi(self, **symbols: Any) -> Any:
         """The expression built from CasADi symbols (SX/MX) or numbers."""
         import casadi as ca
 
         return _eval_ca(self.node, symbols, ca)
+
+
+def _affine(node: Node, name: str) -> tuple[float, float] | None:
+    """``(a, b)`` of a tree equal to ``a + b * name``, else None (see ``affine_in``)."""
+    if name not in _variables_of(node):
+        with np.errstate(all="ignore"):
+            value = float(np.asarray(_eval_np(node, {}), float))
+        return (value, 0.0) if math.isfinite(value) else None
+    kind = node[0]
+    if kind == "var":
+        return (0.0, 1.0)
+    if kind == "neg":
+        inner = _affine(node[1], name)
+        return None if inner is None else (-inner[0], -inner[1])
+    if kind not in ("+", "-", "*", "/"):
+        return None  # a function or a power of the variable
+    left, right = _affine(node[1], name), _affine(node[2], name)
+    if left is None or right is None:
+        return None
+    (a0, b0), (a1, b1) = left, right
+    if kind == "+":
+        out = (a0 + a1, b0 + b1)
+    elif kind == "-":
+        out = (a0 - a1, b0 - b1)
+    elif kind == "*":
+        if b0 != 0.0 and b1 != 0.0:
+            return None  # a square
+        out = (a0 * a1, b0 * a1 + a0 * b1)
+    else:
+        if b1 != 0.0 or a1 == 0.0:
+            return None  # divided by the variable, or by zero
+        out = (a0 / a1, b0 / a1)
+    return out if all(math.isfinite(c) for c in out) else None
 
 
 def _eval_np(node: Node, v: Mapping[str, Any]) -> Any:

@@ -56,6 +56,10 @@ class TimeExpression:
     """A parameter given as an expression in ``t`` (docs/scenario-format.md)."""
 
     expression: Expression
+    affine: bool = field(init=False, repr=False, compare=False)  # a + b t: its ends bound it
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "affine", self.expression.affine_in("t") is not None)
 
     @property
     def is_constant(self) -> bool:
@@ -66,6 +70,11 @@ class TimeExpression:
 
     def bounds(self, t0: np.ndarray, t1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         t0, t1 = np.broadcast_arrays(np.asarray(t0, float), np.asarray(t1, float))
+        if self.affine:  # monotone: the values at the two ends, as evaluated everywhere
+            shape = t0.shape
+            both = self.value(np.concatenate([t0.ravel(), t1.ravel()]))
+            a, b = both[: t0.size].reshape(shape), both[t0.size :].reshape(shape)
+            return np.minimum(a, b), np.maximum(a, b)
         return self.expression.bounds(t=(np.minimum(t0, t1), np.maximum(t0, t1)))
 
 
