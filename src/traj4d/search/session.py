@@ -226,7 +226,23 @@ def prepare_kernels() -> float:
         seconds += core.prepare(kernel, types)
     for kernel, types in distance_kernels.PREPARE:
         seconds += core.prepare(kernel, types)
-    return seconds
+    return seconds + _read_tables()
+
+
+_TABLES_READ = False
+
+
+def _read_tables() -> float:
+    """Read each search table's columns from its annotations, once per process (typing
+    resolves them slowly, more than a short search's allocations); the seconds it took."""
+    global _TABLES_READ
+    if _TABLES_READ:
+        return 0.0
+    t0 = time.perf_counter()
+    for table in (core.Records, core.Runs, core.Buffer, core.Requests, core.BoundedRecords):
+        core.allocate(table, 1)
+    _TABLES_READ = True
+    return time.perf_counter() - t0
 
 
 class _Pass:
