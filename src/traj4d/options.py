@@ -201,6 +201,13 @@ class Stopwatch:
         limit = self.condition.time_limit
         return math.inf if limit is None else self.started + self.paused + limit
 
+    @property
+    def final_deadline(self) -> float:
+        """The instant the whole plan must end: :attr:`deadline` here. A watch for a share
+        of the budget (a slice of a pass) ends sooner; work that cannot be split, such as
+        copying a table to grow it, need only fit this one."""
+        return self.deadline
+
     def pause(self, seconds: float) -> None:
         """Do not count ``seconds`` (spent on one-time work, such as compiling)."""
         self.paused += seconds

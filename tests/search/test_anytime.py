@@ -295,3 +295,52 @@ def test_a_result_file_with_a_bound_below_1_is_refused(bound):
     with pytest.raises(ResultFormatError) as err:
         result_from_json(doc)
     assert "metrics.bound" in str(err.value)
+
+
+# ------------------------------------------------- the proof keeping every arrival
+
+
+def _every_arrival(name: str, incumbent: float):
+    from traj4d.search.session import SearchSession, Weighting
+
+    planner = Planner(name)
+    return SearchSession(planner._search, Weighting(1.0), problem=planner.problem,
+                         every_arrival=True, incumbent=incumbent)
+
+
+def test_the_proof_records_no_arrival_that_cannot_beat_the_incumbent():
+    from traj4d.options import StopCondition, Stopwatch
+
+    free = _every_arrival("paper-fig10", math.inf).solve(Stopwatch(StopCondition(time_limit=30)))
+    assert free.status == "ok" and free.stats["pruned"] == 0
+    optimum = free.cost
+    # told a path a little dearer than the optimum, it finds the optimum, having
+    # recorded fewer arrivals (those whose g + h reach the incumbent are not)
+    found = _every_arrival("paper-fig10", optimum * 1.001).solve(
+        Stopwatch(StopCondition(time_limit=30)))
+    assert found.status == "ok" and found.cost == pytest.approx(optimum, rel=REL)
+    assert found.stats["pruned"] > 0 and found.stats["pushed"] < free.stats["pushed"]
+    assert found.lower_bound == pytest.approx(optimum, rel=REL)
+    # told the optimum itself, it runs out of states that could beat it: that proves it
+    proof = _every_arrival("paper-fig10", optimum).solve(Stopwatch(StopCondition(time_limit=30)))
+    assert proof.status == "no_path" and "costs less than" in proof.message, proof.message
+    assert proof.stats["pruned"] > 0
+    assert proof.lower_bound == pytest.approx(optimum, rel=REL)
+    assert proof.lower_bound <= optimum
+
+
+def test_a_sliced_proof_grows_its_tables_though_a_copy_outlasts_a_slice(monkeypatch):
+    # a table's copy is refused only when it would end past the plan's deadline: here
+    # every copy is taken to outlast a slice (but there is no deadline), and the proof
+    # must still grow its tables and end; refused at each slice, it would stall there
+    import traj4d.search.anytime as anytime
+    import traj4d.search.session as session
+
+    monkeypatch.setattr(session, "INITIAL_CAPACITY", 64)
+    monkeypatch.setattr(session, "COPY_BYTES_PER_SECOND", 1.0)
+    monkeypatch.setattr(anytime, "SLICE_SECONDS", 0.01)
+    began = time.monotonic()
+    planner = Planner("paper-fig10")
+    results = list(planner.solve_anytime(
+        refine=False, time_limit=None, cancel=lambda: time.monotonic() - began > 60))
+    assert results and results[-1].metrics["bound"] == 1.0, planner.last_anytime.end.message

@@ -306,6 +306,10 @@ class _SharedWatch(Stopwatch):
     def deadline(self) -> float:
         return min(self._parent.deadline, self._until)
 
+    @property
+    def final_deadline(self) -> float:
+        return self._parent.final_deadline
+
     def pause(self, seconds: float) -> None:
         super().pause(seconds)
         self._parent.pause(seconds)

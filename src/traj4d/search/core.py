@@ -104,6 +104,7 @@ class Reg(IntEnum):
     PREFETCH = 17  # most requests per NEED_STATIC
     NRUNS = 18  # runs written
     MERGED = 19  # arrivals eq. 59 dropped (refused, or superseding one not yet expanded)
+    PRUNED = 20  # successors a proof keeping every arrival never records: g + h >= incumbent
 
 
 N_REG = len(Reg)
@@ -569,6 +570,11 @@ def run(state, moves, guide, par):
     guide_all = par[Par.GUIDE_ALL] > 0
     bound = par[Par.BOUND] > 0
     proving = bound and par[Par.W_FAR] <= 1 and par[Par.W_NEAR] <= 1
+    # a proof keeping every arrival records no successor that cannot beat the incumbent
+    # (h is admissible): such a state would only be popped once the bound is proven.
+    # With merging, an arrival's record also stands for those it replaced: not there
+    incumbent = par[Par.INCUMBENT]
+    prune = proving and par[Par.MERGE] <= 0 and incumbent < np.inf
     inv_bin = par[Par.CHAIN]
     n_bins = chains.rate.shape[1] if inv_bin > 0 else 0
     done = 0
@@ -643,6 +649,11 @@ def run(state, moves, guide, par):
             continue
         # -- pop the best open state
         if reg[Reg.HEAP] == 0:
+            if prune and reg[Reg.PRUNED] > 0:
+                # every state that could beat the incumbent was expanded: none reached the
+                # goal, and every arrival was kept, so the incumbent is optimal
+                fr[F_PROVEN] = max(fr[F_PROVEN], incumbent)
+                return Code.BOUND
             return Code.EXHAUSTED
         if done >= reg[Reg.BUDGET]:
             return Code.YIELD
@@ -731,6 +742,17 @@ def run(state, moves, guide, par):
             if use_relaxed and not np.isfinite(relaxed[tg]) and (
                     guide_all or _weight(goal_dist[tg], par) <= 1):
                 continue  # the goal cannot be reached from there: no arrival
+            if prune:  # the unit-weight h of the push below
+                d = goal_dist[tg]
+                h = kd * d + kt * max(time_to_go_one(d, b_v[i], v_max, a_max, a_min, vg, mode),
+                                      0.0)
+                if use_relaxed:
+                    h = max(h, relaxed[tg])
+                if n_bins > 0:
+                    h = max(h, _chain_cost(chains, tg, d, b_v[i], inv_bin, n_bins, kd, kt))
+                if g_new + h >= incumbent:
+                    reg[Reg.PRUNED] += 1
+                    continue
             row = row_of_cell[tg]
             ex = slots[row, li] - 1 if row >= 0 and par[Par.MERGE] > 0 else -1
             if ex >= 0:

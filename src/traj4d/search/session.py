@@ -710,9 +710,11 @@ class _Call:
                 if not stop and reg[Reg.NREC] + reg[Reg.NBUF] > core.MAX_RECORDS:
                     stop = (f"stopped by the table size: the search holds at most"
                             f" {core.MAX_RECORDS:,} arrivals")
-                if not stop and clock() + tables.nbytes() / COPY_BYTES_PER_SECOND > watch.deadline:
-                    # doubling copies the tables: a copy that would end past the deadline
-                    # is not begun
+                if not stop and (clock() + tables.nbytes() / COPY_BYTES_PER_SECOND
+                                 > watch.final_deadline):
+                    # doubling copies the tables: a copy that would end past the plan's
+                    # deadline is not begun (one past a slice's end is: refusing it would
+                    # stop every later slice at the same place)
                     stop = f"stopped by the time limit ({watch.condition.time_limit:g} s)"
                 if stop:
                     return self.finish(Status.TIMEOUT, stop)
@@ -764,7 +766,7 @@ class _Call:
 _STAT_REGISTERS = {"expansions": Reg.EXPANSIONS, "pushed": Reg.PUSHED,
                    "popped": Reg.POPPED, "stale": Reg.STALE,
                    "reopened": Reg.REOPENED, "dominated": Reg.DOMINATED,
-                   "merged": Reg.MERGED}
+                   "merged": Reg.MERGED, "pruned": Reg.PRUNED}
 
 
 def _expansions(session: SearchSession) -> int:
