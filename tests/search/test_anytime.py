@@ -329,6 +329,20 @@ def test_the_proof_records_no_arrival_that_cannot_beat_the_incumbent():
     assert proof.lower_bound <= optimum
 
 
+def test_without_a_time_limit_the_passes_still_take_turns():
+    # the proof's first share ends after as long as the passes before it took: a share's
+    # end is not the plan's time limit (there is none) and says so, the passes go on
+    began = time.monotonic()
+    planner = Planner("paper-fig13")
+    results = list(planner.solve_anytime(refine=False, time_limit=None,
+                                         cancel=lambda: time.monotonic() - began > 2.0))
+    passes = [r.metrics["anytime_pass"] for r in results]
+    assert "W=1" in passes, passes  # the merged pass ran after the proof's first share
+    end = planner.last_anytime.end
+    assert end.status == "ok" and end.message == "stopped: cancelled by the caller"
+    assert results[-1].metrics["bound"] < results[0].metrics["bound"]
+
+
 def test_a_sliced_proof_grows_its_tables_though_a_copy_outlasts_a_slice(monkeypatch):
     # a table's copy is refused only when it would end past the plan's deadline: here
     # every copy is taken to outlast a slice (but there is no deadline), and the proof

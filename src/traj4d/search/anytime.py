@@ -310,6 +310,12 @@ class _SharedWatch(Stopwatch):
     def final_deadline(self) -> float:
         return self._parent.final_deadline
 
+    def reason(self, more_bytes: int = 0) -> str:
+        now = time.perf_counter()
+        if self._until < now <= self._parent.deadline:
+            return "stopped at the end of its share of the time"  # the caller goes on
+        return super().reason(more_bytes)
+
     def pause(self, seconds: float) -> None:
         super().pause(seconds)
         self._parent.pause(seconds)
