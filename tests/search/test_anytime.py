@@ -358,3 +358,20 @@ def test_a_sliced_proof_grows_its_tables_though_a_copy_outlasts_a_slice(monkeypa
     results = list(planner.solve_anytime(
         refine=False, time_limit=None, cancel=lambda: time.monotonic() - began > 60))
     assert results and results[-1].metrics["bound"] == 1.0, planner.last_anytime.end.message
+
+
+def test_a_large_grid_gets_the_unguided_pass_before_the_relaxed_bound(monkeypatch):
+    import traj4d.search.anytime as anytime
+
+    def passes() -> list[str]:
+        phases: list[str] = []
+        planner = Planner("paper-fig10")
+        list(planner.solve_anytime(refine=False, time_limit=30, progress=lambda p: phases.append(
+            p["pass"]) if p["event"] == "phase" else None))
+        return phases
+
+    small = passes()  # the paper's 29,791 points: the relaxed bound is cheap, built first
+    assert small[:2] == ["W=100", "W=3 guided"], small
+    monkeypatch.setattr(anytime, "LARGE_GRID_POINTS", 10_000)
+    large = passes()
+    assert large[:3] == ["W=100", "W=3", "W=3 guided"], large

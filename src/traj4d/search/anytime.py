@@ -6,7 +6,10 @@ segment tests, the relaxed and speed-chain bounds), each a fresh
 :class:`~traj4d.search.session.SearchSession`:
 
 1. the paper's greedy search (W = 100, eq. 60-79 alone): the first path, as
-   fast as the fixed greedy search, since it is that search;
+   fast as the fixed greedy search, since it is that search; on a large grid
+   (:data:`LARGE_GRID_POINTS`), where building the relaxed bound takes seconds,
+   a weighted search at W = 3 on the same heuristic follows at once: a better
+   path and bound within a fraction of a second;
 2. weighted searches at W = 3, 1.5, 1.2 guided by the obstacle-aware bounds
    (the relaxed bound is built once, by the first of them): cheap, and each
    usually cheaper than the last;
@@ -55,6 +58,10 @@ if TYPE_CHECKING:
 OPTIMAL_TOLERANCE = 1e-9
 #: seconds of a pass at weight 1, after a path, between two looks at the bound it proves
 SLICE_SECONDS = 1.0
+#: a grid of this many spatial points or more gets the unguided W = 3 pass: building the
+#: relaxed bound there takes seconds (the 120^3 worlds: about 2 s; the paper's 29,791
+#: points: tens of milliseconds, less than the pass would cost)
+LARGE_GRID_POINTS = 100_000
 
 
 @dataclass(frozen=True)
@@ -64,6 +71,7 @@ class Pass:
     weight: float
     guided: bool = False
     every_arrival: bool = False
+    large_grids_only: bool = False  # skipped on a grid under LARGE_GRID_POINTS
 
     @property
     def name(self) -> str:
@@ -72,8 +80,9 @@ class Pass:
         return f"W={self.weight:g}" + (" guided" if self.guided else "")
 
 
-SCHEDULE = (Pass(100.0), Pass(3.0, guided=True), Pass(1.5, guided=True),
-            Pass(1.2, guided=True), Pass(1.0), Pass(1.0, every_arrival=True))
+SCHEDULE = (Pass(100.0), Pass(3.0, large_grids_only=True), Pass(3.0, guided=True),
+            Pass(1.5, guided=True), Pass(1.2, guided=True), Pass(1.0),
+            Pass(1.0, every_arrival=True))
 
 
 def bound_of(cost: float, lower_bound: float) -> float | None:
@@ -144,6 +153,8 @@ class AnytimeSearch:
                 return
             if self._out_of_expansions(watch):
                 return
+            if step.large_grids_only and not self._large_grid():
+                continue
             if (self._best is not None and step.weight <= 1 and not step.every_arrival
                     and proof is None):
                 # before the W = 1 search keeping one arrival per state, the search keeping
@@ -182,6 +193,10 @@ class AnytimeSearch:
             progress=self._ticker(step.name, counted), every_arrival=step.every_arrival,
             incumbent=self._cost if step.weight <= 1 else math.inf)
         return step, session, counted
+
+    def _large_grid(self) -> bool:
+        self.setup.ready()  # built by the first pass already
+        return int(self.setup.space.n_cells) >= LARGE_GRID_POINTS
 
     def _optimal(self) -> bool:
         return self._best is not None and bound_of(self._cost, self._lower) == 1.0
