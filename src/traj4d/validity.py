@@ -33,7 +33,8 @@ class MotionValidator(Protocol):
     ``segment_collisions`` reports names, ``clearance`` indices into ``names``.
     """
 
-    names: Sequence[str]
+    @property
+    def names(self) -> Sequence[str]: ...
 
     def points_free(self, points: np.ndarray, t: float | np.ndarray = 0.0) -> np.ndarray:
         """``(n, 3)`` points at times ``t`` (scalar or ``(n,)``) -> ``(n,) bool``."""

@@ -168,7 +168,8 @@ def best_cost(task: str, document: dict[str, Any]) -> float | None:
         return document.get("metrics", {}).get("cost") if document.get("flown", {}).get(
             "t") else None
     costs = [_best_of_result(v["result"]) for v in document.get("vehicles", [])]
-    return None if not costs or None in costs else float(sum(costs))
+    known = [c for c in costs if c is not None]
+    return float(sum(known)) if costs and len(known) == len(costs) else None
 
 
 def result_progress(document: dict[str, Any]) -> list[dict[str, Any]]:

@@ -3,8 +3,11 @@ limits, every pair against the separation, recomputed from the trajectories alon
 
 from __future__ import annotations
 
+from typing import Literal
+
 from ..geometry.traffic import Separation, pairwise_approaches
 from ..result import Status
+from ..trajectory import Trajectory
 from ..verification import verify
 from .record import FleetRecord
 from .spec import Fleet
@@ -32,7 +35,9 @@ def verify_fleet(fleet: Fleet, record: FleetRecord) -> list[str]:
         veh = known.get(name)
         if veh is None or result.status not in (Status.OK, Status.REFINE_FAILED):
             continue
-        for kind, traj in (("coarse", result.coarse), ("refined", result.refined)):
+        kinds: tuple[tuple[Trajectory, Literal["coarse", "refined"]], ...] = (
+            (result.coarse, "coarse"), (result.refined, "refined"))
+        for traj, kind in kinds:
             if traj.is_empty:
                 continue
             check = verify(veh.scenario, traj, kind=kind)

@@ -92,11 +92,16 @@ __all__ = ["BISECTIONS", "OtherVehicle", "PairApproach", "Separation", "Traffic"
 class Samples(Protocol):
     """Parallel sample arrays ``t, x, y, h, v`` (a :class:`traj4d.trajectory.Trajectory`)."""
 
-    t: Any
-    x: Any
-    y: Any
-    h: Any
-    v: Any
+    @property
+    def t(self) -> Any: ...
+    @property
+    def x(self) -> Any: ...
+    @property
+    def y(self) -> Any: ...
+    @property
+    def h(self) -> Any: ...
+    @property
+    def v(self) -> Any: ...
 
 
 @dataclass(frozen=True)
