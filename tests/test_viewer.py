@@ -336,6 +336,7 @@ def test_the_city_page_draws_fast_and_stays_small() -> None:
     fig = view(result, scenario)
     meshes = [d for d in fig.data if d.type == "mesh3d"]
     assert len(meshes) == 1 and meshes[0].name == "obstacles (2,506)"
+    assert meshes[0].opacity < 0.5  # the route, low among the buildings, shows through
     write_view(fig, page)
     assert page.stat().st_size < CITY_MAX_BYTES
     shot = OUT / "city-frame60.png"

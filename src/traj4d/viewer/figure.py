@@ -168,7 +168,7 @@ def view_figure(shown: Any, scenario: Any = None, *, frames: int = DEFAULT_FRAME
                      "j": static.triangles[:, 1].astype(np.int32),
                      "k": static.triangles[:, 2].astype(np.int32),
                      "text": list(static.names), "hovertemplate": "%{text}<extra></extra>",
-                     "color": STATIC_COLOR, "opacity": 1.0 if len(static_specs) > 50 else 0.6,
+                     "color": STATIC_COLOR, "opacity": 0.3 if len(static_specs) > 50 else 0.6,
                      "flatshading": True, "showlegend": True, "scene": "scene"})
     for ob in moving:
         dynamic.append(len(data))
