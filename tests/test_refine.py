@@ -422,3 +422,31 @@ def test_boundary_speed_at_a_limit_refines(name, fields):
     assert traj.v[0] == s.start.v
     if s.goal.v is not None:
         assert traj.v[-1] == pytest.approx(s.goal.v)
+
+
+def test_ipopt_gets_what_the_build_left_of_the_time_limit(tmp_path, monkeypatch):
+    # the NLP's build takes its own time before IPOPT's clock starts: the cap IPOPT
+    # solves under is set once the problem is built, from what is left then
+    import time
+
+    import traj4d.refine.nlp as nlp
+
+    s = write_scenario(tmp_path, STATIC_OBSTACLES)
+    build, limit, caps = 0.4, 1.0, []
+    made, set_cap = nlp.RefineNLP.__init__, nlp.RefineNLP.limit_seconds
+
+    def slow_build(self, *args, **kwargs):
+        made(self, *args, **kwargs)
+        time.sleep(build)
+
+    def record_cap(self, seconds):
+        caps.append(seconds)
+        set_cap(self, seconds)
+
+    monkeypatch.setattr(nlp.RefineNLP, "__init__", slow_build)
+    monkeypatch.setattr(nlp.RefineNLP, "limit_seconds", record_cap)
+    refine(s, polyline(DOG_LEG, DOG_LEG_V), time_limit=limit)
+    # the first cap is set as the problem is built, the second once it is, for the solve
+    assert len(caps) >= 2, caps
+    assert caps[0] > 0.5 * (limit - build)  # before the build: half of the whole limit
+    assert caps[1] <= 0.5 * (limit - build), caps  # after it: half of what it left

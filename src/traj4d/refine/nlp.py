@@ -231,26 +231,28 @@ class RefineNLP:
         set_initial_guess(self)
 
         # -- solver ----------------------------------------------------------------
-        opti.solver(
-            "ipopt",
-            {"expand": True, "print_time": False, "error_on_fail": False},
-            {
-                "print_level": 0,
-                "sb": "yes",
-                "max_iter": int(options.max_iter),
-                # the budget is wall-clock time: on a loaded machine a CPU-time cap
-                # alone let a solve run past the plan's time limit
-                "max_cpu_time": float(max(options.max_cpu_time, 1e-3)),
-                "max_wall_time": float(max(options.max_cpu_time, 1e-3)),
-                "tol": options.tol,
-                "mu_strategy": "adaptive",
-                # speed fields: keep the warm start's slacks (IPOPT's default push of
-                # 1e-2 off the bounds costs 2-3x the iterations on the paper's fields)
-                **({"bound_push": 1e-8, "bound_frac": 1e-8} if fields else {}),
-                **dict(options.ipopt),
-            },
-        )
+        self._ipopt = {
+            "print_level": 0,
+            "sb": "yes",
+            "max_iter": int(options.max_iter),
+            "tol": options.tol,
+            "mu_strategy": "adaptive",
+            # speed fields: keep the warm start's slacks (IPOPT's default push of
+            # 1e-2 off the bounds costs 2-3x the iterations on the paper's fields)
+            **({"bound_push": 1e-8, "bound_frac": 1e-8} if fields else {}),
+            **dict(options.ipopt),
+        }
+        self.limit_seconds(options.max_cpu_time)
         self.build_seconds = time.perf_counter() - t_build
+
+    def limit_seconds(self, seconds: float) -> None:
+        """Cap IPOPT at ``seconds`` (wall clock, and CPU): set when the problem is built,
+        and again once it is, so that the caller can give it what the build left."""
+        cap = float(max(seconds, 1e-3))
+        # the budget is wall-clock time: on a loaded machine a CPU-time cap alone let a
+        # solve run past the plan's time limit
+        self.opti.solver("ipopt", {"expand": True, "print_time": False, "error_on_fail": False},
+                         {**self._ipopt, "max_cpu_time": cap, "max_wall_time": cap})
 
     def solve(self) -> NlpSolution:
         """Run IPOPT (capped by the options) and read the node solution back."""

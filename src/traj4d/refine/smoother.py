@@ -195,6 +195,7 @@ def refine(
     guess, select_from = coarse, ()
     best: tuple[Trajectory, int] | None = None  # the cheapest verified result so far
     kd, kt = scenario.cost.kd, scenario.cost.kt
+    overrun = 0.0  # the most a solve has run past its cap
     for attempt in range(1, opts.attempts + 1):
         stop = stopwatch.reason() if stopwatch is not None else ""
         if stop:
@@ -216,7 +217,20 @@ def refine(
                 nlp_opts = replace(nlp_opts, neighbourhood=NlpOptions().neighbourhood)
                 continue
             break
+        # the build took its own time: IPOPT gets its share of what is left now, less
+        # what solves ran past their caps before (setting the solver up, a last
+        # iteration); an attempt that would get less than that is not begun
+        budget = attempt_budget(time_limit, t_start, stopwatch, opts.max_cpu_time)
+        timed = time_limit is not None or (stopwatch is not None
+                                           and math.isfinite(stopwatch.remaining()))
+        if timed:
+            budget -= overrun
+            if budget <= max(overrun, 0.0):
+                reasons.append("time limit reached")
+                break
+        nlp.limit_seconds(budget)
         sol = nlp.solve()
+        overrun = max(overrun, sol.solve_seconds - budget)
         stats.update(
             ipopt_status=sol.status,
             iterations=stats["iterations"] + sol.iterations,
