@@ -69,6 +69,21 @@ def test_a_popup_across_the_plan_is_sensed_and_flown_around(popup_flight) -> Non
     assert flight.metrics["replan_latency"]["replans"] >= 1
 
 
+def test_a_plan_slower_than_its_latency_is_counted_late(popup_flight) -> None:
+    from traj4d.flight.check import latency_summary
+
+    s, flight = popup_flight
+    plans = list(flight.plans)
+    assert latency_summary(plans)["late"] == 0  # every replan in time here
+    k = flight.pieces[1].plan
+    window = plans[k].start.t - plans[k].made_at  # from the event to the splice
+    assert window >= s.sensing.latency - 1e-9
+    plans[k] = replace(plans[k], compute_seconds=window + 0.01)
+    assert latency_summary(plans)["late"] == 1
+    plans[k] = replace(plans[k], used=False)  # a late plan not spliced in is not counted
+    assert latency_summary(plans)["late"] == 0
+
+
 def test_the_replan_starts_from_the_committed_state_at_the_event_plus_the_latency(
         popup_flight) -> None:
     s, flight = popup_flight

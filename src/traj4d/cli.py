@@ -492,6 +492,9 @@ def summarize_flight(flight, out: str | None = None, units: str | None = None) -
                  + (f" (latency median {lat['p50']:.2f} s, max {lat['max']:.2f} s)"
                     if lat.get("replans") else "")
                  + f", {m.get('fallbacks', 0)} fallbacks.")
+    if lat.get("late"):
+        parts.append(f"{lat['late']} of the plans spliced in took longer than their"
+                     " latency here, and are flown as if ready in time.")
     if out:
         parts.append(f"Written to {out}.")
     return " ".join(parts)

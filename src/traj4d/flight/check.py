@@ -121,12 +121,18 @@ def _status_claims(flight: Flight, found: list[Violation]) -> list[Violation]:
 
 
 def latency_summary(plans: list[PlanRecord] | tuple[PlanRecord, ...]) -> dict[str, Any]:
-    """The compute seconds of the plans made in flight: count, median, p95 and max."""
-    seconds = np.array([p.compute_seconds for p in plans[1:]], float)
+    """The compute seconds of the plans made in flight: count, median, p95 and max, and
+    ``late``: how many of those spliced in took longer than the time from their event
+    to the instant they start (on this machine they would not have been ready then;
+    the simulation flies them from that instant all the same)."""
+    made = plans[1:]
+    seconds = np.array([p.compute_seconds for p in made], float)
     if seconds.size == 0:
-        return {"replans": 0, "p50": None, "p95": None, "max": None}
+        return {"replans": 0, "p50": None, "p95": None, "max": None, "late": 0}
+    late = sum(1 for p in made if p.used and p.made_at + p.compute_seconds > p.start.t)
     return {"replans": int(seconds.size), "p50": float(np.percentile(seconds, 50)),
-            "p95": float(np.percentile(seconds, 95)), "max": float(seconds.max())}
+            "p95": float(np.percentile(seconds, 95)), "max": float(seconds.max()),
+            "late": late}
 
 
 def flight_metrics(scenario: Scenario, flown: Trajectory, plans: list[PlanRecord]
