@@ -6,7 +6,6 @@ import dataclasses
 import math
 import subprocess
 import sys
-import time
 
 import matplotlib
 import numpy as np
@@ -491,7 +490,7 @@ def test_figure_renders_to_png(tmp_path):
     assert out.stat().st_size > 10_000
 
 
-def test_ten_obstacles_draw_fast(tmp_path):
+def test_ten_obstacles_draw(tmp_path):
     obs = list(fig12_obstacles())
     obs += [
         spec("pyramid", "P", (6000, 900, 0), (400, 400, 300)),
@@ -500,10 +499,9 @@ def test_ten_obstacles_draw_fast(tmp_path):
     ]
     assert len(obs) == 10
     res, scen = make_result(), make_scenario(obs)
-    t0 = time.perf_counter()
-    fig = plotting.plot_result(res, scen)
+    fig = plotting.plot_result(res, scen)  # how fast: bench/plot.py
     fig.savefig(tmp_path / "ten.png", dpi=80)
-    assert time.perf_counter() - t0 < 4.0  # target ~2 s; generous against slow CI
+    assert (tmp_path / "ten.png").stat().st_size > 10_000
 
 
 # ----------------------------------------------------------------------------- plot_scenario

@@ -6,18 +6,16 @@ the vehicle marker at ``Trajectory.position_at(t)``, fig12's mover centred at
 ``(9500, -1000 + 10 t)``, a windowed obstacle shown only inside its window. In the
 browser, the pages of fig12 and of the city (2,506 buildings) must draw without a
 script error, fig12's mover must be elsewhere at two slider positions (read back
-from the page and seen in the screenshots), and the city must draw quickly and stay
-small.
+from the page and seen in the screenshots), and the city's page must draw and stay
+small. How fast the pages open is measured by bench/view.py, not here.
 """
 
 from __future__ import annotations
 
 import json
-import os
 import re
 import shutil
 import subprocess
-import time
 from pathlib import Path
 
 import numpy as np
@@ -38,8 +36,6 @@ ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "out" / "view"
 BROWSER = next((b for b in ("chromium", "chromium-browser", "google-chrome")
                 if shutil.which(b)), None)
-#: the city's page must open within this on an idle machine (scaled by the machine's load)
-CITY_DRAW_SECONDS = 5.0
 CITY_MAX_BYTES = 20_000_000
 
 
@@ -327,7 +323,7 @@ def test_fig12s_page_draws_and_its_mover_moves(fig12) -> None:
 
 
 @needs_browser
-def test_the_city_page_draws_fast_and_stays_small() -> None:
+def test_the_city_page_draws_and_stays_small() -> None:
     scenario = load_scenario("city")
     result = traj4d.plan(scenario, weight=100, refine=False)
     assert result, result.message
@@ -340,14 +336,8 @@ def test_the_city_page_draws_fast_and_stays_small() -> None:
     write_view(fig, page)
     assert page.stat().st_size < CITY_MAX_BYTES
     shot = OUT / "city-frame60.png"
-    started = time.monotonic()
     state, console = _open(page, 60, shot)
-    wall = time.monotonic() - started
     assert console == [], console
     assert state["frame"] == 60 and state["errors"] == []
+    assert state["opened_ms"] > 0 and state["drawn_ms"] >= state["opened_ms"]
     assert len(np.unique(_pixels(shot).reshape(-1, 3), axis=0)) > 50, "a blank screenshot"
-    # opened_ms: from the page's start until the plot stands, on the page's clock; a
-    # machine busier than its cores (the test suite's own workers) gets that much longer
-    load = max(1.0, os.getloadavg()[0] / (os.cpu_count() or 1))
-    budget = CITY_DRAW_SECONDS * 1000.0 * load
-    assert state["opened_ms"] < budget, (state["opened_ms"], state["drawn_ms"], budget, wall)
