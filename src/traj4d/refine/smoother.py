@@ -225,7 +225,7 @@ def refine(
                                            and math.isfinite(stopwatch.remaining()))
         if timed:
             budget -= overrun
-            if budget <= max(overrun, 0.0):
+            if budget <= overrun:
                 reasons.append("time limit reached")
                 break
         nlp.limit_seconds(budget)
