@@ -356,3 +356,12 @@ def test_search_frame_of_the_grid_points_at_the_goal() -> None:
     np.testing.assert_array_equal(f.rotation, s.search_grid.frame.rotation)
     X, Y = s.search_grid.frame.xy_to_frame(s.goal.x, s.goal.y)
     assert X == pytest.approx(math.hypot(1200, 500)) and Y == pytest.approx(0.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("name", ["diagonal goal", "odd ny", "even ny"])
+def test_all_points_are_to_world_of_every_index(name: str) -> None:
+    """The grid's points, computed per column and level, are bit for bit the points of
+    ``to_world`` at every (i, j, k) in cell-id order, in a turned frame too."""
+    grid = tie_scenario(name).search_grid
+    i, j, k = np.unravel_index(np.arange(math.prod(grid.shape)), grid.shape)
+    np.testing.assert_array_equal(grid.all_points(), grid.to_world(i, j, k))

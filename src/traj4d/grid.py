@@ -410,8 +410,19 @@ class SearchGrid:
         return self.to_world(ii.ravel(), jj.ravel(), kk.ravel())
 
     def all_points(self) -> np.ndarray:
-        """(n_cells, 3) world coordinates of every grid point, in cell-id order."""
-        return self.points_on(*(np.arange(n) for n in self.shape))
+        """(n_cells, 3) world coordinates of every grid point, in cell-id order: the
+        numbers of :meth:`to_world`, computed once per (i, j) column and per level
+        (x and y do not depend on k, nor the altitude on i and j), not per point."""
+        ni, nj, nk = self.shape
+        X = np.arange(ni, dtype=float) * self.dl
+        Y = (np.arange(nj, dtype=float) - self.j0) * self.dd
+        x = self.origin[0] + X[:, None] * self.axis_x[0] + Y[None, :] * self.axis_y[0]
+        y = self.origin[1] + X[:, None] * self.axis_x[1] + Y[None, :] * self.axis_y[1]
+        out = np.empty((ni, nj, nk, 3))
+        out[..., 0] = x[:, :, None]
+        out[..., 1] = y[:, :, None]
+        out[..., 2] = np.arange(nk, dtype=float) * self.dh
+        return out.reshape(-1, 3)
 
     def nearest(self, x: float | np.ndarray, y: float | np.ndarray,
                 h: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -53,3 +53,14 @@ def test_compiled_successors_equal_the_numpy_twin(case):
         np.testing.assert_array_equal(got.step_length, gen.length[got.offset])
         assert np.all(got.parent == 0)
     assert total > 500 and into_goal > 0  # the states had successors, some into the goal
+
+
+@pytest.mark.parametrize("case", ["paper-fig13", "random-501", "random-502"])
+def test_goal_distances_are_eq60_at_every_grid_point(case):
+    """The generator's distances to the goal grid point, summed per column and level,
+    are bit for bit eq. 60 at each grid point."""
+    s = _scenario(case)
+    gen = SuccessorGenerator(s, SearchSpace.from_scenario(s))
+    d = gen.points - gen.goal_point
+    direct = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2])
+    np.testing.assert_array_equal(gen.goal_distance_at, direct)

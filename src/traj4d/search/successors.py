@@ -142,8 +142,7 @@ class SuccessorGenerator:
         self.static_table = CellTable(space.n_cells, self.heading.size, -1, np.int8)
         pts = space.all_points()
         self.points = pts  # (n_cells, 3) world coordinates of every grid point
-        d = pts - self.goal_point  # eq. 60; the sum written out is np.linalg.norm's, 4x faster
-        self.goal_distance_at = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2])
+        self.goal_distance_at = _goal_distances(pts, space.shape, self.goal_point)  # eq. 60
         # float64 always, so that the compiled rule is compiled for one set of types
         self.vmin_at = None if veh.v_min.is_constant else np.asarray(
             veh.v_min.value(*pts.T), dtype=float)
@@ -323,3 +322,16 @@ _EMPTY = Successors(
     step_time=np.zeros(0),
     step_length=np.zeros(0),
 )
+
+
+def _goal_distances(points: np.ndarray, shape: tuple[int, int, int], goal: np.ndarray
+                    ) -> np.ndarray:
+    """Eq. 60 at every grid point (``points``: :meth:`SearchGrid.all_points`), from the
+    squared horizontal distance per (i, j) column and the squared climb per level: the
+    same sums, in the same order, as per point, with one temporary of the grid's size."""
+    ni, nj, nk = shape
+    grid = points.reshape(ni, nj, nk, 3)
+    goal = np.asarray(goal, float).reshape(3)
+    dx, dy = grid[:, :, 0, 0] - goal[0], grid[:, :, 0, 1] - goal[1]
+    dz = grid[0, 0, :, 2] - goal[2]
+    return np.sqrt((dx * dx + dy * dy)[:, :, None] + (dz * dz)[None, None, :]).ravel()
