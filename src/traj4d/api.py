@@ -270,6 +270,7 @@ class Planner:
         trail: list[dict[str, Any]] = []
         coarse, refined = Trajectory.empty(), Trajectory.empty()
         refine_metrics: dict[str, Any] = {}
+        coarse_metrics: dict[str, Any] = {}
         for imp in search.run(watch):
             metrics = _anytime_metrics(search.end)
             if imp.new_path:
@@ -283,7 +284,8 @@ class Planner:
                         f" ({check.violations[0].message})"), metrics=metrics)
                     return
                 refined, refine_metrics = Trajectory.empty(), {}
-            metrics["coarse"] = trajectory_metrics(s, coarse, others)
+                coarse_metrics = trajectory_metrics(s, coarse, others)
+            metrics["coarse"] = dict(coarse_metrics)  # a better bound: the same path
             bound = imp.bound
             metrics.update({"bound": bound, "lower_bound": imp.lower_bound or None,
                             "found_seconds": imp.seconds, "anytime_pass": imp.pass_name})

@@ -56,8 +56,13 @@ if TYPE_CHECKING:
 #: a lower bound this close to the cost (relative) proves the path optimal: the
 #: costs are sums of float steps, equal paths can differ in their last bits
 OPTIMAL_TOLERANCE = 1e-9
-#: seconds of a pass at weight 1, after a path, between two looks at the bound it proves
+#: a pass at weight 1, after a path, runs in slices, and the bound it has proved is
+#: reported after each: a slice lasts SLICE_SHARE of the time the anytime search has
+#: run so far, at least MIN_SLICE_SECONDS and at most SLICE_SECONDS, so that a bound
+#: reached at 0.2 s is reported by about 0.25 s, and one at 20 s within a second
 SLICE_SECONDS = 1.0
+MIN_SLICE_SECONDS = 0.01
+SLICE_SHARE = 0.25
 #: a grid of this many spatial points or more gets the unguided W = 3 pass: building the
 #: relaxed bound there takes seconds (the 120^3 worlds: about 2 s; the paper's 29,791
 #: points: tens of milliseconds, less than the pass would cost)
@@ -148,6 +153,7 @@ class AnytimeSearch:
         self._best: SearchOutcome | None = None
         self._cost, self._lower = math.inf, 0.0
         proof: tuple[Pass, SearchSession, dict[str, float]] | None = None
+        guided = False  # whether a guided pass has found a better path
         for index, step in enumerate(self.schedule):
             if self._optimal():
                 return
@@ -155,12 +161,14 @@ class AnytimeSearch:
                 return
             if step.large_grids_only and not self._large_grid():
                 continue
-            if (self._best is not None and step.weight <= 1 and not step.every_arrival
-                    and proof is None):
-                # before the W = 1 search keeping one arrival per state, the search keeping
-                # every arrival gets as long as the passes so far took: where it ends
-                # fast (the paper's fig10-12) it proves the optimum at once; else it
-                # waits, its tables kept, and goes on after the W = 1 pass
+            if (self._best is not None and (guided or step.weight <= 1)
+                    and not step.every_arrival and proof is None):
+                # once a guided pass has found a better path (the bounds that guide the
+                # proof are built then, and its incumbent is low enough to end on), or
+                # before the first pass at W = 1, the search keeping every arrival gets
+                # as long as the passes so far took: where it ends fast (the paper's
+                # fig10-12) it proves the optimum at once and no later pass is needed;
+                # else it waits, its tables kept, and goes on after the W = 1 pass
                 later = [p for p in self.schedule[index + 1:] if p.every_arrival]
                 if later:
                     proof = self._job(later[0])
@@ -181,9 +189,11 @@ class AnytimeSearch:
             share = math.inf
             if self._best is None and left > 1 and math.isfinite(watch.deadline):
                 share = time.perf_counter() + (watch.deadline - time.perf_counter()) / 2
+            cost = self._cost
             stopped = yield from self._drive(watch, job, share)
             if stopped:
                 return
+            guided = guided or (step.guided and self._cost < cost)
 
     def _job(self, step: Pass) -> tuple[Pass, SearchSession, dict[str, float]]:
         """``step``'s session, and the counts of it already added to :attr:`end`."""
@@ -222,7 +232,7 @@ class AnytimeSearch:
         limit = watch.condition.max_expansions
         while True:
             sliced = self._best is not None and step.weight <= 1
-            cut = min(time.perf_counter() + SLICE_SECONDS, until) if sliced else until
+            cut = min(time.perf_counter() + self._slice(), until) if sliced else until
             out = session.solve(_share(watch, end.expansions, cut))
             _add_stats(end, out, counted)
             before = self._lower
@@ -260,6 +270,10 @@ class AnytimeSearch:
                 end.status, end.message = Status.NO_PATH, out.message  # a proof: no pass helps
                 return True
             return False
+
+    def _slice(self) -> float:
+        """Seconds of the next slice of a pass at weight 1 (:data:`SLICE_SHARE`)."""
+        return min(SLICE_SECONDS, max(MIN_SLICE_SECONDS, SLICE_SHARE * self._clock(self._t0)))
 
     def _clock(self, t0: float) -> float:
         """Seconds since ``t0``, without the time spent loading compiled code."""
