@@ -375,3 +375,45 @@ def test_a_large_grid_gets_the_unguided_pass_before_the_relaxed_bound(monkeypatc
     monkeypatch.setattr(anytime, "LARGE_GRID_POINTS", 10_000)
     large = passes()
     assert large[:3] == ["W=100", "W=3", "W=3 guided"], large
+
+
+def test_the_proof_starts_once_a_guided_pass_has_found_a_better_path():
+    # fig10's first guided pass improves the greedy path; the proof, told that cost,
+    # then ends with the optimum, and the passes after it never run
+    phases: list[str] = []
+    planner = Planner("paper-fig10")
+    results = list(planner.solve_anytime(refine=False, time_limit=30, progress=lambda p: (
+        phases.append(p["pass"]) if p["event"] == "phase" else None)))
+    assert phases == ["W=100", "W=3 guided", "W=1, every arrival"], phases
+    assert results[-1].metrics["bound"] == 1.0
+
+
+def test_a_better_bound_alone_keeps_its_paths_metrics(monkeypatch):
+    # a result that only proves more about the same path measures nothing again
+    import traj4d.api as api
+
+    calls = []
+    measure = api.trajectory_metrics
+    monkeypatch.setattr(api, "trajectory_metrics",
+                        lambda *a, **k: calls.append(1) or measure(*a, **k))
+    results = list(Planner("paper-fig13").solve_anytime(refine=False, time_limit=3.0))
+    paths = [r for i, r in enumerate(results)
+             if i == 0 or _cost(r) != _cost(results[i - 1])]
+    assert len(results) > len(paths), "no result proved more about the same path"
+    assert len(calls) == len(paths)
+    for before, after in zip(results, results[1:]):
+        if _cost(after) == _cost(before):
+            assert after.metrics["coarse"] == before.metrics["coarse"]
+            assert after.metrics["bound"] < before.metrics["bound"]
+
+
+def test_a_slice_is_a_share_of_the_time_run_within_its_limits(monkeypatch):
+    import traj4d.search.anytime as anytime
+
+    search = anytime.AnytimeSearch(None, None)  # type: ignore[arg-type]
+    now = 1000.0
+    monkeypatch.setattr(anytime.time, "perf_counter", lambda: now)
+    for elapsed, want in ((0.0, anytime.MIN_SLICE_SECONDS), (0.2, 0.05), (0.8, 0.2),
+                          (60.0, anytime.SLICE_SECONDS)):
+        search._t0 = now - elapsed
+        assert search._slice() == pytest.approx(want)

@@ -18,10 +18,13 @@ segment tests, the relaxed and speed-chain bounds), each a fresh
 4. the search at W = 1 keeping every arrival, told the best cost so far: its
    least f popped is a lower bound on every trajectory the grid holds, so it
    ends either with a cheaper path, proven optimal, or with the proof that none
-   is cheaper (bound 1), unless the deadline comes first. It first runs, before
-   pass 3, for as long as the passes before took: where it ends fast it proves
-   the optimum without pass 3; otherwise it waits, its tables kept, and goes on
-   after pass 3 with that pass's cost as its incumbent.
+   is cheaper (bound 1), unless the deadline comes first. It first runs as soon
+   as a guided pass has found a better path (else before pass 3), for as long as
+   the passes before took: where it ends fast it proves the optimum without the
+   passes left; otherwise it waits, its tables kept, and goes on after pass 3
+   with the best cost by then as its incumbent. After a path, a pass at weight 1
+   runs in slices (a quarter of the time run so far, :data:`SLICE_SHARE`) and
+   the bound it has proved is yielded after each.
 
 Each pass is a restart, not a continuation: a pass keeps nothing of the last
 one's open list but what the set-up caches (the expensive part of a state's
