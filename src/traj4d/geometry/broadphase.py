@@ -14,7 +14,7 @@ import fcl
 import numpy as np
 
 
-def _hair(boxes: np.ndarray) -> np.ndarray:
+def box_hair(boxes: np.ndarray) -> np.ndarray:
     """How much :func:`boxes_meeting` grows each box ``(..., 2, 3)``: a hair of its size."""
     return 1e-9 * (1.0 + np.abs(boxes).max(axis=(-2, -1)))
 
@@ -22,7 +22,7 @@ def _hair(boxes: np.ndarray) -> np.ndarray:
 def boxes_meeting(lo_t: np.ndarray, hi_t: np.ndarray, box: np.ndarray) -> np.ndarray:
     """Rows whose box [lo, hi] (given per axis, (3, n)) meets ``box`` (2, 3), closed and
     grown by a hair: one axis at a time, each on the survivors of the last."""
-    pad = float(_hair(box))
+    pad = float(box_hair(box))
     b0, b1 = box[0] - pad, box[1] + pad
     rows = np.flatnonzero((lo_t[0] <= b1[0]) & (hi_t[0] >= b0[0]))
     for a in (1, 2):
@@ -35,7 +35,7 @@ def boxes_meeting(lo_t: np.ndarray, hi_t: np.ndarray, box: np.ndarray) -> np.nda
 def boxes_meeting_each(lo_t: np.ndarray, hi_t: np.ndarray, boxes: np.ndarray) -> np.ndarray:
     """``(c, n) bool``: whether row n's box (per axis, (3, n)) meets box c of ``boxes``
     ``(c, 2, 3)``, as :func:`boxes_meeting` decides it, all pairs in one broadcast."""
-    pad = _hair(boxes)[:, None]
+    pad = box_hair(boxes)[:, None]
     b0, b1 = boxes[:, 0] - pad, boxes[:, 1] + pad
     return np.all((lo_t[None] <= b1[:, :, None]) & (hi_t[None] >= b0[:, :, None]), axis=1)
 
@@ -151,7 +151,7 @@ class TimeBoxes:
         cell = first[ids] + (np.arange(ids.size) - starts[ids])
         self._entries = ids[np.argsort(cell, kind="stable")]
         self._ptr = np.concatenate([[0], np.cumsum(np.bincount(cell, minlength=self._bins))])
-        self._pad = float(_hair(np.stack([self.lo, self.hi], axis=1)).max()) if m else 0.0
+        self._pad = float(box_hair(np.stack([self.lo, self.hi], axis=1)).max()) if m else 0.0
         self._sides = np.column_stack([self.lo, self.ta, -self.hi, -self.tb])
 
     def _bin(self, t: np.ndarray) -> np.ndarray:

@@ -26,10 +26,12 @@ from typing import Any
 
 import numpy as np
 
-from .broadphase import Broadphase, boxes_meeting, boxes_meeting_each
+from .broadphase import Broadphase, box_hair, boxes_meeting, boxes_meeting_each
 from .clearance import Clearance, measure
 from .distance import mesh_point_distance, mesh_segment_distance
 from .flight import Flight
+from .group_kernels import CODES as GROUP_CODES
+from .group_kernels import group_segments_hit
 from .kernels import mesh_segments_hit
 from .kinds import Family, ObstacleKind, kind_of, obstacle_at
 from .motion import Constant, ObstacleParams, ObstacleSpec, params_at
@@ -64,6 +66,21 @@ class _Group:
         self.extra = np.stack(extras) if extras else None  # (m, e)
         self.matT = np.ascontiguousarray(np.concatenate(mats, axis=1).T)  # (m * k, 3)
         self.off = np.concatenate(offs)  # (m * k,)
+        # the compiled segment test's view of the group (group_kernels.py)
+        self.code = GROUP_CODES[family.name]
+        pad = box_hair(aabb)[:, None]
+        self.box_lo = np.ascontiguousarray(aabb[:, 0] - pad)
+        self.box_hi = np.ascontiguousarray(aabb[:, 1] + pad)
+        self._extra = (np.ascontiguousarray(self.extra, dtype=float) if self.extra is not None
+                       else np.zeros((1, 3)))
+
+    def mark_segment_hits(self, p0: np.ndarray, p1: np.ndarray, members: np.ndarray,
+                          hit: np.ndarray) -> None:
+        """Set ``hit`` (n,) for the segments ``p0 -> p1`` (n, 3), C-ordered, that enter a
+        member's open interior (``members``: indices into the group), the ones whose
+        boxes meet the member's only (compiled, :mod:`.group_kernels`)."""
+        group_segments_hit(self.code, self.matT, self.off, self._extra, self.k, self.box_lo,
+                           self.box_hi, members.astype(np.int64, copy=False), p0, p1, hit)
 
     def _shape(self, a: np.ndarray) -> np.ndarray:
         return a.reshape(self.m, -1, a.shape[-1])  # (m, k, rows): reductions over axis 1
@@ -515,42 +532,40 @@ class World:
         hit = np.zeros(n, bool)
         if n == 0 or self._broadphase is None:
             return hit
+        if self._chunk_rows is None:  # a few obstacles: the whole batch at once
+            return self._chunk_segments_hit(p0, p1, only)
         for idx in _spatial_chunks(np.minimum(p0, p1), np.maximum(p0, p1), self._chunk_rows):
             hit[idx] = self._chunk_segments_hit(p0[idx], p1[idx], only)
         return hit
 
     def _chunk_segments_hit(self, p0, p1, only: int | None) -> np.ndarray:
-        """Segments of one spatial chunk: the broadphase for the chunk's box, then each
-        kind group densely (member slices keep a temporary under ``PAIR_BUDGET``) or
-        per member on the segments whose boxes meet it."""
+        """Segments of one spatial chunk: the group members that may be near (the
+        broadphase for the chunk's box in a crowded world; in a world of a few
+        obstacles, every member), each segment's box against each member's box and
+        the exact test (compiled); then the meshes and the margins."""
         n = p0.shape[0]
         hit = np.zeros(n, bool)
+        close: np.ndarray | None = None
+        if self._chunk_rows is not None:
+            close = self._close(p0, p1)
+        p0c, p1c = np.ascontiguousarray(p0), np.ascontiguousarray(p1)
+        for g in self._groups:
+            # an obstacle with a margin is left to _margins_hit: its exact distance
+            # is 0 on a segment that meets it, so the margin test refuses it anyway
+            near = ~self._kept_members[id(g)]
+            if close is not None:
+                near = near & close[g.ids]
+            if only is not None:
+                near = near & (g.ids == only)
+            if near.any():
+                g.mark_segment_hits(p0c, p1c, np.flatnonzero(near), hit)
+        if not (self._static_meshes or self._kept_apart):
+            return hit
         lo = np.minimum(p0, p1)
         hi = np.maximum(p0, p1)
-        assert self._broadphase is not None  # the caller returns early without statics
-        close = self._broadphase.near(lo.min(axis=0), hi.max(axis=0))
+        if close is None:
+            close = self._close(p0, p1)
         lo_t, hi_t = np.ascontiguousarray(lo.T), np.ascontiguousarray(hi.T)
-        with np.errstate(all="ignore"):
-            for g in self._groups:
-                # an obstacle with a margin is left to _margins_hit: its exact distance
-                # is 0 on a segment that meets it, so the margin test refuses it anyway
-                near = close[g.ids] & ~self._kept_members[id(g)]
-                if only is not None:
-                    near &= g.ids == only
-                if not near.any():
-                    continue
-                members = np.flatnonzero(near)
-                if members.size * 4 > n:  # few segments per obstacle: every pair at once
-                    for sub in _member_slices(members, g.k, n, g.m):
-                        hit |= g.segments_hit(p0, p1, sub).any(axis=0)
-                    continue
-                # then each segment's own box against each member's box: the exact
-                # kernel runs only on the segments whose boxes meet it
-                for j in members:
-                    rows = boxes_meeting(lo_t, hi_t, g.aabb[j])
-                    if rows.size:
-                        h = g.segments_hit(p0[rows], p1[rows], np.array([j]))[0]
-                        hit[rows[h]] = True
         for i, prim, box in self._static_meshes:
             if (only is not None and i != only) or not close[i] or self.specs[i].margin > 0:
                 continue
@@ -560,6 +575,13 @@ class World:
                 hit[idx[mesh_segments_hit(p0[idx], p1[idx], prim.triangles)]] = True
         self._margins_hit(p0, p1, lo_t, hi_t, close, hit, only)
         return hit
+
+    def _close(self, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
+        """The broadphase's answer for the box of a batch of segments."""
+        assert self._broadphase is not None  # the callers return early without statics
+        lo = np.minimum(p0.min(axis=0), p1.min(axis=0))
+        hi = np.maximum(p0.max(axis=0), p1.max(axis=0))
+        return self._broadphase.near(lo, hi)
 
     def _margins_hit(self, p0, p1, lo_t, hi_t, close, hit, only) -> None:
         """Mark the segments still free that come closer than a static obstacle's margin.
