@@ -728,8 +728,7 @@ class _Call:
                     b = min(a + STATIC_CHUNK, n)
                     cells, heads = tables.req.cell[a:b], tables.req.heading[a:b]
                     wins = [p.start.window(h) for h in heads.tolist()]
-                    gen.static_ok(np.repeat(cells, [w.size for w in wins]),
-                                  np.concatenate(wins))
+                    gen.fill_static(cells, [w.size for w in wins], np.concatenate(wins))
                     if clock() > watch.deadline:
                         break
             elif code == Code.NEED_MOVING:

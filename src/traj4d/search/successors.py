@@ -201,23 +201,36 @@ class SuccessorGenerator:
         rows = table.rows(cells)
         status = table.data[rows, off]
         if (status < 0).any():
-            # each new pair once; the ones that leave the grid are settled on the way
-            new_rows, cell, o = new_moves(np.asarray(cells, np.int64), rows,
-                                           np.asarray(off, np.int64), table.data, self.di,
-                                           self.dj, self.dk, self.space.shape)
-            if cell.size:
-                # the segment test decides alone: a closed segment ending inside an
-                # obstacle (or its margin) meets it, so a target's own point test would
-                # only repeat it. A target already known to be blocked (the relaxed
-                # bound tests every grid point) skips its segment test.
-                ok = self._point_state[cell + self.cell_step[o]] != 0
-                q = np.flatnonzero(ok)
-                if self.static_world is not None and q.size:
-                    p0 = self.points[cell[q]]
-                    ok[q] = self.static_world.segments_free_static(p0, p0 + self.disp[o[q]])
-                table.data[new_rows, o] = ok
+            self._settle(np.asarray(cells, np.int64), rows, np.asarray(off, np.int64))
             status = table.data[rows, off]
         return status > 0
+
+    def fill_static(self, cells: np.ndarray, counts: np.ndarray, off: np.ndarray) -> None:
+        """Compute the static status of the moves of each grid point ``cells[i]`` along
+        its next ``counts[i]`` offsets of ``off`` (the search's requests: a few hundred
+        grid points and their turn windows), as :meth:`static_ok` does, without
+        reading them back."""
+        cells = np.asarray(cells, np.int64)
+        rows = np.repeat(self.static_table.rows(cells), counts)
+        self._settle(np.repeat(cells, counts), rows, np.asarray(off, np.int64))
+
+    def _settle(self, cells: np.ndarray, rows: np.ndarray, off: np.ndarray) -> None:
+        """Test and record the pairs (grid point, offset) among these not known yet."""
+        table = self.static_table
+        # each new pair once; the ones that leave the grid are settled on the way
+        new_rows, cell, o = new_moves(cells, rows, off, table.data, self.di, self.dj, self.dk,
+                                       self.space.shape)
+        if cell.size:
+            # the segment test decides alone: a closed segment ending inside an
+            # obstacle (or its margin) meets it, so a target's own point test would
+            # only repeat it. A target already known to be blocked (the relaxed
+            # bound tests every grid point) skips its segment test.
+            ok = self._point_state[cell + self.cell_step[o]] != 0
+            q = np.flatnonzero(ok)
+            if self.static_world is not None and q.size:
+                p0 = self.points[cell[q]]
+                ok[q] = self.static_world.segments_free_static(p0, p0 + self.disp[o[q]])
+            table.data[new_rows, o] = ok
 
     def _turn_windows(self) -> np.ndarray:
         """(n_offsets + 1, 4): per offset, the ranges of the (heading-sorted) offset
