@@ -417,3 +417,21 @@ def test_a_slice_is_a_share_of_the_time_run_within_its_limits(monkeypatch):
                           (60.0, anytime.SLICE_SECONDS)):
         search._t0 = now - elapsed
         assert search._slice() == pytest.approx(want)
+
+
+def test_a_start_on_the_goals_grid_point_is_an_optimal_path_at_once():
+    # the coarse path is the start alone, of cost 0: no trajectory costs less, so the
+    # anytime search yields it with bound 1 (it yielded nothing and ended "timeout"
+    # with no message, since the path carried no cost)
+    import yaml
+
+    from traj4d.scenario import builtin_scenarios
+
+    doc = yaml.safe_load(builtin_scenarios()["paper-fig10"].read_text())
+    doc["goal"] = {"x": 100, "y": 0, "h": 250}  # the start's grid point is the nearest
+    planner = Planner(load_scenario(doc))
+    results = list(planner.solve_anytime(refine=False, time_limit=TIME_LIMIT))
+    assert [(r.status, r.metrics["bound"], _cost(r)) for r in results] == [("ok", 1.0, 0.0)]
+    assert planner.last_anytime.end.status == "ok"
+    fixed = planner.solve(weight=100, refine=False)
+    assert fixed.status == "ok" and fixed.metrics["bound"] == 1.0

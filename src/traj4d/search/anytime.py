@@ -95,7 +95,10 @@ SCHEDULE = (Pass(100.0), Pass(3.0, large_grids_only=True), Pass(3.0, guided=True
 
 def bound_of(cost: float, lower_bound: float) -> float | None:
     """ε for a path of ``cost`` when every path costs at least ``lower_bound``: at
-    least 1, exactly 1 within :data:`OPTIMAL_TOLERANCE`; None without a positive bound."""
+    least 1, exactly 1 within :data:`OPTIMAL_TOLERANCE`, and 1 for a path of cost 0 (no
+    cost is negative); None without a positive bound."""
+    if cost == 0.0:
+        return 1.0
     if not (lower_bound > 0 and math.isfinite(cost)):
         return None
     if lower_bound >= cost * (1 - OPTIMAL_TOLERANCE):

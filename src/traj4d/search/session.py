@@ -531,7 +531,8 @@ class SearchSession:
             # start alone (the refinement flies the rest to the exact goal)
             return calls.finish(Status.OK, "", t=np.array([float(st.t)]),
                                 points=start.point.reshape(1, 3),
-                                v=np.array([st.v]), grid_l=np.array([start.l0], np.int64))
+                                v=np.array([st.v]), grid_l=np.array([start.l0], np.int64),
+                                cost=0.0)
         reason = unreachable(setup, st, start.point)  # cheap proofs before any search
         if not reason and mover is not None and not mover.points_free(
                 start.point.reshape(1, 3), float(st.t))[0]:
