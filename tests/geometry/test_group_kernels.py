@@ -20,11 +20,14 @@ from .test_world_static import paper_world_specs, random_batch
 
 
 def _numpy_verdicts(world: World, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
-    """Each segment's hit by some static group member, from the numpy family kernels."""
+    """Each segment's hit by some static group member, from the numpy family kernels on
+    the group's rows: every (member, segment) pair densely."""
     hit = np.zeros(len(p0), bool)
     with np.errstate(all="ignore"):
         for g in world._groups:
-            hit |= g.segments_hit(p0, p1).any(axis=0)
+            a = (g.matT @ p0.T - g.off[:, None]).reshape(g.m, -1, p0.shape[0])
+            d = (g.matT @ (p1 - p0).T).reshape(g.m, -1, p0.shape[0])
+            hit |= g.family.hit(a, d, g.extra).any(axis=0)
     return hit
 
 

@@ -401,7 +401,7 @@ def test_a_better_bound_alone_keeps_its_paths_metrics(monkeypatch):
              if i == 0 or _cost(r) != _cost(results[i - 1])]
     assert len(results) > len(paths), "no result proved more about the same path"
     assert len(calls) == len(paths)
-    for before, after in zip(results, results[1:]):
+    for before, after in zip(results, results[1:], strict=False):
         if _cost(after) == _cost(before):
             assert after.metrics["coarse"] == before.metrics["coarse"]
             assert after.metrics["bound"] < before.metrics["bound"]

@@ -42,11 +42,13 @@ from .primitives import MeshObstacle
 
 # -- static groups ------------------------------------------------------------------
 class _Group:
-    """Static obstacles sharing one kernel family, evaluated densely (rows x obstacles).
+    """Static obstacles sharing one kernel family.
 
     The world -> test-coordinate transforms of all members (each kind's
-    ``group_rows``) are folded into one matrix, so a batch of segments costs two
-    matrix products and the family's few array operations.
+    ``group_rows``) are folded into one matrix: a batch of points is tested densely
+    (rows x obstacles: one matrix product and the family's few array operations), a
+    batch of segments by the compiled kernel of :mod:`.group_kernels`, segment by
+    segment on the members whose boxes meet it.
     """
 
     def __init__(self, family: Family, ids: list[int], kinds: list[ObstacleKind],
@@ -84,20 +86,6 @@ class _Group:
 
     def _shape(self, a: np.ndarray) -> np.ndarray:
         return a.reshape(self.m, -1, a.shape[-1])  # (m, k, rows): reductions over axis 1
-
-    def segments_hit(
-        self, p0: np.ndarray, p1: np.ndarray, members: np.ndarray | None = None
-    ) -> np.ndarray:
-        """``(r, 3), (r, 3) -> (m, r) bool`` (only the rows of ``members`` when given)."""
-        mat, off, m, extra = self.matT, self.off, self.m, self.extra
-        if members is not None:
-            k = mat.shape[0] // self.m
-            rows = (members[:, None] * k + np.arange(k)).ravel()
-            mat, off, m = mat[rows], off[rows], members.size
-            extra = None if extra is None else extra[members]
-        a = (mat @ p0.T - off[:, None]).reshape(m, -1, p0.shape[0])
-        d = (mat @ (p1 - p0).T).reshape(m, -1, p0.shape[0])
-        return self.family.hit(a, d, extra)
 
     def contains(self, pts: np.ndarray, members: np.ndarray | None = None) -> np.ndarray:
         """``(r, 3) -> (m, r) bool`` (only the rows of ``members`` when given)."""
