@@ -60,7 +60,8 @@ DESIGN_EXTERNAL = {
     # the interactive view: one page of plotly's JavaScript, built in one package
     "plotly": {"traj4d.viewer.**"},
     # the compiled search, and the compiled exact distances of the safety margins
-    "numba": {"traj4d.search.**", "traj4d.geometry.distance_kernels"},
+    "numba": {"traj4d.search.**", "traj4d.geometry.distance_kernels",
+              "traj4d.geometry.group_kernels"},
     # geodesy in one module; the export formats' own libraries in the export package
     "pymap3d": {"traj4d.geography"},
     "fastkml": {"traj4d.export.**"},

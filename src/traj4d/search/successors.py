@@ -50,6 +50,7 @@ index the nearest increment), and the other arrivals there are dropped.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -205,7 +206,8 @@ class SuccessorGenerator:
             status = table.data[rows, off]
         return status > 0
 
-    def fill_static(self, cells: np.ndarray, counts: np.ndarray, off: np.ndarray) -> None:
+    def fill_static(self, cells: np.ndarray, counts: Sequence[int] | np.ndarray,
+                    off: np.ndarray) -> None:
         """Compute the static status of the moves of each grid point ``cells[i]`` along
         its next ``counts[i]`` offsets of ``off`` (the search's requests: a few hundred
         grid points and their turn windows), as :meth:`static_ok` does, without
