@@ -61,7 +61,7 @@ DESIGN_EXTERNAL = {
     "plotly": {"traj4d.viewer.**"},
     # the compiled search, and the compiled exact distances of the safety margins
     "numba": {"traj4d.search.**", "traj4d.geometry.distance_kernels",
-              "traj4d.geometry.group_kernels"},
+              "traj4d.geometry.group_kernels", "traj4d.geometry.translation_kernels"},
     # geodesy in one module; the export formats' own libraries in the export package
     "pymap3d": {"traj4d.geography"},
     "fastkml": {"traj4d.export.**"},

@@ -22,8 +22,9 @@ from .flight import Flight
 from .frames import rotation
 from .kernels import apply_rotation, box_support, clip_open, mesh_contains
 from .kinds import kind_of, rot_rows
-from .motion import ObstacleParams, ObstacleSpec
+from .motion import Constant, ObstacleParams, ObstacleSpec, TimeExpression
 from .primitives import fcl_segment
+from .translation_kernels import HIT, OPEN, translating_ellipsoid
 
 MAX_DEPTH = 18  # bisection levels for a moving obstacle (slices of 2**-18 of a flight)
 MAX_SLICES = 50_000  # undecided slices per obstacle per call beyond which segments count as hit
@@ -59,6 +60,29 @@ class MovingObstacle:
         # a constant orientation is computed once
         self._fixed_rot = (rotation(*self._const_vals[-3:]) if self._const[-3:].all() and
                            not self.is_mesh else None)
+        self._translation = self._translating()
+
+    def _translating(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """``(m, a, b)`` when the obstacle is an ellipsoid of constant shape whose centre
+        moves as ``a + b t`` (world-to-unit-ball matrix ``m``), always present and
+        without a margin: the flights its test decides at once
+        (:mod:`.translation_kernels`); else None."""
+        if (self.kind.name != "ellipsoid" or self.window is not None or self.margin > 0
+                or self._fixed_rot is None or not self._const[3:].all()):
+            return None
+        a, b = np.zeros(3), np.zeros(3)
+        for j, f in enumerate(self.spec.anchor):
+            if isinstance(f, Constant):
+                a[j] = f.c
+                continue
+            line = f.expression.affine_in("t") if isinstance(f, TimeExpression) else None
+            if line is None:
+                return None
+            a[j], b[j] = line
+        axes = self._const_vals[3:6]
+        if not (np.all(axes > 0) and np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+            return None
+        return np.ascontiguousarray(self._fixed_rot / axes[:, None]), a, b
 
     def _split(self, a: np.ndarray) -> ObstacleParams:
         return ObstacleParams(a[:, :3], a[:, 3 : 3 + self._nd], a[:, 3 + self._nd :])
@@ -366,7 +390,25 @@ class MovingObstacle:
         return tm, pos[:k], pos[k:2 * k], pos[2 * k:], self.params_at(tm)
 
     def segments_hit(self, fl: Flight) -> np.ndarray:
-        """``(n,) bool``: conservatively, the obstacle may meet the vehicle in flight."""
+        """``(n,) bool``: conservatively, the obstacle may meet the vehicle in flight.
+
+        An ellipsoid translating at constant velocity decides every flight clear of
+        its surface by a band at once (:mod:`.translation_kernels`); the rest, and
+        every other obstacle, by the bisection."""
+        if self._translation is None:
+            return self._bisected(fl)
+        verdict = np.empty(fl.p0.shape[0], np.int8)
+        m, a, b = self._translation
+        translating_ellipsoid(np.ascontiguousarray(fl.p0), np.ascontiguousarray(fl.p1),
+                              fl.t0, fl.t1, fl.v0, fl.acc, fl.s_total, m, a, b, verdict)
+        hit = verdict == HIT
+        near = np.flatnonzero(verdict == OPEN)
+        if near.size:
+            hit[near] = self._bisected(fl.subset(near))
+        return hit
+
+    def _bisected(self, fl: Flight) -> np.ndarray:
+        """:meth:`segments_hit` by the adaptive bisection in time (module docstring)."""
         n = fl.p0.shape[0]
         hit = np.zeros(n, bool)
         # each flight from when the obstacle may be met (its window) to when it may no more

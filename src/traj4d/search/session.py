@@ -37,7 +37,7 @@ from typing import TYPE_CHECKING, TypeVar, cast
 
 import numpy as np
 
-from ..geometry import distance_kernels, group_kernels
+from ..geometry import distance_kernels, group_kernels, translation_kernels
 from ..options import StopCondition, Stopwatch, check_weight
 from ..problem import PlanningProblem
 from ..result import Status
@@ -216,8 +216,8 @@ def _doubled(arrays: _Columns, used: int, more: int, limit: int | None = None) -
 
 def prepare_kernels() -> float:
     """Load (or, on a machine's first use, compile) the search's compiled helpers, the
-    exact distances of the safety margins and the static obstacles' segment test; the
-    seconds it took (0 once loaded)."""
+    exact distances of the safety margins, the static obstacles' segment test and the
+    translating ellipsoid's; the seconds it took (0 once loaded)."""
     seconds = core.prepare(core.heap_push, core.HEAP_PUSH_TYPES)
     seconds += core.prepare(core.time_to_go_many, TIME_TO_GO_TYPES)
     seconds += core.prepare(core.new_moves, NEW_MOVES_TYPES)
@@ -225,7 +225,8 @@ def prepare_kernels() -> float:
     seconds += core.prepare(core.expand_states, EXPAND_TYPES)
     for kernel, types in CHAIN_KERNELS:
         seconds += core.prepare(kernel, types)
-    for kernel, types in (*distance_kernels.PREPARE, *group_kernels.PREPARE):
+    for kernel, types in (*distance_kernels.PREPARE, *group_kernels.PREPARE,
+                          *translation_kernels.PREPARE):
         seconds += core.prepare(kernel, types)
     return seconds + _read_tables()
 
