@@ -55,7 +55,6 @@ class _Group:
                  args: list[tuple], aabb: np.ndarray) -> None:
         self.family = family
         self.ids = np.array(ids)
-        self.aabb = aabb  # (m, 2, 3)
         self.m = len(ids)
         rows = [kd.group_rows(a) for kd, a in zip(kinds, args, strict=True)]
         self.k = max(g.shape[0] for g, _, _ in rows)
@@ -68,7 +67,8 @@ class _Group:
         self.extra = np.stack(extras) if extras else None  # (m, e)
         self.matT = np.ascontiguousarray(np.concatenate(mats, axis=1).T)  # (m * k, 3)
         self.off = np.concatenate(offs)  # (m * k,)
-        # the compiled segment test's view of the group (group_kernels.py)
+        # the compiled segment test's view of the group (group_kernels.py): the members'
+        # boxes (m, 2, 3) grown by a hair, as boxes_meeting grows them
         self.code = GROUP_CODES[family.name]
         pad = box_hair(aabb)[:, None]
         self.box_lo = np.ascontiguousarray(aabb[:, 0] - pad)
@@ -83,9 +83,6 @@ class _Group:
         boxes meet the member's only (compiled, :mod:`.group_kernels`)."""
         group_segments_hit(self.code, self.matT, self.off, self._extra, self.k, self.box_lo,
                            self.box_hi, members.astype(np.int64, copy=False), p0, p1, hit)
-
-    def _shape(self, a: np.ndarray) -> np.ndarray:
-        return a.reshape(self.m, -1, a.shape[-1])  # (m, k, rows): reductions over axis 1
 
     def contains(self, pts: np.ndarray, members: np.ndarray | None = None) -> np.ndarray:
         """``(r, 3) -> (m, r) bool`` (only the rows of ``members`` when given)."""
