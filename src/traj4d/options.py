@@ -221,6 +221,10 @@ class Stopwatch:
         about to be taken (a table about to grow), counted against the budget."""
         if time.perf_counter() > self.deadline:
             return f"stopped by the time limit ({self.condition.time_limit:g} s)"
+        return self.untimed_reason(more_bytes)
+
+    def untimed_reason(self, more_bytes: int = 0) -> str:
+        """:meth:`reason` but for the clock: the caller's cancel, then the memory budget."""
         if self.condition.cancel is not None and self.condition.cancel():
             return "stopped: cancelled by the caller"
         return self.memory_reason(more_bytes)

@@ -334,10 +334,13 @@ def test_without_a_time_limit_the_passes_still_take_turns():
     # end is not the plan's time limit (there is none) and says so, the passes go on
     began = time.monotonic()
     planner = Planner("paper-fig13")
-    results = list(planner.solve_anytime(refine=False, time_limit=None,
-                                         cancel=lambda: time.monotonic() - began > 2.0))
-    passes = [r.metrics["anytime_pass"] for r in results]
-    assert "W=1" in passes, passes  # the merged pass ran after the proof's first share
+    phases: list[str] = []
+    results = list(planner.solve_anytime(
+        refine=False, time_limit=None, cancel=lambda: time.monotonic() - began > 2.0,
+        progress=lambda p: phases.append(p["pass"]) if p["event"] == "phase" else None))
+    # the merged pass ran after the proof's first share (whether it then found a better
+    # path than the proof by the cancel is a matter of the machine's speed)
+    assert "W=1" in phases[phases.index("W=1, every arrival"):], phases
     end = planner.last_anytime.end
     assert end.status == "ok" and end.message == "stopped: cancelled by the caller"
     assert results[-1].metrics["bound"] < results[0].metrics["bound"]
@@ -435,3 +438,17 @@ def test_a_start_on_the_goals_grid_point_is_an_optimal_path_at_once():
     assert planner.last_anytime.end.status == "ok"
     fixed = planner.solve(weight=100, refine=False)
     assert fixed.status == "ok" and fixed.metrics["bound"] == 1.0
+
+
+def test_a_share_ending_while_its_reason_is_read_is_a_share_end(monkeypatch):
+    # the clock read once decides: a share that ends between two readings was taken for
+    # the plan's time limit, and with no time limit that message failed to format
+    import traj4d.search.anytime as anytime
+    from traj4d.options import StopCondition
+
+    readings = iter([99.9999, 100.0001, 100.0002, 100.0003])
+    parent = StopCondition(time_limit=None).start()
+    share = anytime._SharedWatch(parent, None, until=100.0)
+    monkeypatch.setattr(anytime.time, "perf_counter", lambda: next(readings))
+    assert share.reason() == ""  # before the share's end, at the one reading taken
+    assert share.reason() == "stopped at the end of its share of the time"

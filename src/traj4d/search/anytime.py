@@ -178,7 +178,7 @@ class AnytimeSearch:
                 later = [p for p in self.schedule[index + 1:] if p.every_arrival]
                 if later:
                     proof = self._job(later[0])
-                    probe = time.perf_counter() + (time.perf_counter() - self._t0)
+                    probe = time.perf_counter() + self._clock(self._t0)
                     stopped = yield from self._drive(watch, proof, probe)
                     if stopped or self._optimal():
                         return
@@ -346,10 +346,14 @@ class _SharedWatch(Stopwatch):
         return self._parent.final_deadline
 
     def reason(self, more_bytes: int = 0) -> str:
+        # one reading of the clock decides: read twice, a share could end between the
+        # two and be taken for the plan's time limit (which may be none)
         now = time.perf_counter()
-        if self._until < now <= self._parent.deadline:
+        if now > self._parent.deadline:
+            return self._parent.reason(more_bytes)  # the clock only moves on: past it still
+        if now > self._until:
             return "stopped at the end of its share of the time"  # the caller goes on
-        return super().reason(more_bytes)
+        return self.untimed_reason(more_bytes)
 
     def pause(self, seconds: float) -> None:
         super().pause(seconds)
