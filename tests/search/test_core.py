@@ -154,13 +154,67 @@ def test_tables_grow_keep_what_was_written():
     size = tables.recs.g.size
     reg = tables.reg
     reg[core.Reg.NREC], reg[core.Reg.NBUF] = size, 5
+    reg[core.Reg.PHASE] = core.READY  # the successors wait to be pushed
     reg[core.Reg.NROWS] = tables.store.slots.shape[0]
     tables.store.slots[0, 1] = 7
+    rows = tables.store.slots.shape[0]
     tables.grow()
     assert isinstance(tables.recs, core.Records) and tables.recs.g.size >= size + 5
     assert tables.recs.g[:3].tolist() == [1.0, 2.0, 3.0]
     assert isinstance(tables.store, core.Store) and tables.store.slots[0, 1] == 7
-    assert tables.store.slots.shape[0] == tables.store.dom_head.size
+    assert tables.store.slots.shape[0] == 2 * rows
+
+
+def test_tables_grow_for_waiting_successors_only_while_they_wait():
+    tables = _Tables(n_cells=10, nt=4, buffer=8)
+    size = tables.recs.g.size
+    tables.reg[core.Reg.NREC], tables.reg[core.Reg.NBUF] = size, 5  # pushed already
+    tables.grow()
+    assert tables.recs.g.size == size
+
+
+def _dominance_records(keys):
+    recs = core.allocate(core.Records, len(keys))
+    for i, (c, o, vs) in enumerate(keys):
+        recs.cell[i], recs.heading[i], recs.v[i] = c, o, vs
+    return recs
+
+
+def test_the_dominance_table_finds_each_key_and_only_it():
+    rng = np.random.default_rng(3)
+    cells, offsets = rng.integers(0, 5, 300), rng.integers(-1, 4, 300)
+    speeds = rng.choice([0.0, 60.0, 60.5], 300)
+    keys = [(int(c), int(o), float(vs)) for c, o, vs in zip(cells, offsets, speeds, strict=True)]
+    recs = _dominance_records(keys)
+    table = np.full(1024, -1, np.int32)
+    for i, (c, o, vs) in enumerate(keys):
+        slot = core.dom_slot(table, recs.cell, recs.heading, recs.v, c, o, vs)
+        e = table[slot]
+        if e >= 0:  # the chain of this key already
+            assert (recs.cell[e], recs.heading[e], recs.v[e]) == (c, o, vs)
+        else:  # a new key: no earlier record has it
+            assert (c, o, vs) not in keys[:i]
+        recs.dom_next[i], table[slot] = e, i
+    distinct = set(keys)
+    assert int((table >= 0).sum()) == len(distinct)
+    # a bigger table holds the same chains, each found from its key
+    bigger = core.dom_rehash(table, 4096, recs.cell, recs.heading, recs.v)
+    assert sorted(bigger[bigger >= 0].tolist()) == sorted(table[table >= 0].tolist())
+    for c, o, vs in distinct:
+        e = bigger[core.dom_slot(bigger, recs.cell, recs.heading, recs.v, c, o, vs)]
+        chain = []
+        while e >= 0:
+            chain.append(e)
+            e = recs.dom_next[e]
+        assert sorted(chain) == [i for i, k in enumerate(keys) if k == (c, o, vs)]
+
+
+def test_the_dominance_table_doubles_before_it_is_half_full():
+    tables = _Tables(n_cells=10, nt=4, buffer=8)
+    size = tables.store.dom_table.size
+    tables.reg[core.Reg.DOM_KEYS] = size // 2
+    tables.grow()
+    assert tables.store.dom_table.size == 2 * size
 
 
 def test_the_entry_point_is_the_machine_code_of_the_one_specialization():
@@ -201,3 +255,43 @@ def test_the_bounded_search_compiles_one_specialization_of_each_kernel():
     assert out.stats["bounded_expansions"] > 0
     for kernel in (core.bounded_to_goal, core.bounded_run, core.heap_push):
         assert len(kernel.overloads) == 1, kernel.__name__
+
+
+@pytest.mark.parametrize("name", ["paper-fig13", "paper-fig14"])  # a speed field; constant
+def test_a_proof_skips_an_offset_only_when_each_of_its_successors_would_be(name):
+    # the pre-filter of a proof's expansions against the test each successor meets:
+    # g + kd L + kt tau + (the larger of kd d and the relaxed bound) below the incumbent
+    search = Search(load_scenario(name))
+    search.ready()
+    gen = search.gen
+    rule, limits = gen.rule, gen.limits
+    kd, kt = search.scenario.cost.kd, search.scenario.cost.kt
+    goal_dist = gen.goal_distance_at
+    rng = np.random.default_rng(5)
+    relaxed = goal_dist * kd * rng.uniform(1.0, 1.2, goal_dist.size)
+    skipped = kept = 0
+    for _ in range(40):
+        cell = int(rng.integers(goal_dist.size))
+        heading = int(rng.integers(-1, gen.heading.size))
+        vc, g0 = float(rng.uniform(0, 300)), float(rng.uniform(0, 50))
+        succ = gen.expand(cell, 0, vc, heading, 0.0)
+        if succ.offset.size == 0:
+            continue
+        for use_relaxed in (False, True):
+            h = kd * goal_dist[succ.target]
+            if use_relaxed:
+                h = np.maximum(h, relaxed[succ.target])
+            value = g0 + kd * succ.step_length + kt * succ.step_time + h
+            incumbent = float(np.median(value))
+            offs = gen.window(heading)
+            status = np.ones(gen.heading.size, np.int8)
+            reg = np.zeros(core.N_REG, np.int64)
+            hopeful = core._hopeful_offsets(
+                offs, status, cell, g0, vc, rule, limits, goal_dist,
+                relaxed if use_relaxed else np.zeros(0), use_relaxed, kd, kt, incumbent, reg)
+            needed = set(succ.offset[value < incumbent].tolist())
+            assert needed <= set(hopeful.tolist())
+            assert reg[core.Reg.PRUNED] == offs.size - hopeful.size
+            skipped += offs.size - hopeful.size
+            kept += len(needed)
+    assert skipped > 0 and kept > 0

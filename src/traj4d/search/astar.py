@@ -27,8 +27,10 @@ the path whose cost and collisions were computed.
 
 Dominance (static worlds only): an arrival is not expanded when an arrival at
 the same grid point, with the same speed and arriving offset (so the same
-heading), has already been expanded with an earlier time index, an earlier or
-equal real time and no higher past cost. Every step open to the later arrival
+heading), has already been expanded with an earlier or equal time index, an
+earlier or equal real time and no higher past cost (found through a hash table
+of these keys, since a search keeping every arrival expands tens of thousands
+at one grid point). Every step open to the later arrival
 is open to the earlier one: the successor rule depends on the grid point,
 speed and heading, and the time only through the horizon, which binds the
 earlier arrival no sooner; without moving obstacles the step is as free at any

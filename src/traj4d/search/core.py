@@ -104,7 +104,9 @@ class Reg(IntEnum):
     PREFETCH = 17  # most requests per NEED_STATIC
     NRUNS = 18  # runs written
     MERGED = 19  # arrivals eq. 59 dropped (refused, or superseding one not yet expanded)
-    PRUNED = 20  # successors a proof keeping every arrival never records: g + h >= incumbent
+    PRUNED = 20  # successors (or offsets, _hopeful_offsets) a proof keeping every arrival
+    # never records: g + h >= incumbent
+    DOM_KEYS = 21  # entries of ``Store.dom_table`` in use
 
 
 N_REG = len(Reg)
@@ -192,7 +194,7 @@ class Records(NamedTuple):
     cell: I32  # grid point
     l: I32  # grid time index
     flags: Annotated[np.ndarray, np.uint8, 0]  # CLOSED | SUPERSEDED | UNIT_WEIGHT
-    dom_next: Annotated[np.ndarray, np.int32, -1]  # next expanded arrival, same grid point
+    dom_next: Annotated[np.ndarray, np.int32, -1]  # next expanded arrival, same key (Store)
     order: I32  # records in run order
     order_f: F64  # their f
 
@@ -219,7 +221,10 @@ class Store(NamedTuple):
 
     row_of_cell: np.ndarray  # (n_cells,) int32: the grid point's row, -1: none yet
     slots: np.ndarray  # (rows, nt + 1) int32: record + 1 (0: none, so zeros are empty)
-    dom_head: np.ndarray  # (rows,) int32: the last expanded arrival (dominance chains)
+    #: the dominance chains: an open-addressing table, a power of two in size and at
+    #: most half full (``Reg.DOM_KEYS``), of the last expanded arrival of each (grid
+    #: point, arriving offset, speed); -1: empty (:func:`dom_slot`)
+    dom_table: np.ndarray  # int32
 
 
 class Static(NamedTuple):
@@ -472,6 +477,79 @@ def _window(win_ptr, win_idx, heading):
 
 
 @njit(cache=True, error_model="numpy")
+def _dom_hash(c, o, vs):
+    """A mix of a dominance key (grid point, arriving offset, speed): equal keys, equal
+    hashes (the speed enters as a multiple of 1/4096 ft/s, the key's test is exact)."""
+    x = (np.int64(c) * np.int64(0x9E3779B1) + np.int64(o + 1) * np.int64(0x85EBCA77)
+         + np.int64(math.floor(vs * 4096.0)) * np.int64(0xC2B2AE3D))
+    return x ^ (x >> np.int64(29))
+
+
+@njit(cache=True, error_model="numpy")
+def dom_slot(table, cell, heading, v, c, o, vs):
+    """The slot of ``table`` (``Store.dom_table``) holding the chain of key (``c``,
+    ``o``, ``vs``), or the empty slot where it would go: linear probing from its hash,
+    each slot's key read from its chain's head record."""
+    mask = table.size - 1
+    i = _dom_hash(c, o, vs) & mask
+    while True:
+        e = table[i]
+        if e < 0 or (cell[e] == c and heading[e] == o and v[e] == vs):
+            return i
+        i = (i + 1) & mask
+
+
+@njit(cache=True, error_model="numpy")
+def dom_rehash(table, size, cell, heading, v):
+    """``table``'s chains in a table of ``size`` slots (a power of two, more than twice
+    the keys), each at its key's slot there: the chains themselves are unchanged."""
+    out = np.full(size, -1, np.int32)
+    for e in table:
+        if e >= 0:
+            out[dom_slot(out, cell, heading, v, cell[e], heading[e], v[e])] = e
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _hopeful_offsets(offs, status, c, g0, vc, rule, limits, goal_dist, relaxed, use_relaxed,
+                     kd, kt, incumbent, reg):
+    """The offsets of ``offs`` whose cheapest successor may still beat ``incumbent``.
+
+    A step of length L into grid point q lasts at least 2 L / (V_c + v_max(q)) (its end
+    speed is clipped to v_max(q), or is the goal speed), and from q on every path
+    costs at least ``kd`` times the distance to the goal, or the relaxed bound: a lower
+    bound of every successor's g + h through the offset, taken a hair above the test
+    each successor would meet, so an offset is skipped only where each of its
+    successors would be. Each skipped offset counts as one pruned successor.
+    """
+    cell_step, length, vmax_at = rule.cell_step, rule.length, rule.vmax_at
+    goal_speed = limits[Limit.GOAL_SPEED]
+    fast = limits[Limit.VMAX]
+    keep = np.empty(offs.size, np.int64)
+    n = 0
+    for o in offs:
+        if status[o] != 1:
+            keep[n] = o  # the successor rule skips it
+            n += 1
+            continue
+        q = c + cell_step[o]
+        vq = fast if vmax_at.size == 0 else vmax_at[q]
+        if goal_speed == goal_speed and goal_speed > vq:
+            vq = goal_speed
+        dd = length[o]
+        h = kd * goal_dist[q]
+        if use_relaxed and relaxed[q] > h:
+            h = relaxed[q]
+        low = g0 + kd * dd + kt * (2 * dd / (vc + vq)) + h
+        if low > incumbent * (1 + 1e-12) + 1e-12:
+            reg[Reg.PRUNED] += 1
+            continue
+        keep[n] = o
+        n += 1
+    return keep[:n]
+
+
+@njit(cache=True, error_model="numpy")
 def _chain_cost(chains, cell, d, v, inv_bin, n_bins, kd, kt):
     """The speed-chain bound's least cost to go (chains.py) from grid point ``cell`` at
     straight-line distance ``d`` from the goal and speed ``v``: ``kd`` times the
@@ -556,7 +634,7 @@ def run(state, moves, guide, par):
                                                 recs.parent, recs.cell, recs.l, recs.flags)
     dom_next, order, order_f = recs.dom_next, recs.order, recs.order_f
     run_pos, run_end, run_base = runs.pos, runs.end, runs.base
-    row_of_cell, slots, dom_head = store.row_of_cell, store.slots, store.dom_head
+    row_of_cell, slots, dom_table = store.row_of_cell, store.slots, store.dom_table
     st_row, st_data = static.row_of_cell, static.status
     b_off, b_target, b_l, b_v, b_time = buf.offset, buf.target, buf.l, buf.v, buf.step_time
     b_g, b_ex, b_free = buf.g, buf.replaced, buf.free
@@ -657,6 +735,8 @@ def run(state, moves, guide, par):
             return Code.EXHAUSTED
         if done >= reg[Reg.BUDGET]:
             return Code.YIELD
+        if par[Par.DOMINANCE] > 0 and 2 * (reg[Reg.DOM_KEYS] + 1) > dom_table.size:
+            return Code.GROW  # the dominance table keeps under half full
         r = order[run_pos[heap.run[0]]]
         f = heap.f[0]
         if flags[r] & (CLOSED | SUPERSEDED):
@@ -712,12 +792,11 @@ def run(state, moves, guide, par):
         if par[Par.DOMINANCE] > 0 and flags[r] & UNIT_WEIGHT:
             # an expanded arrival at this grid point, same speed and arriving offset,
             # earlier and no costlier, flies all this one can (astar.py)
-            row = row_of_cell[c]
-            e = dom_head[row]
+            slot = dom_slot(dom_table, cell, heading, v, c, heading[r], v[r])
+            e = dom_table[slot]
             dominated = False
-            while e >= 0:
-                if (heading[e] == heading[r] and v[e] == v[r] and l[e] < l[r]
-                        and t[e] <= t[r] and g[e] <= g[r]):
+            while e >= 0:  # the chain of this grid point, arriving offset and speed
+                if l[e] <= l[r] and t[e] <= t[r] and g[e] <= g[r]:
                     dominated = True
                     break
                 e = dom_next[e]
@@ -725,12 +804,17 @@ def run(state, moves, guide, par):
                 flags[r] |= CLOSED
                 reg[Reg.DOMINATED] += 1
                 continue
-            dom_next[r] = dom_head[row]
-            dom_head[row] = r
+            if dom_table[slot] < 0:
+                reg[Reg.DOM_KEYS] += 1
+            dom_next[r] = dom_table[slot]
+            dom_table[slot] = r
         flags[r] |= CLOSED
         reg[Reg.EXPANSIONS] += 1
         done += 1
         fr[F_BEST] = f
+        if prune:
+            offs = _hopeful_offsets(offs, st_data[srow], c, g[r], v[r], rule, limits,
+                                    goal_dist, relaxed, use_relaxed, kd, kt, incumbent, reg)
         n = state_successors(c, l[r], v[r], heading[r], t[r], offs, st_data[srow], rule,
                              limits, out, 0)
         # the better arrival at each target state (eq. 59), in place

@@ -58,6 +58,10 @@ PROGRESS_SECONDS = 1.0  # between progress reports (the first after this long)
 CALL_SECONDS = 0.02  # how long one call of the compiled loop should last, about
 FIRST_BUDGET, MIN_BUDGET = 64, 16  # expansions per call: the first call's, the fewest
 INITIAL_CAPACITY = 4096  # records, heap entries and grid point rows before the first doubling
+DOM_TABLE_SIZE = 1024  # slots of the dominance table before the first doubling
+#: arguments of the types _Tables passes to core.dom_rehash (prepare_kernels)
+DOM_REHASH_TYPES = (np.zeros(1, np.int32), 2, np.zeros(1, np.int32), np.zeros(1, np.int16),
+                    np.zeros(1))
 # heap entries whose static moves are computed together when one is missing: at
 # W <= 1 the search floods the states near the top of the heap and expands most of
 # them, a weighted search dives and expands few
@@ -158,7 +162,7 @@ class _Tables:
         rows = max(cap // 16, 1)  # a row is a whole grid time axis
         self.store = core.Store(row_of_cell=np.full(n_cells, -1, np.int32),
                                 slots=np.zeros((rows, nt + 1), np.int32),  # record + 1
-                                dom_head=np.full(rows, -1, np.int32))
+                                dom_table=np.full(DOM_TABLE_SIZE, -1, np.int32))
         self.buf = core.allocate(core.Buffer, buffer, filled=False)
         self.req = core.allocate(core.Requests, max(PREFETCH_ASTAR, PREFETCH_WEIGHTED))
 
@@ -170,12 +174,14 @@ class _Tables:
     def nbytes(self) -> int:
         """Bytes the growing tables hold now (doubling takes at most as many more)."""
         return sum(int(a.nbytes) for t in (self.recs, self.runs, self.heap) for a in t) + int(
-            self.store.slots.nbytes + self.store.dom_head.nbytes)
+            self.store.slots.nbytes + self.store.dom_table.nbytes)
 
     def grow(self) -> None:
-        """Room for the ``reg[Reg.NBUF]`` successors waiting to be pushed."""
+        """Room for the ``reg[Reg.NBUF]`` successors waiting to be pushed, and for one
+        more key in the dominance table."""
         reg = self.reg
-        k = int(reg[Reg.NBUF])
+        k = int(reg[Reg.NBUF]) if reg[Reg.PHASE] == core.READY else 0
+        self._grow_dominance()
         # records and heap entries are written before they are read: the new halves
         # stay unwritten (np.empty), and only the part in use is copied
         self.recs = _doubled(self.recs, int(reg[Reg.NREC]), k, limit=core.MAX_RECORDS)
@@ -184,13 +190,22 @@ class _Tables:
         self.runs = _doubled(self.runs, n_runs, 1)
         self.heap = _doubled(self.heap, in_heap, n_runs + 1 - in_heap)
         n_rows = int(reg[Reg.NROWS])
-        slots, dom_head = self.store.slots, self.store.dom_head
+        slots = self.store.slots
         while n_rows + k > slots.shape[0]:
             bigger = np.zeros((2 * slots.shape[0], slots.shape[1]), slots.dtype)
             bigger[:n_rows] = slots[:n_rows]
             slots = bigger
-            dom_head = np.concatenate([dom_head, np.full_like(dom_head, -1)])
-        self.store = self.store._replace(slots=slots, dom_head=dom_head)
+        self.store = self.store._replace(slots=slots)
+
+    def _grow_dominance(self) -> None:
+        table = self.store.dom_table
+        size = table.size
+        while 2 * (int(self.reg[Reg.DOM_KEYS]) + 1) > size:
+            size *= 2
+        if size > table.size:
+            recs = self.recs
+            self.store = self.store._replace(dom_table=core.dom_rehash(
+                table, size, recs.cell, recs.heading, recs.v))
 
 
 _Columns = TypeVar("_Columns", core.Records, core.Heap, core.Runs)
@@ -223,6 +238,7 @@ def prepare_kernels() -> float:
     seconds += core.prepare(core.new_moves, NEW_MOVES_TYPES)
     seconds += core.prepare(core.relax_buckets, RELAX_TYPES)
     seconds += core.prepare(core.expand_states, EXPAND_TYPES)
+    seconds += core.prepare(core.dom_rehash, DOM_REHASH_TYPES)
     for kernel, types in CHAIN_KERNELS:
         seconds += core.prepare(kernel, types)
     for kernel, types in (*distance_kernels.PREPARE, *group_kernels.PREPARE,
