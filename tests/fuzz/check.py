@@ -24,7 +24,8 @@ The properties (``Outcome.failures`` names the broken ones, by kind):
   obstacles' shared face, a floor on the ground): a passage through a wall;
 * ``no_path``: the exhaustive reference search (tests/search/reference.py) reaches the
   goal although the planner answered ``no_path``;
-* ``cost``: an ``ok`` cost below the reference optimum, or above W times it;
+* ``cost``: an ``ok`` cost below the reference optimum, or above its reported bound
+  times the optimum over every arrival (without a bound: above W times the optimum);
 * ``overrun``: the run took longer than 1.5 x its time limit + 1 s (compile time apart);
 * ``hang`` / ``crash``: the child had to be killed, or died without an answer;
 * ``refine``: a ``refine_failed`` whose every IPOPT attempt stopped after 0 iterations (an
@@ -275,25 +276,48 @@ def _check_against_reference(scenario, result, options: RunOptions, out: Outcome
         out.fail("cost", f"{result.status} at cost {cost:.6g} but the reference search finds"
                  " no path")
         return
-    w = _effective_weight(scenario, options)
-    if w is None:
-        w = float(scenario.search.dynamic_weight.far)
     rel = 1e-6
+    full: float | None = None  # the optimum keeping every arrival, when needed
+
+    def complete_optimum() -> float | None:
+        nonlocal full
+        if full is None:
+            try:
+                full, _ = uniform_cost(scenario, max_states=budget.reference_states,
+                                       complete=True)
+            except RuntimeError:
+                out.reference = "too large"
+                return None
+        return full
+
     if cost < best * (1 - rel) - 1e-9:
         # below the optimum of one arrival per state: judged by the true optimum, that
         # of every arrival (the one-per-state reference may drop the cheaper arrival)
-        try:
-            full, _ = uniform_cost(scenario, max_states=budget.reference_states, complete=True)
-        except RuntimeError:
-            out.reference = "too large"
+        if complete_optimum() is None:
             return
         if cost < full * (1 - rel) - 1e-9:
             out.fail("cost", f"cost {cost:.9g} below the reference optimum {full:.9g}"
                      " (every arrival kept)")
-        else:
-            out.reference = "agrees"
-    elif cost > w * best * (1 + rel) + 1e-9:
-        out.fail("cost", f"cost {cost:.9g} above W = {w:g} times the optimum {best:.9g}")
+            return
+    bound = result.metrics.get("bound")
+    if bound is not None:
+        # the promise a result makes: cost <= bound x the optimum over every trajectory
+        # the grid holds (docs/paper-notes.md, note 15)
+        if complete_optimum() is None:
+            return
+        if cost > bound * full * (1 + rel) + 1e-9:
+            out.fail("cost", f"cost {cost:.9g} above its reported bound {bound:.9g} times the"
+                     f" optimum {full:.9g} (every arrival kept)")
+            return
+        out.reference = "agrees"
+        return
+    # no bound reported: the weight's own promise against the search's own state graph
+    w = _effective_weight(scenario, options)
+    if w is None:
+        w = float(scenario.search.dynamic_weight.far)
+    if cost > w * best * (1 + rel) + 1e-9:
+        out.fail("cost", f"cost {cost:.9g} above W = {w:g} times the optimum {best:.9g}"
+                 " and no bound reported")
     else:
         out.reference = "agrees"
 

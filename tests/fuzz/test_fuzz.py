@@ -363,3 +363,30 @@ def test_a_refinement_that_never_started_is_told_from_a_hard_one():
     assert not _never_started(zero.format(k=1) + "; attempt 2: IPOPT did not converge"
                               " (Maximum_CpuTime_Exceeded, 337 iterations)")
     assert not _never_started("the coarse path has fewer than 2 samples")
+
+
+@pytest.mark.parametrize(("bound", "best", "full", "failed"), [
+    (1.3, 32.44, 32.44, False),  # above W = 1 times the optimum, within its bound (eq. 59)
+    (1.1, 32.44, 32.44, True),  # its bound is false
+    (1.0, 38.78, 35.0, True),  # "optimal", but every arrival kept finds a cheaper path
+    (None, 32.44, 32.44, True),  # no bound: held to W times the optimum
+    (None, 38.78, 30.0, False),
+])
+def test_an_ok_cost_is_judged_by_the_bound_it_reports(monkeypatch, bound, best, full, failed):
+    from types import SimpleNamespace
+
+    import tests.search.reference as reference
+
+    from .check import _check_against_reference
+
+    def planted(scenario, *, max_states, complete=False):
+        return (full if complete else best), None
+
+    monkeypatch.setattr(reference, "uniform_cost", planted)
+    result = SimpleNamespace(status="ok", message="", metrics={
+        "coarse": {"cost": 38.78}, "bound": bound})
+    scenario = traj4d.load_scenario(BASE)
+    out = Outcome(status="ok")
+    _check_against_reference(scenario, result, RunOptions(weight=1.0), out, Budget())
+    assert (out.kinds == ("cost",)) is failed, out.failures
+    assert (out.reference == "agrees") is not failed
