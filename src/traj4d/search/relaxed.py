@@ -26,7 +26,8 @@ states instead of 679,470. Speeds, headings, time and moving obstacles are
 dropped, and segments may cross obstacles but for one test: an edge with a
 sample point (its midpoint, or its quarter points) inside a static obstacle or
 closer than its margin is removed, since the exact segment test refuses that
-step too. Every search path is therefore a
+step too (the point is tested by that same compiled test, as the segment from
+the point to itself). Every search path is therefore a
 path of this graph at no less cost: the graph's shortest path to the goal is an
 admissible cost-to-go. The search takes the larger of it and eq. 60-79.
 
@@ -262,8 +263,10 @@ def _free_lattice(space: SearchSpace, world, near: np.ndarray, fine: np.ndarray,
     free = np.ones(r * np.array(shape), bool)
     if near.size:
         a, b, c = np.unravel_index(near, tuple(fine))
-        pts = space.to_world(a / r, b / r, c / r)
-        blocked = ~world.points_free(pts, 0.0)
+        pts = np.ascontiguousarray(space.to_world(a / r, b / r, c / r))
+        # each point as the segment to itself: the search's own exact static test, which
+        # refuses a point inside an obstacle, within its margin, or touching a mesh
+        blocked = ~world.segments_free_static(pts, pts)
         free[a[blocked] + r * n, b[blocked] + r * n, c[blocked] + r * n] = False
     return free.ravel()
 
@@ -278,12 +281,12 @@ def _lattice_indices_near(space: SearchSpace, boxes: np.ndarray, fine: np.ndarra
     lo, hi, counts = _index_boxes(space, boxes, fine, r)
     if counts.sum() > budget:
         return None
-    out = []
+    # marked on the lattice (no larger than the free lattice the caller holds), read in
+    # order: the sorted indices of the points in any box
+    marked = np.zeros(tuple(fine), bool)
     for (l0, l1, l2), (h0, h1, h2) in zip(lo[counts > 0], hi[counts > 0], strict=True):
-        a, b, c = np.meshgrid(np.arange(l0, h0 + 1), np.arange(l1, h1 + 1),
-                              np.arange(l2, h2 + 1), indexing="ij")
-        out.append(((a * fine[1] + b) * fine[2] + c).ravel())
-    return np.unique(np.concatenate(out)) if out else np.zeros(0, np.int64)
+        marked[l0:h0 + 1, l1:h1 + 1, l2:h2 + 1] = True
+    return np.flatnonzero(marked)
 
 
 def _index_boxes(space: SearchSpace, boxes: np.ndarray, fine: np.ndarray, r: int
