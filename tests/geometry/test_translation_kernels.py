@@ -110,3 +110,43 @@ def test_standing_still_or_no_time_is_left_to_the_bisection() -> None:
 ])
 def test_only_a_constant_shape_on_a_straight_line_is_decided_at_once(spec) -> None:
     assert MovingObstacle(0, spec)._translation is None
+
+
+def test_its_clearance_bound_holds_and_is_as_tight_as_the_general_one() -> None:
+    # the chord bound of a translating ellipsoid (MovingObstacle._translated_lower):
+    # never above the distance the flight reaches, within the tolerance of it, and
+    # the same closest approach as the general motion bound, which it spares rounds
+    mover = MovingObstacle(0, MOVER)
+    general = MovingObstacle(0, MOVER)
+    general._translation = None
+    rng = np.random.default_rng(9)
+    fl = _flights(rng, 400)
+    samples = np.linspace(0.0, 1.0, 4001)
+    tolerance = 1e-3
+    checked = 0
+    for k in range(fl.p0.shape[0]):
+        one = fl.subset(np.array([k]))
+        if mover.segments_hit(one)[0]:
+            continue  # inside at some instant: no clearance to bound
+        bound, when = mover.clearance_bound(one, tolerance, 24)
+        other, _ = general.clearance_bound(one, tolerance, 24)
+        t = one.t0[0] + samples * (one.t1[0] - one.t0[0])
+        pos = one.position(np.zeros(samples.size, np.int64), t)
+        reached = mover.distance_at(pos, mover.params_at(t)).min()
+        assert bound <= reached + 1e-9
+        assert bound >= reached - tolerance - 1e-6 * max(reached, 1.0) - _sampling_slack(one)
+        assert abs(bound - other) <= 2 * tolerance + 1e-9
+        at = one.position(np.array([0]), np.array([when]))
+        assert mover.distance_at(at, mover.params_at(np.array([when])))[0] <= bound + tolerance
+        checked += 1
+    assert checked > 300
+
+
+def _sampling_slack(fl: Flight) -> float:
+    """How far the flight's closest approach may fall between two of 4001 samples: the
+    relative speed times half a sample's duration."""
+    dt = (fl.t1[0] - fl.t0[0]) / 4000
+    top = max(abs(fl.v0[0]), abs(fl.v0[0] + fl.acc[0] * (fl.t1[0] - fl.t0[0])))
+    length = np.linalg.norm(fl.p1[0] - fl.p0[0])
+    ground = top * length / fl.s_total[0] if fl.s_total[0] > 0 else length / (4000 * dt)
+    return (ground + np.linalg.norm([12.0, 8.0, 0.5])) * dt / 2

@@ -204,7 +204,10 @@ class MovingObstacle:
             j = int(np.argmin(reached))
             if reached[j] < best_reached:
                 best_reached, best_time = float(reached[j]), float(tm[j])
-            lower = self._slice_lower(pa, pb, mid, *self.params_bounds(ta, tb))
+            if self._translation is not None:
+                lower = self._translated_lower(fl, seg, ta, tb, tm, pa, pb, mid)
+            else:
+                lower = self._slice_lower(pa, pb, mid, *self.params_bounds(ta, tb))
             split = lower < best_reached - tolerance
             if (~split).any():
                 lower_done = min(lower_done, float(lower[~split].min()))
@@ -232,6 +235,28 @@ class MovingObstacle:
                 delta, env = self.motion_bound(mid, lo, hi)
                 d = self.kind.segment_distance(pa, pb, *self.kind.args(env, self._fixed_rot))[0]
             out = d - delta
+        return np.where(np.isfinite(out), np.maximum(out, 0.0), 0.0)
+
+    def _translated_lower(self, fl: Flight, seg, ta, tb, tm, pa, pb, mid: ObstacleParams
+                          ) -> np.ndarray:
+        """Per slice, for an ellipsoid translating at constant velocity ``b``: at most the
+        distance between the vehicle and the obstacle over the slice.
+
+        Relative to the obstacle the vehicle flies ``q(t) = p(t) - b t``, whose second
+        derivative is the vehicle's own acceleration along its segment: over a slice of
+        length ``dt`` it stays within ``|p''| dt^2 / 8`` of the chord between its ends.
+        So the chord's distance to the obstacle at the midpoint pose (its ends moved to
+        that pose), less that deviation, bounds the slice, and halving a slice quarters
+        the deviation (the general bound of :meth:`_slice_lower` only halves it)."""
+        b = self._translation[2]
+        qa = pa - b * (ta - tm)[:, None]
+        qb = pb - b * (tb - tm)[:, None]
+        with np.errstate(all="ignore"):
+            d = self.kind.segment_distance(qa, qb, *self.kind.args(mid, self._fixed_rot))[0]
+            length = np.linalg.norm(fl.p1[seg] - fl.p0[seg], axis=-1)
+            s_total = fl.s_total[seg]
+            bend = np.where(s_total > 0, np.abs(fl.acc[seg]) * length / s_total, 0.0)
+            out = d - bend * (tb - ta) ** 2 / 8
         return np.where(np.isfinite(out), np.maximum(out, 0.0), 0.0)
 
     def _mesh_delta(self, mid: ObstacleParams, lo: ObstacleParams, hi: ObstacleParams
