@@ -50,6 +50,21 @@ def test_random_segments_get_the_numpy_verdicts() -> None:
     np.testing.assert_array_equal(world.segments_free_static(p0, p1), ~want)
 
 
+def test_random_points_get_the_numpy_verdicts() -> None:
+    # a point is tested as the segment to itself: the verdicts of the numpy family
+    # kernels' containment on the group's rows
+    rng = np.random.default_rng(2027)
+    world = World(paper_world_specs())
+    pts = random_batch(rng, 30_000)[0]
+    inside = np.zeros(len(pts), bool)
+    with np.errstate(all="ignore"):
+        for g in world._groups:
+            a = (g.matT @ pts.T - g.off[:, None]).reshape(g.m, -1, pts.shape[0])
+            inside |= g.family.contains(a, g.extra).any(axis=0)
+    assert inside.sum() > 300  # the case tests something
+    np.testing.assert_array_equal(world.points_free(pts, 0.0), ~inside)
+
+
 BOX = constant_spec("cuboid", "box", (0, 0, 50), (100, 60, 100))
 BALL = constant_spec("ellipsoid", "ball", (300, 0, 100), (50, 50, 50))
 DRUM = constant_spec("cylinder", "drum", (600, 0, 0), (40, 40, 80))

@@ -45,10 +45,10 @@ class _Group:
     """Static obstacles sharing one kernel family.
 
     The world -> test-coordinate transforms of all members (each kind's
-    ``group_rows``) are folded into one matrix: a batch of points is tested densely
-    (rows x obstacles: one matrix product and the family's few array operations), a
-    batch of segments by the compiled kernel of :mod:`.group_kernels`, segment by
-    segment on the members whose boxes meet it.
+    ``group_rows``) are folded into one matrix, which a batch of segments (and of
+    points, each the segment to itself) is tested against by the compiled
+    kernel of :mod:`.group_kernels`, segment by segment on the members whose boxes
+    meet it.
     """
 
     def __init__(self, family: Family, ids: list[int], kinds: list[ObstacleKind],
@@ -83,16 +83,6 @@ class _Group:
         boxes meet the member's only (compiled, :mod:`.group_kernels`)."""
         group_segments_hit(self.code, self.matT, self.off, self._extra, self.k, self.box_lo,
                            self.box_hi, members.astype(np.int64, copy=False), p0, p1, hit)
-
-    def contains(self, pts: np.ndarray, members: np.ndarray | None = None) -> np.ndarray:
-        """``(r, 3) -> (m, r) bool`` (only the rows of ``members`` when given)."""
-        mat, off, extra, m = self.matT, self.off, self.extra, self.m
-        if members is not None:
-            rows = (members[:, None] * self.k + np.arange(self.k)).ravel()
-            mat, off, m = mat[rows], off[rows], members.size
-            extra = None if extra is None else extra[members]
-        a = (mat @ pts.T - off[:, None]).reshape(m, -1, pts.shape[0])
-        return self.family.contains(a, extra)
 
 
 def _one(args: tuple) -> tuple:
@@ -135,18 +125,6 @@ def _spread(v: np.ndarray) -> np.ndarray:
     for shift, mask in ((16, 0x030000FF), (8, 0x0300F00F), (4, 0x030C30C3), (2, 0x09249249)):
         v = (v | (v << np.uint64(shift))) & np.uint64(mask)
     return v
-
-
-def _member_slices(members: np.ndarray, k: int, rows: int, of: int | None = None
-                   ) -> list[np.ndarray | None]:
-    """``members`` cut so that ``members x k x rows`` stays within ``PAIR_BUDGET``; None
-    for a single slice holding all ``of`` members of the group (no rows to gather)."""
-    if members.size == 0:
-        return []
-    per = max(1, PAIR_BUDGET // max(1, k * rows))
-    if members.size <= per and members.size == of:
-        return [None]
-    return [members[a:a + per] for a in range(0, members.size, per)]
 
 
 def _per_row(args: list[tuple], member: np.ndarray) -> tuple:
@@ -476,13 +454,15 @@ class World:
                           ) -> np.ndarray:
         """Points of one spatial chunk against the obstacles whose boxes meet its box."""
         hit = np.zeros(pts.shape[0], bool)
-        with np.errstate(all="ignore"):
-            for g in self._groups:
-                near = close[g.ids]
-                if only is not None:
-                    near &= g.ids == only
-                for members in _member_slices(np.flatnonzero(near), g.k, pts.shape[0], g.m):
-                    hit |= g.contains(pts, members).any(axis=0)
+        pc = np.ascontiguousarray(pts)
+        for g in self._groups:
+            # each point as the segment to itself: the compiled exact test the segments
+            # get, so a point and a segment through it are judged by the same arithmetic
+            near = close[g.ids]
+            if only is not None:
+                near &= g.ids == only
+            if near.any():
+                g.mark_segment_hits(pc, pc, np.flatnonzero(near), hit)
         for i, prim, box in self._static_meshes:
             if (only is not None and i != only) or not close[i]:
                 continue
