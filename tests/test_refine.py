@@ -450,3 +450,16 @@ def test_ipopt_gets_what_the_build_left_of_the_time_limit(tmp_path, monkeypatch)
     assert len(caps) >= 2, caps
     assert caps[0] > 0.5 * (limit - build)  # before the build: half of the whole limit
     assert caps[1] <= 0.5 * (limit - build), caps  # after it: half of what it left
+
+
+def test_a_failed_solve_reports_ipopt_s_status_not_where_casadi_asserted() -> None:
+    from traj4d.refine.nlp import _failure_status
+
+    raised = ("Error in Opti::solve [OptiNode] at .../casadi/core/optistack.cpp:225:\n"
+              ".../casadi/core/optistack_internal.cpp:1353: Assertion \"return_success("
+              "accept_limit)\" failed:\nSolver failed. You may use opti.debug.value to"
+              " investigate the latest values of variables. return_status is"
+              " 'Infeasible_Problem_Detected'")
+    assert _failure_status(raised) == "Infeasible_Problem_Detected"
+    assert _failure_status("Error evaluating Jacobian\nmore") == "error: Error evaluating Jacobian"
+    assert _failure_status("") == "error: "

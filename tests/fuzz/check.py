@@ -196,15 +196,17 @@ def _sample_times(scenario, t0: float, t1: float) -> np.ndarray:
 
 
 def _never_started(message: str) -> bool:
-    """True when every IPOPT attempt named in ``message`` stopped after 0 iterations.
+    """True when every attempt named in ``message`` is IPOPT stopping after 0 iterations.
 
     The NLP is then infeasible by construction (issue 10, item 2: a start speed
     fixed at v_max above the bound every node keeps); a real failure to converge
-    takes at least one step.
+    takes at least one step, and an attempt that converged (to a path the
+    verifier refused, say) shows the problem could be solved.
     """
-    counts = re.findall(r"attempt \d+: IPOPT did not converge \([^,()]+, (\d+) iterations\)",
+    attempts = re.findall(r"attempt \d+: ", message)
+    counts = re.findall(r"attempt \d+: IPOPT did not converge \([^()]+, (\d+) iterations\)",
                         message)
-    return bool(counts) and all(c == "0" for c in counts)
+    return bool(counts) and len(counts) == len(attempts) and all(c == "0" for c in counts)
 
 
 def _check_result(scenario, result, options: RunOptions, out: Outcome, send,

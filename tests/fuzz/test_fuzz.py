@@ -363,6 +363,12 @@ def test_a_refinement_that_never_started_is_told_from_a_hard_one():
     assert not _never_started(zero.format(k=1) + "; attempt 2: IPOPT did not converge"
                               " (Maximum_CpuTime_Exceeded, 337 iterations)")
     assert not _never_started("the coarse path has fewer than 2 samples")
+    # one attempt infeasible from its start, but the others converged (their paths
+    # failed verification): the problem could be solved
+    assert not _never_started(
+        "refinement failed: attempt 1: verification failed (5 violations, rules collision;"
+        " first: segment 22 enters obstacle 'p'); " + zero.format(k=2)
+        + "; attempt 3: verification failed (3 violations, rules collision; first: x)")
 
 
 @pytest.mark.parametrize(("bound", "best", "full", "failed"), [

@@ -62,6 +62,7 @@ this module the problem itself, in labelled sections, and its solution.
 from __future__ import annotations
 
 import math
+import re
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -263,7 +264,11 @@ class RefineNLP:
             stats = dict(opti.stats())
             value = opti.value
         except RuntimeError as exc:  # evaluation errors and the like
-            stats = {"return_status": f"error: {exc}".splitlines()[0], "success": False}
+            stats = {"return_status": _failure_status(str(exc)), "success": False}
+            try:
+                stats["iter_count"] = int(opti.stats().get("iter_count", 0))
+            except RuntimeError:
+                pass
             value = opti.debug.value
             try:
                 value(self.Tf)
@@ -291,6 +296,15 @@ class RefineNLP:
                            t_f=float(self.warm.t_f), points=np.asarray(self.warm.points, float),
                            speeds=np.asarray(self.warm.speeds, float), pieces=self.pieces,
                            pairs=self.pairs)
+
+
+def _failure_status(message: str) -> str:
+    """What a failed solve's exception says: IPOPT's return status when it names one
+    (CasADi's first line names only where it asserted), else that first line."""
+    found = re.search(r"return_status is '(\w+)'", message)
+    if found:
+        return found.group(1)
+    return "error: " + (message.splitlines() or [""])[0]
 
 
 def solve_nlp(
