@@ -154,7 +154,6 @@ def test_tables_grow_keep_what_was_written():
     size = tables.recs.g.size
     reg = tables.reg
     reg[core.Reg.NREC], reg[core.Reg.NBUF] = size, 5
-    reg[core.Reg.PHASE] = core.READY  # the successors wait to be pushed
     reg[core.Reg.NROWS] = tables.store.slots.shape[0]
     tables.store.slots[0, 1] = 7
     rows = tables.store.slots.shape[0]
@@ -163,14 +162,6 @@ def test_tables_grow_keep_what_was_written():
     assert tables.recs.g[:3].tolist() == [1.0, 2.0, 3.0]
     assert isinstance(tables.store, core.Store) and tables.store.slots[0, 1] == 7
     assert tables.store.slots.shape[0] == 2 * rows
-
-
-def test_tables_grow_for_waiting_successors_only_while_they_wait():
-    tables = _Tables(n_cells=10, nt=4, buffer=8)
-    size = tables.recs.g.size
-    tables.reg[core.Reg.NREC], tables.reg[core.Reg.NBUF] = size, 5  # pushed already
-    tables.grow()
-    assert tables.recs.g.size == size
 
 
 def _dominance_records(keys):
@@ -295,3 +286,33 @@ def test_a_proof_skips_an_offset_only_when_each_of_its_successors_would_be(name)
             skipped += offs.size - hopeful.size
             kept += len(needed)
     assert skipped > 0 and kept > 0
+
+
+@pytest.mark.parametrize("moving", [False, True])
+def test_a_start_between_grid_points_fills_tables_that_must_grow(monkeypatch, moving):
+    # the start's exactly tested first steps are written before the loop runs, growing
+    # the tables they overflow; then the dominance table grows from a single slot pair
+    from traj4d.problem import PlanningProblem
+    from traj4d.state import State
+
+    obstacles = [{"type": "ellipsoid", "center": ["1500", "-700 + 20 * t", "250"] if moving
+                  else [1500, -200, 250], "semi_axes": [250, 250, 200]}]
+    s = load_scenario(tiny(obstacles=obstacles))
+    problem = PlanningProblem.from_scenario(s).with_start(
+        State(x=337.0, y=41.0, h=262.0, v=55.0, heading=85.0, t=2.0))
+    normal = Search(s).run(Weighting(weight=1.0), problem=problem)
+    monkeypatch.setattr(session, "INITIAL_CAPACITY", 1)
+    monkeypatch.setattr(session, "DOM_TABLE_SIZE", 2)
+    grows = []
+    real_grow = _Tables.grow
+
+    def counted(tables):
+        grows.append(int(tables.reg[core.Reg.NREC]))
+        real_grow(tables)
+
+    monkeypatch.setattr(_Tables, "grow", counted)
+    grown = Search(s).run(Weighting(weight=1.0), problem=problem)
+    assert normal.status == grown.status == "ok"
+    assert grows and grows[0] <= 1  # the start's first steps grew the tables
+    assert normal.stats["expansions"] == grown.stats["expansions"] > 3
+    np.testing.assert_array_equal(normal.points, grown.points)

@@ -736,6 +736,7 @@ def run(state, moves, guide, par):
         if done >= reg[Reg.BUDGET]:
             return Code.YIELD
         if par[Par.DOMINANCE] > 0 and 2 * (reg[Reg.DOM_KEYS] + 1) > dom_table.size:
+            reg[Reg.NBUF] = 0  # no successor waits (read again only once one does)
             return Code.GROW  # the dominance table keeps under half full
         r = order[run_pos[heap.run[0]]]
         f = heap.f[0]

@@ -180,7 +180,7 @@ class _Tables:
         """Room for the ``reg[Reg.NBUF]`` successors waiting to be pushed, and for one
         more key in the dominance table."""
         reg = self.reg
-        k = int(reg[Reg.NBUF]) if reg[Reg.PHASE] == core.READY else 0
+        k = int(reg[Reg.NBUF])
         self._grow_dominance()
         # records and heap entries are written before they are read: the new halves
         # stay unwritten (np.empty), and only the part in use is copied
