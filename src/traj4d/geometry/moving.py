@@ -205,7 +205,8 @@ class MovingObstacle:
             if reached[j] < best_reached:
                 best_reached, best_time = float(reached[j]), float(tm[j])
             if self._translation is not None:
-                lower = self._translated_lower(fl, seg, ta, tb, tm, pa, pb, mid)
+                lower = self._translated_lower(fl, seg, ta, tb, tm, pa, pb, mid,
+                                               self._translation[2])
             else:
                 lower = self._slice_lower(pa, pb, mid, *self.params_bounds(ta, tb))
             split = lower < best_reached - tolerance
@@ -237,8 +238,8 @@ class MovingObstacle:
             out = d - delta
         return np.where(np.isfinite(out), np.maximum(out, 0.0), 0.0)
 
-    def _translated_lower(self, fl: Flight, seg, ta, tb, tm, pa, pb, mid: ObstacleParams
-                          ) -> np.ndarray:
+    def _translated_lower(self, fl: Flight, seg, ta, tb, tm, pa, pb, mid: ObstacleParams,
+                          b: np.ndarray) -> np.ndarray:
         """Per slice, for an ellipsoid translating at constant velocity ``b``: at most the
         distance between the vehicle and the obstacle over the slice.
 
@@ -248,7 +249,6 @@ class MovingObstacle:
         So the chord's distance to the obstacle at the midpoint pose (its ends moved to
         that pose), less that deviation, bounds the slice, and halving a slice quarters
         the deviation (the general bound of :meth:`_slice_lower` only halves it)."""
-        b = self._translation[2]
         qa = pa - b * (ta - tm)[:, None]
         qb = pb - b * (tb - tm)[:, None]
         with np.errstate(all="ignore"):
