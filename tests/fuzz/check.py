@@ -279,16 +279,17 @@ def _check_against_reference(scenario, result, options: RunOptions, out: Outcome
                  " no path")
         return
     rel = 1e-6
-    full: float | None = None  # the optimum keeping every arrival, when needed
+    full: float | None = None  # the optimum keeping every arrival, when it is needed
 
     def complete_optimum() -> float | None:
+        """The optimum over every trajectory the grid holds, or None when the complete
+        reference is too large."""
         nonlocal full
         if full is None:
             try:
                 full, _ = uniform_cost(scenario, max_states=budget.reference_states,
                                        complete=True)
             except RuntimeError:
-                out.reference = "too large"
                 return None
         return full
 
@@ -296,32 +297,36 @@ def _check_against_reference(scenario, result, options: RunOptions, out: Outcome
         # below the optimum of one arrival per state: judged by the true optimum, that
         # of every arrival (the one-per-state reference may drop the cheaper arrival)
         if complete_optimum() is None:
+            out.reference = "too large"
             return
         if cost < full * (1 - rel) - 1e-9:
             out.fail("cost", f"cost {cost:.9g} below the reference optimum {full:.9g}"
                      " (every arrival kept)")
             return
     bound = result.metrics.get("bound")
-    if bound is not None:
+    if bound is not None and complete_optimum() is not None:
         # the promise a result makes: cost <= bound x the optimum over every trajectory
         # the grid holds (docs/paper-notes.md, note 15)
-        if complete_optimum() is None:
-            return
         if cost > bound * full * (1 + rel) + 1e-9:
             out.fail("cost", f"cost {cost:.9g} above its reported bound {bound:.9g} times the"
                      f" optimum {full:.9g} (every arrival kept)")
-            return
-        out.reference = "agrees"
+        else:
+            out.reference = "agrees"
         return
-    # no bound reported: the weight's own promise against the search's own state graph
+    # no bound, or the complete reference too large to judge it: the weight's promise
+    # against the one-per-state reference
     w = _effective_weight(scenario, options)
     if w is None:
         w = float(scenario.search.dynamic_weight.far)
-    if cost > w * best * (1 + rel) + 1e-9:
+    if cost <= w * best * (1 + rel) + 1e-9:
+        out.reference = "agrees"
+    elif bound is not None:
+        # eq. 59 may keep a W = 1 search above the one-per-state optimum, which its
+        # bound allows for; that bound needs the complete reference to be judged
+        out.reference = "too large"
+    else:
         out.fail("cost", f"cost {cost:.9g} above W = {w:g} times the optimum {best:.9g}"
                  " and no bound reported")
-    else:
-        out.reference = "agrees"
 
 
 def _run_cli(ex: Example, workdir: Path, out: Outcome) -> None:

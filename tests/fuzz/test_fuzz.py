@@ -377,6 +377,9 @@ def test_a_refinement_that_never_started_is_told_from_a_hard_one():
     (1.0, 38.78, 35.0, True),  # "optimal", but every arrival kept finds a cheaper path
     (None, 32.44, 32.44, True),  # no bound: held to W times the optimum
     (None, 38.78, 30.0, False),
+    # the complete reference too large: the one-per-state optimum judges what it can
+    (1.3, 38.78, None, False),
+    (1.3, 32.44, None, None),  # above W times it, as eq. 59 allows: not judged
 ])
 def test_an_ok_cost_is_judged_by_the_bound_it_reports(monkeypatch, bound, best, full, failed):
     from types import SimpleNamespace
@@ -386,6 +389,8 @@ def test_an_ok_cost_is_judged_by_the_bound_it_reports(monkeypatch, bound, best, 
     from .check import _check_against_reference
 
     def planted(scenario, *, max_states, complete=False):
+        if complete and full is None:
+            raise RuntimeError("too many states")
         return (full if complete else best), None
 
     monkeypatch.setattr(reference, "uniform_cost", planted)
@@ -394,5 +399,8 @@ def test_an_ok_cost_is_judged_by_the_bound_it_reports(monkeypatch, bound, best, 
     scenario = traj4d.load_scenario(BASE)
     out = Outcome(status="ok")
     _check_against_reference(scenario, result, RunOptions(weight=1.0), out, Budget())
+    if failed is None:
+        assert out.failures == [] and out.reference == "too large"
+        return
     assert (out.kinds == ("cost",)) is failed, out.failures
     assert (out.reference == "agrees") is not failed
