@@ -289,7 +289,7 @@ def _check_against_reference(scenario, result, options: RunOptions, out: Outcome
             try:
                 full, _ = uniform_cost(scenario, max_states=budget.reference_states,
                                        complete=True)
-            except RuntimeError:
+            except (RuntimeError, MemoryError):  # over its states, or over the child's memory
                 return None
         return full
 

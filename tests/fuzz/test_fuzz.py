@@ -380,6 +380,7 @@ def test_a_refinement_that_never_started_is_told_from_a_hard_one():
     # the complete reference too large: the one-per-state optimum judges what it can
     (1.3, 38.78, None, False),
     (1.3, 32.44, None, None),  # above W times it, as eq. 59 allows: not judged
+    (1.3, 38.78, "oom", False),  # out of memory: as too large
 ])
 def test_an_ok_cost_is_judged_by_the_bound_it_reports(monkeypatch, bound, best, full, failed):
     from types import SimpleNamespace
@@ -391,6 +392,8 @@ def test_an_ok_cost_is_judged_by_the_bound_it_reports(monkeypatch, bound, best, 
     def planted(scenario, *, max_states, complete=False):
         if complete and full is None:
             raise RuntimeError("too many states")
+        if complete and full == "oom":
+            raise MemoryError("the child's address space")
         return (full if complete else best), None
 
     monkeypatch.setattr(reference, "uniform_cost", planted)
