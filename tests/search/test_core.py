@@ -275,15 +275,18 @@ def test_a_proof_skips_an_offset_only_when_each_of_its_successors_would_be(name)
             value = g0 + kd * succ.step_length + kt * succ.step_time + h
             incumbent = float(np.median(value))
             offs = gen.window(heading)
-            status = np.ones(gen.heading.size, np.int8)
+            # a tenth of the offsets are no moves: left out, and not counted as pruned
+            status = (rng.random(gen.heading.size) > 0.1).astype(np.int8)
+            moves = int(status[offs].sum())
             reg = np.zeros(core.N_REG, np.int64)
             hopeful = core._hopeful_offsets(
                 offs, status, cell, g0, vc, rule, limits, goal_dist,
                 relaxed if use_relaxed else np.zeros(0), use_relaxed, kd, kt, incumbent, reg)
-            needed = set(succ.offset[value < incumbent].tolist())
+            needed = {o for o in succ.offset[value < incumbent].tolist() if status[o] == 1}
             assert needed <= set(hopeful.tolist())
-            assert reg[core.Reg.PRUNED] == offs.size - hopeful.size
-            skipped += offs.size - hopeful.size
+            assert (status[hopeful] == 1).all()
+            assert reg[core.Reg.PRUNED] == moves - hopeful.size
+            skipped += moves - hopeful.size
             kept += len(needed)
     assert skipped > 0 and kept > 0
 

@@ -479,7 +479,7 @@ def _window(win_ptr, win_idx, heading):
 @njit(cache=True, error_model="numpy")
 def _dom_hash(c, o, vs):
     """A mix of a dominance key (grid point, arriving offset, speed): equal keys, equal
-    hashes (the speed enters as a multiple of 1/4096 ft/s, the key's test is exact)."""
+    hashes (the speed enters in 1/4096ths of its unit; the key's own test is exact)."""
     x = (np.int64(c) * np.int64(0x9E3779B1) + np.int64(o + 1) * np.int64(0x85EBCA77)
          + np.int64(math.floor(vs * 4096.0)) * np.int64(0xC2B2AE3D))
     return x ^ (x >> np.int64(29))
@@ -520,7 +520,8 @@ def _hopeful_offsets(offs, status, c, g0, vc, rule, limits, goal_dist, relaxed, 
     costs at least ``kd`` times the distance to the goal, or the relaxed bound: a lower
     bound of every successor's g + h through the offset, taken a hair above the test
     each successor would meet, so an offset is skipped only where each of its
-    successors would be. Each skipped offset counts as one pruned successor.
+    successors would be. Each offset skipped so counts as one pruned successor; an
+    offset that is no move (``status`` not 1) is left out uncounted, as the rule would.
     """
     cell_step, length, vmax_at = rule.cell_step, rule.length, rule.vmax_at
     goal_speed = limits[Limit.GOAL_SPEED]
@@ -529,9 +530,7 @@ def _hopeful_offsets(offs, status, c, g0, vc, rule, limits, goal_dist, relaxed, 
     n = 0
     for o in offs:
         if status[o] != 1:
-            keep[n] = o  # the successor rule skips it
-            n += 1
-            continue
+            continue  # not a move: the successor rule would skip it too
         q = c + cell_step[o]
         vq = fast if vmax_at.size == 0 else vmax_at[q]
         if goal_speed == goal_speed and goal_speed > vq:
